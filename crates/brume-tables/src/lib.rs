@@ -1,0 +1,19 @@
+//! brume-tables: the f64 side of brume.
+//!
+//! - [`phase`]: phase functions, normalised to 1 over the sphere.
+//! - [`quad`]: adaptive Gauss–Kronrod quadrature with global error control.
+//! - [`geometry`]: the quantities of one ray and one light (`tp`, `h`, `T0`, `T1`).
+//! - [`reference`]: the reference integrator of the distance form; it uses no table.
+//! - [`tail`]: the exact tail `R(a, T)` of the angular form and its baked 2-D table.
+//!
+//! The maths is in `docs/method.md`; `shared/docs/airlight-math.md` gives the equations.
+
+pub mod geometry;
+pub mod phase;
+pub mod quad;
+pub mod reference;
+pub mod tail;
+
+pub use geometry::RayLight;
+pub use phase::Phase;
+pub use tail::TailTable;

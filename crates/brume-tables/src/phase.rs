@@ -1,0 +1,62 @@
+//! Phase functions of the scattering angle `α` (0 = forward), `∫ p dω = 1` over the sphere.
+
+use std::f64::consts::PI;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Phase {
+    Isotropic,
+    /// Henyey–Greenstein with asymmetry `g` in (-1, 1).
+    HenyeyGreenstein { g: f64 },
+    Rayleigh,
+    /// Nishita's hazy Mie approximation.
+    NishitaHazy,
+    /// Nishita's murky Mie approximation.
+    NishitaMurky,
+}
+
+impl Phase {
+    /// `p` as a function of `cos α`.
+    pub fn eval(&self, cos_alpha: f64) -> f64 {
+        let c = cos_alpha.clamp(-1.0, 1.0);
+        match *self {
+            Phase::Isotropic => 1.0 / (4.0 * PI),
+            Phase::HenyeyGreenstein { g } => {
+                let denom = 1.0 + g * g - 2.0 * g * c;
+                (1.0 - g * g) / (4.0 * PI * denom * denom.sqrt())
+            }
+            Phase::Rayleigh => 3.0 / (16.0 * PI) * (1.0 + c * c),
+            Phase::NishitaHazy => (1.0 + 9.0 * ((1.0 + c) / 2.0).powi(8)) / (8.0 * PI),
+            Phase::NishitaMurky => (1.0 + 50.0 * ((1.0 + c) / 2.0).powi(32)) / (332.0 * PI / 33.0),
+        }
+    }
+
+    /// The scene-file name of the model.
+    pub fn model_name(&self) -> &'static str {
+        match self {
+            Phase::Isotropic => "isotropic",
+            Phase::HenyeyGreenstein { .. } => "hg",
+            Phase::Rayleigh => "rayleigh",
+            Phase::NishitaHazy => "nishita-hazy",
+            Phase::NishitaMurky => "nishita-murky",
+        }
+    }
+
+    /// The value of the shader macro `PHASE_MODEL` (see `shaders/phase.glsl`).
+    pub fn shader_id(&self) -> u32 {
+        match self {
+            Phase::Isotropic => 0,
+            Phase::HenyeyGreenstein { .. } => 1,
+            Phase::Rayleigh => 2,
+            Phase::NishitaHazy => 3,
+            Phase::NishitaMurky => 4,
+        }
+    }
+
+    /// `g` for Henyey–Greenstein, 0 otherwise (the shader macro `PHASE_G`).
+    pub fn g(&self) -> f64 {
+        match *self {
+            Phase::HenyeyGreenstein { g } => g,
+            _ => 0.0,
+        }
+    }
+}

@@ -1,0 +1,83 @@
+//! The reference integrator: the distance form of the single-scattering equation,
+//!
+//!   A = σs ∫_0^d e^{-σt (u + r(u))} I p(α(u)) / r(u)² du,   cos α = (tp - u)/r,
+//!
+//! integrated by adaptive Gauss–Kronrod in f64, split at `u = tp` and at `tp ± h·10^k` so that
+//! the peak of width `h` is found at any scale. It shares nothing with the tables. The exponent
+//! is taken relative to its smallest value `σt r0` (at `u = 0`; `u + r` never decreases along
+//! the ray), so that dense fog loses no digits before the final scaling.
+
+use crate::geometry::RayLight;
+use crate::phase::Phase;
+use crate::quad;
+
+/// Relative tolerance asked of the quadrature.
+pub const REL_TOL: f64 = 1e-11;
+
+#[derive(Clone, Copy, Debug)]
+pub struct Airlight {
+    pub value: f64,
+    /// Estimated absolute error.
+    pub error: f64,
+}
+
+/// Airlight of an isotropic point light of intensity `intensity` (cd) along one ray.
+pub fn point_airlight(geo: &RayLight, sigma_t: f64, sigma_s: f64, intensity: f64, phase: &Phase) -> Airlight {
+    if sigma_s == 0.0 || intensity == 0.0 || geo.d <= 0.0 {
+        return Airlight { value: 0.0, error: 0.0 };
+    }
+    let RayLight { tp, h, r0, d, .. } = *geo;
+    let f = |u: f64| {
+        let x = u - tp;
+        let r = x.hypot(h);
+        if r == 0.0 {
+            return 0.0; // the ray passes through the light: an integrable point, measure zero
+        }
+        let cos_alpha = -x / r;
+        (-sigma_t * ((u + r) - r0)).exp() * phase.eval(cos_alpha) / (r * r)
+    };
+    // Break points: 0, tp ± h·10^k inside the segment, and d when it is finite.
+    let scale = h.max(1e-300);
+    let mut breaks = vec![0.0, tp];
+    for k in -2..=8 {
+        let s = scale * 10f64.powi(k);
+        breaks.push(tp - s);
+        breaks.push(tp + s);
+    }
+    let end = if d.is_finite() { d } else { f64::INFINITY };
+    let mut breaks: Vec<f64> = breaks.into_iter().filter(|&u| u >= 0.0 && u < end).collect();
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    let mut total = if d.is_finite() {
+        breaks.push(d);
+        quad::integrate(f, &breaks, REL_TOL, 0.0, 20000)
+    } else {
+        let last = *breaks.last().expect("0 is always a break");
+        let finite = quad::integrate(f, &breaks, REL_TOL, 0.0, 20000);
+        let tail_scale = (last - tp).abs().max(h).max(1e-9);
+        let tail = quad::integrate_to_infinity(f, last, tail_scale, REL_TOL, 0.0, 20000);
+        quad::Estimate { value: finite.value + tail.value, error: finite.error + tail.error, evaluations: 0 }
+    };
+    let factor = sigma_s * intensity * (-sigma_t * r0).exp();
+    total.value *= factor;
+    total.error *= factor;
+    Airlight { value: total.value, error: total.error }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn clear_air_matches_the_closed_form() {
+        // σt → 0, isotropic: A = σs I/(4π h) (θ1 - θ0).
+        let geo = RayLight::new([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 40.0, [3.0, 1.0, 12.0]);
+        let (sigma, intensity) = (1e-9, 500.0);
+        let got = point_airlight(&geo, sigma, sigma, intensity, &Phase::Isotropic).value;
+        let theta0 = (-geo.tp / geo.h).atan();
+        let theta1 = ((geo.d - geo.tp) / geo.h).atan();
+        let want = sigma * intensity / (4.0 * PI * geo.h) * (theta1 - theta0);
+        assert!(((got - want) / want).abs() < 1e-7, "got {got}, want {want}");
+    }
+}

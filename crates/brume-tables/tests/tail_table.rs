@@ -1,0 +1,59 @@
+//! The baked tail table against direct f64 quadrature over its whole domain.
+
+use brume_tables::tail::{self, TailLayout, TailTable};
+use brume_tables::Phase;
+use std::f64::consts::PI;
+
+/// Worst relative error of the table at the centres of a spread of cells covering the whole
+/// grid (every 6th row and column, offset so that edges are included), against the independent
+/// β-form quadrature.
+fn worst_error(phase: Phase) -> (f64, f64, f64) {
+    let table = TailTable::bake(phase, TailLayout::standard());
+    let l = table.layout;
+    let mut worst = (0.0, 0.0, 0.0);
+    for row in (0..l.n_a - 1).step_by(6).chain([l.n_a - 2]) {
+        for col in (0..l.n_t - 1).step_by(6).chain([l.n_t - 2]) {
+            let t = ((l.t_at(col).ln() + l.t_at(col + 1).ln()) / 2.0).exp();
+            let ln_ap = l.ln_a_min + (l.ln_a_max - l.ln_a_min) * (row as f64 + 0.5) / (l.n_a - 1) as f64;
+            let a = ln_ap.exp() / (1.0 + t);
+            let want = tail::tail_by_angle(&phase, a, t);
+            let got = table.lookup(a, t);
+            let rel = ((got - want) / want).abs();
+            if rel > worst.0 {
+                worst = (rel, a, t);
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn isotropic_table_matches_direct_quadrature_to_1_5e_4_over_its_domain() {
+    let (rel, a, t) = worst_error(Phase::Isotropic);
+    println!("isotropic tail table: worst relative error {rel:.3e} at a = {a:.3e}, T = {t:.3e}");
+    assert!(rel < 1.5e-4, "worst relative error {rel:e} at a = {a:e}, T = {t:e}");
+}
+
+#[test]
+fn baking_form_and_angle_form_of_the_tail_agree() {
+    for phase in [Phase::Isotropic, Phase::HenyeyGreenstein { g: 0.9 }, Phase::Rayleigh, Phase::NishitaMurky] {
+        for &(a, t) in &[(1e-6, 1e-5), (0.3, 0.7), (50.0, 2.0), (1e4, 1e-3), (1e-3, 1e6), (2.0, 30.0)] {
+            let x = tail::tail_direct(&phase, a, t);
+            let y = tail::tail_by_angle(&phase, a, t);
+            assert!(((x - y) / y).abs() < 1e-9, "{phase:?} a={a} T={t}: {x} vs {y}");
+        }
+    }
+}
+
+#[test]
+fn tail_at_zero_extinction_is_the_closed_form() {
+    // Isotropic, a = 0: R = (π/2 - θ)/(4π) = 2 atan(1/T)/(4π).
+    let table = TailTable::bake(Phase::Isotropic, TailLayout::with_density(4, 4));
+    for &t in &[1e-6f64, 1e-2, 0.5, 1.0, 7.0, 1e3, 1e7] {
+        let want = 2.0 * (1.0 / t).atan() / (4.0 * PI);
+        let direct = tail::tail_direct(&Phase::Isotropic, 0.0, t);
+        let table_value = table.lookup(0.0, t);
+        assert!(((direct - want) / want).abs() < 1e-10, "direct T={t}: {direct} vs {want}");
+        assert!(((table_value - want) / want).abs() < 1e-6, "table T={t}: {table_value} vs {want}");
+    }
+}

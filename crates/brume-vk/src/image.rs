@@ -1,0 +1,124 @@
+//! 2-D images with their memory and one view.
+
+use crate::context::Context;
+use crate::error::Result;
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+pub struct Image {
+    pub image: vk::Image,
+    pub view: vk::ImageView,
+    pub format: vk::Format,
+    pub extent: vk::Extent2D,
+    pub aspect: vk::ImageAspectFlags,
+    allocation: Option<Allocation>,
+}
+
+impl Image {
+    pub fn new_2d(
+        ctx: &Context,
+        name: &str,
+        extent: vk::Extent2D,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+    ) -> Result<Image> {
+        let aspect = match format {
+            vk::Format::D32_SFLOAT | vk::Format::D16_UNORM => vk::ImageAspectFlags::DEPTH,
+            _ => vk::ImageAspectFlags::COLOR,
+        };
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        let image = unsafe { ctx.device.create_image(&info, None) }?;
+        let requirements = unsafe { ctx.device.get_image_memory_requirements(image) };
+        let allocation = ctx.allocator.lock().expect("allocator lock").allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location: MemoryLocation::GpuOnly,
+            linear: false,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        });
+        let allocation = match allocation {
+            Ok(a) => a,
+            Err(e) => {
+                unsafe { ctx.device.destroy_image(image, None) };
+                return Err(e.into());
+            }
+        };
+        unsafe { ctx.device.bind_image_memory(image, allocation.memory(), allocation.offset()) }?;
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(image)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(format)
+            .subresource_range(subresource_range(aspect));
+        let view = unsafe { ctx.device.create_image_view(&view_info, None) }?;
+        Ok(Image { image, view, format, extent, aspect, allocation: Some(allocation) })
+    }
+
+    pub fn range(&self) -> vk::ImageSubresourceRange {
+        subresource_range(self.aspect)
+    }
+
+    /// Records a layout transition with the given access and stage masks.
+    #[allow(clippy::too_many_arguments)]
+    pub fn barrier(
+        &self,
+        device: &ash::Device,
+        cb: vk::CommandBuffer,
+        from: vk::ImageLayout,
+        to: vk::ImageLayout,
+        src_access: vk::AccessFlags,
+        dst_access: vk::AccessFlags,
+        src_stage: vk::PipelineStageFlags,
+        dst_stage: vk::PipelineStageFlags,
+    ) {
+        let barrier = vk::ImageMemoryBarrier::default()
+            .image(self.image)
+            .old_layout(from)
+            .new_layout(to)
+            .src_access_mask(src_access)
+            .dst_access_mask(dst_access)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .subresource_range(self.range());
+        unsafe {
+            device.cmd_pipeline_barrier(cb, src_stage, dst_stage, vk::DependencyFlags::empty(), &[], &[], &[barrier])
+        };
+    }
+
+    /// Records a copy of the whole image (in `layout`) into a tightly packed buffer.
+    pub fn copy_to_buffer(&self, device: &ash::Device, cb: vk::CommandBuffer, layout: vk::ImageLayout, buffer: vk::Buffer) {
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers { aspect_mask: self.aspect, mip_level: 0, base_array_layer: 0, layer_count: 1 })
+            .image_extent(vk::Extent3D { width: self.extent.width, height: self.extent.height, depth: 1 });
+        unsafe { device.cmd_copy_image_to_buffer(cb, self.image, layout, buffer, &[region]) };
+    }
+
+    /// Records a copy from a tightly packed buffer into the whole image (in `layout`).
+    pub fn copy_from_buffer(&self, device: &ash::Device, cb: vk::CommandBuffer, layout: vk::ImageLayout, buffer: vk::Buffer) {
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers { aspect_mask: self.aspect, mip_level: 0, base_array_layer: 0, layer_count: 1 })
+            .image_extent(vk::Extent3D { width: self.extent.width, height: self.extent.height, depth: 1 });
+        unsafe { device.cmd_copy_buffer_to_image(cb, buffer, self.image, layout, &[region]) };
+    }
+
+    pub fn destroy(&mut self, ctx: &Context) {
+        if let Some(a) = self.allocation.take() {
+            unsafe { ctx.device.destroy_image_view(self.view, None) };
+            let _ = ctx.allocator.lock().map(|mut al| al.free(a));
+            unsafe { ctx.device.destroy_image(self.image, None) };
+        }
+    }
+}
+
+fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange { aspect_mask: aspect, base_mip_level: 0, level_count: 1, base_array_layer: 0, layer_count: 1 }
+}

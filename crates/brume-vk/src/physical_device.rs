@@ -1,0 +1,101 @@
+//! Listing physical devices and choosing one: a real GPU first, lavapipe as the fallback, or
+//! the one whose name contains what `--device` / `BRUME_DEVICE` says.
+
+use crate::error::{Error, Result};
+use ash::vk;
+
+#[derive(Clone, Debug)]
+pub struct DeviceInfo {
+    pub index: usize,
+    pub name: String,
+    pub kind: vk::PhysicalDeviceType,
+    pub api_version: u32,
+    pub timestamp_period_ns: f32,
+}
+
+impl DeviceInfo {
+    pub fn kind_name(&self) -> &'static str {
+        match self.kind {
+            vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
+            vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
+            vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
+            vk::PhysicalDeviceType::CPU => "CPU (software)",
+            _ => "other",
+        }
+    }
+
+    pub fn api_string(&self) -> String {
+        format!(
+            "{}.{}.{}",
+            vk::api_version_major(self.api_version),
+            vk::api_version_minor(self.api_version),
+            vk::api_version_patch(self.api_version)
+        )
+    }
+
+    fn preference(&self) -> u32 {
+        match self.kind {
+            vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+            vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+            vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+            vk::PhysicalDeviceType::CPU => 3,
+            _ => 4,
+        }
+    }
+}
+
+pub fn list(instance: &ash::Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceInfo)>> {
+    let devices = unsafe { instance.enumerate_physical_devices() }?;
+    Ok(devices
+        .into_iter()
+        .enumerate()
+        .map(|(index, pd)| {
+            let props = unsafe { instance.get_physical_device_properties(pd) };
+            let name = props
+                .device_name_as_c_str()
+                .map(|c| c.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let info = DeviceInfo {
+                index,
+                name,
+                kind: props.device_type,
+                api_version: props.api_version,
+                timestamp_period_ns: props.limits.timestamp_period,
+            };
+            (pd, info)
+        })
+        .collect())
+}
+
+/// Chooses a device: by case-insensitive name substring when `wanted` is given, else the most
+/// GPU-like one. Devices older than Vulkan 1.2 are refused.
+pub fn choose(
+    devices: &[(vk::PhysicalDevice, DeviceInfo)],
+    wanted: Option<&str>,
+) -> Result<(vk::PhysicalDevice, DeviceInfo)> {
+    if devices.is_empty() {
+        return Err(Error::NoDevice);
+    }
+    let chosen = match wanted {
+        Some(w) => {
+            let w_low = w.to_lowercase();
+            devices
+                .iter()
+                .find(|(_, d)| d.name.to_lowercase().contains(&w_low))
+                .ok_or_else(|| Error::DeviceNotFound {
+                    wanted: w.to_string(),
+                    available: devices.iter().map(|(_, d)| d.name.clone()).collect::<Vec<_>>().join(", "),
+                })?
+        }
+        None => devices.iter().min_by_key(|(_, d)| d.preference()).expect("non-empty"),
+    };
+    let v = chosen.1.api_version;
+    if vk::api_version_major(v) == 1 && vk::api_version_minor(v) < 2 {
+        return Err(Error::TooOld {
+            name: chosen.1.name.clone(),
+            major: vk::api_version_major(v),
+            minor: vk::api_version_minor(v),
+        });
+    }
+    Ok(chosen.clone())
+}
