@@ -1,1 +1,202 @@
-fn main(){}
+//! `brume`: renders point lights in fog on Vulkan, or on the CPU for reference, to OpenEXR.
+
+use anyhow::{bail, Result};
+use brume_render::{compare, exr_io, reference, FrameState, Renderer, RendererOptions, Scene};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "brume", version, about = "Light in fog: airlight of point lights, rendered on Vulkan to OpenEXR")]
+struct Cli {
+    /// Vulkan device to use: a case-insensitive part of its name (see `brume devices`).
+    /// Also BRUME_DEVICE.
+    #[arg(long, global = true)]
+    device: Option<String>,
+    /// Log more (-v: info, -vv: debug).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Lists the Vulkan devices and which one brume would choose.
+    Devices,
+    /// Renders a scene to an EXR.
+    Render {
+        scene: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Render with the f64 CPU integrator instead of the GPU (slow).
+        #[arg(long)]
+        reference: bool,
+    },
+    /// Relative error of A against B (the reference), per layer.
+    Compare {
+        a: PathBuf,
+        b: PathBuf,
+        /// Exit with status 1 when the max relative error of the radiance (R, G, B) exceeds this.
+        #[arg(long)]
+        max_rel: Option<f64>,
+    },
+    /// Median GPU time of each pass over N frames (timestamp queries).
+    Bench {
+        scene: PathBuf,
+        #[arg(long, default_value_t = 20)]
+        frames: usize,
+        #[arg(long, default_value_t = 3)]
+        warmup: usize,
+    },
+}
+
+fn options(cli: &Cli) -> RendererOptions {
+    let mut options = RendererOptions::default();
+    if let Some(d) = &cli.device {
+        options.context.device = Some(d.clone());
+    }
+    options
+}
+
+/// Fails when the validation layer reported errors during the run.
+fn check_validation(renderer: &Renderer) -> Result<()> {
+    let n = renderer.context().validation_errors();
+    if n > 0 {
+        bail!("the Vulkan validation layer reported {n} error(s):\n{}", renderer.context().validation_messages().join("\n"));
+    }
+    Ok(())
+}
+
+fn render(cli: &Cli, scene_path: &PathBuf, output: &PathBuf, use_reference: bool) -> Result<()> {
+    let scene = Scene::load(scene_path)?;
+    if let Some(parent) = output.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if !parent.is_dir() {
+            bail!("{}: the output folder {} does not exist", output.display(), parent.display());
+        }
+    }
+    let state = FrameState::of_scene(&scene);
+    let frame = if use_reference {
+        let bar = indicatif::ProgressBar::new(scene.height as u64).with_message("rows (CPU reference)");
+        bar.set_style(indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} [{elapsed_precise}, eta {eta}]").expect("template"));
+        let frame = reference::render(&scene, &state, &|| bar.inc(1));
+        bar.finish_and_clear();
+        frame
+    } else {
+        let mut renderer = Renderer::new(&scene, &options(cli))?;
+        let (frame, times) = renderer.render(&state)?;
+        check_validation(&renderer)?;
+        tracing::info!("raster {:.3} ms, scatter {:.3} ms (GPU)", times.raster_ns / 1e6, times.scatter_ns / 1e6);
+        frame
+    };
+    if !frame.all_finite() {
+        bail!("the rendered image has non-finite values; nothing was written (this is a bug: please report the scene)");
+    }
+    exr_io::write(output, &frame)?;
+    println!("wrote {} ({}x{})", output.display(), frame.width, frame.height);
+    Ok(())
+}
+
+fn compare_cmd(a: &PathBuf, b: &PathBuf, max_rel: Option<f64>) -> Result<bool> {
+    let x = exr_io::read(a)?;
+    let y = exr_io::read(b)?;
+    let c = compare::compare(&x, &y)?;
+    println!("relative error of {} against {} ({} pixels):", a.display(), b.display(), c.pixels);
+    println!("{:<10} {:>12} {:>12} {:>12} {:>10}", "layer", "max", "p99", "mean", "samples");
+    for l in &c.layers {
+        println!("{:<10} {:>12.3e} {:>12.3e} {:>12.3e} {:>10}", l.layer, l.max, l.p99, l.mean, l.samples);
+    }
+    println!(
+        "{} pixel(s) left out: the two depth layers differ by more than {} (a silhouette hit differently)",
+        c.silhouette_pixels,
+        compare::EDGE_DEPTH_TOLERANCE
+    );
+    let worst = c.layer("RGB").map(|l| l.max).unwrap_or(0.0);
+    Ok(match max_rel {
+        Some(limit) if !(worst <= limit) => {
+            eprintln!("error: max relative error of R, G, B is {worst:.3e}, above --max-rel {limit:e}");
+            false
+        }
+        _ => true,
+    })
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize) -> Result<()> {
+    if frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let scene = Scene::load(scene_path)?;
+    let start = std::time::Instant::now();
+    let mut renderer = Renderer::new(&scene, &options(cli))?;
+    let startup = start.elapsed().as_secs_f64();
+    let state = FrameState::of_scene(&scene);
+    for _ in 0..warmup {
+        renderer.render(&state)?;
+    }
+    let (mut raster, mut scatter, mut floor) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..frames {
+        let (_, t) = renderer.render(&state)?;
+        raster.push(t.raster_ns);
+        scatter.push(t.scatter_ns);
+        floor.push(renderer.floor_pass_ns()?);
+    }
+    check_validation(&renderer)?;
+    let info = &renderer.context().info;
+    println!("scene      {}", scene_path.display());
+    println!("device     {} ({}, Vulkan {})", info.name, info.kind_name(), info.api_string());
+    println!("image      {}x{}, {} light(s), {} triangle(s)", scene.width, scene.height, scene.lights.len(), scene.triangles.len());
+    println!("start-up   {:.3} s (device, table bake or cache, pipelines)", startup);
+    println!("tables     {} KiB; scatter SPIR-V {} bytes", renderer.table_bytes / 1024, renderer.scatter_spirv_bytes());
+    println!("median GPU time over {frames} frames (timestamp queries):");
+    println!("  raster   {:>9.3} ms", median(raster) / 1e6);
+    println!("  scatter  {:>9.3} ms", median(scatter) / 1e6);
+    println!("  floor    {:>9.3} ms  (reads depth, writes colour: no scatter pass can beat it)", median(floor) / 1e6);
+    Ok(())
+}
+
+fn run(cli: &Cli) -> Result<bool> {
+    match &cli.command {
+        Command::Devices => {
+            let devices = brume_vk::context::list_devices()?;
+            if devices.is_empty() {
+                bail!(brume_vk::Error::NoDevice);
+            }
+            let wanted = cli.device.clone().or_else(|| std::env::var("BRUME_DEVICE").ok());
+            let chosen = brume_vk::physical_device::choose_index(&devices, wanted.as_deref()).ok();
+            for d in &devices {
+                let mark = if Some(d.index) == chosen { "*" } else { " " };
+                println!("{mark} {}: {} ({}, Vulkan {})", d.index, d.name, d.kind_name(), d.api_string());
+            }
+            Ok(true)
+        }
+        Command::Render { scene, output, reference } => render(cli, scene, output, *reference).map(|_| true),
+        Command::Compare { a, b, max_rel } => compare_cmd(a, b, *max_rel),
+        Command::Bench { scene, frames, warmup } => bench(cli, scene, *frames, *warmup).map(|_| true),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let level = match cli.verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_env("BRUME_LOG").unwrap_or_else(|_| level.into()))
+        .init();
+    match run(&cli) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -5,6 +5,8 @@
 //! `T(θ) = tan(π/4 + θ/2) = tan(α/2)`; at the two ends
 //! `T0 = (r0 - tp)/h` and `T1 = (r1 + d - tp)/h`, each written so that nothing cancels.
 
+use crate::vec3::{cross, dot, norm, sub};
+
 #[derive(Clone, Copy, Debug)]
 pub struct RayLight {
     pub tp: f64,
@@ -13,19 +15,6 @@ pub struct RayLight {
     /// `+∞` when `d` is.
     pub r1: f64,
     pub d: f64,
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
 }
 
 impl RayLight {

@@ -13,6 +13,7 @@ pub mod phase;
 pub mod quad;
 pub mod reference;
 pub mod tail;
+pub mod vec3;
 
 pub use geometry::RayLight;
 pub use phase::Phase;

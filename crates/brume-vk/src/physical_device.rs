@@ -68,34 +68,31 @@ pub fn list(instance: &ash::Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
 }
 
 /// Chooses a device: by case-insensitive name substring when `wanted` is given, else the most
-/// GPU-like one. Devices older than Vulkan 1.2 are refused.
-pub fn choose(
-    devices: &[(vk::PhysicalDevice, DeviceInfo)],
-    wanted: Option<&str>,
-) -> Result<(vk::PhysicalDevice, DeviceInfo)> {
+/// GPU-like one. Devices older than Vulkan 1.2 are refused. Returns the position in `devices`.
+pub fn choose_index(devices: &[DeviceInfo], wanted: Option<&str>) -> Result<usize> {
     if devices.is_empty() {
         return Err(Error::NoDevice);
     }
     let chosen = match wanted {
         Some(w) => {
             let w_low = w.to_lowercase();
-            devices
-                .iter()
-                .find(|(_, d)| d.name.to_lowercase().contains(&w_low))
-                .ok_or_else(|| Error::DeviceNotFound {
-                    wanted: w.to_string(),
-                    available: devices.iter().map(|(_, d)| d.name.clone()).collect::<Vec<_>>().join(", "),
-                })?
+            devices.iter().position(|d| d.name.to_lowercase().contains(&w_low)).ok_or_else(|| Error::DeviceNotFound {
+                wanted: w.to_string(),
+                available: devices.iter().map(|d| d.name.clone()).collect::<Vec<_>>().join(", "),
+            })?
         }
-        None => devices.iter().min_by_key(|(_, d)| d.preference()).expect("non-empty"),
+        None => (0..devices.len()).min_by_key(|&i| devices[i].preference()).expect("non-empty"),
     };
-    let v = chosen.1.api_version;
+    let d = &devices[chosen];
+    let v = d.api_version;
     if vk::api_version_major(v) == 1 && vk::api_version_minor(v) < 2 {
-        return Err(Error::TooOld {
-            name: chosen.1.name.clone(),
-            major: vk::api_version_major(v),
-            minor: vk::api_version_minor(v),
-        });
+        return Err(Error::TooOld { name: d.name.clone(), major: vk::api_version_major(v), minor: vk::api_version_minor(v) });
     }
-    Ok(chosen.clone())
+    Ok(chosen)
+}
+
+pub fn choose(devices: &[(vk::PhysicalDevice, DeviceInfo)], wanted: Option<&str>) -> Result<(vk::PhysicalDevice, DeviceInfo)> {
+    let infos: Vec<DeviceInfo> = devices.iter().map(|(_, d)| d.clone()).collect();
+    let i = choose_index(&infos, wanted)?;
+    Ok(devices[i].clone())
 }

@@ -1,0 +1,27 @@
+use std::path::PathBuf;
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum Error {
+    #[error("{path}: cannot read: {source}")]
+    Read { path: PathBuf, source: std::io::Error },
+    /// A problem in a scene file, with the line where it is and what to do.
+    #[error("{path}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Scene { path: PathBuf, line: Option<usize>, message: String },
+    #[error("{path}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Mesh { path: PathBuf, line: Option<usize>, message: String },
+    #[error("{path}: {message}")]
+    Image { path: PathBuf, message: String },
+    #[error(transparent)]
+    Vulkan(#[from] brume_vk::Error),
+    #[error("{0}")]
+    Other(String),
+}
+
+impl From<ash::vk::Result> for Error {
+    fn from(e: ash::vk::Result) -> Self {
+        Error::Vulkan(e.into())
+    }
+}
+
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,78 @@
+//! OpenEXR output and input. Channels: `R`, `G`, `B` (final radiance), `surface.R/G/B`,
+//! `airlight.R/G/B`, `depth.Z`; all f32. A file is written under a temporary name in the same
+//! folder and renamed into place, so it appears whole or not at all.
+
+use crate::error::{Error, Result};
+use crate::frame::FrameImages;
+use exr::prelude::*;
+use std::path::Path;
+
+fn image_error(path: &Path, message: String) -> Error {
+    Error::Image { path: path.to_path_buf(), message }
+}
+
+pub fn write(path: &Path, frame: &FrameImages) -> Result<()> {
+    let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
+    let mut rgb = |prefix: &str, data: &[[f32; 3]]| {
+        for (c, name) in ["R", "G", "B"].iter().enumerate() {
+            let samples = data.iter().map(|p| p[c]).collect();
+            channels.push(AnyChannel::new(format!("{prefix}{name}").as_str(), FlatSamples::F32(samples)));
+        }
+    };
+    rgb("", &frame.radiance);
+    rgb("surface.", &frame.surface);
+    rgb("airlight.", &frame.airlight);
+    channels.push(AnyChannel::new("depth.Z", FlatSamples::F32(frame.depth.clone())));
+    let layer = Layer::new(
+        (frame.width as usize, frame.height as usize),
+        LayerAttributes::named(""),
+        Encoding::FAST_LOSSLESS,
+        AnyChannels::sort(channels.into()),
+    );
+    let image = Image::from_layer(layer);
+    let file_name = path.file_name().ok_or_else(|| image_error(path, "output path has no file name".into()))?;
+    let tmp = path.with_file_name(format!(".{}.tmp-{}", file_name.to_string_lossy(), std::process::id()));
+    if let Err(e) = image.write().to_file(&tmp) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(image_error(path, format!("cannot write EXR: {e}")));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        image_error(path, format!("cannot move the finished EXR into place: {e}"))
+    })
+}
+
+/// Reads the layers brume writes; a layer absent from the file is left empty.
+pub fn read(path: &Path) -> Result<FrameImages> {
+    if !path.is_file() {
+        return Err(image_error(path, "no such file".into()));
+    }
+    let image = read_all_flat_layers_from_file(path).map_err(|e| image_error(path, format!("not a readable OpenEXR file: {e}")))?;
+    let layer = image.layer_data.first().ok_or_else(|| image_error(path, "the file has no layers".into()))?;
+    let (w, h) = (layer.size.width(), layer.size.height());
+    let channel = |name: &str| -> Option<Vec<f32>> {
+        layer.channel_data.list.iter().find(|c| c.name.to_string() == name).map(|c| match &c.sample_data {
+            FlatSamples::F32(v) => v.clone(),
+            FlatSamples::F16(v) => v.iter().map(|x| x.to_f32()).collect(),
+            FlatSamples::U32(v) => v.iter().map(|&x| x as f32).collect(),
+        })
+    };
+    let rgb = |prefix: &str| -> Vec<[f32; 3]> {
+        match (channel(&format!("{prefix}R")), channel(&format!("{prefix}G")), channel(&format!("{prefix}B"))) {
+            (Some(r), Some(g), Some(b)) => (0..w * h).map(|i| [r[i], g[i], b[i]]).collect(),
+            _ => Vec::new(),
+        }
+    };
+    let radiance = rgb("");
+    if radiance.is_empty() {
+        return Err(image_error(path, "the file has no R, G, B channels".into()));
+    }
+    Ok(FrameImages {
+        width: w as u32,
+        height: h as u32,
+        radiance,
+        surface: rgb("surface."),
+        airlight: rgb("airlight."),
+        depth: channel("depth.Z").unwrap_or_default(),
+    })
+}

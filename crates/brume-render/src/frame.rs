@@ -1,0 +1,35 @@
+//! One rendered frame in host memory: the layers that go into the EXR.
+
+/// Row-major, row 0 at the top.
+#[derive(Clone, Debug, Default)]
+pub struct FrameImages {
+    pub width: u32,
+    pub height: u32,
+    /// Final radiance, cd/m² per channel.
+    pub radiance: Vec<[f32; 3]>,
+    /// Fogged surface colour from the raster pass.
+    pub surface: Vec<[f32; 3]>,
+    pub airlight: Vec<[f32; 3]>,
+    /// Distance along the ray, +inf for sky.
+    pub depth: Vec<f32>,
+}
+
+impl FrameImages {
+    pub fn new(width: u32, height: u32) -> FrameImages {
+        let n = (width * height) as usize;
+        FrameImages { width, height, radiance: vec![[0.0; 3]; n], surface: vec![[0.0; 3]; n], airlight: vec![[0.0; 3]; n], depth: vec![0.0; n] }
+    }
+
+    /// Whether every sample of every layer is finite (depth may be +inf).
+    pub fn all_finite(&self) -> bool {
+        let rgb_ok = |v: &Vec<[f32; 3]>| v.iter().flatten().all(|x| x.is_finite());
+        rgb_ok(&self.radiance) && rgb_ok(&self.surface) && rgb_ok(&self.airlight) && self.depth.iter().all(|d| !d.is_nan() && *d >= 0.0)
+    }
+}
+
+/// GPU times of one frame's passes, nanoseconds (timestamp queries).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PassTimes {
+    pub raster_ns: f64,
+    pub scatter_ns: f64,
+}

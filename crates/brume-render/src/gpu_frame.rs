@@ -1,0 +1,32 @@
+//! Packs one frame's camera, medium and lights into the std430 layout of `shaders/frame.glsl`.
+
+use crate::camera::CameraBasis;
+use crate::scene::{Medium, PointLight};
+
+/// Bytes before the light array.
+pub const HEADER_BYTES: usize = 64 + 7 * 16;
+pub const LIGHT_BYTES: usize = 32;
+
+pub fn pack(camera: &CameraBasis, medium: &Medium, lights: &[PointLight]) -> Vec<f32> {
+    let mut out = Vec::with_capacity((HEADER_BYTES + LIGHT_BYTES * lights.len()) / 4);
+    // mat4 is column-major in std430.
+    let rows = camera.view_proj_rows();
+    for col in 0..4 {
+        for row in &rows {
+            out.push(row[col] as f32);
+        }
+    }
+    let mut vec4 = |v: [f64; 3], w: f64| out.extend([v[0] as f32, v[1] as f32, v[2] as f32, w as f32]);
+    vec4(camera.eye, 1.0);
+    vec4(camera.right.map(|c| c * camera.tan_half_h), 0.0);
+    vec4(camera.up.map(|c| c * camera.tan_half_v), 0.0);
+    vec4(camera.forward, 0.0);
+    vec4(medium.extinction, 0.0);
+    vec4(medium.scattering(), 0.0);
+    out.extend([camera.width as f32, camera.height as f32, crate::camera::NEAR as f32, lights.len() as f32]);
+    for l in lights {
+        out.extend([l.position[0] as f32, l.position[1] as f32, l.position[2] as f32, 1.0]);
+        out.extend([l.intensity[0] as f32, l.intensity[1] as f32, l.intensity[2] as f32, 0.0]);
+    }
+    out
+}

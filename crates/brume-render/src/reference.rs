@@ -1,0 +1,118 @@
+//! The CPU reference renderer: the same image as the GPU, from first principles in f64. Its own
+//! ray–triangle intersection, surface lighting in f64, and the airlight of every light from the
+//! adaptive quadrature of the distance form (`brume_tables::reference`), which uses no table.
+
+use crate::camera::{CameraBasis, NEAR};
+use crate::frame::FrameImages;
+use crate::mesh::Triangle;
+use crate::renderer::FrameState;
+use crate::scene::Scene;
+use brume_tables::reference::point_airlight;
+use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, sub, Vec3};
+use brume_tables::RayLight;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// Möller–Trumbore, both faces; the distance along the unit ray `v`.
+fn intersect(origin: Vec3, v: Vec3, t: &Triangle) -> Option<f64> {
+    let e1 = sub(t.vertices[1], t.vertices[0]);
+    let e2 = sub(t.vertices[2], t.vertices[0]);
+    let p = cross(v, e2);
+    let det = dot(e1, p);
+    if det.abs() < 1e-300 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = sub(origin, t.vertices[0]);
+    let bu = dot(s, p) * inv;
+    if !(0.0..=1.0).contains(&bu) {
+        return None;
+    }
+    let q = cross(s, e1);
+    let bv = dot(v, q) * inv;
+    if bv < 0.0 || bu + bv > 1.0 {
+        return None;
+    }
+    Some(dot(e2, q) * inv)
+}
+
+/// Nearest hit beyond the near plane: (distance, triangle).
+fn nearest_hit<'a>(camera: &CameraBasis, v: Vec3, triangles: &'a [Triangle]) -> Option<(f64, &'a Triangle)> {
+    let min_distance = NEAR / dot(v, camera.forward);
+    triangles
+        .iter()
+        .filter_map(|t| intersect(camera.eye, v, t).filter(|&d| d >= min_distance).map(|d| (d, t)))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+struct Sample {
+    radiance: [f32; 3],
+    surface: [f32; 3],
+    airlight: [f32; 3],
+    depth: f32,
+}
+
+/// Renders `state` of `scene` on the CPU. `progress` is called once per finished row.
+pub fn render(scene: &Scene, state: &FrameState, progress: &(dyn Fn() + Sync)) -> FrameImages {
+    let camera = CameraBasis::new(&state.camera, scene.width, scene.height);
+    let medium = &scene.medium;
+    let sigma_t = medium.extinction;
+    let sigma_s = medium.scattering();
+    let rows: Vec<Vec<Sample>> = (0..scene.height)
+        .into_par_iter()
+        .map(|j| {
+            let row = (0..scene.width)
+                .map(|i| {
+                    let v = normalize(camera.ray(i, j));
+                    let hit = nearest_hit(&camera, v, &scene.triangles);
+                    let d = hit.map(|h| h.0).unwrap_or(f64::INFINITY);
+                    let mut surface = [0.0; 3];
+                    if let Some((d, tri)) = hit {
+                        let x = add(camera.eye, scale(v, d));
+                        let n = if dot(tri.normal, v) > 0.0 { scale(tri.normal, -1.0) } else { tri.normal };
+                        for l in &state.lights {
+                            let to_light = sub(l.position, x);
+                            let r = norm(to_light);
+                            let cos_beta = (dot(n, to_light) / r).max(0.0);
+                            for c in 0..3 {
+                                surface[c] += l.intensity[c] * cos_beta / (r * r) * (-sigma_t[c] * r).exp();
+                            }
+                        }
+                        for c in 0..3 {
+                            surface[c] *= tri.reflectance[c] / PI * (-sigma_t[c] * d).exp();
+                        }
+                    }
+                    let mut air = [0.0; 3];
+                    for l in &state.lights {
+                        let geo = RayLight::new(camera.eye, v, d, l.position);
+                        let mut unit: Option<(f64, f64, f64)> = None; // (σt, σs, value) of the last channel
+                        for c in 0..3 {
+                            let value = match unit {
+                                Some((st, ss, value)) if st == sigma_t[c] && ss == sigma_s[c] => value,
+                                _ => point_airlight(&geo, sigma_t[c], sigma_s[c], 1.0, &medium.phase).value,
+                            };
+                            unit = Some((sigma_t[c], sigma_s[c], value));
+                            air[c] += l.intensity[c] * value;
+                        }
+                    }
+                    Sample {
+                        radiance: [0, 1, 2].map(|c| (surface[c] + air[c]) as f32),
+                        surface: surface.map(|x| x as f32),
+                        airlight: air.map(|x| x as f32),
+                        depth: d as f32,
+                    }
+                })
+                .collect();
+            progress();
+            row
+        })
+        .collect();
+    let mut frame = FrameImages::new(scene.width, scene.height);
+    for (k, s) in rows.into_iter().flatten().enumerate() {
+        frame.radiance[k] = s.radiance;
+        frame.surface[k] = s.surface;
+        frame.airlight[k] = s.airlight;
+        frame.depth[k] = s.depth;
+    }
+    frame
+}

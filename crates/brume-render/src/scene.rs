@@ -1,0 +1,313 @@
+//! Scene files (TOML): parsing, checking every value, and resolving meshes.
+//!
+//! Keys are those of the README's "Scene format"; unknown keys are errors. Every error names
+//! the file, the line and the key, and says what would be accepted.
+
+use crate::error::{Error, Result};
+use crate::mesh::{self, Triangle};
+use brume_tables::vec3::{cross, norm, sub};
+use brume_tables::Phase;
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// The largest accepted image side, in pixels.
+pub const MAX_RESOLUTION: u32 = 16384;
+/// `σt = -ln(0.05) / V` for a meteorological optical range `V` (WMO/CIE, 5 % contrast).
+pub const MOR_CONTRAST_LN: f64 = 2.995_732_273_553_991;
+
+/// A number or `[r, g, b]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rgb(pub [f64; 3]);
+
+impl<'de> Deserialize<'de> for Rgb {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Rgb;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or an array of three numbers [r, g, b]")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> std::result::Result<Rgb, E> {
+                Ok(Rgb([v; 3]))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> std::result::Result<Rgb, E> {
+                Ok(Rgb([v as f64; 3]))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<Rgb, A::Error> {
+                let mut out = [0.0; 3];
+                for (i, slot) in out.iter_mut().enumerate() {
+                    *slot = seq.next_element::<f64>()?.ok_or_else(|| de::Error::invalid_length(i, &self))?;
+                }
+                if seq.next_element::<f64>()?.is_some() {
+                    return Err(de::Error::invalid_length(4, &self));
+                }
+                Ok(Rgb(out))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    output: RawOutput,
+    camera: RawCamera,
+    medium: Option<RawMedium>,
+    #[serde(default)]
+    light: Vec<RawLight>,
+    #[serde(default)]
+    mesh: Vec<RawMesh>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOutput {
+    width: Spanned<i64>,
+    height: Spanned<i64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCamera {
+    position: Spanned<[f64; 3]>,
+    look_at: Spanned<[f64; 3]>,
+    up: Option<Spanned<[f64; 3]>>,
+    vfov_deg: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMedium {
+    extinction: Option<Spanned<Rgb>>,
+    visibility_m: Option<Spanned<f64>>,
+    albedo: Option<Spanned<Rgb>>,
+    phase: Option<Spanned<RawPhase>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPhase {
+    model: String,
+    g: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLight {
+    kind: Spanned<String>,
+    position: Spanned<[f64; 3]>,
+    intensity_cd: Spanned<Rgb>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMesh {
+    obj: Spanned<String>,
+}
+
+#[derive(Clone, Debug)]
+pub struct CameraDesc {
+    pub position: [f64; 3],
+    pub look_at: [f64; 3],
+    pub up: [f64; 3],
+    pub vfov_deg: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Medium {
+    /// σt per channel, 1/m.
+    pub extinction: [f64; 3],
+    /// σs / σt per channel.
+    pub albedo: [f64; 3],
+    pub phase: Phase,
+}
+
+impl Medium {
+    pub fn scattering(&self) -> [f64; 3] {
+        [0, 1, 2].map(|c| self.extinction[c] * self.albedo[c])
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct PointLight {
+    pub position: [f64; 3],
+    pub intensity: [f64; 3],
+}
+
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub path: PathBuf,
+    pub width: u32,
+    pub height: u32,
+    pub camera: CameraDesc,
+    pub medium: Medium,
+    pub lights: Vec<PointLight>,
+    pub triangles: Vec<Triangle>,
+}
+
+struct Checker<'a> {
+    path: &'a Path,
+    text: &'a str,
+}
+
+impl Checker<'_> {
+    fn line_of(&self, offset: usize) -> usize {
+        self.text[..offset.min(self.text.len())].matches('\n').count() + 1
+    }
+    fn err<T>(&self, span: std::ops::Range<usize>, message: String) -> Result<T> {
+        Err(Error::Scene { path: self.path.to_path_buf(), line: Some(self.line_of(span.start)), message })
+    }
+    fn finite3(&self, key: &str, v: &Spanned<[f64; 3]>) -> Result<[f64; 3]> {
+        if v.get_ref().iter().any(|x| !x.is_finite()) {
+            return self.err(v.span(), format!("{key} = {:?} is not finite; give three ordinary numbers", v.get_ref()));
+        }
+        Ok(*v.get_ref())
+    }
+    fn non_negative(&self, key: &str, v: &Spanned<Rgb>, what: &str) -> Result<[f64; 3]> {
+        let x = v.get_ref().0;
+        if x.iter().any(|c| !c.is_finite()) {
+            return self.err(v.span(), format!("{key} = {x:?} is not finite; {what}"));
+        }
+        if x.iter().any(|&c| c < 0.0) {
+            return self.err(v.span(), format!("{key} = {x:?} is negative; {what}"));
+        }
+        Ok(x)
+    }
+}
+
+impl Scene {
+    /// Reads, checks and resolves a scene file (meshes included).
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+        Scene::parse(path, &text)
+    }
+
+    /// Parses scene text; `path` names the file in errors and anchors relative mesh paths.
+    pub fn parse(path: &Path, text: &str) -> Result<Scene> {
+        let raw: RawScene = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            Error::Scene { path: path.to_path_buf(), line, message: e.message().to_string() }
+        })?;
+        let c = Checker { path, text };
+
+        let mut size = [0u32; 2];
+        for (i, (key, v)) in [("output.width", &raw.output.width), ("output.height", &raw.output.height)].into_iter().enumerate() {
+            let n = *v.get_ref();
+            if n < 1 || n > MAX_RESOLUTION as i64 {
+                return c.err(v.span(), format!("{key} = {n} is out of range; give a whole number of pixels from 1 to {MAX_RESOLUTION}"));
+            }
+            size[i] = n as u32;
+        }
+
+        let cam = &raw.camera;
+        let position = c.finite3("camera.position", &cam.position)?;
+        let look_at = c.finite3("camera.look_at", &cam.look_at)?;
+        let up = match &cam.up {
+            Some(u) => c.finite3("camera.up", u)?,
+            None => [0.0, 1.0, 0.0],
+        };
+        let vfov = *cam.vfov_deg.get_ref();
+        if !(vfov > 0.0 && vfov < 180.0) {
+            return c.err(cam.vfov_deg.span(), format!("camera.vfov_deg = {vfov} must be between 0 and 180 degrees (exclusive)"));
+        }
+        let forward = sub(look_at, position);
+        let fl = norm(forward);
+        if fl == 0.0 {
+            return c.err(cam.look_at.span(), "camera.look_at equals camera.position; the camera needs a direction to look in".into());
+        }
+        let ul = norm(up);
+        let sin = norm(cross(forward, up)) / (fl * ul.max(f64::MIN_POSITIVE));
+        if ul == 0.0 || sin < 1e-6 {
+            let span = cam.up.as_ref().map(|u| u.span()).unwrap_or(cam.look_at.span());
+            return c.err(span, format!("camera.up = {up:?} is parallel to the view direction (or zero); give an up vector at an angle to look_at - position"));
+        }
+        let camera = CameraDesc { position, look_at, up, vfov_deg: vfov };
+
+        let medium = match &raw.medium {
+            None => Medium { extinction: [0.0; 3], albedo: [1.0; 3], phase: Phase::Isotropic },
+            Some(m) => {
+                let extinction = match (&m.extinction, &m.visibility_m) {
+                    (Some(_), Some(v)) => {
+                        return c.err(v.span(), "give either medium.extinction or medium.visibility_m, not both".into());
+                    }
+                    (Some(e), None) => c.non_negative("medium.extinction", e, "extinction σt is in 1/m and must be ≥ 0")?,
+                    (None, Some(v)) => {
+                        let vis = *v.get_ref();
+                        if !(vis.is_finite() && vis > 0.0) {
+                            return c.err(v.span(), format!("medium.visibility_m = {vis} must be a positive number of metres"));
+                        }
+                        [MOR_CONTRAST_LN / vis; 3]
+                    }
+                    (None, None) => [0.0; 3],
+                };
+                let albedo = match &m.albedo {
+                    Some(a) => {
+                        let x = c.non_negative("medium.albedo", a, "albedo σs/σt must be between 0 and 1")?;
+                        if x.iter().any(|&v| v > 1.0) {
+                            return c.err(a.span(), format!("medium.albedo = {x:?} is above 1; albedo σs/σt must be between 0 and 1"));
+                        }
+                        x
+                    }
+                    None => [1.0; 3],
+                };
+                let phase = match &m.phase {
+                    None => Phase::Isotropic,
+                    Some(p) => parse_phase(&c, p)?,
+                };
+                Medium { extinction, albedo, phase }
+            }
+        };
+
+        let mut lights = Vec::new();
+        for (i, l) in raw.light.iter().enumerate() {
+            if l.kind.get_ref() != "point" {
+                return c.err(l.kind.span(), format!("light[{i}].kind = {:?} is not supported; use \"point\"", l.kind.get_ref()));
+            }
+            let position = c.finite3(&format!("light[{i}].position"), &l.position)?;
+            let intensity = c.non_negative(&format!("light[{i}].intensity_cd"), &l.intensity_cd, "intensity is in candela and must be ≥ 0")?;
+            lights.push(PointLight { position, intensity });
+        }
+
+        let base = path.parent().unwrap_or(Path::new("."));
+        let mut triangles = Vec::new();
+        for (i, m) in raw.mesh.iter().enumerate() {
+            let obj_path = base.join(m.obj.get_ref());
+            if !obj_path.is_file() {
+                return c.err(m.obj.span(), format!("mesh[{i}].obj: no such file {} (paths are relative to the scene file)", obj_path.display()));
+            }
+            triangles.extend(mesh::load_obj(&obj_path)?);
+        }
+
+        Ok(Scene { path: path.to_path_buf(), width: size[0], height: size[1], camera, medium, lights, triangles })
+    }
+}
+
+fn parse_phase(c: &Checker, p: &Spanned<RawPhase>) -> Result<Phase> {
+    let raw = p.get_ref();
+    let phase = match raw.model.as_str() {
+        "isotropic" => Phase::Isotropic,
+        "hg" => {
+            let Some(g) = raw.g else {
+                return c.err(p.span(), "medium.phase: model \"hg\" needs g, the asymmetry, in (-1, 1)".into());
+            };
+            if !(g > -1.0 && g < 1.0) {
+                return c.err(p.span(), format!("medium.phase.g = {g} must be in (-1, 1)"));
+            }
+            Phase::HenyeyGreenstein { g }
+        }
+        "rayleigh" => Phase::Rayleigh,
+        "nishita-hazy" => Phase::NishitaHazy,
+        "nishita-murky" => Phase::NishitaMurky,
+        other => {
+            return c.err(p.span(), format!("medium.phase.model = {other:?} is unknown; use isotropic, hg, rayleigh, nishita-hazy or nishita-murky"));
+        }
+    };
+    if raw.g.is_some() && raw.model != "hg" {
+        return c.err(p.span(), format!("medium.phase.g is only for model \"hg\", not {:?}", raw.model));
+    }
+    Ok(phase)
+}
+

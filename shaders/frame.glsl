@@ -1,0 +1,26 @@
+// Per-frame data shared by the raster and scatter passes (std430, see brume-render/src/gpu_frame.rs).
+struct PointLight {
+    vec4 position;   // xyz, metres
+    vec4 intensity;  // rgb, candela
+};
+
+layout(std430, set = 0, binding = 0) readonly buffer FrameData {
+    mat4 view_proj;      // world -> clip, infinite reversed-z (depth = near / view distance)
+    vec4 eye;            // xyz
+    vec4 right;          // camera right * tan(horizontal half-fov)
+    vec4 up;             // camera up * tan(vertical half-fov)
+    vec4 forward;        // unit view direction
+    vec4 sigma_t;        // rgb extinction, 1/m
+    vec4 sigma_s;        // rgb scattering, 1/m
+    vec4 params;         // width, height, near plane, light count
+    PointLight lights[];
+} frame;
+
+#define INF uintBitsToFloat(0x7f800000u)
+const float PI = 3.14159265358979;
+
+// Direction through pixel centre (i + 0.5, j + 0.5), j downwards; its forward component is 1.
+vec3 pixel_ray(uvec2 px) {
+    vec2 ndc = (vec2(px) + 0.5) / frame.params.xy * 2.0 - 1.0;
+    return frame.forward.xyz + ndc.x * frame.right.xyz - ndc.y * frame.up.xyz;
+}

@@ -1,0 +1,84 @@
+// Airlight of a point light from the baked tail table; the maths and its derivation are in
+// crates/brume-tables/src/tail.rs and docs/method.md. With T = tan(alpha/2) and a = sigma_t h:
+//   A = sigma_s I / h [ e^{-sigma_t r0} R(a, T0) - e^{-sigma_t (d + r1)} R(a, T1) ]
+//   R(a, T) = S(a, T) q(T) / (a + k(T)),  q = 2 p / (1 + T^2),  k = 1 / ((1 + T^2) atan(1/T))
+// S is the table, bilinear in (ln T, ln(a (1 + T))). TAIL_* are defined by the renderer.
+
+layout(set = 0, binding = TAIL_BINDING) uniform sampler2D tail_table;
+
+float tail_q(float T) {
+    float t2 = T * T;
+    return 2.0 * phase((1.0 - t2) / (1.0 + t2)) / (1.0 + t2);
+}
+
+float tail_k(float T) {
+    return 1.0 / ((1.0 + T * T) * atan(1.0 / T));
+}
+
+float tail_scaled(float a, float T) {
+    float x = (log(T) - TAIL_LN_T_MIN) / (TAIL_LN_T_MAX - TAIL_LN_T_MIN) * float(TAIL_NT - 1);
+    float y = (log(a * (1.0 + T)) - TAIL_LN_A_MIN) / (TAIL_LN_A_MAX - TAIL_LN_A_MIN) * float(TAIL_NA - 1);
+    // NaN (from log 0 - log 0) and -inf go to the first texel, +inf to the last.
+    x = isnan(x) ? 0.0 : clamp(x, 0.0, float(TAIL_NT - 1));
+    y = isnan(y) ? 0.0 : clamp(y, 0.0, float(TAIL_NA - 1));
+    ivec2 i = min(ivec2(floor(vec2(x, y))), ivec2(TAIL_NT - 2, TAIL_NA - 2));
+    vec2 f = vec2(x, y) - vec2(i);
+    float s00 = texelFetch(tail_table, i, 0).r;
+    float s10 = texelFetch(tail_table, i + ivec2(1, 0), 0).r;
+    float s01 = texelFetch(tail_table, i + ivec2(0, 1), 0).r;
+    float s11 = texelFetch(tail_table, i + ivec2(1, 1), 0).r;
+    return mix(mix(s00, s10, f.x), mix(s01, s11, f.x), f.y);
+}
+
+float tail_R(float a, float T) {
+    return tail_scaled(a, T) * tail_q(T) / (a + tail_k(T));
+}
+
+// Integral of e^{-a (T - T0)} q(T) over [T0, T1] by 16-point Gauss-Legendre, for segments so
+// short that the difference of two tails would lose digits.
+const float GL_X[8] = float[8](0.0950125098, 0.281603551, 0.458016778, 0.617876244,
+                               0.755404408, 0.865631202, 0.944575023, 0.989400935);
+const float GL_W[8] = float[8](0.18945061, 0.182603415, 0.169156519, 0.149595989,
+                               0.124628971, 0.0951585117, 0.0622535239, 0.0271524594);
+
+float segment_integral(float a, float T0, float T1) {
+    float half_width = 0.5 * (T1 - T0);
+    float sum = 0.0;
+    for (int k = 0; k < 8; ++k) {
+        float lo = half_width * (1.0 - GL_X[k]);  // T - T0 at the node left of the centre
+        float hi = half_width * (1.0 + GL_X[k]);
+        sum += GL_W[k] * (exp(-a * lo) * tail_q(T0 + lo) + exp(-a * hi) * tail_q(T0 + hi));
+    }
+    return sum * half_width;
+}
+
+// Airlight (rgb) of one point light along the ray eye + u v, u in [0, d] (d may be INF).
+vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec3 sigma_s) {
+    vec3 delta = P - eye;
+    float tp = dot(delta, v);
+    float r0 = length(delta);
+    // A ray through the light itself: keep h positive (the integrand is finite on average).
+    float h = max(length(cross(delta, v)), 1e-7 * max(r0, 1e-3));
+    float T0 = tp > 0.0 ? h / (r0 + tp) : (r0 - tp) / h;
+    bool finite_end = d < INF;
+    float r1 = 0.0, T1 = INF;
+    if (finite_end) {
+        float s = d - tp;
+        r1 = length(vec2(s, h));
+        T1 = s >= 0.0 ? (r1 + s) / h : h / (r1 - s);
+    }
+    vec3 A = vec3(0.0);
+    for (int c = 0; c < 3; ++c) {
+        float st = sigma_t[c];
+        float a = st * h;
+        float e0 = exp(-st * r0);
+        float first = e0 * tail_R(a, T0);
+        float second = finite_end ? exp(-st * (d + r1)) * tail_R(a, T1) : 0.0;
+        float seg = first - second;
+        if (second > 0.5 * first) {
+            seg = e0 * segment_integral(a, T0, T1);
+        }
+        A[c] = sigma_s[c] * I[c] / h * seg;
+    }
+    return A;
+}
