@@ -19,8 +19,13 @@ layout(std430, set = 0, binding = 0) readonly buffer FrameData {
 #define INF uintBitsToFloat(0x7f800000u)
 const float PI = 3.14159265358979;
 
-// Direction through pixel centre (i + 0.5, j + 0.5), j downwards; its forward component is 1.
-vec3 pixel_ray(uvec2 px) {
-    vec2 ndc = (vec2(px) + 0.5) / frame.params.xy * 2.0 - 1.0;
+// Direction through a point of the image in pixels (a pixel's centre is (i + 0.5, j + 0.5),
+// j downwards); its forward component is 1, so view distance times it is the point.
+vec3 ray_through(vec2 pixel_point) {
+    vec2 ndc = pixel_point / frame.params.xy * 2.0 - 1.0;
     return frame.forward.xyz + ndc.x * frame.right.xyz - ndc.y * frame.up.xyz;
+}
+
+vec3 pixel_ray(uvec2 px) {
+    return ray_through(vec2(px) + 0.5);
 }

@@ -2,15 +2,19 @@
 // Fogged colour: Lambertian surface lit by each point light through the medium
 // (E = I cos(beta) / r^2 e^{-sigma_t r}), then attenuated towards the eye by e^{-sigma_t d}.
 // No shadows. Surfaces are two-sided: the normal is turned to face the eye.
+// The shaded point is rebuilt from the pixel's ray and the fragment's depth (depth = near / view
+// distance) rather than interpolated: on long triangles clipped by the near plane an f32
+// interpolated position is off by centimetres, and this way it lies on the very ray that the
+// scatter pass and the CPU reference use.
 #include "frame.glsl"
 
-layout(location = 0) in vec3 world_position;
 layout(location = 1) flat in vec3 normal;
 layout(location = 2) flat in vec3 albedo;
 
 layout(location = 0) out vec4 out_colour;
 
 void main() {
+    vec3 world_position = frame.eye.xyz + ray_through(gl_FragCoord.xy) * (frame.params.z / gl_FragCoord.z);
     vec3 to_eye = frame.eye.xyz - world_position;
     vec3 n = normalize(normal);
     if (dot(n, to_eye) < 0.0) n = -n;

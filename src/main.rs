@@ -107,9 +107,10 @@ fn compare_cmd(a: &PathBuf, b: &PathBuf, max_rel: Option<f64>) -> Result<bool> {
         println!("{:<10} {:>12.3e} {:>12.3e} {:>12.3e} {:>10}", l.layer, l.max, l.p99, l.mean, l.samples);
     }
     println!(
-        "{} pixel(s) left out: the two depth layers differ by more than {} (a silhouette hit differently)",
+        "left out: {} pixel(s) whose depths differ by more than {} (a silhouette hit differently), {} on a triangle edge in the reference",
         c.silhouette_pixels,
-        compare::EDGE_DEPTH_TOLERANCE
+        compare::EDGE_DEPTH_TOLERANCE,
+        c.edge_pixels
     );
     let worst = c.layer("RGB").map(|l| l.max).unwrap_or(0.0);
     Ok(match max_rel {

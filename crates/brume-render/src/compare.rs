@@ -3,7 +3,9 @@
 //! For each layer, over the samples whose reference value is above 1e-6 of the layer's
 //! maximum: max, p99 and mean of |a - b| / |b|. Pixels where the two depth layers disagree by
 //! more than 1e-3 relative (or one sees sky and the other a surface) hit different surfaces at
-//! a silhouette; they are counted and left out of every layer, never silently.
+//! a silhouette; so are pixels that the CPU reference marks as lying on a triangle edge
+//! (`reference.edge`, a coverage tie). Both are counted and left out of every layer, never
+//! silently.
 
 use crate::error::{Error, Result};
 use crate::frame::FrameImages;
@@ -29,7 +31,10 @@ pub struct LayerError {
 pub struct Comparison {
     pub layers: Vec<LayerError>,
     pub pixels: usize,
+    /// Pixels whose depths disagree.
     pub silhouette_pixels: usize,
+    /// Pixels on a triangle edge in the reference (and not already silhouettes).
+    pub edge_pixels: usize,
 }
 
 impl Comparison {
@@ -80,11 +85,14 @@ pub fn compare(a: &FrameImages, b: &FrameImages) -> Result<Comparison> {
         return Err(Error::Other(format!("the images differ in size: {}x{} and {}x{}", a.width, a.height, b.width, b.height)));
     }
     let pixels = (a.width * a.height) as usize;
-    let skip: Vec<bool> = if a.depth.len() == pixels && b.depth.len() == pixels {
+    let silhouette: Vec<bool> = if a.depth.len() == pixels && b.depth.len() == pixels {
         a.depth.iter().zip(&b.depth).map(|(&x, &y)| depth_mismatch(x, y)).collect()
     } else {
         vec![false; pixels]
     };
+    let on_edge = |k: usize| [&a.edge, &b.edge].iter().any(|e| e.as_ref().map(|e| e.get(k) == Some(&true)).unwrap_or(false));
+    let edge_pixels = (0..pixels).filter(|&k| !silhouette[k] && on_edge(k)).count();
+    let skip: Vec<bool> = (0..pixels).map(|k| silhouette[k] || on_edge(k)).collect();
     let flat = |v: &[[f32; 3]]| v.iter().flatten().copied().collect::<Vec<f32>>();
     let mut layers = vec![layer_error("RGB", &flat(&a.radiance), &flat(&b.radiance), 3, &skip)];
     for (name, x, y) in [("surface", &a.surface, &b.surface), ("airlight", &a.airlight, &b.airlight)] {
@@ -96,5 +104,5 @@ pub fn compare(a: &FrameImages, b: &FrameImages) -> Result<Comparison> {
         let finite = |v: &[f32]| v.iter().map(|&d| if d.is_finite() { d } else { 0.0 }).collect::<Vec<f32>>();
         layers.push(layer_error("depth", &finite(&a.depth), &finite(&b.depth), 1, &skip));
     }
-    Ok(Comparison { layers, pixels, silhouette_pixels: skip.iter().filter(|&&s| s).count() })
+    Ok(Comparison { layers, pixels, silhouette_pixels: silhouette.iter().filter(|&&s| s).count(), edge_pixels })
 }

@@ -1,5 +1,5 @@
 //! OpenEXR output and input. Channels: `R`, `G`, `B` (final radiance), `surface.R/G/B`,
-//! `airlight.R/G/B`, `depth.Z`; all f32. A file is written under a temporary name in the same
+//! `airlight.R/G/B`, `depth.Z`, and for CPU reference images `reference.edge`; all f32. A file is written under a temporary name in the same
 //! folder and renamed into place, so it appears whole or not at all.
 
 use crate::error::{Error, Result};
@@ -23,6 +23,10 @@ pub fn write(path: &Path, frame: &FrameImages) -> Result<()> {
     rgb("surface.", &frame.surface);
     rgb("airlight.", &frame.airlight);
     channels.push(AnyChannel::new("depth.Z", FlatSamples::F32(frame.depth.clone())));
+    if let Some(edge) = &frame.edge {
+        let samples = edge.iter().map(|&e| if e { 1.0 } else { 0.0 }).collect();
+        channels.push(AnyChannel::new("reference.edge", FlatSamples::F32(samples)));
+    }
     let layer = Layer::new(
         (frame.width as usize, frame.height as usize),
         LayerAttributes::named(""),
@@ -74,5 +78,6 @@ pub fn read(path: &Path) -> Result<FrameImages> {
         surface: rgb("surface."),
         airlight: rgb("airlight."),
         depth: channel("depth.Z").unwrap_or_default(),
+        edge: channel("reference.edge").map(|v| v.iter().map(|&e| e > 0.5).collect()),
     })
 }

@@ -12,12 +12,16 @@ pub struct FrameImages {
     pub airlight: Vec<[f32; 3]>,
     /// Distance along the ray, +inf for sky.
     pub depth: Vec<f32>,
+    /// CPU reference only: pixels whose centre ray passes within 1/128 of a pixel of a
+    /// triangle edge (which triangle covers them is a tie that f32 rasterisation may break the
+    /// other way). Saved as the channel `reference.edge`.
+    pub edge: Option<Vec<bool>>,
 }
 
 impl FrameImages {
     pub fn new(width: u32, height: u32) -> FrameImages {
         let n = (width * height) as usize;
-        FrameImages { width, height, radiance: vec![[0.0; 3]; n], surface: vec![[0.0; 3]; n], airlight: vec![[0.0; 3]; n], depth: vec![0.0; n] }
+        FrameImages { width, height, radiance: vec![[0.0; 3]; n], surface: vec![[0.0; 3]; n], airlight: vec![[0.0; 3]; n], depth: vec![0.0; n], edge: None }
     }
 
     /// Whether every sample of every layer is finite (depth may be +inf).

@@ -13,8 +13,15 @@ use brume_tables::RayLight;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
-/// Möller–Trumbore, both faces; the distance along the unit ray `v`.
-fn intersect(origin: Vec3, v: Vec3, t: &Triangle) -> Option<f64> {
+/// A hit: distance along the unit ray, and the barycentric coordinates of the point.
+#[derive(Clone, Copy)]
+struct Hit {
+    distance: f64,
+    bary: [f64; 3],
+}
+
+/// Möller–Trumbore, both faces.
+fn intersect(origin: Vec3, v: Vec3, t: &Triangle) -> Option<Hit> {
     let e1 = sub(t.vertices[1], t.vertices[0]);
     let e2 = sub(t.vertices[2], t.vertices[0]);
     let p = cross(v, e2);
@@ -33,16 +40,34 @@ fn intersect(origin: Vec3, v: Vec3, t: &Triangle) -> Option<f64> {
     if bv < 0.0 || bu + bv > 1.0 {
         return None;
     }
-    Some(dot(e2, q) * inv)
+    Some(Hit { distance: dot(e2, q) * inv, bary: [1.0 - bu - bv, bu, bv] })
 }
 
+/// Distance from the hit point to the nearest edge of its triangle, metres.
+fn distance_to_edge(t: &Triangle, hit: &Hit) -> f64 {
+    let twice_area = norm(cross(sub(t.vertices[1], t.vertices[0]), sub(t.vertices[2], t.vertices[0])));
+    (0..3)
+        .map(|k| {
+            // Barycentric k times the height of the triangle over the edge opposite vertex k.
+            let edge = norm(sub(t.vertices[(k + 2) % 3], t.vertices[(k + 1) % 3]));
+            hit.bary[k] * twice_area / edge
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A pixel whose centre ray passes this close to a triangle edge (as a fraction of the pixel's
+/// footprint) may be covered by the other triangle on the GPU: rasterisers snap vertices to a
+/// sub-pixel grid (`subPixelPrecisionBits`, 8 on lavapipe: up to 1/512 pixel). 1/128 pixel is
+/// four times that.
+pub const EDGE_FRACTION: f64 = 1.0 / 128.0;
+
 /// Nearest hit beyond the near plane: (distance, triangle).
-fn nearest_hit<'a>(camera: &CameraBasis, v: Vec3, triangles: &'a [Triangle]) -> Option<(f64, &'a Triangle)> {
+fn nearest_hit<'a>(camera: &CameraBasis, v: Vec3, triangles: &'a [Triangle]) -> Option<(Hit, &'a Triangle)> {
     let min_distance = NEAR / dot(v, camera.forward);
     triangles
         .iter()
-        .filter_map(|t| intersect(camera.eye, v, t).filter(|&d| d >= min_distance).map(|d| (d, t)))
-        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .filter_map(|t| intersect(camera.eye, v, t).filter(|h| h.distance >= min_distance).map(|h| (h, t)))
+        .min_by(|a, b| a.0.distance.total_cmp(&b.0.distance))
 }
 
 struct Sample {
@@ -50,6 +75,7 @@ struct Sample {
     surface: [f32; 3],
     airlight: [f32; 3],
     depth: f32,
+    on_edge: bool,
 }
 
 /// Renders `state` of `scene` on the CPU. `progress` is called once per finished row.
@@ -65,9 +91,11 @@ pub fn render(scene: &Scene, state: &FrameState, progress: &(dyn Fn() + Sync)) -
                 .map(|i| {
                     let v = normalize(camera.ray(i, j));
                     let hit = nearest_hit(&camera, v, &scene.triangles);
-                    let d = hit.map(|h| h.0).unwrap_or(f64::INFINITY);
+                    let d = hit.map(|h| h.0.distance).unwrap_or(f64::INFINITY);
+                    let footprint = d * 2.0 * camera.tan_half_v / scene.height as f64;
+                    let on_edge = hit.map(|(h, t)| distance_to_edge(t, &h) < EDGE_FRACTION * footprint).unwrap_or(false);
                     let mut surface = [0.0; 3];
-                    if let Some((d, tri)) = hit {
+                    if let Some((_, tri)) = hit {
                         let x = add(camera.eye, scale(v, d));
                         let n = if dot(tri.normal, v) > 0.0 { scale(tri.normal, -1.0) } else { tri.normal };
                         for l in &state.lights {
@@ -100,6 +128,7 @@ pub fn render(scene: &Scene, state: &FrameState, progress: &(dyn Fn() + Sync)) -
                         surface: surface.map(|x| x as f32),
                         airlight: air.map(|x| x as f32),
                         depth: d as f32,
+                        on_edge,
                     }
                 })
                 .collect();
@@ -108,11 +137,14 @@ pub fn render(scene: &Scene, state: &FrameState, progress: &(dyn Fn() + Sync)) -
         })
         .collect();
     let mut frame = FrameImages::new(scene.width, scene.height);
+    let mut edge = vec![false; frame.depth.len()];
     for (k, s) in rows.into_iter().flatten().enumerate() {
+        edge[k] = s.on_edge;
         frame.radiance[k] = s.radiance;
         frame.surface[k] = s.surface;
         frame.airlight[k] = s.airlight;
         frame.depth[k] = s.depth;
     }
+    frame.edge = Some(edge);
     frame
 }

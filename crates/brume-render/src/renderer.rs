@@ -264,6 +264,7 @@ impl Renderer {
             surface: surface_rgba.iter().map(rgb).collect(),
             airlight: air_rgba.iter().map(rgb).collect(),
             depth: final_rgba.iter().map(|v| v[3]).collect(),
+            edge: None,
         };
         Ok((frame, times))
     }

@@ -1,0 +1,66 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use brume_render::compare::{self, Comparison};
+use brume_render::{reference, FrameImages, FrameState, Renderer, RendererOptions, Scene};
+use brume_vk::{ContextOptions, Validation};
+use std::path::{Path, PathBuf};
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn scene(name: &str) -> Scene {
+    let path = root().join("tests/scenes").join(name);
+    Scene::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Renderer options for tests: validation layer required, default device.
+pub fn options() -> RendererOptions {
+    RendererOptions { context: ContextOptions { validation: Validation::Required, device: None }, ..Default::default() }
+}
+
+/// Renders `state` on the GPU (failing on any validation error) and on the CPU, and compares.
+pub fn gpu_against_reference(scene: &Scene, renderer: &mut Renderer, state: &FrameState, label: &str) -> (FrameImages, Comparison) {
+    let (gpu, _) = renderer.render(state).expect("GPU render");
+    let errors = renderer.context().validation_errors();
+    assert_eq!(errors, 0, "validation errors: {:#?}", renderer.context().validation_messages());
+    let cpu = reference::render(scene, state, &|| {});
+    let c = compare::compare(&gpu, &cpu).expect("same size");
+    println!("{label}: {} pixels; left out: {} silhouette, {} on an edge", c.pixels, c.silhouette_pixels, c.edge_pixels);
+    for l in &c.layers {
+        println!("  {:<9} max {:.3e}  p99 {:.3e}  mean {:.3e}  ({} samples)", l.layer, l.max, l.p99, l.mean, l.samples);
+    }
+    (gpu, c)
+}
+
+/// The foundation's bound: max relative error below 1e-3 on the radiance and airlight layers,
+/// and at most 1 % of pixels left out as silhouettes or edge ties.
+pub fn assert_within_1e_3(c: &Comparison, label: &str) {
+    for layer in ["RGB", "airlight", "surface"] {
+        let l = c.layer(layer).expect("layer");
+        assert!(l.samples > 0, "{label}: no {layer} samples compared");
+        assert!(l.max < 1e-3, "{label}: {layer} max relative error {:.3e} at pixel {}", l.max, l.worst_pixel);
+    }
+    let left_out = c.silhouette_pixels + c.edge_pixels;
+    assert!(left_out * 100 <= c.pixels, "{label}: {left_out} of {} pixels left out", c.pixels);
+}
+
+pub fn brume() -> std::process::Command {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_brume"));
+    cmd.env("BRUME_VALIDATION", "1");
+    cmd
+}
+
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("brume-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write");
+    p
+}

@@ -1,0 +1,61 @@
+//! GPU images against the f64 CPU integrator, per pixel, on lavapipe with validation on.
+
+mod common;
+use brume_render::{FrameState, Renderer};
+use common::*;
+
+fn check_scene(name: &str) {
+    let scene = scene(name);
+    let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
+    let (gpu, c) = gpu_against_reference(&scene, &mut renderer, &FrameState::of_scene(&scene), name);
+    assert!(gpu.all_finite(), "{name}: non-finite values");
+    assert_within_1e_3(&c, name);
+}
+
+#[test]
+fn light_in_front_of_the_camera_matches_the_integrator() {
+    check_scene("light-ahead.toml");
+}
+
+#[test]
+fn light_behind_the_camera_matches_the_integrator() {
+    check_scene("light-behind.toml");
+}
+
+#[test]
+fn light_millimetres_from_the_view_rays_matches_the_integrator() {
+    check_scene("light-near-rays.toml");
+}
+
+/// The driving-simulator shape: one renderer, several frames, each with its own camera and
+/// light positions, every one checked against the integrator.
+#[test]
+fn one_renderer_renders_frames_with_moving_camera_and_lights() {
+    let scene = scene("light-ahead.toml");
+    let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
+    let mut previous: Option<Vec<[f32; 3]>> = None;
+    for step in 0..3 {
+        let mut state = FrameState::of_scene(&scene);
+        let z = -4.0 * step as f64;
+        state.camera.position[2] += z;
+        state.camera.look_at[2] += z;
+        state.camera.position[0] += 0.3 * step as f64;
+        state.lights[0].position[1] -= 1.0 * step as f64;
+        let (gpu, c) = gpu_against_reference(&scene, &mut renderer, &state, &format!("frame {step}"));
+        assert_within_1e_3(&c, &format!("frame {step}"));
+        if let Some(p) = previous {
+            assert_ne!(p, gpu.radiance, "frame {step} is the same image as the one before");
+        }
+        previous = Some(gpu.radiance);
+    }
+}
+
+#[test]
+fn a_frame_with_another_light_count_is_refused() {
+    let scene = scene("light-ahead.toml");
+    let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
+    let mut state = FrameState::of_scene(&scene);
+    state.lights.push(state.lights[0].clone());
+    let err = renderer.render(&state).expect_err("two lights into a one-light renderer");
+    assert!(err.to_string().contains("built for 1"), "{err}");
+}
