@@ -67,8 +67,15 @@ vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec
         r1 = length(vec2(s, h));
         T1 = s >= 0.0 ? (r1 + s) / h : h / (r1 - s);
     }
-    vec3 A = vec3(0.0);
-    for (int c = 0; c < 3; ++c) {
+    // The geometric part depends on sigma_t alone: once for a grey medium (GREY_MEDIUM, set
+    // when the three extinctions are equal), else per channel.
+#ifdef GREY_MEDIUM
+    const int channels = 1;
+#else
+    const int channels = 3;
+#endif
+    vec3 per_h = vec3(0.0);  // (first - second) / h, per channel
+    for (int c = 0; c < channels; ++c) {
         float st = sigma_t[c];
         float a = st * h;
         float e0 = exp(-st * r0);
@@ -78,7 +85,10 @@ vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec
         if (second > 0.5 * first) {
             seg = e0 * segment_integral(a, T0, T1);
         }
-        A[c] = sigma_s[c] * I[c] / h * seg;
+        per_h[c] = seg / h;
     }
-    return A;
+#ifdef GREY_MEDIUM
+    per_h = vec3(per_h[0]);
+#endif
+    return sigma_s * I * per_h;
 }

@@ -75,7 +75,7 @@ impl Renderer {
         // Everything that can fail for reasons other than the device comes first, before any
         // Vulkan object exists.
         let raster_shaders = RasterShaders::compile()?;
-        let scatter_shaders = ScatterShaders::compile(&scene.medium.phase, &options.table_layout)?;
+        let scatter_shaders = ScatterShaders::compile(&scene.medium, &options.table_layout)?;
         let tail = tables::tail_table(scene.medium.phase, options.table_layout);
         let ctx = Context::new(&options.context)?;
         let extent = vk::Extent2D { width: scene.width, height: scene.height };

@@ -3,6 +3,7 @@
 //! function and the table's grid.
 
 use crate::error::Result;
+use crate::scene::Medium;
 use crate::shaders::SOURCES;
 use brume_tables::tail::TailLayout;
 use brume_tables::Phase;
@@ -20,9 +21,10 @@ pub fn bindings() -> Vec<Binding> {
     vec![Binding { ty: vk::DescriptorType::STORAGE_BUFFER, stages: c }, sampled, sampled, sampled, storage, storage]
 }
 
-/// Macro definitions for the scatter shader of a scene with this phase function and table.
-pub fn defines(phase: &Phase, layout: &TailLayout) -> Vec<(String, String)> {
-    vec![
+/// Macro definitions for the scatter shader of a scene with this phase function, table and
+/// medium (`grey`: the same extinction in all three channels).
+pub fn defines(phase: &Phase, layout: &TailLayout, grey: bool) -> Vec<(String, String)> {
+    let mut defines = vec![
         ("PHASE_MODEL".into(), phase.shader_id().to_string()),
         ("PHASE_G".into(), format!("{:.9}", phase.g())),
         ("TAIL_NT".into(), layout.n_t.to_string()),
@@ -31,7 +33,11 @@ pub fn defines(phase: &Phase, layout: &TailLayout) -> Vec<(String, String)> {
         ("TAIL_LN_T_MAX".into(), format!("{:.9}", layout.ln_t_max)),
         ("TAIL_LN_A_MIN".into(), format!("{:.9}", layout.ln_a_min)),
         ("TAIL_LN_A_MAX".into(), format!("{:.9}", layout.ln_a_max)),
-    ]
+    ];
+    if grey {
+        defines.push(("GREY_MEDIUM".into(), "1".into()));
+    }
+    defines
 }
 
 pub struct ScatterPass {
@@ -47,9 +53,11 @@ pub struct ScatterShaders {
 }
 
 impl ScatterShaders {
-    pub fn compile(phase: &Phase, layout: &TailLayout) -> Result<ScatterShaders> {
+    pub fn compile(medium: &Medium, layout: &TailLayout) -> Result<ScatterShaders> {
+        let e = medium.extinction;
+        let grey = e[0] == e[1] && e[1] == e[2];
         Ok(ScatterShaders {
-            scatter: shader::compile(&SOURCES, "scatter.comp", Stage::Compute, &defines(phase, layout))?,
+            scatter: shader::compile(&SOURCES, "scatter.comp", Stage::Compute, &defines(&medium.phase, layout, grey))?,
             floor: shader::compile(&SOURCES, "floor.comp", Stage::Compute, &[])?,
         })
     }

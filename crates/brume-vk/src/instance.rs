@@ -81,7 +81,12 @@ pub fn create_instance(entry: &ash::Entry, validate: bool, log: *const Validatio
         .application_info(&app)
         .enabled_layer_names(&layers)
         .enabled_extension_names(&extensions);
-    let instance = unsafe { entry.create_instance(&info, None) }?;
+    // With no driver installed the loader fails instance creation itself.
+    let instance = unsafe { entry.create_instance(&info, None) }.map_err(|e| match e {
+        vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDevice,
+        vk::Result::ERROR_LAYER_NOT_PRESENT => Error::NoValidationLayer,
+        other => other.into(),
+    })?;
     let debug = if validate {
         let loader = ash::ext::debug_utils::Instance::new(entry, &instance);
         let info = vk::DebugUtilsMessengerCreateInfoEXT::default()

@@ -12,7 +12,7 @@ struct Args {
     input: PathBuf,
     output: PathBuf,
     /// Exposure in m²/cd: a radiance of 1/E maps to 63 % white.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.25)]
     exposure: f32,
 }
 

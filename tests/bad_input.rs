@@ -1,0 +1,195 @@
+//! Every bad input is a clear error naming the file, line or key and the fix, exit status 1,
+//! no panic, and no output file.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+const GOOD: &str = r#"[output]
+width = 32
+height = 24
+
+[camera]
+position = [0.0, 1.2, 0.0]
+look_at = [0.0, 1.0, -50.0]
+up = [0.0, 1.0, 0.0]
+vfov_deg = 45.0
+
+[medium]
+extinction = 0.03
+
+[[light]]
+kind = "point"
+position = [3.0, 5.0, -30.0]
+intensity_cd = 5000.0
+
+[[mesh]]
+obj = "m.obj"
+"#;
+
+const OBJ: &str = "v -1 0 -1\nv 1 0 -1\nv 0 0 -3\nf 1 2 3\n";
+
+/// Runs `brume render` on `scene` text (with `m.obj` = `obj` beside it) and checks the failure.
+fn fails(name: &str, scene: &str, obj: &str, env: &[(&str, &str)], expected: &[&str]) {
+    let dir = temp_dir(name);
+    let scene_path = write(&dir, "scene.toml", scene);
+    write(&dir, "m.obj", obj);
+    let out = dir.join("out.exr");
+    fails_with(&scene_path, &out, env, expected);
+}
+
+fn fails_with(scene_path: &Path, out: &Path, env: &[(&str, &str)], expected: &[&str]) {
+    let mut cmd = brume();
+    cmd.args(["render", scene_path.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let result = cmd.output().expect("run brume");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    println!("{stderr}");
+    assert_eq!(result.status.code(), Some(1), "exit status; stderr:\n{stderr}");
+    assert!(!stderr.contains("panicked"), "panic:\n{stderr}");
+    for e in expected {
+        assert!(stderr.contains(e), "stderr lacks {e:?}:\n{stderr}");
+    }
+    assert!(!out.exists(), "an output file was written");
+    let leftovers: Vec<_> = std::fs::read_dir(out.parent().unwrap()).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().contains(".tmp-")).collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn the_good_scene_renders() {
+    let dir = temp_dir("good");
+    let scene = write(&dir, "scene.toml", GOOD);
+    write(&dir, "m.obj", OBJ);
+    let out = dir.join("out.exr");
+    let result = brume().args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]).output().unwrap();
+    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    assert!(out.is_file());
+}
+
+#[test]
+fn missing_scene_file() {
+    let dir = temp_dir("missing");
+    fails_with(&dir.join("nope.toml"), &dir.join("out.exr"), &[], &["nope.toml", "cannot read"]);
+}
+
+#[test]
+fn unknown_key_names_the_key_and_line() {
+    fails("unknown", &GOOD.replace("vfov_deg = 45.0", "fov = 45.0"), OBJ, &[], &["scene.toml:9", "unknown field `fov`"]);
+}
+
+#[test]
+fn wrong_type_names_the_line() {
+    fails("type", &GOOD.replace("width = 32", "width = \"wide\""), OBJ, &[], &["scene.toml:2", "invalid type"]);
+}
+
+#[test]
+fn nan_extinction() {
+    fails("nan", &GOOD.replace("extinction = 0.03", "extinction = nan"), OBJ, &[], &["scene.toml:12", "medium.extinction", "not finite"]);
+}
+
+#[test]
+fn negative_extinction() {
+    fails("negext", &GOOD.replace("extinction = 0.03", "extinction = [0.03, -0.01, 0.03]"), OBJ, &[], &["scene.toml:12", "medium.extinction", "negative"]);
+}
+
+#[test]
+fn negative_intensity() {
+    fails("negint", &GOOD.replace("intensity_cd = 5000.0", "intensity_cd = -5000.0"), OBJ, &[], &["scene.toml:17", "light[0].intensity_cd", "negative"]);
+}
+
+#[test]
+fn zero_resolution() {
+    fails("zero", &GOOD.replace("width = 32", "width = 0"), OBJ, &[], &["scene.toml:2", "output.width", "1 to 16384"]);
+}
+
+#[test]
+fn absurd_resolution() {
+    fails("absurd", &GOOD.replace("height = 24", "height = 20000"), OBJ, &[], &["scene.toml:3", "output.height", "1 to 16384"]);
+}
+
+#[test]
+fn up_parallel_to_view() {
+    fails("up", &GOOD.replace("up = [0.0, 1.0, 0.0]", "up = [0.0, 0.2, 50.0]"), OBJ, &[], &["scene.toml:8", "camera.up", "parallel"]);
+}
+
+#[test]
+fn unknown_light_kind() {
+    fails("kind", &GOOD.replace("kind = \"point\"", "kind = \"spot\""), OBJ, &[], &["scene.toml:15", "light[0].kind", "\"point\""]);
+}
+
+#[test]
+fn missing_obj() {
+    fails("noobj", &GOOD.replace("m.obj", "gone.obj"), OBJ, &[], &["scene.toml:20", "mesh[0].obj", "gone.obj", "relative to the scene file"]);
+}
+
+#[test]
+fn malformed_obj_vertex_names_the_line() {
+    fails("badv", GOOD, "v -1 0 -1\nv 1 zero -1\nv 0 0 -3\nf 1 2 3\n", &[], &["m.obj:2", "vertex"]);
+}
+
+#[test]
+fn non_finite_obj_vertex_names_the_line() {
+    fails("nanv", GOOD, "v -1 0 -1\nv 1 0 -1\nv 0 inf -3\nf 1 2 3\n", &[], &["m.obj:3", "finite"]);
+}
+
+#[test]
+fn obj_face_out_of_range_names_the_line() {
+    fails("badf", GOOD, "v -1 0 -1\nv 1 0 -1\nv 0 0 -3\nf 1 2 3\nf 1 2 9\n", &[], &["m.obj:5", "malformed OBJ"]);
+}
+
+#[test]
+fn mtl_reflectance_above_one() {
+    let dir = temp_dir("mtl");
+    let scene = write(&dir, "scene.toml", GOOD);
+    write(&dir, "m.obj", &format!("mtllib m.mtl\nusemtl white\n{OBJ}"));
+    write(&dir, "m.mtl", "newmtl white\nKd 2 2 2\n");
+    fails_with(&scene, &dir.join("out.exr"), &[], &["m.obj", "Kd", "[0, 1]"]);
+}
+
+#[test]
+fn no_vulkan_device_says_what_to_install() {
+    fails("nodev", GOOD, OBJ, &[("VK_DRIVER_FILES", "/nonexistent/icd.json"), ("VK_ICD_FILENAMES", "/nonexistent/icd.json")], &["no Vulkan device", "mesa-vulkan-drivers"]);
+}
+
+#[test]
+fn no_vulkan_loader_says_what_to_install() {
+    fails("noloader", GOOD, OBJ, &[("BRUME_VULKAN_LOADER", "/nonexistent/libvulkan.so.1")], &["Vulkan loader", "libvulkan1"]);
+}
+
+#[test]
+fn unknown_device_name_lists_the_devices() {
+    fails("devname", GOOD, OBJ, &[("BRUME_DEVICE", "no-such-gpu")], &["no-such-gpu", "available:"]);
+}
+
+#[test]
+fn missing_output_folder() {
+    let dir = temp_dir("outdir");
+    let scene = write(&dir, "scene.toml", GOOD);
+    write(&dir, "m.obj", OBJ);
+    let out = dir.join("no/such/folder/out.exr");
+    let result = brume().args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("does not exist"), "{stderr}");
+}
+
+#[test]
+fn compare_fails_past_max_rel_and_on_missing_files() {
+    let dir = temp_dir("compare");
+    let scene = write(&dir, "scene.toml", GOOD);
+    write(&dir, "m.obj", OBJ);
+    let gpu = dir.join("gpu.exr");
+    let cpu = dir.join("cpu.exr");
+    assert!(brume().args(["render", scene.to_str().unwrap(), "-o", gpu.to_str().unwrap()]).status().unwrap().success());
+    assert!(brume().args(["render", scene.to_str().unwrap(), "-o", cpu.to_str().unwrap(), "--reference"]).status().unwrap().success());
+    let ok = brume().args(["compare", gpu.to_str().unwrap(), cpu.to_str().unwrap(), "--max-rel", "1e-3"]).output().unwrap();
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stdout));
+    let strict = brume().args(["compare", gpu.to_str().unwrap(), cpu.to_str().unwrap(), "--max-rel", "1e-12"]).output().unwrap();
+    assert_eq!(strict.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&strict.stderr).contains("above --max-rel"));
+    let missing = brume().args(["compare", gpu.to_str().unwrap(), dir.join("none.exr").to_str().unwrap()]).output().unwrap();
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("none.exr"));
+}
