@@ -78,7 +78,9 @@ fn render(cli: &Cli, scene_path: &PathBuf, output: &PathBuf, use_reference: bool
     let state = FrameState::of_scene(&scene);
     let frame = if use_reference {
         let bar = indicatif::ProgressBar::new(scene.height as u64).with_message("rows (CPU reference)");
-        bar.set_style(indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} [{elapsed_precise}, eta {eta}]").expect("template"));
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} [{elapsed_precise}, eta {eta}]").expect("template"),
+        );
         let frame = reference::render(&scene, &state, &|| bar.inc(1));
         bar.finish_and_clear();
         frame

@@ -53,7 +53,8 @@ fn fails_with(scene_path: &Path, out: &Path, env: &[(&str, &str)], expected: &[&
         assert!(stderr.contains(e), "stderr lacks {e:?}:\n{stderr}");
     }
     assert!(!out.exists(), "an output file was written");
-    let leftovers: Vec<_> = std::fs::read_dir(out.parent().unwrap()).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().contains(".tmp-")).collect();
+    let leftovers: Vec<_> =
+        std::fs::read_dir(out.parent().unwrap()).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().contains(".tmp-")).collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }
 
@@ -91,12 +92,24 @@ fn nan_extinction() {
 
 #[test]
 fn negative_extinction() {
-    fails("negext", &GOOD.replace("extinction = 0.03", "extinction = [0.03, -0.01, 0.03]"), OBJ, &[], &["scene.toml:12", "medium.extinction", "negative"]);
+    fails(
+        "negext",
+        &GOOD.replace("extinction = 0.03", "extinction = [0.03, -0.01, 0.03]"),
+        OBJ,
+        &[],
+        &["scene.toml:12", "medium.extinction", "negative"],
+    );
 }
 
 #[test]
 fn negative_intensity() {
-    fails("negint", &GOOD.replace("intensity_cd = 5000.0", "intensity_cd = -5000.0"), OBJ, &[], &["scene.toml:17", "light[0].intensity_cd", "negative"]);
+    fails(
+        "negint",
+        &GOOD.replace("intensity_cd = 5000.0", "intensity_cd = -5000.0"),
+        OBJ,
+        &[],
+        &["scene.toml:17", "light[0].intensity_cd", "negative"],
+    );
 }
 
 #[test]
@@ -121,7 +134,13 @@ fn unknown_light_kind() {
 
 #[test]
 fn missing_obj() {
-    fails("noobj", &GOOD.replace("m.obj", "gone.obj"), OBJ, &[], &["scene.toml:20", "mesh[0].obj", "gone.obj", "relative to the scene file"]);
+    fails(
+        "noobj",
+        &GOOD.replace("m.obj", "gone.obj"),
+        OBJ,
+        &[],
+        &["scene.toml:20", "mesh[0].obj", "gone.obj", "relative to the scene file"],
+    );
 }
 
 #[test]
@@ -150,7 +169,13 @@ fn mtl_reflectance_above_one() {
 
 #[test]
 fn no_vulkan_device_says_what_to_install() {
-    fails("nodev", GOOD, OBJ, &[("VK_DRIVER_FILES", "/nonexistent/icd.json"), ("VK_ICD_FILENAMES", "/nonexistent/icd.json")], &["no Vulkan device", "mesa-vulkan-drivers"]);
+    fails(
+        "nodev",
+        GOOD,
+        OBJ,
+        &[("VK_DRIVER_FILES", "/nonexistent/icd.json"), ("VK_ICD_FILENAMES", "/nonexistent/icd.json")],
+        &["no Vulkan device", "mesa-vulkan-drivers"],
+    );
 }
 
 #[test]

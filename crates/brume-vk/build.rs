@@ -4,16 +4,8 @@
 fn main() {
     let dir = std::env::var("SHADERC_LIB_DIR").unwrap_or_else(|_| "/usr/lib/x86_64-linux-gnu".into());
     println!("cargo:rustc-link-search=native={dir}");
-    for lib in [
-        "glslang",
-        "MachineIndependent",
-        "GenericCodeGen",
-        "OSDependent",
-        "OGLCompiler",
-        "SPIRV",
-        "SPIRV-Tools-opt",
-        "SPIRV-Tools",
-    ] {
+    for lib in ["glslang", "MachineIndependent", "GenericCodeGen", "OSDependent", "OGLCompiler", "SPIRV", "SPIRV-Tools-opt", "SPIRV-Tools"]
+    {
         if std::path::Path::new(&dir).join(format!("lib{lib}.a")).exists() {
             println!("cargo:rustc-link-lib=static={lib}");
         }

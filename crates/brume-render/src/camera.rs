@@ -46,11 +46,6 @@ impl CameraBasis {
             let a = scale(axis, s);
             [a[0], a[1], a[2], -dot(a, self.eye)]
         };
-        [
-            row(self.right, 1.0 / self.tan_half_h),
-            row(self.up, -1.0 / self.tan_half_v),
-            [0.0, 0.0, 0.0, NEAR],
-            row(self.forward, 1.0),
-        ]
+        [row(self.right, 1.0 / self.tan_half_h), row(self.up, -1.0 / self.tan_half_v), [0.0, 0.0, 0.0, NEAR], row(self.forward, 1.0)]
     }
 }

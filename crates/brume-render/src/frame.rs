@@ -21,7 +21,15 @@ pub struct FrameImages {
 impl FrameImages {
     pub fn new(width: u32, height: u32) -> FrameImages {
         let n = (width * height) as usize;
-        FrameImages { width, height, radiance: vec![[0.0; 3]; n], surface: vec![[0.0; 3]; n], airlight: vec![[0.0; 3]; n], depth: vec![0.0; n], edge: None }
+        FrameImages {
+            width,
+            height,
+            radiance: vec![[0.0; 3]; n],
+            surface: vec![[0.0; 3]; n],
+            airlight: vec![[0.0; 3]; n],
+            depth: vec![0.0; n],
+            edge: None,
+        }
     }
 
     /// Whether every sample of every layer is finite (depth may be +inf).

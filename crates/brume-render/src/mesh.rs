@@ -65,7 +65,11 @@ pub fn load_obj(path: &Path) -> Result<Vec<Triangle>> {
                 Some(kd) => {
                     let kd = kd.map(|c| c as f64);
                     if kd.iter().any(|c| !(c.is_finite() && (0.0..=1.0).contains(c))) {
-                        return Err(mesh_error(path, None, format!("material {:?}: Kd = {kd:?} must be three numbers in [0, 1]", materials[id].name)));
+                        return Err(mesh_error(
+                            path,
+                            None,
+                            format!("material {:?}: Kd = {kd:?} must be three numbers in [0, 1]", materials[id].name),
+                        ));
                     }
                     kd
                 }

@@ -72,10 +72,7 @@ fn create_render_pass(ctx: &Context) -> Result<vk::RenderPass> {
             .src_access_mask(attachment_writes)
             .dst_access_mask(vk::AccessFlags::SHADER_READ),
     ];
-    let info = vk::RenderPassCreateInfo::default()
-        .attachments(&attachments)
-        .subpasses(&subpass)
-        .dependencies(&dependencies);
+    let info = vk::RenderPassCreateInfo::default().attachments(&attachments).subpasses(&subpass).dependencies(&dependencies);
     Ok(unsafe { ctx.device.create_render_pass(&info, None) }?)
 }
 
@@ -95,7 +92,14 @@ impl RasterShaders {
 }
 
 impl RasterPass {
-    pub fn new(ctx: &Context, shaders: &RasterShaders, triangles: &[Triangle], colour: &Image, depth: &Image, frame_data: &Buffer) -> Result<RasterPass> {
+    pub fn new(
+        ctx: &Context,
+        shaders: &RasterShaders,
+        triangles: &[Triangle],
+        colour: &Image,
+        depth: &Image,
+        frame_data: &Buffer,
+    ) -> Result<RasterPass> {
         let render_pass = create_render_pass(ctx)?;
         let views = [colour.view, depth.view];
         let fb_info = vk::FramebufferCreateInfo::default()
@@ -133,7 +137,8 @@ impl RasterPass {
                 data.extend(v.iter().chain(&t.normal).chain(&t.reflectance).map(|&x| x as f32));
             }
         }
-        let mut vertices = Buffer::new(ctx, "vertices", (data.len() * 4) as u64, vk::BufferUsageFlags::VERTEX_BUFFER, MemoryLocation::CpuToGpu)?;
+        let mut vertices =
+            Buffer::new(ctx, "vertices", (data.len() * 4) as u64, vk::BufferUsageFlags::VERTEX_BUFFER, MemoryLocation::CpuToGpu)?;
         vertices.write(&data)?;
         Ok(RasterPass { render_pass, framebuffer, set, pipeline, vertices, vertex_count: (triangles.len() * 3) as u32 })
     }

@@ -222,7 +222,12 @@ impl Scene {
         let sin = norm(cross(forward, up)) / (fl * ul.max(f64::MIN_POSITIVE));
         if ul == 0.0 || sin < 1e-6 {
             let span = cam.up.as_ref().map(|u| u.span()).unwrap_or(cam.look_at.span());
-            return c.err(span, format!("camera.up = {up:?} is parallel to the view direction (or zero); give an up vector at an angle to look_at - position"));
+            return c.err(
+                span,
+                format!(
+                    "camera.up = {up:?} is parallel to the view direction (or zero); give an up vector at an angle to look_at - position"
+                ),
+            );
         }
         let camera = CameraDesc { position, look_at, up, vfov_deg: vfov };
 
@@ -267,7 +272,8 @@ impl Scene {
                 return c.err(l.kind.span(), format!("light[{i}].kind = {:?} is not supported; use \"point\"", l.kind.get_ref()));
             }
             let position = c.finite3(&format!("light[{i}].position"), &l.position)?;
-            let intensity = c.non_negative(&format!("light[{i}].intensity_cd"), &l.intensity_cd, "intensity is in candela and must be ≥ 0")?;
+            let intensity =
+                c.non_negative(&format!("light[{i}].intensity_cd"), &l.intensity_cd, "intensity is in candela and must be ≥ 0")?;
             lights.push(PointLight { position, intensity });
         }
 
@@ -276,7 +282,10 @@ impl Scene {
         for (i, m) in raw.mesh.iter().enumerate() {
             let obj_path = base.join(m.obj.get_ref());
             if !obj_path.is_file() {
-                return c.err(m.obj.span(), format!("mesh[{i}].obj: no such file {} (paths are relative to the scene file)", obj_path.display()));
+                return c.err(
+                    m.obj.span(),
+                    format!("mesh[{i}].obj: no such file {} (paths are relative to the scene file)", obj_path.display()),
+                );
             }
             triangles.extend(mesh::load_obj(&obj_path)?);
         }
@@ -302,7 +311,10 @@ fn parse_phase(c: &Checker, p: &Spanned<RawPhase>) -> Result<Phase> {
         "nishita-hazy" => Phase::NishitaHazy,
         "nishita-murky" => Phase::NishitaMurky,
         other => {
-            return c.err(p.span(), format!("medium.phase.model = {other:?} is unknown; use isotropic, hg, rayleigh, nishita-hazy or nishita-murky"));
+            return c.err(
+                p.span(),
+                format!("medium.phase.model = {other:?} is unknown; use isotropic, hg, rayleigh, nishita-hazy or nishita-murky"),
+            );
         }
     };
     if raw.g.is_some() && raw.model != "hg" {
@@ -310,4 +322,3 @@ fn parse_phase(c: &Checker, p: &Spanned<RawPhase>) -> Result<Phase> {
     }
     Ok(phase)
 }
-

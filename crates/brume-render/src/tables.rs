@@ -31,8 +31,10 @@ pub fn tail_table(phase: Phase, layout: TailLayout) -> Arc<TailTable> {
 /// Uploads a table as an R32_SFLOAT image in SHADER_READ_ONLY_OPTIMAL layout.
 pub fn upload(ctx: &Context, table: &TailTable) -> Result<Image> {
     let extent = vk::Extent2D { width: table.layout.n_t as u32, height: table.layout.n_a as u32 };
-    let image = Image::new_2d(ctx, "tail table", extent, vk::Format::R32_SFLOAT, vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST)?;
-    let mut staging = Buffer::new(ctx, "tail table staging", table.bytes() as u64, vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::CpuToGpu)?;
+    let image =
+        Image::new_2d(ctx, "tail table", extent, vk::Format::R32_SFLOAT, vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST)?;
+    let mut staging =
+        Buffer::new(ctx, "tail table staging", table.bytes() as u64, vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::CpuToGpu)?;
     let result = staging.write(&table.values).and_then(|_| {
         ctx.one_shot(|device, cb| {
             image.barrier(

@@ -18,10 +18,15 @@ fn main() {
                     let a = ln_ap.exp() / (1.0 + t);
                     let want = tail::tail_direct(&phase, a, t);
                     let rel = ((table.lookup(a, t) - want) / want).abs();
-                    if rel > worst.0 { worst = (rel, a, t); }
+                    if rel > worst.0 {
+                        worst = (rel, a, t);
+                    }
                 }
             }
-            println!("{:?} {tpd}x{apd}: {}x{} bake {bake:.2}s worst {:.2e} at a={:.2e} T={:.2e}", phase, l.n_t, l.n_a, worst.0, worst.1, worst.2);
+            println!(
+                "{:?} {tpd}x{apd}: {}x{} bake {bake:.2}s worst {:.2e} at a={:.2e} T={:.2e}",
+                phase, l.n_t, l.n_a, worst.0, worst.1, worst.2
+            );
         }
     }
 }

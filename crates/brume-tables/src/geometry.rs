@@ -32,7 +32,11 @@ impl RayLight {
 
     /// `T` at the eye: `(r0 - tp)/h`, or `h/(r0 + tp)` when `tp > 0` (same value, no cancellation).
     pub fn t0(&self) -> f64 {
-        if self.tp > 0.0 { self.h / (self.r0 + self.tp) } else { (self.r0 - self.tp) / self.h }
+        if self.tp > 0.0 {
+            self.h / (self.r0 + self.tp)
+        } else {
+            (self.r0 - self.tp) / self.h
+        }
     }
 
     /// `T` at the end point; `+∞` for `d = ∞`.
@@ -41,6 +45,10 @@ impl RayLight {
             return f64::INFINITY;
         }
         let s = self.d - self.tp;
-        if s >= 0.0 { (self.r1 + s) / self.h } else { self.h / (self.r1 - s) }
+        if s >= 0.0 {
+            (self.r1 + s) / self.h
+        } else {
+            self.h / (self.r1 - s)
+        }
     }
 }

@@ -6,7 +6,9 @@ use std::f64::consts::PI;
 pub enum Phase {
     Isotropic,
     /// Henyey–Greenstein with asymmetry `g` in (-1, 1).
-    HenyeyGreenstein { g: f64 },
+    HenyeyGreenstein {
+        g: f64,
+    },
     Rayleigh,
     /// Nishita's hazy Mie approximation.
     NishitaHazy,

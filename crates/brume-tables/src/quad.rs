@@ -129,7 +129,11 @@ pub fn integrate_to_infinity<F: Fn(f64) -> f64>(f: F, c: f64, scale: f64, rel_to
         let u = c + scale * t / one_minus;
         let jac = scale / (one_minus * one_minus);
         let v = f(u) * jac;
-        if v.is_finite() { v } else { 0.0 }
+        if v.is_finite() {
+            v
+        } else {
+            0.0
+        }
     };
     // A log-graded start so that features near c at any scale are found.
     let mut breaks = vec![0.0];

@@ -38,11 +38,8 @@ impl Buffer {
     /// Copies `data` to the start of a host-visible buffer.
     pub fn write<T: Copy>(&mut self, data: &[T]) -> Result<()> {
         let bytes = unsafe { std::slice::from_raw_parts(data.as_ptr() as *const u8, std::mem::size_of_val(data)) };
-        let slice = self
-            .allocation
-            .as_mut()
-            .and_then(|a| a.mapped_slice_mut())
-            .ok_or_else(|| Error::Other("buffer is not host-visible".into()))?;
+        let slice =
+            self.allocation.as_mut().and_then(|a| a.mapped_slice_mut()).ok_or_else(|| Error::Other("buffer is not host-visible".into()))?;
         if bytes.len() > slice.len() {
             return Err(Error::Other(format!("write of {} bytes into a {}-byte buffer", bytes.len(), slice.len())));
         }
@@ -52,11 +49,8 @@ impl Buffer {
 
     /// Reads `count` values of `T` from the start of a host-visible buffer.
     pub fn read<T: Copy + Default>(&self, count: usize) -> Result<Vec<T>> {
-        let slice = self
-            .allocation
-            .as_ref()
-            .and_then(|a| a.mapped_slice())
-            .ok_or_else(|| Error::Other("buffer is not host-visible".into()))?;
+        let slice =
+            self.allocation.as_ref().and_then(|a| a.mapped_slice()).ok_or_else(|| Error::Other("buffer is not host-visible".into()))?;
         let bytes = count * std::mem::size_of::<T>();
         if bytes > slice.len() {
             return Err(Error::Other(format!("read of {bytes} bytes from a {}-byte buffer", slice.len())));

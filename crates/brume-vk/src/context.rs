@@ -80,16 +80,14 @@ impl Context {
             }
         };
         let validation_log = Box::new(ValidationLog::default());
-        let InstanceBundle { instance, debug } =
-            instance::create_instance(&entry, validate, &*validation_log as *const ValidationLog)?;
+        let InstanceBundle { instance, debug } = instance::create_instance(&entry, validate, &*validation_log as *const ValidationLog)?;
         let destroy_instance = |instance: &ash::Instance, debug: &Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>| unsafe {
             if let Some((loader, messenger)) = debug {
                 loader.destroy_debug_utils_messenger(*messenger, None);
             }
             instance.destroy_instance(None);
         };
-        let chosen = physical_device::list(&instance)
-            .and_then(|list| physical_device::choose(&list, options.device.as_deref()));
+        let chosen = physical_device::list(&instance).and_then(|list| physical_device::choose(&list, options.device.as_deref()));
         let (physical_device, info) = match chosen {
             Ok(c) => c,
             Err(e) => {
@@ -99,21 +97,13 @@ impl Context {
         };
         let families = unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
         let wanted = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;
-        let Some(queue_family) = families
-            .iter()
-            .position(|f| f.queue_flags.contains(wanted) && f.timestamp_valid_bits > 0)
-        else {
+        let Some(queue_family) = families.iter().position(|f| f.queue_flags.contains(wanted) && f.timestamp_valid_bits > 0) else {
             destroy_instance(&instance, &debug);
-            return Err(Error::Other(format!(
-                "device {:?} has no queue for graphics and compute with timestamps",
-                info.name
-            )));
+            return Err(Error::Other(format!("device {:?} has no queue for graphics and compute with timestamps", info.name)));
         };
         let queue_family = queue_family as u32;
         let priorities = [1.0f32];
-        let queue_info = [vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(queue_family)
-            .queue_priorities(&priorities)];
+        let queue_info = [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
         let device_info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info);
         let device = match unsafe { instance.create_device(physical_device, &device_info, None) } {
             Ok(d) => d,
@@ -123,9 +113,8 @@ impl Context {
             }
         };
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(queue_family)
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        let pool_info =
+            vk::CommandPoolCreateInfo::default().queue_family_index(queue_family).flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         let command_pool = unsafe { device.create_command_pool(&pool_info, None) }?;
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.clone(),

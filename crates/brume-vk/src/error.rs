@@ -3,13 +3,9 @@ use thiserror::Error;
 /// Errors of the device layer, each with what to do about it.
 #[derive(Debug, Error)]
 pub enum Error {
-    #[error(
-        "cannot load the Vulkan loader ({0}): install it with `apt-get install libvulkan1 mesa-vulkan-drivers`"
-    )]
+    #[error("cannot load the Vulkan loader ({0}): install it with `apt-get install libvulkan1 mesa-vulkan-drivers`")]
     NoLoader(String),
-    #[error(
-        "no Vulkan device found: install a driver, e.g. `apt-get install mesa-vulkan-drivers` for lavapipe (software Vulkan)"
-    )]
+    #[error("no Vulkan device found: install a driver, e.g. `apt-get install mesa-vulkan-drivers` for lavapipe (software Vulkan)")]
     NoDevice,
     #[error("no Vulkan device matches {wanted:?} (from --device or BRUME_DEVICE); available: {available}")]
     DeviceNotFound { wanted: String, available: String },

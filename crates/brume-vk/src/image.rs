@@ -16,13 +16,7 @@ pub struct Image {
 }
 
 impl Image {
-    pub fn new_2d(
-        ctx: &Context,
-        name: &str,
-        extent: vk::Extent2D,
-        format: vk::Format,
-        usage: vk::ImageUsageFlags,
-    ) -> Result<Image> {
+    pub fn new_2d(ctx: &Context, name: &str, extent: vk::Extent2D, format: vk::Format, usage: vk::ImageUsageFlags) -> Result<Image> {
         let aspect = match format {
             vk::Format::D32_SFLOAT | vk::Format::D16_UNORM => vk::ImageAspectFlags::DEPTH,
             _ => vk::ImageAspectFlags::COLOR,
@@ -89,9 +83,7 @@ impl Image {
             .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .subresource_range(self.range());
-        unsafe {
-            device.cmd_pipeline_barrier(cb, src_stage, dst_stage, vk::DependencyFlags::empty(), &[], &[], &[barrier])
-        };
+        unsafe { device.cmd_pipeline_barrier(cb, src_stage, dst_stage, vk::DependencyFlags::empty(), &[], &[], &[barrier]) };
     }
 
     /// Records a copy of the whole image (in `layout`) into a tightly packed buffer.

@@ -20,9 +20,7 @@ pub fn load_entry() -> Result<ash::Entry> {
 
 pub fn validation_layer_available(entry: &ash::Entry) -> bool {
     let layers = unsafe { entry.enumerate_instance_layer_properties() }.unwrap_or_default();
-    layers
-        .iter()
-        .any(|l| l.layer_name_as_c_str().map(|n| n == VALIDATION_LAYER).unwrap_or(false))
+    layers.iter().any(|l| l.layer_name_as_c_str().map(|n| n == VALIDATION_LAYER).unwrap_or(false))
 }
 
 /// Every validation message goes to the log; errors are also counted and kept, so that a test
@@ -45,9 +43,7 @@ unsafe extern "system" fn on_validation_message(
     data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
     user: *mut c_void,
 ) -> vk::Bool32 {
-    let text = unsafe { (*data).message_as_c_str() }
-        .map(|m| m.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let text = unsafe { (*data).message_as_c_str() }.map(|m| m.to_string_lossy().into_owned()).unwrap_or_default();
     let log = unsafe { &*(user as *const ValidationLog) };
     if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
         log.errors.fetch_add(1, Ordering::SeqCst);
@@ -71,16 +67,10 @@ pub struct InstanceBundle {
 /// Creates a Vulkan 1.2 instance, with the validation layer and a messenger writing into `log`
 /// when `validate` is set. `log` must outlive the instance.
 pub fn create_instance(entry: &ash::Entry, validate: bool, log: *const ValidationLog) -> Result<InstanceBundle> {
-    let app = vk::ApplicationInfo::default()
-        .application_name(c"brume")
-        .engine_name(c"brume")
-        .api_version(vk::API_VERSION_1_2);
+    let app = vk::ApplicationInfo::default().application_name(c"brume").engine_name(c"brume").api_version(vk::API_VERSION_1_2);
     let layers = if validate { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
     let extensions = if validate { vec![ash::ext::debug_utils::NAME.as_ptr()] } else { vec![] };
-    let info = vk::InstanceCreateInfo::default()
-        .application_info(&app)
-        .enabled_layer_names(&layers)
-        .enabled_extension_names(&extensions);
+    let info = vk::InstanceCreateInfo::default().application_info(&app).enabled_layer_names(&layers).enabled_extension_names(&extensions);
     // With no driver installed the loader fails instance creation itself.
     let instance = unsafe { entry.create_instance(&info, None) }.map_err(|e| match e {
         vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDevice,

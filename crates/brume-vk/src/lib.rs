@@ -19,6 +19,6 @@ pub use ash::vk;
 pub use buffer::Buffer;
 pub use context::{Context, ContextOptions, Validation};
 pub use error::{Error, Result};
+pub use gpu_allocator::MemoryLocation;
 pub use image::Image;
 pub use physical_device::DeviceInfo;
-pub use gpu_allocator::MemoryLocation;

@@ -51,10 +51,7 @@ pub fn list(instance: &ash::Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
         .enumerate()
         .map(|(index, pd)| {
             let props = unsafe { instance.get_physical_device_properties(pd) };
-            let name = props
-                .device_name_as_c_str()
-                .map(|c| c.to_string_lossy().into_owned())
-                .unwrap_or_default();
+            let name = props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
             let info = DeviceInfo {
                 index,
                 name,

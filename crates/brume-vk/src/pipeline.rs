@@ -26,19 +26,12 @@ impl DescriptorSet {
             .iter()
             .enumerate()
             .map(|(i, b)| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(i as u32)
-                    .descriptor_type(b.ty)
-                    .descriptor_count(1)
-                    .stage_flags(b.stages)
+                vk::DescriptorSetLayoutBinding::default().binding(i as u32).descriptor_type(b.ty).descriptor_count(1).stage_flags(b.stages)
             })
             .collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings);
         let layout = unsafe { ctx.device.create_descriptor_set_layout(&info, None) }?;
-        let sizes: Vec<_> = bindings
-            .iter()
-            .map(|b| vk::DescriptorPoolSize { ty: b.ty, descriptor_count: 1 })
-            .collect();
+        let sizes: Vec<_> = bindings.iter().map(|b| vk::DescriptorPoolSize { ty: b.ty, descriptor_count: 1 }).collect();
         let pool_info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes);
         let pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }?;
         let layouts = [layout];
@@ -87,10 +80,7 @@ impl Pipeline {
     pub fn compute(ctx: &Context, spirv: &[u32], set_layout: vk::DescriptorSetLayout, push_bytes: u32) -> Result<Pipeline> {
         let layout = pipeline_layout(ctx, set_layout, push_bytes, vk::ShaderStageFlags::COMPUTE)?;
         let module = shader::create_module(ctx, spirv)?;
-        let stage = vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::COMPUTE)
-            .module(module)
-            .name(c"main");
+        let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(module).name(c"main");
         let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
         let result = unsafe { ctx.device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
         unsafe { ctx.device.destroy_shader_module(module, None) };
@@ -99,23 +89,15 @@ impl Pipeline {
     }
 
     pub fn graphics(ctx: &Context, desc: &GraphicsDesc) -> Result<Pipeline> {
-        let layout = pipeline_layout(
-            ctx,
-            desc.set_layout,
-            desc.push_bytes,
-            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-        )?;
+        let layout = pipeline_layout(ctx, desc.set_layout, desc.push_bytes, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)?;
         let vs = shader::create_module(ctx, desc.vertex_spirv)?;
         let fs = shader::create_module(ctx, desc.fragment_spirv)?;
         let stages = [
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs).name(c"main"),
         ];
-        let vertex_bindings = [vk::VertexInputBindingDescription {
-            binding: 0,
-            stride: desc.vertex_stride,
-            input_rate: vk::VertexInputRate::VERTEX,
-        }];
+        let vertex_bindings =
+            [vk::VertexInputBindingDescription { binding: 0, stride: desc.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }];
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&vertex_bindings)
             .vertex_attribute_descriptions(desc.vertex_attributes);
@@ -196,7 +178,12 @@ pub struct GraphicsDesc<'a> {
     pub depth_compare: vk::CompareOp,
 }
 
-fn pipeline_layout(ctx: &Context, set_layout: vk::DescriptorSetLayout, push_bytes: u32, stages: vk::ShaderStageFlags) -> Result<vk::PipelineLayout> {
+fn pipeline_layout(
+    ctx: &Context,
+    set_layout: vk::DescriptorSetLayout,
+    push_bytes: u32,
+    stages: vk::ShaderStageFlags,
+) -> Result<vk::PipelineLayout> {
     let set_layouts = [set_layout];
     let ranges = [vk::PushConstantRange { stage_flags: stages, offset: 0, size: push_bytes }];
     let mut info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);

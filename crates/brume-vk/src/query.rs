@@ -29,14 +29,7 @@ impl TimestampPool {
     /// Waits for every query and returns them in nanoseconds.
     pub fn read_ns(&self, ctx: &Context) -> Result<Vec<f64>> {
         let mut raw = vec![0u64; self.count as usize];
-        unsafe {
-            ctx.device.get_query_pool_results(
-                self.pool,
-                0,
-                &mut raw,
-                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
-            )
-        }?;
+        unsafe { ctx.device.get_query_pool_results(self.pool, 0, &mut raw, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT) }?;
         Ok(raw.into_iter().map(|t| t as f64 * self.period_ns).collect())
     }
 

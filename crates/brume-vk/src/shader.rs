@@ -45,9 +45,7 @@ pub fn compile(sources: &ShaderSources, name: &str, stage: Stage, defines: &[(St
         Stage::Fragment => shaderc::ShaderKind::Fragment,
         Stage::Compute => shaderc::ShaderKind::Compute,
     };
-    let artifact = compiler
-        .compile_into_spirv(source, kind, name, "main", Some(&options))
-        .map_err(|e| err(e.to_string()))?;
+    let artifact = compiler.compile_into_spirv(source, kind, name, "main", Some(&options)).map_err(|e| err(e.to_string()))?;
     Ok(artifact.as_binary().to_vec())
 }
 
