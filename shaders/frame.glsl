@@ -13,6 +13,7 @@ layout(std430, set = 0, binding = 0) readonly buffer FrameData {
     vec4 sigma_t;        // rgb extinction, 1/m
     vec4 sigma_s;        // rgb scattering, 1/m
     vec4 params;         // width, height, near plane, light count
+    vec4 phase;          // model id (read only by the all-features variant), HG g, table layer
     PointLight lights[];
 } frame;
 

@@ -2,9 +2,10 @@
 // crates/brume-tables/src/tail.rs and docs/method.md. With T = tan(alpha/2) and a = sigma_t h:
 //   A = sigma_s I / h [ e^{-sigma_t r0} R(a, T0) - e^{-sigma_t (d + r1)} R(a, T1) ]
 //   R(a, T) = S(a, T) q(T) / (a + k(T)),  q = 2 p / (1 + T^2),  k = 1 / ((1 + T^2) atan(1/T))
-// S is the table, bilinear in (ln T, ln(a (1 + T))). TAIL_* are defined by the renderer.
+// S is the table, bilinear in (ln T, ln(a (1 + T))). TAIL_* are defined by the renderer;
+// TAIL_LAYER is the layer of the scene's phase function in the table array (0 when pruned).
 
-layout(set = 0, binding = TAIL_BINDING) uniform sampler2D tail_table;
+layout(set = 0, binding = TAIL_BINDING) uniform sampler2DArray tail_table;
 
 float tail_q(float T) {
     float t2 = T * T;
@@ -23,10 +24,11 @@ float tail_scaled(float a, float T) {
     y = isnan(y) ? 0.0 : clamp(y, 0.0, float(TAIL_NA - 1));
     ivec2 i = min(ivec2(floor(vec2(x, y))), ivec2(TAIL_NT - 2, TAIL_NA - 2));
     vec2 f = vec2(x, y) - vec2(i);
-    float s00 = texelFetch(tail_table, i, 0).r;
-    float s10 = texelFetch(tail_table, i + ivec2(1, 0), 0).r;
-    float s01 = texelFetch(tail_table, i + ivec2(0, 1), 0).r;
-    float s11 = texelFetch(tail_table, i + ivec2(1, 1), 0).r;
+    ivec3 t = ivec3(i, TAIL_LAYER);
+    float s00 = texelFetch(tail_table, t, 0).r;
+    float s10 = texelFetch(tail_table, t + ivec3(1, 0, 0), 0).r;
+    float s01 = texelFetch(tail_table, t + ivec3(0, 1, 0), 0).r;
+    float s11 = texelFetch(tail_table, t + ivec3(1, 1, 0), 0).r;
     return mix(mix(s00, s10, f.x), mix(s01, s11, f.x), f.y);
 }
 

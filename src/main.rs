@@ -32,6 +32,13 @@ enum Command {
         /// Render with the f64 CPU integrator instead of the GPU (slow).
         #[arg(long)]
         reference: bool,
+        /// Print what was compiled in and left out for this scene, and why, and where each
+        /// table came from.
+        #[arg(long)]
+        explain: bool,
+        /// Build the all-features variant instead of only what the scene needs.
+        #[arg(long)]
+        no_prune: bool,
     },
     /// Relative error of A against B (the reference), per layer.
     Compare {
@@ -48,11 +55,14 @@ enum Command {
         frames: usize,
         #[arg(long, default_value_t = 3)]
         warmup: usize,
+        /// Build the all-features variant instead of only what the scene needs.
+        #[arg(long)]
+        no_prune: bool,
     },
 }
 
-fn options(cli: &Cli) -> RendererOptions {
-    let mut options = RendererOptions::default();
+fn options(cli: &Cli, no_prune: bool) -> RendererOptions {
+    let mut options = RendererOptions { prune: !no_prune, ..Default::default() };
     if let Some(d) = &cli.device {
         options.context.device = Some(d.clone());
     }
@@ -68,7 +78,18 @@ fn check_validation(renderer: &Renderer) -> Result<()> {
     Ok(())
 }
 
-fn render(cli: &Cli, scene_path: &PathBuf, output: &PathBuf, use_reference: bool) -> Result<()> {
+/// Prints the variant and where each table came from.
+fn explain(renderer: &Renderer) {
+    for line in renderer.variant().explain() {
+        println!("{line}");
+    }
+    for (phase, source) in &renderer.table_sources {
+        println!("table: {} tail table, {source}", phase.model_name());
+    }
+    println!("passes: {}", renderer.passes().join(", "));
+}
+
+fn render(cli: &Cli, scene_path: &PathBuf, output: &PathBuf, use_reference: bool, show: bool, no_prune: bool) -> Result<()> {
     let scene = Scene::load(scene_path)?;
     if let Some(parent) = output.parent().filter(|p| !p.as_os_str().is_empty()) {
         if !parent.is_dir() {
@@ -81,11 +102,15 @@ fn render(cli: &Cli, scene_path: &PathBuf, output: &PathBuf, use_reference: bool
         bar.set_style(
             indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} [{elapsed_precise}, eta {eta}]").expect("template"),
         );
-        let frame = reference::render(&scene, &state, &|| bar.inc(1));
+        let mut frame = reference::render(&scene, &state, &|| bar.inc(1));
         bar.finish_and_clear();
+        frame.keep_layers(&scene.layers);
         frame
     } else {
-        let mut renderer = Renderer::new(&scene, &options(cli))?;
+        let mut renderer = Renderer::new(&scene, &options(cli, no_prune))?;
+        if show {
+            explain(&renderer);
+        }
         let (frame, times) = renderer.render(&state)?;
         check_validation(&renderer)?;
         tracing::info!("raster {:.3} ms, scatter {:.3} ms (GPU)", times.raster_ns / 1e6, times.scatter_ns / 1e6);
@@ -129,13 +154,13 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize) -> Result<()> {
+fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune: bool) -> Result<()> {
     if frames == 0 {
         bail!("--frames must be at least 1");
     }
     let scene = Scene::load(scene_path)?;
     let start = std::time::Instant::now();
-    let mut renderer = Renderer::new(&scene, &options(cli))?;
+    let mut renderer = Renderer::new(&scene, &options(cli, no_prune))?;
     let startup = start.elapsed().as_secs_f64();
     let state = FrameState::of_scene(&scene);
     for _ in 0..warmup {
@@ -146,19 +171,36 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize) -> Resul
         let (_, t) = renderer.render(&state)?;
         raster.push(t.raster_ns);
         scatter.push(t.scatter_ns);
-        floor.push(renderer.floor_pass_ns()?);
+        if let Some(f) = renderer.floor_pass_ns()? {
+            floor.push(f);
+        }
     }
     check_validation(&renderer)?;
     let info = &renderer.context().info;
     println!("scene      {}", scene_path.display());
     println!("device     {} ({}, Vulkan {})", info.name, info.kind_name(), info.api_string());
     println!("image      {}x{}, {} light(s), {} triangle(s)", scene.width, scene.height, scene.lights.len(), scene.triangles.len());
-    println!("start-up   {:.3} s (device, table bake or cache, pipelines)", startup);
+    println!("variant    {}", if no_prune { "all features (--no-prune)" } else { "pruned to the scene" });
+    println!("passes     {}", renderer.passes().join(", "));
+    let sources: Vec<String> = renderer.table_sources.iter().map(|(p, s)| format!("{} {s}", p.model_name())).collect();
+    println!(
+        "start-up   {:.3} s (device, tables, pipelines); tables: {}",
+        startup,
+        if sources.is_empty() { "none".into() } else { sources.join("; ") }
+    );
     println!("tables     {} KiB; scatter SPIR-V {} bytes", renderer.table_bytes / 1024, renderer.scatter_spirv_bytes());
     println!("median GPU time over {frames} frames (timestamp queries):");
     println!("  raster   {:>9.3} ms", median(raster) / 1e6);
-    println!("  scatter  {:>9.3} ms", median(scatter) / 1e6);
-    println!("  floor    {:>9.3} ms  (reads depth, writes colour: no scatter pass can beat it)", median(floor) / 1e6);
+    if renderer.passes().contains(&"scatter") {
+        println!("  scatter  {:>9.3} ms", median(scatter) / 1e6);
+    } else {
+        println!("  scatter    not run  (left out: {})", renderer.variant().no_scatter_reason.as_deref().unwrap_or("pruned"));
+    }
+    if floor.is_empty() {
+        println!("  floor          n/a  (no scatter pass in this variant)");
+    } else {
+        println!("  floor    {:>9.3} ms  (reads depth, writes colour: no scatter pass can beat it)", median(floor) / 1e6);
+    }
     Ok(())
 }
 
@@ -177,9 +219,11 @@ fn run(cli: &Cli) -> Result<bool> {
             }
             Ok(true)
         }
-        Command::Render { scene, output, reference } => render(cli, scene, output, *reference).map(|_| true),
+        Command::Render { scene, output, reference, explain, no_prune } => {
+            render(cli, scene, output, *reference, *explain, *no_prune).map(|_| true)
+        }
         Command::Compare { a, b, max_rel } => compare_cmd(a, b, *max_rel),
-        Command::Bench { scene, frames, warmup } => bench(cli, scene, *frames, *warmup).map(|_| true),
+        Command::Bench { scene, frames, warmup, no_prune } => bench(cli, scene, *frames, *warmup, *no_prune).map(|_| true),
     }
 }
 

@@ -37,7 +37,11 @@ pub fn gpu_against_reference(scene: &Scene, renderer: &mut Renderer, state: &Fra
 /// The foundation's bound: max relative error below 1e-3 on the radiance and airlight layers,
 /// and at most 1 % of pixels left out as silhouettes or edge ties.
 pub fn assert_within_1e_3(c: &Comparison, label: &str) {
-    for layer in ["RGB", "airlight", "surface"] {
+    assert_layers_within_1e_3(c, label, &["RGB", "airlight", "surface"]);
+}
+
+pub fn assert_layers_within_1e_3(c: &Comparison, label: &str, layers: &[&str]) {
+    for &layer in layers {
         let l = c.layer(layer).expect("layer");
         assert!(l.samples > 0, "{label}: no {layer} samples compared");
         assert!(l.max < 1e-3, "{label}: {layer} max relative error {:.3e} at pixel {}", l.max, l.worst_pixel);

@@ -14,6 +14,9 @@ fn image_error(path: &Path, message: String) -> Error {
 pub fn write(path: &Path, frame: &FrameImages) -> Result<()> {
     let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
     let mut rgb = |prefix: &str, data: &[[f32; 3]]| {
+        if data.is_empty() {
+            return; // a layer the scene did not ask for
+        }
         for (c, name) in ["R", "G", "B"].iter().enumerate() {
             let samples = data.iter().map(|p| p[c]).collect();
             channels.push(AnyChannel::new(format!("{prefix}{name}").as_str(), FlatSamples::F32(samples)));
@@ -22,7 +25,9 @@ pub fn write(path: &Path, frame: &FrameImages) -> Result<()> {
     rgb("", &frame.radiance);
     rgb("surface.", &frame.surface);
     rgb("airlight.", &frame.airlight);
-    channels.push(AnyChannel::new("depth.Z", FlatSamples::F32(frame.depth.clone())));
+    if !frame.depth.is_empty() {
+        channels.push(AnyChannel::new("depth.Z", FlatSamples::F32(frame.depth.clone())));
+    }
     if let Some(edge) = &frame.edge {
         let samples = edge.iter().map(|&e| if e { 1.0 } else { 0.0 }).collect();
         channels.push(AnyChannel::new("reference.edge", FlatSamples::F32(samples)));

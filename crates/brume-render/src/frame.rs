@@ -32,6 +32,19 @@ impl FrameImages {
         }
     }
 
+    /// Empties the layers that `layers` does not ask for.
+    pub fn keep_layers(&mut self, layers: &crate::variant::Layers) {
+        if !layers.surface {
+            self.surface.clear();
+        }
+        if !layers.airlight {
+            self.airlight.clear();
+        }
+        if !layers.depth {
+            self.depth.clear();
+        }
+    }
+
     /// Whether every sample of every layer is finite (depth may be +inf).
     pub fn all_finite(&self) -> bool {
         let rgb_ok = |v: &Vec<[f32; 3]>| v.iter().flatten().all(|x| x.is_finite());

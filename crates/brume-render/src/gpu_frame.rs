@@ -4,10 +4,11 @@ use crate::camera::CameraBasis;
 use crate::scene::{Medium, PointLight};
 
 /// Bytes before the light array.
-pub const HEADER_BYTES: usize = 64 + 7 * 16;
+pub const HEADER_BYTES: usize = 64 + 8 * 16;
 pub const LIGHT_BYTES: usize = 32;
 
-pub fn pack(camera: &CameraBasis, medium: &Medium, lights: &[PointLight]) -> Vec<f32> {
+/// `phase_layer`: the layer of the medium's phase function in the table array.
+pub fn pack(camera: &CameraBasis, medium: &Medium, phase_layer: usize, lights: &[PointLight]) -> Vec<f32> {
     let mut out = Vec::with_capacity((HEADER_BYTES + LIGHT_BYTES * lights.len()) / 4);
     // mat4 is column-major in std430.
     let rows = camera.view_proj_rows();
@@ -24,6 +25,7 @@ pub fn pack(camera: &CameraBasis, medium: &Medium, lights: &[PointLight]) -> Vec
     vec4(medium.extinction, 0.0);
     vec4(medium.scattering(), 0.0);
     out.extend([camera.width as f32, camera.height as f32, crate::camera::NEAR as f32, lights.len() as f32]);
+    out.extend([medium.phase.shader_id() as f32, medium.phase.g() as f32, phase_layer as f32, 0.0]);
     for l in lights {
         out.extend([l.position[0] as f32, l.position[1] as f32, l.position[2] as f32, 1.0]);
         out.extend([l.intensity[0] as f32, l.intensity[1] as f32, l.intensity[2] as f32, 0.0]);

@@ -14,9 +14,12 @@ pub mod renderer;
 pub mod scatter;
 pub mod scene;
 pub mod shaders;
+pub mod table_cache;
 pub mod tables;
+pub mod variant;
 
 pub use error::{Error, Result};
 pub use frame::{FrameImages, PassTimes};
 pub use renderer::{FrameState, Renderer, RendererOptions};
 pub use scene::Scene;
+pub use variant::Variant;

@@ -2,18 +2,22 @@
 //! asked for any number of frames, each with its own camera and lights. A frame is
 //!
 //! 1. the raster subpass (fogged surface colour, depth),
-//! 2. the compute scatter pass (distance from depth, airlight of every light added),
-//! 3. the copy of the layers to host memory.
+//! 2. the compute scatter pass (distance from depth, airlight of every light added), unless
+//!    the scene's [`Variant`] leaves it out (no scattering medium, or no lights),
+//! 3. the copy of the requested layers to host memory.
 
-use crate::camera::CameraBasis;
+use crate::camera::{CameraBasis, NEAR};
 use crate::error::{Error, Result};
 use crate::frame::{FrameImages, PassTimes};
 use crate::gpu_frame;
 use crate::raster::{self, RasterPass, RasterShaders};
 use crate::scatter::{ScatterPass, ScatterShaders};
 use crate::scene::{CameraDesc, Medium, PointLight, Scene};
-use crate::tables;
+use crate::tables::{self, TableSource};
+use crate::variant::Variant;
 use brume_tables::tail::TailLayout;
+use brume_tables::vec3::norm;
+use brume_tables::Phase;
 use brume_vk::query::TimestampPool;
 use brume_vk::{vk, Buffer, Context, ContextOptions, Image, MemoryLocation};
 
@@ -21,11 +25,13 @@ use brume_vk::{vk, Buffer, Context, ContextOptions, Image, MemoryLocation};
 pub struct RendererOptions {
     pub context: ContextOptions,
     pub table_layout: TailLayout,
+    /// Build only what the scene needs (default); `false` builds the all-features variant.
+    pub prune: bool,
 }
 
 impl Default for RendererOptions {
     fn default() -> Self {
-        RendererOptions { context: ContextOptions::default(), table_layout: TailLayout::standard() }
+        RendererOptions { context: ContextOptions::default(), table_layout: TailLayout::standard(), prune: true }
     }
 }
 
@@ -47,53 +53,73 @@ const TS_START: u32 = 0;
 const TS_RASTER: u32 = 1;
 const TS_SCATTER: u32 = 2;
 
+/// What one readback buffer holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Readout {
+    /// RGBA32F: final radiance, distance in alpha (scatter variant).
+    Final,
+    Airlight,
+    /// RGBA32F fogged surface colour.
+    Surface,
+    /// D32 depth (variant without scatter pass).
+    Depth,
+}
+
+/// The scatter pass and what only it uses.
+struct ScatterParts {
+    out_final: Image,
+    out_airlight: Image,
+    table: Image,
+    pass: ScatterPass,
+    floor_cb: vk::CommandBuffer,
+    floor_timestamps: TimestampPool,
+}
+
 pub struct Renderer {
     ctx: Context,
     extent: vk::Extent2D,
     medium: Medium,
+    variant: Variant,
     light_count: usize,
     frame_data: Buffer,
     colour: Image,
     depth: Image,
-    out_final: Image,
-    out_airlight: Image,
-    table: Image,
     sampler: vk::Sampler,
     raster: RasterPass,
-    scatter: ScatterPass,
-    readback: [Buffer; 3],
+    scatter: Option<ScatterParts>,
+    readback: Vec<(Readout, Buffer)>,
+    passes: Vec<&'static str>,
     timestamps: TimestampPool,
-    floor_timestamps: TimestampPool,
     frame_cb: vk::CommandBuffer,
-    floor_cb: vk::CommandBuffer,
     /// Bytes of table textures on the device.
     pub table_bytes: usize,
+    /// Each table the variant uses and where it came from.
+    pub table_sources: Vec<(Phase, TableSource)>,
 }
 
 impl Renderer {
     pub fn new(scene: &Scene, options: &RendererOptions) -> Result<Renderer> {
+        let variant = Variant::for_scene(scene, options.prune);
         // Everything that can fail for reasons other than the device comes first, before any
         // Vulkan object exists.
         let raster_shaders = RasterShaders::compile()?;
-        let scatter_shaders = ScatterShaders::compile(&scene.medium, &options.table_layout)?;
-        let tail = tables::tail_table(scene.medium.phase, options.table_layout);
+        let scatter_shaders = if variant.scatter { Some(ScatterShaders::compile(&variant, &options.table_layout)?) } else { None };
+        let tails: Vec<_> = variant.phases.iter().map(|&p| (p, tables::tail_table(p, options.table_layout))).collect();
         let ctx = Context::new(&options.context)?;
         let extent = vk::Extent2D { width: scene.width, height: scene.height };
         let pixels = (scene.width * scene.height) as u64;
         let attachment = |name, format, usage| Image::new_2d(&ctx, name, extent, format, usage);
+        let transfer = vk::ImageUsageFlags::TRANSFER_SRC;
         let colour = attachment(
             "surface colour",
             raster::COLOUR_FORMAT,
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED | transfer,
         )?;
-        let depth =
-            attachment("depth", raster::DEPTH_FORMAT, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED)?;
-        let storage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
-        let out_final = attachment("final radiance", vk::Format::R32G32B32A32_SFLOAT, storage)?;
-        let out_airlight = attachment("airlight", vk::Format::R32G32B32A32_SFLOAT, storage)?;
-
-        let table = tables::upload(&ctx, &tail)?;
-
+        let depth = attachment(
+            "depth",
+            raster::DEPTH_FORMAT,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED | transfer,
+        )?;
         let frame_bytes = (gpu_frame::HEADER_BYTES + gpu_frame::LIGHT_BYTES * scene.lights.len().max(1)) as u64;
         let frame_data = Buffer::new(&ctx, "frame data", frame_bytes, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
         let sampler_info = vk::SamplerCreateInfo::default()
@@ -102,46 +128,74 @@ impl Renderer {
             .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE);
         let sampler = unsafe { ctx.device.create_sampler(&sampler_info, None) }?;
-
         let raster = RasterPass::new(&ctx, &raster_shaders, &scene.triangles, &colour, &depth, &frame_data)?;
-        let scatter = ScatterPass::new(&ctx, &scatter_shaders)?;
-        let set = &scatter.set;
-        set.write_buffer(&ctx, 0, frame_data.buffer);
-        set.write_image(&ctx, 1, depth.view, raster::DEPTH_READ_LAYOUT, sampler);
-        set.write_image(&ctx, 2, colour.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
-        set.write_image(&ctx, 3, table.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
-        set.write_image(&ctx, 4, out_final.view, vk::ImageLayout::GENERAL, vk::Sampler::null());
-        set.write_image(&ctx, 5, out_airlight.view, vk::ImageLayout::GENERAL, vk::Sampler::null());
 
-        let readback_buffer = |name| Buffer::new(&ctx, name, pixels * 16, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu);
-        let readback = [readback_buffer("final readback")?, readback_buffer("airlight readback")?, readback_buffer("surface readback")?];
+        let mut passes = vec!["raster"];
+        let scatter = match &scatter_shaders {
+            None => None,
+            Some(shaders) => {
+                let storage = vk::ImageUsageFlags::STORAGE | transfer;
+                let out_final = attachment("final radiance", vk::Format::R32G32B32A32_SFLOAT, storage)?;
+                let out_airlight = attachment("airlight", vk::Format::R32G32B32A32_SFLOAT, storage)?;
+                let table = tables::upload(&ctx, &tails.iter().map(|(_, (t, _))| t.clone()).collect::<Vec<_>>())?;
+                let pass = ScatterPass::new(&ctx, shaders)?;
+                let set = &pass.set;
+                set.write_buffer(&ctx, 0, frame_data.buffer);
+                set.write_image(&ctx, 1, depth.view, raster::DEPTH_READ_LAYOUT, sampler);
+                set.write_image(&ctx, 2, colour.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
+                set.write_image(&ctx, 3, table.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
+                set.write_image(&ctx, 4, out_final.view, vk::ImageLayout::GENERAL, vk::Sampler::null());
+                set.write_image(&ctx, 5, out_airlight.view, vk::ImageLayout::GENERAL, vk::Sampler::null());
+                passes.push("scatter");
+                let floor_cb = ctx.allocate_command_buffer()?;
+                let floor_timestamps = TimestampPool::new(&ctx, 2)?;
+                Some(ScatterParts { out_final, out_airlight, table, pass, floor_cb, floor_timestamps })
+            }
+        };
+
+        let layers = variant.layers;
+        let readouts: Vec<Readout> = if variant.scatter {
+            [(Readout::Final, true), (Readout::Airlight, layers.airlight), (Readout::Surface, layers.surface)]
+        } else {
+            [(Readout::Surface, true), (Readout::Depth, layers.depth), (Readout::Airlight, false)]
+        }
+        .into_iter()
+        .filter(|(_, on)| *on)
+        .map(|(r, _)| r)
+        .collect();
+        let mut readback = Vec::new();
+        for r in readouts {
+            let bytes = if r == Readout::Depth { pixels * 4 } else { pixels * 16 };
+            readback.push((r, Buffer::new(&ctx, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?));
+        }
+        passes.push("readback");
         let timestamps = TimestampPool::new(&ctx, 3)?;
-        let floor_timestamps = TimestampPool::new(&ctx, 2)?;
         let frame_cb = ctx.allocate_command_buffer()?;
-        let floor_cb = ctx.allocate_command_buffer()?;
+        let table_bytes = tails.iter().map(|(_, (t, _))| t.bytes()).sum();
+        let table_sources = tails.into_iter().map(|(p, (_, source))| (p, source)).collect();
         let renderer = Renderer {
             ctx,
             extent,
             medium: scene.medium.clone(),
+            variant,
             light_count: scene.lights.len(),
             frame_data,
             colour,
             depth,
-            out_final,
-            out_airlight,
-            table,
             sampler,
             raster,
             scatter,
             readback,
+            passes,
             timestamps,
-            floor_timestamps,
             frame_cb,
-            floor_cb,
-            table_bytes: tail.bytes(),
+            table_bytes,
+            table_sources,
         };
         renderer.record_frame()?;
-        renderer.record_floor()?;
+        if let Some(s) = &renderer.scatter {
+            renderer.record_floor(s)?;
+        }
         Ok(renderer)
     }
 
@@ -149,9 +203,18 @@ impl Renderer {
         &self.ctx
     }
 
-    /// Bytes of SPIR-V in the scatter pipeline.
+    pub fn variant(&self) -> &Variant {
+        &self.variant
+    }
+
+    /// The passes a frame records, in order.
+    pub fn passes(&self) -> &[&'static str] {
+        &self.passes
+    }
+
+    /// Bytes of SPIR-V in the scatter pipeline (0 without one).
     pub fn scatter_spirv_bytes(&self) -> usize {
-        self.scatter.scatter.spirv_bytes
+        self.scatter.as_ref().map(|s| s.pass.scatter.spirv_bytes).unwrap_or(0)
     }
 
     fn record_frame(&self) -> Result<()> {
@@ -162,44 +225,54 @@ impl Renderer {
         self.timestamps.write(d, cb, vk::PipelineStageFlags::TOP_OF_PIPE, TS_START);
         self.raster.record(d, cb, self.extent);
         self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_RASTER);
-        for image in [&self.out_final, &self.out_airlight] {
+        let to_transfer = |image: &Image, from, src_access, src_stage| {
             image.barrier(
                 d,
                 cb,
-                vk::ImageLayout::UNDEFINED,
-                vk::ImageLayout::GENERAL,
-                vk::AccessFlags::empty(),
-                vk::AccessFlags::SHADER_WRITE,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-            );
-        }
-        self.scatter.dispatch(d, cb, &self.scatter.scatter, self.extent);
-        self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_SCATTER);
-        for image in [&self.out_final, &self.out_airlight] {
-            image.barrier(
-                d,
-                cb,
-                vk::ImageLayout::GENERAL,
+                from,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                vk::AccessFlags::SHADER_WRITE,
+                src_access,
                 vk::AccessFlags::TRANSFER_READ,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
+                src_stage,
                 vk::PipelineStageFlags::TRANSFER,
-            );
+            )
+        };
+        if let Some(s) = &self.scatter {
+            for image in [&s.out_final, &s.out_airlight] {
+                image.barrier(
+                    d,
+                    cb,
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::GENERAL,
+                    vk::AccessFlags::empty(),
+                    vk::AccessFlags::SHADER_WRITE,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                );
+            }
+            s.pass.dispatch(d, cb, &s.pass.scatter, self.extent);
+            for image in [&s.out_final, &s.out_airlight] {
+                to_transfer(image, vk::ImageLayout::GENERAL, vk::AccessFlags::SHADER_WRITE, vk::PipelineStageFlags::COMPUTE_SHADER);
+            }
         }
-        self.colour.barrier(
-            d,
-            cb,
-            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            vk::AccessFlags::empty(),
-            vk::AccessFlags::TRANSFER_READ,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::PipelineStageFlags::TRANSFER,
-        );
-        let sources = [&self.out_final, &self.out_airlight, &self.colour];
-        for (image, buffer) in sources.iter().zip(&self.readback) {
+        self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_SCATTER);
+        let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS
+            | vk::PipelineStageFlags::COMPUTE_SHADER;
+        let attachment_writes = vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
+        for (readout, buffer) in &self.readback {
+            let image = match readout {
+                Readout::Final => &self.scatter.as_ref().expect("scatter variant").out_final,
+                Readout::Airlight => &self.scatter.as_ref().expect("scatter variant").out_airlight,
+                Readout::Surface => {
+                    to_transfer(&self.colour, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, attachment_writes, attachment_stages);
+                    &self.colour
+                }
+                Readout::Depth => {
+                    to_transfer(&self.depth, raster::DEPTH_READ_LAYOUT, attachment_writes, attachment_stages);
+                    &self.depth
+                }
+            };
             image.copy_to_buffer(d, cb, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.buffer);
         }
         let to_host =
@@ -220,12 +293,12 @@ impl Renderer {
     }
 
     /// The floor pass: after a frame, depth is still readable; it writes the airlight image.
-    fn record_floor(&self) -> Result<()> {
+    fn record_floor(&self, s: &ScatterParts) -> Result<()> {
         let d = &self.ctx.device;
-        let cb = self.floor_cb;
+        let cb = s.floor_cb;
         unsafe { d.begin_command_buffer(cb, &vk::CommandBufferBeginInfo::default()) }?;
-        self.floor_timestamps.reset(d, cb);
-        self.out_airlight.barrier(
+        s.floor_timestamps.reset(d, cb);
+        s.out_airlight.barrier(
             d,
             cb,
             vk::ImageLayout::UNDEFINED,
@@ -235,14 +308,15 @@ impl Renderer {
             vk::PipelineStageFlags::TRANSFER,
             vk::PipelineStageFlags::COMPUTE_SHADER,
         );
-        self.floor_timestamps.write(d, cb, vk::PipelineStageFlags::TOP_OF_PIPE, 0);
-        self.scatter.dispatch(d, cb, &self.scatter.floor, self.extent);
-        self.floor_timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, 1);
+        s.floor_timestamps.write(d, cb, vk::PipelineStageFlags::TOP_OF_PIPE, 0);
+        s.pass.dispatch(d, cb, &s.pass.floor, self.extent);
+        s.floor_timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, 1);
         unsafe { d.end_command_buffer(cb) }?;
         Ok(())
     }
 
-    fn upload_state(&mut self, state: &FrameState) -> Result<()> {
+    /// Renders one frame and reads back the layers the scene asks for.
+    pub fn render(&mut self, state: &FrameState) -> Result<(FrameImages, PassTimes)> {
         if state.lights.len() != self.light_count {
             return Err(Error::Other(format!(
                 "a frame has {} lights but the renderer was built for {}; build a renderer per light count",
@@ -251,39 +325,63 @@ impl Renderer {
             )));
         }
         let camera = CameraBasis::new(&state.camera, self.extent.width, self.extent.height);
-        let data = gpu_frame::pack(&camera, &self.medium, &state.lights);
-        self.frame_data.write(&data)?;
-        Ok(())
-    }
-
-    /// Renders one frame and reads it back.
-    pub fn render(&mut self, state: &FrameState) -> Result<(FrameImages, PassTimes)> {
-        self.upload_state(state)?;
+        self.frame_data.write(&gpu_frame::pack(&camera, &self.medium, self.variant.phase_layer, &state.lights))?;
         self.ctx.submit_and_wait(self.frame_cb)?;
         let ts = self.timestamps.read_ns(&self.ctx)?;
         let times = PassTimes { raster_ns: ts[1] - ts[0], scatter_ns: ts[2] - ts[1] };
         let n = (self.extent.width * self.extent.height) as usize;
-        let final_rgba: Vec<[f32; 4]> = self.readback[0].read(n)?;
-        let air_rgba: Vec<[f32; 4]> = self.readback[1].read(n)?;
-        let surface_rgba: Vec<[f32; 4]> = self.readback[2].read(n)?;
+        let layers = self.variant.layers;
+        let mut frame = FrameImages { width: self.extent.width, height: self.extent.height, ..Default::default() };
         let rgb = |v: &[f32; 4]| [v[0], v[1], v[2]];
-        let frame = FrameImages {
-            width: self.extent.width,
-            height: self.extent.height,
-            radiance: final_rgba.iter().map(rgb).collect(),
-            surface: surface_rgba.iter().map(rgb).collect(),
-            airlight: air_rgba.iter().map(rgb).collect(),
-            depth: final_rgba.iter().map(|v| v[3]).collect(),
-            edge: None,
-        };
+        for (readout, buffer) in &self.readback {
+            match readout {
+                Readout::Final => {
+                    let v: Vec<[f32; 4]> = buffer.read(n)?;
+                    frame.radiance = v.iter().map(rgb).collect();
+                    if layers.depth {
+                        frame.depth = v.iter().map(|p| p[3]).collect();
+                    }
+                }
+                Readout::Airlight => frame.airlight = buffer.read::<[f32; 4]>(n)?.iter().map(rgb).collect(),
+                Readout::Surface => frame.surface = buffer.read::<[f32; 4]>(n)?.iter().map(rgb).collect(),
+                Readout::Depth => {
+                    // Infinite reversed-z: view distance = NEAR / depth; 0 is the sky.
+                    let z: Vec<f32> = buffer.read(n)?;
+                    let w = self.extent.width;
+                    frame.depth =
+                        z.iter()
+                            .enumerate()
+                            .map(|(k, &z)| {
+                                if z > 0.0 {
+                                    (NEAR / z as f64 * norm(camera.ray(k as u32 % w, k as u32 / w))) as f32
+                                } else {
+                                    f32::INFINITY
+                                }
+                            })
+                            .collect();
+                }
+            }
+        }
+        if self.scatter.is_none() {
+            // No scattering: the fogged surface is the whole image and the airlight is zero.
+            frame.radiance = frame.surface.clone();
+            if !layers.surface {
+                frame.surface.clear();
+            }
+            if layers.airlight {
+                frame.airlight = vec![[0.0; 3]; n];
+            }
+        }
         Ok((frame, times))
     }
 
-    /// GPU time of the floor pass (reads depth, writes colour), nanoseconds. Call after a frame.
-    pub fn floor_pass_ns(&mut self) -> Result<f64> {
-        self.ctx.submit_and_wait(self.floor_cb)?;
-        let ts = self.floor_timestamps.read_ns(&self.ctx)?;
-        Ok(ts[1] - ts[0])
+    /// GPU time of the floor pass (reads depth, writes colour), nanoseconds, after a frame;
+    /// `None` for a variant without a scatter pass.
+    pub fn floor_pass_ns(&mut self) -> Result<Option<f64>> {
+        let Some(s) = &self.scatter else { return Ok(None) };
+        self.ctx.submit_and_wait(s.floor_cb)?;
+        let ts = s.floor_timestamps.read_ns(&self.ctx)?;
+        Ok(Some(ts[1] - ts[0]))
     }
 }
 
@@ -292,19 +390,24 @@ impl Drop for Renderer {
         let ctx = &self.ctx;
         unsafe {
             let _ = ctx.device.device_wait_idle();
-            ctx.device.free_command_buffers(ctx.command_pool, &[self.frame_cb, self.floor_cb]);
+            ctx.device.free_command_buffers(ctx.command_pool, &[self.frame_cb]);
         }
         self.timestamps.destroy(ctx);
-        self.floor_timestamps.destroy(ctx);
-        for b in &mut self.readback {
+        for (_, b) in &mut self.readback {
             b.destroy(ctx);
         }
-        self.scatter.destroy(ctx);
+        if let Some(s) = &mut self.scatter {
+            unsafe { ctx.device.free_command_buffers(ctx.command_pool, &[s.floor_cb]) };
+            s.floor_timestamps.destroy(ctx);
+            s.pass.destroy(ctx);
+            for image in [&mut s.out_final, &mut s.out_airlight, &mut s.table] {
+                image.destroy(ctx);
+            }
+        }
         self.raster.destroy(ctx);
         unsafe { ctx.device.destroy_sampler(self.sampler, None) };
         self.frame_data.destroy(ctx);
-        for image in [&mut self.colour, &mut self.depth, &mut self.out_final, &mut self.out_airlight, &mut self.table] {
-            image.destroy(ctx);
-        }
+        self.colour.destroy(ctx);
+        self.depth.destroy(ctx);
     }
 }

@@ -3,10 +3,9 @@
 //! function and the table's grid.
 
 use crate::error::Result;
-use crate::scene::Medium;
 use crate::shaders::SOURCES;
+use crate::variant::Variant;
 use brume_tables::tail::TailLayout;
-use brume_tables::Phase;
 use brume_vk::pipeline::{Binding, DescriptorSet, Pipeline};
 use brume_vk::shader::{self, Stage};
 use brume_vk::{vk, Context};
@@ -21,12 +20,19 @@ pub fn bindings() -> Vec<Binding> {
     vec![Binding { ty: vk::DescriptorType::STORAGE_BUFFER, stages: c }, sampled, sampled, sampled, storage, storage]
 }
 
-/// Macro definitions for the scatter shader of a scene with this phase function, table and
-/// medium (`grey`: the same extinction in all three channels).
-pub fn defines(phase: &Phase, layout: &TailLayout, grey: bool) -> Vec<(String, String)> {
+/// Macro definitions for the scatter shader of a variant: its phase function (or all of them,
+/// chosen at run time), the table's grid, and the grey-medium path.
+pub fn defines(variant: &Variant, layout: &TailLayout) -> Vec<(String, String)> {
+    let (model, g, layer) = if variant.prune {
+        let p = variant.phases[0];
+        (p.shader_id().to_string(), p.g(), "0".to_string())
+    } else {
+        ("5".to_string(), 0.0, "int(frame.phase.z)".to_string())
+    };
     let mut defines = vec![
-        ("PHASE_MODEL".into(), phase.shader_id().to_string()),
-        ("PHASE_G".into(), format!("{:.9}", phase.g())),
+        ("PHASE_MODEL".into(), model),
+        ("PHASE_G".into(), format!("{g:.9}")),
+        ("TAIL_LAYER".into(), layer),
         ("TAIL_NT".into(), layout.n_t.to_string()),
         ("TAIL_NA".into(), layout.n_a.to_string()),
         ("TAIL_LN_T_MIN".into(), format!("{:.9}", layout.ln_t_min)),
@@ -34,7 +40,7 @@ pub fn defines(phase: &Phase, layout: &TailLayout, grey: bool) -> Vec<(String, S
         ("TAIL_LN_A_MIN".into(), format!("{:.9}", layout.ln_a_min)),
         ("TAIL_LN_A_MAX".into(), format!("{:.9}", layout.ln_a_max)),
     ];
-    if grey {
+    if variant.grey {
         defines.push(("GREY_MEDIUM".into(), "1".into()));
     }
     defines
@@ -53,11 +59,9 @@ pub struct ScatterShaders {
 }
 
 impl ScatterShaders {
-    pub fn compile(medium: &Medium, layout: &TailLayout) -> Result<ScatterShaders> {
-        let e = medium.extinction;
-        let grey = e[0] == e[1] && e[1] == e[2];
+    pub fn compile(variant: &Variant, layout: &TailLayout) -> Result<ScatterShaders> {
         Ok(ScatterShaders {
-            scatter: shader::compile(&SOURCES, "scatter.comp", Stage::Compute, &defines(&medium.phase, layout, grey))?,
+            scatter: shader::compile(&SOURCES, "scatter.comp", Stage::Compute, &defines(variant, layout))?,
             floor: shader::compile(&SOURCES, "floor.comp", Stage::Compute, &[])?,
         })
     }

@@ -5,6 +5,7 @@
 
 use crate::error::{Error, Result};
 use crate::mesh::{self, Triangle};
+use crate::variant::Layers;
 use brume_tables::vec3::{cross, norm, sub};
 use brume_tables::Phase;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
@@ -67,6 +68,7 @@ struct RawScene {
 struct RawOutput {
     width: Spanned<i64>,
     height: Spanned<i64>,
+    layers: Option<Spanned<Vec<String>>>,
 }
 
 #[derive(Deserialize)]
@@ -146,6 +148,8 @@ pub struct Scene {
     pub medium: Medium,
     pub lights: Vec<PointLight>,
     pub triangles: Vec<Triangle>,
+    /// Layers written besides R, G, B (`[output] layers`, default all).
+    pub layers: Layers,
 }
 
 struct Checker<'a> {
@@ -201,6 +205,27 @@ impl Scene {
             }
             size[i] = n as u32;
         }
+
+        let layers = match &raw.output.layers {
+            None => Layers::ALL,
+            Some(list) => {
+                let mut l = Layers { surface: false, airlight: false, depth: false };
+                for name in list.get_ref() {
+                    match name.as_str() {
+                        "surface" => l.surface = true,
+                        "airlight" => l.airlight = true,
+                        "depth" => l.depth = true,
+                        other => {
+                            return c.err(
+                                list.span(),
+                                format!("output.layers: unknown layer {other:?}; use any of \"surface\", \"airlight\", \"depth\""),
+                            );
+                        }
+                    }
+                }
+                l
+            }
+        };
 
         let cam = &raw.camera;
         let position = c.finite3("camera.position", &cam.position)?;
@@ -290,7 +315,7 @@ impl Scene {
             triangles.extend(mesh::load_obj(&obj_path)?);
         }
 
-        Ok(Scene { path: path.to_path_buf(), width: size[0], height: size[1], camera, medium, lights, triangles })
+        Ok(Scene { path: path.to_path_buf(), width: size[0], height: size[1], camera, medium, lights, triangles, layers })
     }
 }
 

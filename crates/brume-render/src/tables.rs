@@ -1,41 +1,84 @@
-//! Baked tables, shared within a process (a renderer built twice for the same phase function
-//! bakes once), and their upload to the GPU.
+//! Baked tables: found in memory (a renderer built twice in one process), else in the disk
+//! cache (`table_cache`), else baked and stored there; and their upload to the GPU.
 
 use crate::error::Result;
+use crate::table_cache::{self, Rejected};
 use brume_tables::tail::{TailLayout, TailTable};
 use brume_tables::Phase;
 use brume_vk::{vk, Buffer, Context, Image, MemoryLocation};
 use std::sync::{Arc, Mutex};
 
-static BAKED: Mutex<Vec<Arc<TailTable>>> = Mutex::new(Vec::new());
+static IN_MEMORY: Mutex<Vec<Arc<TailTable>>> = Mutex::new(Vec::new());
 
-/// The tail table for `phase` on `layout`, baked on first use.
-pub fn tail_table(phase: Phase, layout: TailLayout) -> Arc<TailTable> {
-    let mut baked = BAKED.lock().expect("table cache lock");
-    if let Some(t) = baked.iter().find(|t| t.phase == phase && t.layout == layout) {
-        return t.clone();
-    }
-    let start = std::time::Instant::now();
-    let table = Arc::new(TailTable::bake(phase, layout));
-    tracing::info!(
-        "baked the {} tail table, {}x{} texels, in {:.2} s",
-        phase.model_name(),
-        layout.n_t,
-        layout.n_a,
-        start.elapsed().as_secs_f64()
-    );
-    baked.push(table.clone());
-    table
+/// Where a table came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TableSource {
+    Memory,
+    DiskCache,
+    /// Baked now, in `seconds`, because `why`.
+    Baked {
+        seconds: f64,
+        why: String,
+    },
 }
 
-/// Uploads a table as an R32_SFLOAT image in SHADER_READ_ONLY_OPTIMAL layout.
-pub fn upload(ctx: &Context, table: &TailTable) -> Result<Image> {
-    let extent = vk::Extent2D { width: table.layout.n_t as u32, height: table.layout.n_a as u32 };
-    let image =
-        Image::new_2d(ctx, "tail table", extent, vk::Format::R32_SFLOAT, vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST)?;
+impl std::fmt::Display for TableSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            TableSource::Memory => write!(f, "already in memory"),
+            TableSource::DiskCache => write!(f, "read from the disk cache"),
+            TableSource::Baked { seconds, why } => write!(f, "baked in {seconds:.2} s ({why})"),
+        }
+    }
+}
+
+/// The tail table for `phase` on `layout`.
+pub fn tail_table(phase: Phase, layout: TailLayout) -> (Arc<TailTable>, TableSource) {
+    let mut memory = IN_MEMORY.lock().expect("table lock");
+    if let Some(t) = memory.iter().find(|t| t.phase == phase && t.layout == layout) {
+        return (t.clone(), TableSource::Memory);
+    }
+    let file = table_cache::cache_dir().map(|dir| table_cache::file_for(&dir, &phase, &layout));
+    let why = match &file {
+        None => "the disk cache is off".to_string(),
+        Some(path) => match table_cache::load(path, &phase, &layout) {
+            Ok(table) => {
+                let table = Arc::new(table);
+                memory.push(table.clone());
+                return (table, TableSource::DiskCache);
+            }
+            Err(Rejected::Missing) => "not in the disk cache".to_string(),
+            Err(Rejected::Corrupt(reason)) => format!("the cache file {} was rejected: {reason}", path.display()),
+        },
+    };
+    let start = std::time::Instant::now();
+    let table = Arc::new(TailTable::bake(phase, layout));
+    let seconds = start.elapsed().as_secs_f64();
+    if let Some(path) = &file {
+        table_cache::store(path, &table);
+    }
+    tracing::info!("baked the {} tail table ({}x{}) in {seconds:.2} s: {why}", phase.model_name(), layout.n_t, layout.n_a);
+    memory.push(table.clone());
+    (table, TableSource::Baked { seconds, why })
+}
+
+/// Uploads tables of one layout as the layers of an R32_SFLOAT array image, left in
+/// SHADER_READ_ONLY_OPTIMAL layout.
+pub fn upload(ctx: &Context, tables: &[Arc<TailTable>]) -> Result<Image> {
+    let layout = tables[0].layout;
+    let extent = vk::Extent2D { width: layout.n_t as u32, height: layout.n_a as u32 };
+    let image = Image::new_2d_array(
+        ctx,
+        "tail tables",
+        extent,
+        tables.len() as u32,
+        vk::Format::R32_SFLOAT,
+        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+    )?;
+    let values: Vec<f32> = tables.iter().flat_map(|t| t.values.iter().copied()).collect();
     let mut staging =
-        Buffer::new(ctx, "tail table staging", table.bytes() as u64, vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::CpuToGpu)?;
-    let result = staging.write(&table.values).and_then(|_| {
+        Buffer::new(ctx, "tail table staging", (values.len() * 4) as u64, vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::CpuToGpu)?;
+    let result = staging.write(&values).and_then(|_| {
         ctx.one_shot(|device, cb| {
             image.barrier(
                 device,
@@ -61,6 +104,10 @@ pub fn upload(ctx: &Context, table: &TailTable) -> Result<Image> {
         })
     });
     staging.destroy(ctx);
-    result?;
+    let mut image = image;
+    if let Err(e) = result {
+        image.destroy(ctx);
+        return Err(e.into());
+    }
     Ok(image)
 }

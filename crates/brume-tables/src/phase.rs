@@ -62,3 +62,42 @@ impl Phase {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::quad;
+
+    const ALL: [Phase; 7] = [
+        Phase::Isotropic,
+        Phase::HenyeyGreenstein { g: 0.85 },
+        Phase::HenyeyGreenstein { g: 0.99 },
+        Phase::HenyeyGreenstein { g: -0.5 },
+        Phase::Rayleigh,
+        Phase::NishitaHazy,
+        Phase::NishitaMurky,
+    ];
+
+    #[test]
+    fn every_phase_function_integrates_to_one_over_the_sphere() {
+        for p in ALL {
+            // ∫ p dω = 2π ∫_{-1}^{1} p(μ) dμ; break points near μ = 1 catch forward peaks.
+            let breaks = [-1.0, 0.0, 0.9, 0.99, 0.999, 0.9999, 1.0];
+            let total = 2.0 * PI * quad::integrate(|mu| p.eval(mu), &breaks, 1e-13, 0.0, 4000).value;
+            assert!((total - 1.0).abs() < 1e-9, "{p:?}: {total}");
+        }
+    }
+
+    #[test]
+    fn forward_and_backward_asymmetry_is_as_expected() {
+        for p in ALL {
+            let (fwd, back) = (p.eval(1.0), p.eval(-1.0));
+            match p {
+                Phase::Isotropic | Phase::Rayleigh => assert!((fwd - back).abs() < 1e-15, "{p:?} is symmetric"),
+                Phase::HenyeyGreenstein { g } if g < 0.0 => assert!(back > fwd, "{p:?} scatters backwards"),
+                _ => assert!(fwd > 5.0 * back, "{p:?} scatters forwards: {fwd} vs {back}"),
+            }
+        }
+        assert!(Phase::Rayleigh.eval(0.0) < Phase::Rayleigh.eval(1.0), "Rayleigh is weakest at 90°");
+    }
+}

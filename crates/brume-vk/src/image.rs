@@ -12,11 +12,37 @@ pub struct Image {
     pub format: vk::Format,
     pub extent: vk::Extent2D,
     pub aspect: vk::ImageAspectFlags,
+    /// Array layers (1 for a plain 2-D image).
+    pub layers: u32,
     allocation: Option<Allocation>,
 }
 
 impl Image {
     pub fn new_2d(ctx: &Context, name: &str, extent: vk::Extent2D, format: vk::Format, usage: vk::ImageUsageFlags) -> Result<Image> {
+        Image::create(ctx, name, extent, None, format, usage)
+    }
+
+    /// A 2-D array image with `layers` layers and a 2-D array view.
+    pub fn new_2d_array(
+        ctx: &Context,
+        name: &str,
+        extent: vk::Extent2D,
+        layers: u32,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+    ) -> Result<Image> {
+        Image::create(ctx, name, extent, Some(layers), format, usage)
+    }
+
+    fn create(
+        ctx: &Context,
+        name: &str,
+        extent: vk::Extent2D,
+        array: Option<u32>,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+    ) -> Result<Image> {
+        let layers = array.unwrap_or(1);
         let aspect = match format {
             vk::Format::D32_SFLOAT | vk::Format::D16_UNORM => vk::ImageAspectFlags::DEPTH,
             _ => vk::ImageAspectFlags::COLOR,
@@ -26,7 +52,7 @@ impl Image {
             .format(format)
             .extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 })
             .mip_levels(1)
-            .array_layers(1)
+            .array_layers(layers)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(usage)
@@ -50,15 +76,19 @@ impl Image {
         unsafe { ctx.device.bind_image_memory(image, allocation.memory(), allocation.offset()) }?;
         let view_info = vk::ImageViewCreateInfo::default()
             .image(image)
-            .view_type(vk::ImageViewType::TYPE_2D)
+            .view_type(if array.is_some() { vk::ImageViewType::TYPE_2D_ARRAY } else { vk::ImageViewType::TYPE_2D })
             .format(format)
-            .subresource_range(subresource_range(aspect));
+            .subresource_range(subresource_range(aspect, layers));
         let view = unsafe { ctx.device.create_image_view(&view_info, None) }?;
-        Ok(Image { image, view, format, extent, aspect, allocation: Some(allocation) })
+        Ok(Image { image, view, format, extent, aspect, layers, allocation: Some(allocation) })
     }
 
     pub fn range(&self) -> vk::ImageSubresourceRange {
-        subresource_range(self.aspect)
+        subresource_range(self.aspect, self.layers)
+    }
+
+    fn all_layers(&self) -> vk::ImageSubresourceLayers {
+        vk::ImageSubresourceLayers { aspect_mask: self.aspect, mip_level: 0, base_array_layer: 0, layer_count: self.layers }
     }
 
     /// Records a layout transition with the given access and stage masks.
@@ -88,17 +118,22 @@ impl Image {
 
     /// Records a copy of the whole image (in `layout`) into a tightly packed buffer.
     pub fn copy_to_buffer(&self, device: &ash::Device, cb: vk::CommandBuffer, layout: vk::ImageLayout, buffer: vk::Buffer) {
-        let region = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers { aspect_mask: self.aspect, mip_level: 0, base_array_layer: 0, layer_count: 1 })
-            .image_extent(vk::Extent3D { width: self.extent.width, height: self.extent.height, depth: 1 });
+        let region = vk::BufferImageCopy::default().image_subresource(self.all_layers()).image_extent(vk::Extent3D {
+            width: self.extent.width,
+            height: self.extent.height,
+            depth: 1,
+        });
         unsafe { device.cmd_copy_image_to_buffer(cb, self.image, layout, buffer, &[region]) };
     }
 
-    /// Records a copy from a tightly packed buffer into the whole image (in `layout`).
+    /// Records a copy from a tightly packed buffer into the whole image (in `layout`), layer
+    /// after layer.
     pub fn copy_from_buffer(&self, device: &ash::Device, cb: vk::CommandBuffer, layout: vk::ImageLayout, buffer: vk::Buffer) {
-        let region = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers { aspect_mask: self.aspect, mip_level: 0, base_array_layer: 0, layer_count: 1 })
-            .image_extent(vk::Extent3D { width: self.extent.width, height: self.extent.height, depth: 1 });
+        let region = vk::BufferImageCopy::default().image_subresource(self.all_layers()).image_extent(vk::Extent3D {
+            width: self.extent.width,
+            height: self.extent.height,
+            depth: 1,
+        });
         unsafe { device.cmd_copy_buffer_to_image(cb, buffer, self.image, layout, &[region]) };
     }
 
@@ -111,6 +146,6 @@ impl Image {
     }
 }
 
-fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
-    vk::ImageSubresourceRange { aspect_mask: aspect, base_mip_level: 0, level_count: 1, base_array_layer: 0, layer_count: 1 }
+fn subresource_range(aspect: vk::ImageAspectFlags, layers: u32) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange { aspect_mask: aspect, base_mip_level: 0, level_count: 1, base_array_layer: 0, layer_count: layers }
 }

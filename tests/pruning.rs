@@ -1,0 +1,128 @@
+//! Leave out what a scene does not need: the variant of every committed scene, no scatter pass
+//! without fog, the all-features build giving the same image, and the table cache.
+
+mod common;
+use brume_render::{compare, exr_io, FrameState, Renderer, RendererOptions, Scene, Variant};
+use common::*;
+use std::path::Path;
+
+/// (file, scatter pass, phase functions compiled in, grey path, layers besides R, G, B)
+const EXPECTED: &[(&str, bool, &[&str], bool, &[&str])] = &[
+    ("assets/scenes/street-lights.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
+    ("assets/scenes/two-lights-fog.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
+    ("assets/scenes/two-lights-clear.toml", false, &[], true, &["surface", "airlight", "depth"]),
+    ("tests/scenes/light-ahead.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
+    ("tests/scenes/light-behind.toml", true, &["isotropic"], false, &["surface", "airlight", "depth"]),
+    ("tests/scenes/light-near-rays.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
+    ("tests/scenes/clear-night.toml", false, &[], true, &["surface", "airlight", "depth"]),
+    ("tests/scenes/hazy-depth-only.toml", true, &["nishita-hazy"], false, &["depth"]),
+];
+
+#[test]
+fn every_committed_scene_gets_the_expected_variant() {
+    let mut seen = 0;
+    for dir in ["assets/scenes", "tests/scenes"] {
+        for entry in std::fs::read_dir(root().join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            let rel = format!("{dir}/{}", path.file_name().unwrap().to_string_lossy());
+            let (_, scatter, phases, grey, layers) =
+                EXPECTED.iter().find(|e| e.0 == rel).unwrap_or_else(|| panic!("{rel}: add its expected variant to this test"));
+            let scene = Scene::load(&path).unwrap();
+            let v = Variant::for_scene(&scene, true);
+            println!("{rel}:\n  {}", v.explain().join("\n  "));
+            assert_eq!(v.scatter, *scatter, "{rel}: scatter pass");
+            assert_eq!(v.phases.iter().map(|p| p.model_name()).collect::<Vec<_>>(), *phases, "{rel}: phases");
+            assert_eq!(v.grey, *grey, "{rel}: grey path");
+            assert_eq!(v.layers.names(), *layers, "{rel}: layers");
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, EXPECTED.len(), "a listed scene is missing");
+}
+
+#[test]
+fn a_scene_without_fog_runs_no_scatter_pass_and_matches_the_integrator() {
+    let scene = scene("clear-night.toml");
+    let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
+    assert_eq!(renderer.passes(), ["raster", "readback"]);
+    assert_eq!(renderer.table_bytes, 0);
+    assert!(renderer.table_sources.is_empty());
+    let (gpu, c) = gpu_against_reference(&scene, &mut renderer, &FrameState::of_scene(&scene), "clear night");
+    // No medium: the airlight is exactly zero, and the image is the surface layer.
+    assert!(gpu.airlight.iter().flatten().all(|&x| x == 0.0));
+    assert_eq!(gpu.radiance, gpu.surface);
+    assert_layers_within_1e_3(&c, "clear night", &["RGB", "surface"]);
+    let depth = c.layer("depth").unwrap();
+    assert!(depth.max < 1e-4, "depth from the depth buffer: {:e}", depth.max);
+}
+
+#[test]
+fn the_all_features_variant_renders_the_same_images() {
+    for name in ["light-ahead.toml", "light-behind.toml", "clear-night.toml", "hazy-depth-only.toml"] {
+        let scene = scene(name);
+        let state = FrameState::of_scene(&scene);
+        let mut pruned = Renderer::new(&scene, &options()).unwrap();
+        let mut full = Renderer::new(&scene, &RendererOptions { prune: false, ..options() }).unwrap();
+        assert!(full.passes().contains(&"scatter"));
+        assert_eq!(full.table_sources.len(), 5, "{name}: all five phase functions are tabulated");
+        let (a, _) = pruned.render(&state).unwrap();
+        let (b, _) = full.render(&state).unwrap();
+        assert_eq!(full.context().validation_errors(), 0);
+        let c = compare::compare(&a, &b).unwrap();
+        let rgb = c.layer("RGB").unwrap();
+        println!("{name}: pruned against all-features: max {:.2e}", rgb.max);
+        assert!(rgb.max < 1e-6, "{name}: {:e}", rgb.max);
+        assert!(full.scatter_spirv_bytes() > pruned.scatter_spirv_bytes());
+    }
+}
+
+#[test]
+fn unrequested_layers_are_not_written() {
+    let dir = temp_dir("layers");
+    let out = dir.join("hazy.exr");
+    let scene = root().join("tests/scenes/hazy-depth-only.toml");
+    let r = brume().args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let frame = exr_io::read(&out).unwrap();
+    assert!(!frame.depth.is_empty() && frame.surface.is_empty() && frame.airlight.is_empty());
+}
+
+fn render_explained(cache: &Path, out: &Path) -> String {
+    let scene = root().join("tests/scenes/light-ahead.toml");
+    let r = brume()
+        .env("BRUME_CACHE_DIR", cache)
+        .args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--explain"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    String::from_utf8_lossy(&r.stdout).into_owned()
+}
+
+#[test]
+fn the_table_cache_is_used_and_a_damaged_file_is_rebaked() {
+    let dir = temp_dir("cache");
+    let cache = dir.join("cache");
+    let first = render_explained(&cache, &dir.join("1.exr"));
+    assert!(first.contains("tail table, baked"), "{first}");
+    let second = render_explained(&cache, &dir.join("2.exr"));
+    assert!(second.contains("read from the disk cache"), "{second}");
+    let image = |n: &str| exr_io::read(&dir.join(n)).unwrap().radiance;
+    assert_eq!(image("1.exr"), image("2.exr"));
+
+    let file = std::fs::read_dir(&cache).unwrap().next().unwrap().unwrap().path();
+    let bytes = std::fs::read(&file).unwrap();
+    std::fs::write(&file, &bytes[..bytes.len() / 2]).unwrap();
+    let truncated = render_explained(&cache, &dir.join("3.exr"));
+    assert!(truncated.contains("rejected: wrong length") && truncated.contains("baked"), "{truncated}");
+    assert_eq!(image("1.exr"), image("3.exr"));
+
+    let mut altered = std::fs::read(&file).unwrap();
+    let k = altered.len() / 2;
+    altered[k] ^= 0x40;
+    std::fs::write(&file, &altered).unwrap();
+    let damaged = render_explained(&cache, &dir.join("4.exr"));
+    assert!(damaged.contains("rejected: checksum mismatch") && damaged.contains("baked"), "{damaged}");
+    assert_eq!(image("1.exr"), image("4.exr"));
+    let again = render_explained(&cache, &dir.join("5.exr"));
+    assert!(again.contains("read from the disk cache"), "the rebaked table was stored: {again}");
+}
