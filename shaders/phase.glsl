@@ -7,17 +7,22 @@
 #error "PHASE_MODEL must be defined"
 #endif
 
-float phase(float c) {
+// c = cos(alpha); omc = 1 - c and opc = 1 + c, given separately because near alpha = 0 (or pi)
+// they cannot be formed from c in f32 without cancellation: HG's 1 + g^2 - 2 g c is written
+// (1 - g)^2 + 2 g omc (g >= 0) or (1 + g)^2 - 2 g opc (g < 0), which lose nothing.
+float hg(float g, float omc, float opc) {
+    float denom = g >= 0.0 ? (1.0 - g) * (1.0 - g) + 2.0 * g * omc : (1.0 + g) * (1.0 + g) - 2.0 * g * opc;
+    return (1.0 - g * g) / (4.0 * PI * denom * sqrt(denom));
+}
+
+float phase(float c, float omc, float opc) {
     c = clamp(c, -1.0, 1.0);
 #if PHASE_MODEL == 5
     int model = int(frame.phase.x);
     float g = frame.phase.y;
-    float x = (1.0 + c) * 0.5;
+    float x = opc * 0.5;
     float x2 = x * x; float x4 = x2 * x2; float x8 = x4 * x4; float x16 = x8 * x8;
-    if (model == 1) {
-        float denom = 1.0 + g * g - 2.0 * g * c;
-        return (1.0 - g * g) / (4.0 * PI * denom * sqrt(denom));
-    }
+    if (model == 1) return hg(g, omc, opc);
     if (model == 2) return 3.0 / (16.0 * PI) * (1.0 + c * c);
     if (model == 3) return (1.0 + 9.0 * x8) / (8.0 * PI);
     if (model == 4) return (1.0 + 50.0 * x16 * x16) / (332.0 * PI / 33.0);
@@ -25,17 +30,15 @@ float phase(float c) {
 #elif PHASE_MODEL == 0
     return 1.0 / (4.0 * PI);
 #elif PHASE_MODEL == 1
-    const float g = PHASE_G;
-    float denom = 1.0 + g * g - 2.0 * g * c;
-    return (1.0 - g * g) / (4.0 * PI * denom * sqrt(denom));
+    return hg(PHASE_G, omc, opc);
 #elif PHASE_MODEL == 2
     return 3.0 / (16.0 * PI) * (1.0 + c * c);
 #elif PHASE_MODEL == 3
-    float x = (1.0 + c) * 0.5;
+    float x = opc * 0.5;
     float x2 = x * x; float x4 = x2 * x2;
     return (1.0 + 9.0 * x4 * x4) / (8.0 * PI);
 #elif PHASE_MODEL == 4
-    float x = (1.0 + c) * 0.5;
+    float x = opc * 0.5;
     float x2 = x * x; float x4 = x2 * x2; float x8 = x4 * x4; float x16 = x8 * x8;
     return (1.0 + 50.0 * x16 * x16) / (332.0 * PI / 33.0);
 #endif

@@ -2,22 +2,36 @@
 // crates/brume-tables/src/tail.rs and docs/method.md. With T = tan(alpha/2) and a = sigma_t h:
 //   A = sigma_s I / h [ e^{-sigma_t r0} R(a, T0) - e^{-sigma_t (d + r1)} R(a, T1) ]
 //   R(a, T) = S(a, T) q(T) / (a + k(T)),  q = 2 p / (1 + T^2),  k = 1 / ((1 + T^2) atan(1/T))
-// S is the table, bilinear in (ln T, ln(a (1 + T))). TAIL_* are defined by the renderer;
+// S is the table, bilinear in (a smooth function of ln T, ln(a (1 + T))). TAIL_* are defined by the renderer;
 // TAIL_LAYER is the layer of the scene's phase function in the table array (0 when pruned).
 
 layout(set = 0, binding = TAIL_BINDING) uniform sampler2DArray tail_table;
 
 float tail_q(float T) {
     float t2 = T * T;
-    return 2.0 * phase((1.0 - t2) / (1.0 + t2)) / (1.0 + t2);
+    float inv = 1.0 / (1.0 + t2);
+    return 2.0 * phase((1.0 - t2) * inv, 2.0 * t2 * inv, 2.0 * inv) * inv;
 }
 
 float tail_k(float T) {
     return 1.0 / ((1.0 + T * T) * atan(1.0 / T));
 }
 
+float tail_ln_cosh(float z) {
+    z = abs(z);
+    return z + log(1.0 + exp(-2.0 * z)) - 0.693147181;
+}
+
+// Column of T: denser for T in the inner range (see TailLayout in brume-tables/src/tail.rs).
+float tail_column(float ln_t) {
+    return TAIL_RHO_OUT * (ln_t - TAIL_LN_T_MIN)
+         + (TAIL_RHO_IN - TAIL_RHO_OUT) * 0.5 * TAIL_STEP_W
+           * (tail_ln_cosh((ln_t - TAIL_LN_T_LO) / TAIL_STEP_W) - tail_ln_cosh((ln_t - TAIL_LN_T_HI) / TAIL_STEP_W))
+         - TAIL_X0;
+}
+
 float tail_scaled(float a, float T) {
-    float x = (log(T) - TAIL_LN_T_MIN) / (TAIL_LN_T_MAX - TAIL_LN_T_MIN) * float(TAIL_NT - 1);
+    float x = tail_column(log(T));
     float y = (log(a * (1.0 + T)) - TAIL_LN_A_MIN) / (TAIL_LN_A_MAX - TAIL_LN_A_MIN) * float(TAIL_NA - 1);
     // NaN (from log 0 - log 0) and -inf go to the first texel, +inf to the last.
     x = isnan(x) ? 0.0 : clamp(x, 0.0, float(TAIL_NT - 1));

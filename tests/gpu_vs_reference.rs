@@ -59,3 +59,28 @@ fn a_frame_with_another_light_count_is_refused() {
     let err = renderer.render(&state).expect_err("two lights into a one-light renderer");
     assert!(err.to_string().contains("built for 1"), "{err}");
 }
+
+/// Every phase function, each with its own shader variant and table, on the light-ahead and
+/// light-behind scenes.
+#[test]
+fn every_phase_function_matches_the_integrator() {
+    use brume_tables::Phase;
+    let phases = [
+        Phase::HenyeyGreenstein { g: 0.9 },
+        Phase::HenyeyGreenstein { g: 0.99 },
+        Phase::HenyeyGreenstein { g: -0.3 },
+        Phase::Rayleigh,
+        Phase::NishitaHazy,
+        Phase::NishitaMurky,
+    ];
+    for name in ["light-ahead.toml", "light-behind.toml"] {
+        for phase in phases {
+            let mut scene = scene(name);
+            scene.medium.phase = phase;
+            let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
+            let label = format!("{name} with {phase:?}");
+            let (_, c) = gpu_against_reference(&scene, &mut renderer, &FrameState::of_scene(&scene), &label);
+            assert_within_1e_3(&c, &label);
+        }
+    }
+}

@@ -66,12 +66,14 @@ fn the_all_features_variant_renders_the_same_images() {
         assert!(full.passes().contains(&"scatter"));
         assert_eq!(full.table_sources.len(), 5, "{name}: all five phase functions are tabulated");
         let (a, _) = pruned.render(&state).unwrap();
-        let (b, _) = full.render(&state).unwrap();
-        assert_eq!(full.context().validation_errors(), 0);
+        // The all-features tables share one grid fine enough for every phase function, so the
+        // images differ by the tables' interpolation error (each below 5e-4 of the integrator).
+        let (b, c_full) = gpu_against_reference(&scene, &mut full, &state, &format!("{name}, all features"));
+        assert_layers_within_1e_3(&c_full, name, &["RGB"]);
         let c = compare::compare(&a, &b).unwrap();
         let rgb = c.layer("RGB").unwrap();
         println!("{name}: pruned against all-features: max {:.2e}", rgb.max);
-        assert!(rgb.max < 1e-6, "{name}: {:e}", rgb.max);
+        assert!(rgb.max < 2e-4, "{name}: {:e}", rgb.max);
         assert!(full.scatter_spirv_bytes() > pruned.scatter_spirv_bytes());
     }
 }

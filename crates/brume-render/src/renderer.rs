@@ -24,14 +24,16 @@ use brume_vk::{vk, Buffer, Context, ContextOptions, Image, MemoryLocation};
 #[derive(Clone, Debug)]
 pub struct RendererOptions {
     pub context: ContextOptions,
-    pub table_layout: TailLayout,
+    /// The tables' grid; `None`: the grid for the scene's phase function (all-features: one
+    /// grid covering every phase function).
+    pub table_layout: Option<TailLayout>,
     /// Build only what the scene needs (default); `false` builds the all-features variant.
     pub prune: bool,
 }
 
 impl Default for RendererOptions {
     fn default() -> Self {
-        RendererOptions { context: ContextOptions::default(), table_layout: TailLayout::standard(), prune: true }
+        RendererOptions { context: ContextOptions::default(), table_layout: None, prune: true }
     }
 }
 
@@ -103,8 +105,9 @@ impl Renderer {
         // Everything that can fail for reasons other than the device comes first, before any
         // Vulkan object exists.
         let raster_shaders = RasterShaders::compile()?;
-        let scatter_shaders = if variant.scatter { Some(ScatterShaders::compile(&variant, &options.table_layout)?) } else { None };
-        let tails: Vec<_> = variant.phases.iter().map(|&p| (p, tables::tail_table(p, options.table_layout))).collect();
+        let layout = options.table_layout.unwrap_or_else(|| TailLayout::covering(&variant.phases));
+        let scatter_shaders = if variant.scatter { Some(ScatterShaders::compile(&variant, &layout)?) } else { None };
+        let tails: Vec<_> = variant.phases.iter().map(|&p| (p, tables::tail_table(p, layout))).collect();
         let ctx = Context::new(&options.context)?;
         let extent = vk::Extent2D { width: scene.width, height: scene.height };
         let pixels = (scene.width * scene.height) as u64;

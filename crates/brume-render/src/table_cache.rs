@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"BRUMETBL";
 /// Bump when the baking changes (tolerance, normaliser, layout meaning).
-const FORMAT_VERSION: u32 = 1;
+const FORMAT_VERSION: u32 = 2;
 
 fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -46,7 +46,17 @@ fn key_bytes(phase: &Phase, layout: &TailLayout) -> Vec<u8> {
     for n in [layout.n_t as u64, layout.n_a as u64] {
         k.extend(n.to_le_bytes());
     }
-    for x in [layout.ln_t_min, layout.ln_t_max, layout.ln_a_min, layout.ln_a_max] {
+    for x in [
+        layout.ln_t_min,
+        layout.ln_t_max,
+        layout.rho_inner,
+        layout.rho_outer,
+        layout.ln_t_inner_lo,
+        layout.ln_t_inner_hi,
+        layout.step_width,
+        layout.ln_a_min,
+        layout.ln_a_max,
+    ] {
         k.extend(x.to_le_bytes());
     }
     k

@@ -24,40 +24,123 @@ use crate::phase::Phase;
 use crate::quad;
 use rayon::prelude::*;
 
-/// The grid of a tail table: `n_t` columns uniform in `ln T`, `n_a` rows uniform in `ln(a (1 + T))`.
+/// The grid of a tail table. Rows are uniform in `ln(a (1 + T))`. Columns follow `ln T` with a
+/// smoothly varying density: `t_inner` columns a decade for `T` in `[T_INNER_LO, T_INNER_HI]`
+/// (scattering angles from about 0.1° to 179°, where phase functions change), `t_outer` a
+/// decade beyond, where `R` follows power laws. The column coordinate is
+///
+///   x(ℓ) = ρo (ℓ - ℓmin) + (ρi - ρo) (w/2) [lc((ℓ - ℓlo)/w) - lc((ℓ - ℓhi)/w)] - (same at ℓmin),
+///
+/// `ℓ = ln T`, `ρ = columns per unit ℓ`, `lc = ln cosh`: the integral of a density that steps
+/// from `ρo` to `ρi` and back over `w` in `ℓ`. `shaders/tail.glsl` computes the same `x`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TailLayout {
     pub n_t: usize,
     pub n_a: usize,
     pub ln_t_min: f64,
     pub ln_t_max: f64,
+    /// Columns per unit of `ln T` inside and outside the inner range.
+    pub rho_inner: f64,
+    pub rho_outer: f64,
+    pub ln_t_inner_lo: f64,
+    pub ln_t_inner_hi: f64,
+    /// Width of the density's steps, in `ln T`.
+    pub step_width: f64,
     pub ln_a_min: f64,
     pub ln_a_max: f64,
 }
 
+/// `ln cosh z` without overflow.
+fn ln_cosh(z: f64) -> f64 {
+    let z = z.abs();
+    z + (-2.0 * z).exp().ln_1p() - std::f64::consts::LN_2
+}
+
 impl TailLayout {
-    /// `T ∈ [1e-7, 1e8]` (θ within 2e-7 of ±π/2) and `a (1 + T) ∈ [1e-9, 1e7]`, with the given
-    /// number of samples per decade on each axis.
-    pub fn with_density(t_per_decade: usize, a_per_decade: usize) -> TailLayout {
+    /// `T ∈ [1e-7, 1e8]` (θ within 2e-7 of ±π/2) and `a (1 + T) ∈ [1e-9, 1e7]`; `t_inner` and
+    /// `t_outer` columns a decade of `T` inside and outside `[1e-3, 1e2]`, `a_per_decade` rows.
+    pub fn with_density(t_inner: usize, t_outer: usize, a_per_decade: usize) -> TailLayout {
         let ln10 = std::f64::consts::LN_10;
-        TailLayout {
-            n_t: 15 * t_per_decade + 1,
+        let mut l = TailLayout {
+            n_t: 0,
             n_a: 16 * a_per_decade + 1,
             ln_t_min: -7.0 * ln10,
             ln_t_max: 8.0 * ln10,
+            rho_inner: t_inner as f64 / ln10,
+            rho_outer: t_outer as f64 / ln10,
+            ln_t_inner_lo: -3.0 * ln10,
+            ln_t_inner_hi: 2.0 * ln10,
+            step_width: 1.0,
             ln_a_min: -9.0 * ln10,
             ln_a_max: 7.0 * ln10,
+        };
+        l.n_t = l.raw_column(l.ln_t_max).ceil() as usize + 1;
+        l
+    }
+
+    /// Columns a decade inside and outside `[1e-3, 1e2]` and rows a decade, per phase function:
+    /// the least that keeps the measured interpolation error (`examples/table_error.rs`,
+    /// `docs/method.md`) near or below 3e-4.
+    pub fn densities(phase: &Phase) -> (usize, usize, usize) {
+        match phase {
+            Phase::Isotropic | Phase::Rayleigh => (64, 8, 32),
+            Phase::HenyeyGreenstein { .. } => (96, 8, 48),
+            Phase::NishitaHazy => (96, 8, 32),
+            Phase::NishitaMurky => (160, 8, 32),
         }
     }
 
-    /// The default: 24 columns and 32 rows a decade (361 × 513 texels, 724 KiB in f32); worst
-    /// interpolation error 1.1e-4 for the isotropic phase function (`examples/table_error.rs`).
-    pub fn standard() -> TailLayout {
-        TailLayout::with_density(24, 32)
+    /// The grid for one phase function.
+    pub fn for_phase(phase: &Phase) -> TailLayout {
+        let (i, o, a) = TailLayout::densities(phase);
+        TailLayout::with_density(i, o, a)
     }
 
+    /// One grid fine enough for every phase function listed (tables that share an array image).
+    pub fn covering(phases: &[Phase]) -> TailLayout {
+        let d = phases.iter().map(TailLayout::densities).fold((1, 1, 1), |m, d| (m.0.max(d.0), m.1.max(d.1), m.2.max(d.2)));
+        TailLayout::with_density(d.0, d.1, d.2)
+    }
+
+    /// The isotropic grid (425 × 513 texels, 852 KiB in f32).
+    pub fn standard() -> TailLayout {
+        TailLayout::for_phase(&Phase::Isotropic)
+    }
+
+    /// The column coordinate at `ln T = ln_t_min` before the shift that makes it 0 (the
+    /// shader's `TAIL_X0`).
+    pub fn column_offset(&self) -> f64 {
+        self.unshifted_column(self.ln_t_min)
+    }
+
+    fn unshifted_column(&self, l: f64) -> f64 {
+        let w = self.step_width;
+        self.rho_outer * (l - self.ln_t_min)
+            + (self.rho_inner - self.rho_outer) * 0.5 * w * (ln_cosh((l - self.ln_t_inner_lo) / w) - ln_cosh((l - self.ln_t_inner_hi) / w))
+    }
+
+    fn raw_column(&self, ln_t: f64) -> f64 {
+        self.unshifted_column(ln_t) - self.unshifted_column(self.ln_t_min)
+    }
+
+    /// The (unclamped) column coordinate of `T`.
+    pub fn column_of(&self, t: f64) -> f64 {
+        self.raw_column(t.ln())
+    }
+
+    /// `T` at a column (inverse of `column_of`, by bisection: it is monotonic).
     pub fn t_at(&self, column: usize) -> f64 {
-        (self.ln_t_min + (self.ln_t_max - self.ln_t_min) * column as f64 / (self.n_t - 1) as f64).exp()
+        let target = column as f64;
+        let (mut lo, mut hi) = (self.ln_t_min - 1.0, self.ln_t_max + 1.0);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if self.raw_column(mid) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (0.5 * (lo + hi)).exp()
     }
 
     /// `a` at a row, for a column's `T`.
@@ -67,7 +150,7 @@ impl TailLayout {
 
     /// Continuous texel coordinates of `(a, T)`, clamped to the grid.
     pub fn coords(&self, a: f64, t: f64) -> (f64, f64) {
-        let x = (t.ln() - self.ln_t_min) / (self.ln_t_max - self.ln_t_min) * (self.n_t - 1) as f64;
+        let x = self.column_of(t);
         let y = ((a * (1.0 + t)).ln() - self.ln_a_min) / (self.ln_a_max - self.ln_a_min) * (self.n_a - 1) as f64;
         let clamp = |v: f64, n: usize| if v.is_nan() { 0.0 } else { v.clamp(0.0, (n - 1) as f64) };
         (clamp(x, self.n_t), clamp(y, self.n_a))

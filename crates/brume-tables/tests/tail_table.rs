@@ -4,15 +4,15 @@ use brume_tables::tail::{self, TailLayout, TailTable};
 use brume_tables::Phase;
 use std::f64::consts::PI;
 
-/// Worst relative error of the table at the centres of a spread of cells covering the whole
-/// grid (every 6th row and column, offset so that edges are included), against the independent
-/// β-form quadrature.
-fn worst_error(phase: Phase) -> (f64, f64, f64) {
-    let table = TailTable::bake(phase, TailLayout::standard());
+/// Worst relative error of the table for `phase` on its own grid, at the centres of a spread of
+/// cells covering the whole grid (every `stride`-th row and column, and the last), against the
+/// independent β-form quadrature.
+fn worst_error(phase: Phase, stride: usize) -> (f64, f64, f64) {
+    let table = TailTable::bake(phase, TailLayout::for_phase(&phase));
     let l = table.layout;
     let mut worst = (0.0, 0.0, 0.0);
-    for row in (0..l.n_a - 1).step_by(6).chain([l.n_a - 2]) {
-        for col in (0..l.n_t - 1).step_by(6).chain([l.n_t - 2]) {
+    for row in (0..l.n_a - 1).step_by(stride).chain([l.n_a - 2]) {
+        for col in (0..l.n_t - 1).step_by(stride).chain([l.n_t - 2]) {
             let t = ((l.t_at(col).ln() + l.t_at(col + 1).ln()) / 2.0).exp();
             let ln_ap = l.ln_a_min + (l.ln_a_max - l.ln_a_min) * (row as f64 + 0.5) / (l.n_a - 1) as f64;
             let a = ln_ap.exp() / (1.0 + t);
@@ -27,11 +27,22 @@ fn worst_error(phase: Phase) -> (f64, f64, f64) {
     worst
 }
 
+/// Each phase function's table against quadrature, with the bound docs/method.md documents.
 #[test]
-fn isotropic_table_matches_direct_quadrature_to_1_5e_4_over_its_domain() {
-    let (rel, a, t) = worst_error(Phase::Isotropic);
-    println!("isotropic tail table: worst relative error {rel:.3e} at a = {a:.3e}, T = {t:.3e}");
-    assert!(rel < 1.5e-4, "worst relative error {rel:e} at a = {a:e}, T = {t:e}");
+fn every_phase_table_matches_direct_quadrature_over_its_domain() {
+    let cases = [
+        (Phase::Isotropic, 1e-4),
+        (Phase::HenyeyGreenstein { g: 0.9 }, 3e-4),
+        (Phase::HenyeyGreenstein { g: 0.99 }, 4e-4),
+        (Phase::Rayleigh, 4e-4),
+        (Phase::NishitaHazy, 4e-4),
+        (Phase::NishitaMurky, 5e-4),
+    ];
+    for (phase, bound) in cases {
+        let (rel, a, t) = worst_error(phase, 7);
+        println!("{phase:?}: worst relative error {rel:.3e} at a = {a:.3e}, T = {t:.3e} (bound {bound:e})");
+        assert!(rel < bound, "{phase:?}: worst relative error {rel:e} at a = {a:e}, T = {t:e}");
+    }
 }
 
 #[test]
@@ -48,7 +59,7 @@ fn baking_form_and_angle_form_of_the_tail_agree() {
 #[test]
 fn tail_at_zero_extinction_is_the_closed_form() {
     // Isotropic, a = 0: R = (π/2 - θ)/(4π) = 2 atan(1/T)/(4π).
-    let table = TailTable::bake(Phase::Isotropic, TailLayout::with_density(4, 4));
+    let table = TailTable::bake(Phase::Isotropic, TailLayout::with_density(8, 4, 4));
     for &t in &[1e-6f64, 1e-2, 0.5, 1.0, 7.0, 1e3, 1e7] {
         let want = 2.0 * (1.0 / t).atan() / (4.0 * PI);
         let direct = tail::tail_direct(&Phase::Isotropic, 0.0, t);
