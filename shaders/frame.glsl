@@ -1,4 +1,5 @@
 // Per-frame data shared by the raster and scatter passes (std430, see brume-render/src/gpu_frame.rs).
+#include "constants.glsl"
 struct PointLight {
     vec4 position;   // xyz, metres
     vec4 intensity;  // rgb, candela
@@ -17,8 +18,6 @@ layout(std430, set = 0, binding = 0) readonly buffer FrameData {
     PointLight lights[];
 } frame;
 
-#define INF uintBitsToFloat(0x7f800000u)
-const float PI = 3.14159265358979;
 
 // Direction through a point of the image in pixels (a pixel's centre is (i + 0.5, j + 0.5),
 // j downwards); its forward component is 1, so view distance times it is the point.

@@ -57,8 +57,8 @@ const float GL_X[8] = float[8](0.0950125098, 0.281603551, 0.458016778, 0.6178762
 const float GL_W[8] = float[8](0.18945061, 0.182603415, 0.169156519, 0.149595989,
                                0.124628971, 0.0951585117, 0.0622535239, 0.0271524594);
 
-float segment_integral(float a, float T0, float T1) {
-    float half_width = 0.5 * (T1 - T0);
+float segment_integral(float a, float T0, float dT) {
+    float half_width = 0.5 * dT;
     float sum = 0.0;
     for (int k = 0; k < 8; ++k) {
         float lo = half_width * (1.0 - GL_X[k]);  // T - T0 at the node left of the centre
@@ -68,20 +68,25 @@ float segment_integral(float a, float T0, float T1) {
     return sum * half_width;
 }
 
-// Airlight (rgb) of one point light along the ray eye + u v, u in [0, d] (d may be INF).
-vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec3 sigma_s) {
-    vec3 delta = P - eye;
-    float tp = dot(delta, v);
-    float r0 = length(delta);
-    // A ray through the light itself: keep h positive (the integrand is finite on average).
-    float h = max(length(cross(delta, v)), 1e-7 * max(r0, 1e-3));
+// Airlight (rgb) of one point light, from the ray-light geometry: tp (along the ray to the
+// foot of the perpendicular), h (light to the ray's line), r0 (light to the eye), the end point
+// d (INF for the sky), s = d - tp and r1 (light to the end point). The probe calls this with
+// geometry computed in f64; s and r1 are given apart from d and tp so that a light within a
+// hair of the surface keeps its digits.
+vec3 point_airlight_geometry(float tp, float h, float r0, float d, float s, float r1, vec3 I, vec3 sigma_t, vec3 sigma_s) {
+    // A ray through the light itself (h = 0) has infinite airlight if the light is inside
+    // [0, d]; keep h positive so that the result stays finite.
+    h = max(h, max(1e-12 * r0, 1e-30));
+    // T = (r + u - tp)/h at the two ends, each in the form that does not cancel.
     float T0 = tp > 0.0 ? h / (r0 + tp) : (r0 - tp) / h;
     bool finite_end = d < INF;
-    float r1 = 0.0, T1 = INF;
+    float T1 = INF, dT = INF;
     if (finite_end) {
-        float s = d - tp;
-        r1 = length(vec2(s, h));
+        r1 = max(r1, h);
         T1 = s >= 0.0 ? (r1 + s) / h : h / (r1 - s);
+        // T1 - T0 = (r1 - r0 + d)/h = d (T0 + T1) / (r0 + r1), since r1 - r0 = d (d - 2 tp)/(r0 + r1):
+        // no difference of near-equal numbers, even when the segment is a hair of a long ray.
+        dT = d * (T0 + T1) / (r0 + r1);
     }
     // The geometric part depends on sigma_t alone: once for a grey medium (GREY_MEDIUM, set
     // when the three extinctions are equal), else per channel.
@@ -99,7 +104,7 @@ vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec
         float second = finite_end ? exp(-st * (d + r1)) * tail_R(a, T1) : 0.0;
         float seg = first - second;
         if (second > 0.5 * first) {
-            seg = e0 * segment_integral(a, T0, T1);
+            seg = e0 * segment_integral(a, T0, dT);
         }
         per_h[c] = seg / h;
     }
@@ -107,4 +112,13 @@ vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec
     per_h = vec3(per_h[0]);
 #endif
     return sigma_s * I * per_h;
+}
+
+// Airlight (rgb) of one point light at P along the ray eye + u v (v unit), u in [0, d].
+vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec3 sigma_s) {
+    vec3 delta = P - eye;
+    float tp = dot(delta, v);
+    float h = length(cross(delta, v));
+    float s = d - tp;  // INF for the sky, unused there
+    return point_airlight_geometry(tp, h, length(delta), d, s, length(vec2(s, h)), I, sigma_t, sigma_s);
 }

@@ -1,7 +1,7 @@
 //! `brume`: renders point lights in fog on Vulkan, or on the CPU for reference, to OpenEXR.
 
 use anyhow::{bail, Result};
-use brume_render::{compare, exr_io, reference, FrameState, Renderer, RendererOptions, Scene};
+use brume_render::{compare, exr_io, probe, reference, stability, FrameState, Renderer, RendererOptions, Scene};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -47,6 +47,20 @@ enum Command {
         /// Exit with status 1 when the max relative error of the radiance (R, G, B) exceeds this.
         #[arg(long)]
         max_rel: Option<f64>,
+    },
+    /// Airlight of single rays on the GPU (the renderer's shader code) and from the integrator.
+    Probe {
+        rays: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Airlight method: only `table` so far.
+        #[arg(long, default_value = "table")]
+        method: String,
+    },
+    /// Sweeps every numerically hard regime through the probe and writes the report.
+    Stability {
+        #[arg(short, long, default_value = "docs/stability.md")]
+        output: PathBuf,
     },
     /// Median GPU time of each pass over N frames (timestamp queries).
     Bench {
@@ -204,6 +218,62 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
     Ok(())
 }
 
+fn device_options(cli: &Cli) -> brume_vk::ContextOptions {
+    options(cli, false).context
+}
+
+fn probe_cmd(cli: &Cli, rays_path: &PathBuf, output: &PathBuf, method: &str) -> Result<()> {
+    if method != "table" {
+        bail!("--method {method:?} is not implemented; the methods are: table");
+    }
+    let rays = probe::load_rays(rays_path)?;
+    let p = probe::Probe::new(&device_options(cli))?;
+    let gpu = p.evaluate(&rays)?;
+    if p.context().validation_errors() > 0 {
+        bail!("the Vulkan validation layer reported errors:\n{}", p.context().validation_messages().join("\n"));
+    }
+    let results: Vec<serde_json::Value> = rays
+        .iter()
+        .zip(&gpu)
+        .map(|(r, &g)| {
+            let reference = r.reference();
+            let rel = probe::relative_error(g, reference);
+            serde_json::json!({ "airlight": g, "reference": reference, "rel_err": if rel.is_finite() { serde_json::json!(rel) } else { serde_json::json!("inf") } })
+        })
+        .collect();
+    let info = &p.context().info;
+    let doc = serde_json::json!({ "method": method, "device": info.name, "results": results });
+    let text = serde_json::to_string_pretty(&doc)? + "\n";
+    write_atomically(output, text.as_bytes())?;
+    println!("wrote {} ({} rays)", output.display(), rays.len());
+    Ok(())
+}
+
+/// Writes under a temporary name in the same folder, then renames into place.
+fn write_atomically(path: &PathBuf, bytes: &[u8]) -> Result<()> {
+    let name = path.file_name().ok_or_else(|| anyhow::anyhow!("{}: no file name", path.display()))?;
+    let tmp = path.with_file_name(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        anyhow::anyhow!("{}: cannot move into place: {e}", path.display())
+    })
+}
+
+fn stability_cmd(cli: &Cli, output: &PathBuf) -> Result<()> {
+    let p = probe::Probe::new(&device_options(cli))?;
+    let date = std::process::Command::new("date")
+        .arg("+%Y-%m-%d")
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default();
+    let md = stability::report(&p, &date)?;
+    write_atomically(output, md.as_bytes())?;
+    print!("{md}");
+    Ok(())
+}
+
 fn run(cli: &Cli) -> Result<bool> {
     match &cli.command {
         Command::Devices => {
@@ -223,6 +293,8 @@ fn run(cli: &Cli) -> Result<bool> {
             render(cli, scene, output, *reference, *explain, *no_prune).map(|_| true)
         }
         Command::Compare { a, b, max_rel } => compare_cmd(a, b, *max_rel),
+        Command::Probe { rays, output, method } => probe_cmd(cli, rays, output, method).map(|_| true),
+        Command::Stability { output } => stability_cmd(cli, output).map(|_| true),
         Command::Bench { scene, frames, warmup, no_prune } => bench(cli, scene, *frames, *warmup, *no_prune).map(|_| true),
     }
 }

@@ -218,3 +218,48 @@ fn compare_fails_past_max_rel_and_on_missing_files() {
     assert_eq!(missing.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("none.exr"));
 }
+
+fn probe_fails(name: &str, rays: &str, expected: &[&str]) {
+    let dir = temp_dir(name);
+    let input = write(&dir, "rays.json", rays);
+    let out = dir.join("out.json");
+    let r = brume().args(["probe", input.to_str().unwrap(), "-o", out.to_str().unwrap()]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    for e in expected {
+        assert!(stderr.contains(e), "stderr lacks {e:?}:\n{stderr}");
+    }
+    assert!(!out.exists());
+}
+
+const RAY: &str = r#"{"origin": [0, 0, 0], "direction": [0, 0, 1], "distance": 50.0, "extinction": 0.05, "albedo": 1.0,
+  "phase": {"model": "hg", "g": 0.7}, "light": {"kind": "point", "position": [2, 1, 20], "intensity_cd": 100.0}}"#;
+
+#[test]
+fn probe_rejects_bad_rays_naming_their_index() {
+    let two = |second: &str| format!("{{\"rays\": [{RAY}, {second}]}}");
+    probe_fails("zerodir", &two(&RAY.replace("[0, 0, 1]", "[0, 0, 0]")), &["ray 1", "direction is zero"]);
+    probe_fails("negdist", &two(&RAY.replace("50.0", "-1.0")), &["ray 1", "distance", "negative"]);
+    probe_fails("nan", &two(&RAY.replace("0.05", "\"NaN\"")), &["ray 1", "extinction", "finite"]);
+    probe_fails("phase", &two(&RAY.replace("\"hg\"", "\"mie\"")), &["ray 1", "mie"]);
+    probe_fails("json", "{\"rays\": [", &["not valid JSON"]);
+}
+
+#[test]
+fn probe_writes_results_in_input_order() {
+    let dir = temp_dir("probe-ok");
+    let input = write(&dir, "rays.json", &format!("{{\"rays\": [{RAY}, {}]}}", RAY.replace("50.0", "\"inf\"")));
+    let out = dir.join("out.json");
+    let r = brume().args(["probe", input.to_str().unwrap(), "-o", out.to_str().unwrap()]).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let results = doc["results"].as_array().unwrap();
+    assert_eq!(results.len(), 2);
+    assert_eq!(doc["method"], "table");
+    // The sky ray sees more airlight than the one that stops at 50 m.
+    assert!(results[1]["reference"].as_f64().unwrap() > results[0]["reference"].as_f64().unwrap());
+    for res in results {
+        assert!(res["rel_err"].as_f64().unwrap() < 1e-3, "{res}");
+    }
+}

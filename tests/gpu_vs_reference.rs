@@ -84,3 +84,19 @@ fn every_phase_function_matches_the_integrator() {
         }
     }
 }
+
+/// A street light a few centimetres from the view rays, a light 2 km behind the camera in 50 m
+/// visibility, and sky pixels: no NaN or infinity in any layer, and the integrator's image.
+#[test]
+fn stiff_scene_has_no_nan_or_infinity_in_any_layer() {
+    let scene = scene("extreme.toml");
+    let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
+    let (gpu, c) = gpu_against_reference(&scene, &mut renderer, &FrameState::of_scene(&scene), "extreme");
+    for (name, layer) in [("R, G, B", &gpu.radiance), ("surface", &gpu.surface), ("airlight", &gpu.airlight)] {
+        assert!(layer.iter().flatten().all(|x| x.is_finite() && *x >= 0.0), "{name} has a non-finite or negative value");
+    }
+    assert!(gpu.depth.iter().all(|d| !d.is_nan() && *d > 0.0), "depth has NaN or non-positive values");
+    let sky = gpu.depth.iter().filter(|d| d.is_infinite()).count();
+    assert!(sky > gpu.depth.len() / 4, "the scene should show sky: {sky} sky pixels");
+    assert_within_1e_3(&c, "extreme");
+}

@@ -16,6 +16,7 @@ const EXPECTED: &[(&str, bool, &[&str], bool, &[&str])] = &[
     ("tests/scenes/light-near-rays.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
     ("tests/scenes/clear-night.toml", false, &[], true, &["surface", "airlight", "depth"]),
     ("tests/scenes/hazy-depth-only.toml", true, &["nishita-hazy"], false, &["depth"]),
+    ("tests/scenes/extreme.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
 ];
 
 #[test]

@@ -4,6 +4,8 @@ use brume_vk::shader::ShaderSources;
 
 pub static SOURCES: ShaderSources = ShaderSources {
     files: &[
+        ("constants.glsl", include_str!("../../../shaders/constants.glsl")),
+        ("probe.comp", include_str!("../../../shaders/probe.comp")),
         ("frame.glsl", include_str!("../../../shaders/frame.glsl")),
         ("phase.glsl", include_str!("../../../shaders/phase.glsl")),
         ("tail.glsl", include_str!("../../../shaders/tail.glsl")),

@@ -1,0 +1,2 @@
+#define INF uintBitsToFloat(0x7f800000u)
+const float PI = 3.14159265358979;

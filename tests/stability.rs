@@ -1,0 +1,165 @@
+//! The default method (`table`) in every regime of shared/docs/airlight-math.md, through the
+//! probe on the GPU (f32, the renderer's shader code), against the f64 integrator.
+
+use brume_render::probe::{relative_error, Probe, ProbeRay};
+use brume_render::stability::{outcome, regimes};
+use brume_tables::Phase;
+use brume_vk::{ContextOptions, Validation};
+use proptest::prelude::*;
+use std::sync::{Mutex, OnceLock};
+
+/// The default method's documented bound: the tables are within 4.4e-4 of quadrature
+/// (docs/method.md), the difference of the two tails amplifies that by at most 2 (beyond that the
+/// segment is integrated directly), and f32 adds ~1e-5: 1e-3. The regime sweeps measure far less
+/// (docs/stability.md); the property test ranges over all inputs at once.
+const BOUND: f64 = 1e-3;
+
+fn probe() -> &'static Mutex<Probe> {
+    static PROBE: OnceLock<Mutex<Probe>> = OnceLock::new();
+    PROBE.get_or_init(|| Mutex::new(Probe::new(&ContextOptions { validation: Validation::Required, device: None }).expect("probe")))
+}
+
+fn check_regime(test: &str) {
+    let regime = regimes().into_iter().find(|r| r.test == test).expect("regime");
+    let p = probe().lock().unwrap();
+    let gpu = p.evaluate(&regime.rays).expect("probe");
+    assert_eq!(p.context().validation_errors(), 0, "{:?}", p.context().validation_messages());
+    let reference: Vec<f64> = regime.rays.iter().map(ProbeRay::reference).collect();
+    let o = outcome(&gpu, &reference);
+    println!("{}: {} rays, worst relative error {:.3e} (ray {})", regime.name, o.rays, o.worst, o.worst_ray);
+    assert_eq!(o.non_finite, 0, "{}: non-finite results", regime.name);
+    assert_eq!(o.negative, 0, "{}: negative results", regime.name);
+    assert!(o.worst < BOUND, "{}: worst relative error {:e} at ray {:?}", regime.name, o.worst, regime.rays[o.worst_ray]);
+}
+
+#[test]
+fn ray_through_the_light_grows_like_one_over_h_and_stays_finite() {
+    check_regime("ray_through_the_light_grows_like_one_over_h_and_stays_finite");
+    // And it does grow like 1/h: from h = 1e-4 to 1e-5 the airlight grows tenfold.
+    let ray = |h: f64| ProbeRay {
+        origin: [0.0; 3],
+        direction: [0.0, 0.0, 1.0],
+        distance: f64::INFINITY,
+        extinction: 0.05,
+        albedo: 1.0,
+        phase: Phase::Isotropic,
+        light_position: [h, 0.0, 20.0],
+        intensity: 100.0,
+    };
+    let v = probe().lock().unwrap().evaluate(&[ray(1e-4), ray(1e-5)]).unwrap();
+    assert!((v[1] / v[0] - 10.0).abs() < 1e-3, "{v:?}");
+}
+
+#[test]
+fn ray_grazing_a_light_behind_the_eye_stays_accurate() {
+    check_regime("ray_grazing_a_light_behind_the_eye_stays_accurate");
+}
+
+#[test]
+fn ray_grazing_a_light_beyond_the_surface_stays_accurate() {
+    check_regime("ray_grazing_a_light_beyond_the_surface_stays_accurate");
+}
+
+#[test]
+fn light_at_the_eye_stays_finite() {
+    check_regime("light_at_the_eye_stays_finite");
+}
+
+#[test]
+fn light_on_the_surface_stays_finite() {
+    check_regime("light_on_the_surface_stays_finite");
+}
+
+#[test]
+fn dense_fog_stays_finite_and_accurate() {
+    check_regime("dense_fog_stays_finite_and_accurate");
+}
+
+#[test]
+fn clear_air_matches_the_closed_form_limit() {
+    check_regime("clear_air_matches_the_closed_form_limit");
+    // σt = 0 exactly: no medium, no airlight.
+    let ray = ProbeRay {
+        origin: [0.0; 3],
+        direction: [1.0, 0.0, 0.0],
+        distance: f64::INFINITY,
+        extinction: 0.0,
+        albedo: 1.0,
+        phase: Phase::Isotropic,
+        light_position: [30.0, 4.0, 0.0],
+        intensity: 1e4,
+    };
+    assert_eq!(probe().lock().unwrap().evaluate(&[ray]).unwrap(), [0.0]);
+}
+
+#[test]
+fn far_geometry_and_sky_stay_accurate() {
+    check_regime("far_geometry_and_sky_stay_accurate");
+}
+
+#[test]
+fn light_far_behind_eye_in_dense_fog_stays_finite() {
+    check_regime("light_far_behind_eye_in_dense_fog_stays_finite");
+}
+
+#[test]
+fn strongly_forward_phase_functions_stay_accurate() {
+    check_regime("strongly_forward_phase_functions_stay_accurate");
+}
+
+#[test]
+fn grazing_angles_stay_accurate() {
+    check_regime("grazing_angles_stay_accurate");
+}
+
+#[test]
+fn every_regime_has_its_test() {
+    let source = include_str!("stability.rs");
+    for r in regimes() {
+        assert!(source.contains(&format!("fn {}()", r.test)), "no test for {}", r.name);
+    }
+}
+
+fn log_uniform(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
+    (lo.ln()..hi.ln()).prop_map(f64::exp)
+}
+
+fn any_ray() -> impl Strategy<Value = ProbeRay> {
+    let phase = prop_oneof![
+        Just(Phase::Isotropic),
+        Just(Phase::HenyeyGreenstein { g: 0.9 }),
+        Just(Phase::HenyeyGreenstein { g: 0.99 }),
+        Just(Phase::Rayleigh),
+        Just(Phase::NishitaMurky),
+    ];
+    let distance = prop_oneof![log_uniform(1e-2, 1e5), Just(f64::INFINITY)];
+    (log_uniform(1e-6, 1e3), log_uniform(1e-3, 1e4), any::<bool>(), distance, log_uniform(1e-6, 10.0), log_uniform(1e-2, 1e6), phase)
+        .prop_map(|(h, tp, behind, distance, extinction, intensity, phase)| ProbeRay {
+            origin: [0.0; 3],
+            direction: [0.0, 0.0, 1.0],
+            distance,
+            extinction,
+            albedo: 1.0,
+            phase,
+            light_position: [h, 0.0, if behind { -tp } else { tp }],
+            intensity,
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Over wide log-uniform ranges of every input, the default method is finite, non-negative
+    /// and within its bound of the integrator (references below 1e-30 cd/m² excepted, see
+    /// `relative_error`).
+    #[test]
+    fn default_method_is_finite_non_negative_and_within_its_bound(rays in prop::collection::vec(any_ray(), 64)) {
+        let gpu = probe().lock().unwrap().evaluate(&rays).unwrap();
+        for (r, &g) in rays.iter().zip(&gpu) {
+            prop_assert!(g.is_finite() && g >= 0.0, "{r:?} gave {g}");
+            let reference = r.reference();
+            let e = relative_error(g, reference);
+            prop_assert!(e < BOUND, "{r:?}: GPU {g:e}, reference {reference:e}, relative error {e:e}");
+        }
+    }
+}
