@@ -3,11 +3,10 @@
 // (tail.glsl), one invocation per ray. Each ray carries its geometry (tp, h, r0, d, s, r1), computed
 // in f64 on the host: the probe measures the method, not the f32 rounding of a direction (which
 // alone makes h uncertain by r0 * 6e-8).
-#define TAIL_BINDING 2
-#define GREY_MEDIUM 1
+#define TABLE_BINDING 2
 #include "constants.glsl"
 #include "phase.glsl"
-#include "tail.glsl"
+#include "airlight.glsl"
 
 layout(local_size_x = 64) in;
 

@@ -2,19 +2,27 @@
 // Fogged colour: Lambertian surface lit by each point light through the medium
 // (E = I cos(beta) / r^2 e^{-sigma_t r}), then attenuated towards the eye by e^{-sigma_t d}.
 // No shadows. Surfaces are two-sided: the normal is turned to face the eye.
-// The shaded point is rebuilt from the pixel's ray and the fragment's depth (depth = near / view
-// distance) rather than interpolated: on long triangles clipped by the near plane an f32
-// interpolated position is off by centimetres, and this way it lies on the very ray that the
-// scatter pass and the CPU reference use.
+// The shaded point is where the pixel's ray meets the triangle's exact plane (face normal and a
+// vertex, flat inputs), and that distance is written as the fragment's depth (near / view
+// distance), which the scatter pass reads. An interpolated position, or the rasteriser's own
+// depth, comes from vertices snapped to 1/256 pixel: at grazing incidence far away that moves
+// the hit by centimetres along the ray (1e-2 errors seen 200 m out); the plane does not.
 #include "frame.glsl"
 
+layout(location = 0) flat in vec3 plane_point;
 layout(location = 1) flat in vec3 normal;
 layout(location = 2) flat in vec3 albedo;
 
 layout(location = 0) out vec4 out_colour;
 
 void main() {
-    vec3 world_position = frame.eye.xyz + ray_through(gl_FragCoord.xy) * (frame.params.z / gl_FragCoord.z);
+    vec3 dir = ray_through(gl_FragCoord.xy);
+    float facing = dot(normal, dir);
+    float view_distance = dot(normal, plane_point - frame.eye.xyz) / facing;
+    // Edge-on or behind: keep the rasteriser's depth.
+    if (!(abs(facing) > 1e-12 && view_distance >= frame.params.z)) view_distance = frame.params.z / gl_FragCoord.z;
+    gl_FragDepth = frame.params.z / view_distance;
+    vec3 world_position = frame.eye.xyz + dir * view_distance;
     vec3 to_eye = frame.eye.xyz - world_position;
     vec3 n = normalize(normal);
     if (dot(n, to_eye) < 0.0) n = -n;

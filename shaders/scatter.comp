@@ -2,10 +2,10 @@
 // Scatter pass: for each pixel, the distance d along its ray from the depth attachment
 // (infinite reversed-z: view distance = near / depth; d = INF where depth = 0, the sky), and the
 // airlight of every light added to the fogged colour.
-#define TAIL_BINDING 3
+#define TABLE_BINDING 3
 #include "frame.glsl"
 #include "phase.glsl"
-#include "tail.glsl"
+#include "airlight.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 1) uniform sampler2D depth_image;

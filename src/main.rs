@@ -1,7 +1,9 @@
 //! `brume`: renders point lights in fog on Vulkan, or on the CPU for reference, to OpenEXR.
 
+mod report;
+
 use anyhow::{bail, Result};
-use brume_render::{compare, exr_io, probe, reference, stability, FrameState, Renderer, RendererOptions, Scene};
+use brume_render::{compare, exr_io, probe, reference, stability, FrameState, Method, Renderer, RendererOptions, Scene};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -39,6 +41,9 @@ enum Command {
         /// Build the all-features variant instead of only what the scene needs.
         #[arg(long)]
         no_prune: bool,
+        /// Airlight method: table, table:RES, paper-taylor:N, paper-fit:N, march:N, quad:N.
+        #[arg(long, default_value = "table")]
+        method: Method,
     },
     /// Relative error of A against B (the reference), per layer.
     Compare {
@@ -53,14 +58,23 @@ enum Command {
         rays: PathBuf,
         #[arg(short, long)]
         output: PathBuf,
-        /// Airlight method: only `table` so far.
+        /// Airlight method: table, table:RES, paper-taylor:N, paper-fit:N, march:N, quad:N.
         #[arg(long, default_value = "table")]
-        method: String,
+        method: Method,
     },
     /// Sweeps every numerically hard regime through the probe and writes the report.
     Stability {
         #[arg(short, long, default_value = "docs/stability.md")]
         output: PathBuf,
+    },
+    /// Renders the report scenes with every method; writes docs/error-vs-runtime.{md,svg}.
+    Report {
+        #[arg(long, default_value = "assets/scenes/report")]
+        scenes: PathBuf,
+        #[arg(long, default_value = "docs")]
+        output: PathBuf,
+        #[arg(long, default_value_t = 10)]
+        frames: usize,
     },
     /// Median GPU time of each pass over N frames (timestamp queries).
     Bench {
@@ -72,11 +86,14 @@ enum Command {
         /// Build the all-features variant instead of only what the scene needs.
         #[arg(long)]
         no_prune: bool,
+        /// Airlight method: table, table:RES, paper-taylor:N, paper-fit:N, march:N, quad:N.
+        #[arg(long, default_value = "table")]
+        method: Method,
     },
 }
 
-fn options(cli: &Cli, no_prune: bool) -> RendererOptions {
-    let mut options = RendererOptions { prune: !no_prune, ..Default::default() };
+fn options(cli: &Cli, no_prune: bool, method: Method) -> RendererOptions {
+    let mut options = RendererOptions { prune: !no_prune, method, ..Default::default() };
     if let Some(d) = &cli.device {
         options.context.device = Some(d.clone());
     }
@@ -103,7 +120,15 @@ fn explain(renderer: &Renderer) {
     println!("passes: {}", renderer.passes().join(", "));
 }
 
-fn render(cli: &Cli, scene_path: &PathBuf, output: &PathBuf, use_reference: bool, show: bool, no_prune: bool) -> Result<()> {
+fn render(
+    cli: &Cli,
+    scene_path: &PathBuf,
+    output: &PathBuf,
+    use_reference: bool,
+    show: bool,
+    no_prune: bool,
+    method: Method,
+) -> Result<()> {
     let scene = Scene::load(scene_path)?;
     if let Some(parent) = output.parent().filter(|p| !p.as_os_str().is_empty()) {
         if !parent.is_dir() {
@@ -121,7 +146,7 @@ fn render(cli: &Cli, scene_path: &PathBuf, output: &PathBuf, use_reference: bool
         frame.keep_layers(&scene.layers);
         frame
     } else {
-        let mut renderer = Renderer::new(&scene, &options(cli, no_prune))?;
+        let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method))?;
         if show {
             explain(&renderer);
         }
@@ -148,10 +173,10 @@ fn compare_cmd(a: &PathBuf, b: &PathBuf, max_rel: Option<f64>) -> Result<bool> {
         println!("{:<10} {:>12.3e} {:>12.3e} {:>12.3e} {:>10}", l.layer, l.max, l.p99, l.mean, l.samples);
     }
     println!(
-        "left out: {} pixel(s) whose depths differ by more than {} (a silhouette hit differently), {} on a triangle edge in the reference",
+        "left out: {} pixel(s) whose depths differ by more than {} (a silhouette hit differently), {} within 1/128 pixel of a triangle edge in the reference (a coverage tie)",
         c.silhouette_pixels,
         compare::EDGE_DEPTH_TOLERANCE,
-        c.edge_pixels
+        c.ambiguous_pixels
     );
     let worst = c.layer("RGB").map(|l| l.max).unwrap_or(0.0);
     Ok(match max_rel {
@@ -168,13 +193,13 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune: bool) -> Result<()> {
+fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune: bool, method: Method) -> Result<()> {
     if frames == 0 {
         bail!("--frames must be at least 1");
     }
     let scene = Scene::load(scene_path)?;
     let start = std::time::Instant::now();
-    let mut renderer = Renderer::new(&scene, &options(cli, no_prune))?;
+    let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method))?;
     let startup = start.elapsed().as_secs_f64();
     let state = FrameState::of_scene(&scene);
     for _ in 0..warmup {
@@ -194,6 +219,7 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
     println!("scene      {}", scene_path.display());
     println!("device     {} ({}, Vulkan {})", info.name, info.kind_name(), info.api_string());
     println!("image      {}x{}, {} light(s), {} triangle(s)", scene.width, scene.height, scene.lights.len(), scene.triangles.len());
+    println!("method     {method}");
     println!("variant    {}", if no_prune { "all features (--no-prune)" } else { "pruned to the scene" });
     println!("passes     {}", renderer.passes().join(", "));
     let sources: Vec<String> = renderer.table_sources.iter().map(|(p, s)| format!("{} {s}", p.model_name())).collect();
@@ -219,16 +245,13 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
 }
 
 fn device_options(cli: &Cli) -> brume_vk::ContextOptions {
-    options(cli, false).context
+    options(cli, false, Method::default()).context
 }
 
-fn probe_cmd(cli: &Cli, rays_path: &PathBuf, output: &PathBuf, method: &str) -> Result<()> {
-    if method != "table" {
-        bail!("--method {method:?} is not implemented; the methods are: table");
-    }
+fn probe_cmd(cli: &Cli, rays_path: &PathBuf, output: &PathBuf, method: &Method) -> Result<()> {
     let rays = probe::load_rays(rays_path)?;
     let p = probe::Probe::new(&device_options(cli))?;
-    let gpu = p.evaluate(&rays)?;
+    let gpu = p.evaluate_with(&rays, method)?;
     if p.context().validation_errors() > 0 {
         bail!("the Vulkan validation layer reported errors:\n{}", p.context().validation_messages().join("\n"));
     }
@@ -242,7 +265,7 @@ fn probe_cmd(cli: &Cli, rays_path: &PathBuf, output: &PathBuf, method: &str) -> 
         })
         .collect();
     let info = &p.context().info;
-    let doc = serde_json::json!({ "method": method, "device": info.name, "results": results });
+    let doc = serde_json::json!({ "method": method.to_string(), "device": info.name, "results": results });
     let text = serde_json::to_string_pretty(&doc)? + "\n";
     write_atomically(output, text.as_bytes())?;
     println!("wrote {} ({} rays)", output.display(), rays.len());
@@ -258,6 +281,15 @@ fn write_atomically(path: &PathBuf, bytes: &[u8]) -> Result<()> {
         let _ = std::fs::remove_file(&tmp);
         anyhow::anyhow!("{}: cannot move into place: {e}", path.display())
     })
+}
+
+fn today() -> String {
+    std::process::Command::new("date")
+        .arg("+%Y-%m-%d")
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default()
 }
 
 fn stability_cmd(cli: &Cli, output: &PathBuf) -> Result<()> {
@@ -289,13 +321,14 @@ fn run(cli: &Cli) -> Result<bool> {
             }
             Ok(true)
         }
-        Command::Render { scene, output, reference, explain, no_prune } => {
-            render(cli, scene, output, *reference, *explain, *no_prune).map(|_| true)
+        Command::Render { scene, output, reference, explain, no_prune, method } => {
+            render(cli, scene, output, *reference, *explain, *no_prune, *method).map(|_| true)
         }
         Command::Compare { a, b, max_rel } => compare_cmd(a, b, *max_rel),
         Command::Probe { rays, output, method } => probe_cmd(cli, rays, output, method).map(|_| true),
         Command::Stability { output } => stability_cmd(cli, output).map(|_| true),
-        Command::Bench { scene, frames, warmup, no_prune } => bench(cli, scene, *frames, *warmup, *no_prune).map(|_| true),
+        Command::Report { scenes, output, frames } => report::run(scenes, output, *frames, &today()).map(|_| true),
+        Command::Bench { scene, frames, warmup, no_prune, method } => bench(cli, scene, *frames, *warmup, *no_prune, *method).map(|_| true),
     }
 }
 

@@ -17,14 +17,22 @@ const EXPECTED: &[(&str, bool, &[&str], bool, &[&str])] = &[
     ("tests/scenes/clear-night.toml", false, &[], true, &["surface", "airlight", "depth"]),
     ("tests/scenes/hazy-depth-only.toml", true, &["nishita-hazy"], false, &["depth"]),
     ("tests/scenes/extreme.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
+    ("assets/scenes/report/dense-fog-near-light.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
+    ("assets/scenes/report/forward-hg.toml", true, &["hg"], true, &["surface", "airlight", "depth"]),
+    ("assets/scenes/report/light-behind-camera.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
+    ("assets/scenes/report/light-fog-distant-light.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
+    ("assets/scenes/report/rayleigh.toml", true, &["rayleigh"], true, &["surface", "airlight", "depth"]),
 ];
 
 #[test]
 fn every_committed_scene_gets_the_expected_variant() {
     let mut seen = 0;
-    for dir in ["assets/scenes", "tests/scenes"] {
+    for dir in ["assets/scenes", "assets/scenes/report", "tests/scenes"] {
         for entry in std::fs::read_dir(root().join(dir)).unwrap() {
             let path = entry.unwrap().path();
+            if path.extension().map(|e| e != "toml").unwrap_or(true) {
+                continue;
+            }
             let rel = format!("{dir}/{}", path.file_name().unwrap().to_string_lossy());
             let (_, scatter, phases, grey, layers) =
                 EXPECTED.iter().find(|e| e.0 == rel).unwrap_or_else(|| panic!("{rel}: add its expected variant to this test"));

@@ -27,7 +27,7 @@ pub fn gpu_against_reference(scene: &Scene, renderer: &mut Renderer, state: &Fra
     assert_eq!(errors, 0, "validation errors: {:#?}", renderer.context().validation_messages());
     let cpu = reference::render(scene, state, &|| {});
     let c = compare::compare(&gpu, &cpu).expect("same size");
-    println!("{label}: {} pixels; left out: {} silhouette, {} on an edge", c.pixels, c.silhouette_pixels, c.edge_pixels);
+    println!("{label}: {} pixels; left out: {} silhouette, {} edge ties", c.pixels, c.silhouette_pixels, c.ambiguous_pixels);
     for l in &c.layers {
         println!("  {:<9} max {:.3e}  p99 {:.3e}  mean {:.3e}  ({} samples)", l.layer, l.max, l.p99, l.mean, l.samples);
     }
@@ -46,7 +46,7 @@ pub fn assert_layers_within_1e_3(c: &Comparison, label: &str, layers: &[&str]) {
         assert!(l.samples > 0, "{label}: no {layer} samples compared");
         assert!(l.max < 1e-3, "{label}: {layer} max relative error {:.3e} at pixel {}", l.max, l.worst_pixel);
     }
-    let left_out = c.silhouette_pixels + c.edge_pixels;
+    let left_out = c.silhouette_pixels + c.ambiguous_pixels;
     assert!(left_out * 100 <= c.pixels, "{label}: {left_out} of {} pixels left out", c.pixels);
 }
 

@@ -34,8 +34,13 @@ impl CameraBasis {
 
     /// Direction through the centre of pixel (i, j), j downwards; its forward component is 1.
     pub fn ray(&self, i: u32, j: u32) -> Vec3 {
-        let x = (i as f64 + 0.5) / self.width as f64 * 2.0 - 1.0;
-        let y = (j as f64 + 0.5) / self.height as f64 * 2.0 - 1.0;
+        self.ray_at(i as f64 + 0.5, j as f64 + 0.5)
+    }
+
+    /// Direction through the image point (x, y) in pixels (a pixel's centre is (i + 0.5, j + 0.5)).
+    pub fn ray_at(&self, px: f64, py: f64) -> Vec3 {
+        let x = px / self.width as f64 * 2.0 - 1.0;
+        let y = py / self.height as f64 * 2.0 - 1.0;
         add(self.forward, sub(scale(self.right, x * self.tan_half_h), scale(self.up, y * self.tan_half_v)))
     }
 

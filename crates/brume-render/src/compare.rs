@@ -3,8 +3,10 @@
 //! For each layer, over the samples whose reference value is above 1e-6 of the layer's
 //! maximum: max, p99 and mean of |a - b| / |b|. Pixels where the two depth layers disagree by
 //! more than 1e-3 relative (or one sees sky and the other a surface) hit different surfaces at
-//! a silhouette; so are pixels that the CPU reference marks as lying on a triangle edge
-//! (`reference.edge`, a coverage tie). Both are counted and left out of every layer, never
+//! a silhouette; so are pixels that the CPU reference marks as ambiguous
+//! (`reference.ambiguous`: the centre ray passes within 1/128 pixel of a triangle edge, where
+//! which face covers the pixel is a tie that the rasteriser's sub-pixel snap may break the
+//! other way). Both are counted and left out of every layer, never
 //! silently.
 
 use crate::error::{Error, Result};
@@ -33,8 +35,8 @@ pub struct Comparison {
     pub pixels: usize,
     /// Pixels whose depths disagree.
     pub silhouette_pixels: usize,
-    /// Pixels on a triangle edge in the reference (and not already silhouettes).
-    pub edge_pixels: usize,
+    /// Pixels the reference marks as ambiguous (and not already silhouettes).
+    pub ambiguous_pixels: usize,
 }
 
 impl Comparison {
@@ -90,9 +92,9 @@ pub fn compare(a: &FrameImages, b: &FrameImages) -> Result<Comparison> {
     } else {
         vec![false; pixels]
     };
-    let on_edge = |k: usize| [&a.edge, &b.edge].iter().any(|e| e.as_ref().map(|e| e.get(k) == Some(&true)).unwrap_or(false));
-    let edge_pixels = (0..pixels).filter(|&k| !silhouette[k] && on_edge(k)).count();
-    let skip: Vec<bool> = (0..pixels).map(|k| silhouette[k] || on_edge(k)).collect();
+    let is_ambiguous = |k: usize| [&a.ambiguous, &b.ambiguous].iter().any(|e| e.as_ref().map(|e| e.get(k) == Some(&true)).unwrap_or(false));
+    let ambiguous_pixels = (0..pixels).filter(|&k| !silhouette[k] && is_ambiguous(k)).count();
+    let skip: Vec<bool> = (0..pixels).map(|k| silhouette[k] || is_ambiguous(k)).collect();
     let flat = |v: &[[f32; 3]]| v.iter().flatten().copied().collect::<Vec<f32>>();
     let mut layers = vec![layer_error("RGB", &flat(&a.radiance), &flat(&b.radiance), 3, &skip)];
     for (name, x, y) in [("surface", &a.surface, &b.surface), ("airlight", &a.airlight, &b.airlight)] {
@@ -104,5 +106,5 @@ pub fn compare(a: &FrameImages, b: &FrameImages) -> Result<Comparison> {
         let finite = |v: &[f32]| v.iter().map(|&d| if d.is_finite() { d } else { 0.0 }).collect::<Vec<f32>>();
         layers.push(layer_error("depth", &finite(&a.depth), &finite(&b.depth), 1, &skip));
     }
-    Ok(Comparison { layers, pixels, silhouette_pixels: silhouette.iter().filter(|&&s| s).count(), edge_pixels })
+    Ok(Comparison { layers, pixels, silhouette_pixels: silhouette.iter().filter(|&&s| s).count(), ambiguous_pixels })
 }

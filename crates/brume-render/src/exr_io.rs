@@ -1,5 +1,5 @@
 //! OpenEXR output and input. Channels: `R`, `G`, `B` (final radiance), `surface.R/G/B`,
-//! `airlight.R/G/B`, `depth.Z`, and for CPU reference images `reference.edge`; all f32. A file is written under a temporary name in the same
+//! `airlight.R/G/B`, `depth.Z`, and for CPU reference images `reference.ambiguous`; all f32. A file is written under a temporary name in the same
 //! folder and renamed into place, so it appears whole or not at all.
 
 use crate::error::{Error, Result};
@@ -28,9 +28,9 @@ pub fn write(path: &Path, frame: &FrameImages) -> Result<()> {
     if !frame.depth.is_empty() {
         channels.push(AnyChannel::new("depth.Z", FlatSamples::F32(frame.depth.clone())));
     }
-    if let Some(edge) = &frame.edge {
-        let samples = edge.iter().map(|&e| if e { 1.0 } else { 0.0 }).collect();
-        channels.push(AnyChannel::new("reference.edge", FlatSamples::F32(samples)));
+    if let Some(mask) = &frame.ambiguous {
+        let samples = mask.iter().map(|&e| if e { 1.0 } else { 0.0 }).collect();
+        channels.push(AnyChannel::new("reference.ambiguous", FlatSamples::F32(samples)));
     }
     let layer = Layer::new(
         (frame.width as usize, frame.height as usize),
@@ -83,6 +83,6 @@ pub fn read(path: &Path) -> Result<FrameImages> {
         surface: rgb("surface."),
         airlight: rgb("airlight."),
         depth: channel("depth.Z").unwrap_or_default(),
-        edge: channel("reference.edge").map(|v| v.iter().map(|&e| e > 0.5).collect()),
+        ambiguous: channel("reference.ambiguous").map(|v| v.iter().map(|&e| e > 0.5).collect()),
     })
 }

@@ -12,10 +12,10 @@ pub struct FrameImages {
     pub airlight: Vec<[f32; 3]>,
     /// Distance along the ray, +inf for sky.
     pub depth: Vec<f32>,
-    /// CPU reference only: pixels whose centre ray passes within 1/128 of a pixel of a
-    /// triangle edge (which triangle covers them is a tie that f32 rasterisation may break the
-    /// other way). Saved as the channel `reference.edge`.
-    pub edge: Option<Vec<bool>>,
+    /// CPU reference only: pixels whose centre ray passes within 1/128 pixel of a triangle
+    /// edge (which face covers them is a tie that the rasteriser's sub-pixel snap may break the
+    /// other way). Saved as the channel `reference.ambiguous`.
+    pub ambiguous: Option<Vec<bool>>,
 }
 
 impl FrameImages {
@@ -28,7 +28,7 @@ impl FrameImages {
             surface: vec![[0.0; 3]; n],
             airlight: vec![[0.0; 3]; n],
             depth: vec![0.0; n],
-            edge: None,
+            ambiguous: None,
         }
     }
 

@@ -8,6 +8,7 @@ pub mod exr_io;
 pub mod frame;
 pub mod gpu_frame;
 pub mod mesh;
+pub mod method;
 pub mod probe;
 pub mod raster;
 pub mod reference;
@@ -22,6 +23,7 @@ pub mod variant;
 
 pub use error::{Error, Result};
 pub use frame::{FrameImages, PassTimes};
+pub use method::Method;
 pub use renderer::{FrameState, Renderer, RendererOptions};
 pub use scene::Scene;
 pub use variant::Variant;

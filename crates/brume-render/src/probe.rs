@@ -3,11 +3,11 @@
 //! Rays are grouped by phase function; each group gets its shader variant and table.
 
 use crate::error::{Error, Result};
+use crate::method::Method;
 use crate::scatter;
 use crate::shaders::SOURCES;
 use crate::tables;
 use brume_tables::reference::point_airlight;
-use brume_tables::tail::TailLayout;
 use brume_tables::vec3::{norm, Vec3};
 use brume_tables::{Phase, RayLight};
 use brume_vk::pipeline::{Binding, DescriptorSet, Pipeline};
@@ -155,8 +155,13 @@ impl Probe {
         &self.ctx
     }
 
-    /// The airlight of every ray, in input order, from the GPU.
+    /// The airlight of every ray, in input order, from the GPU, by the default method.
     pub fn evaluate(&self, rays: &[ProbeRay]) -> Result<Vec<f32>> {
+        self.evaluate_with(rays, &Method::default())
+    }
+
+    /// The airlight of every ray, in input order, from the GPU, by `method`.
+    pub fn evaluate_with(&self, rays: &[ProbeRay], method: &Method) -> Result<Vec<f32>> {
         let mut out = vec![0.0f32; rays.len()];
         let mut phases: Vec<Phase> = Vec::new();
         for r in rays {
@@ -167,7 +172,7 @@ impl Probe {
         for phase in phases {
             let indices: Vec<usize> = (0..rays.len()).filter(|&i| rays[i].phase == phase).collect();
             let group: Vec<&ProbeRay> = indices.iter().map(|&i| &rays[i]).collect();
-            let values = self.evaluate_group(phase, &group)?;
+            let values = self.evaluate_group(phase, &group, method)?;
             for (k, &i) in indices.iter().enumerate() {
                 out[i] = values[k];
             }
@@ -175,9 +180,9 @@ impl Probe {
         Ok(out)
     }
 
-    fn evaluate_group(&self, phase: Phase, rays: &[&ProbeRay]) -> Result<Vec<f32>> {
+    fn evaluate_group(&self, phase: Phase, rays: &[&ProbeRay], method: &Method) -> Result<Vec<f32>> {
         let ctx = &self.ctx;
-        let layout = TailLayout::for_phase(&phase);
+        let method_tables = tables::for_method(method, &[phase]);
         let variant = crate::variant::Variant {
             prune: true,
             scatter: true,
@@ -187,9 +192,10 @@ impl Probe {
             light_kinds: vec!["point"],
             layers: crate::variant::Layers::ALL,
             no_scatter_reason: None,
+            method: *method,
         };
-        let spirv = shader::compile(&SOURCES, "probe.comp", Stage::Compute, &scatter::defines(&variant, &layout))?;
-        let (table, _) = tables::tail_table(phase, layout);
+        let layout = method_tables.as_ref().and_then(|t| t.layout);
+        let spirv = shader::compile(&SOURCES, "probe.comp", Stage::Compute, &scatter::defines(&variant, layout.as_ref()))?;
         let mut data = Vec::with_capacity(rays.len() * RAY_FLOATS);
         for r in rays {
             let g = r.geometry();
@@ -199,20 +205,29 @@ impl Probe {
             data.extend([r.intensity as f32, r.extinction as f32, (r.extinction * r.albedo) as f32, 0.0]);
         }
         let c = vk::ShaderStageFlags::COMPUTE;
-        let storage = Binding { ty: vk::DescriptorType::STORAGE_BUFFER, stages: c };
-        let set = DescriptorSet::new(ctx, &[storage, storage, Binding { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: c }])?;
+        let storage = |binding| Binding { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: c };
+        let mut bindings = vec![storage(0), storage(1)];
+        if method_tables.is_some() {
+            bindings.push(Binding { binding: 2, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: c });
+        }
+        let set = DescriptorSet::new(ctx, &bindings)?;
         let pipeline = Pipeline::compute(ctx, &spirv, set.layout, 4)?;
         let mut input =
             Buffer::new(ctx, "probe rays", (data.len() * 4) as u64, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
         let output =
             Buffer::new(ctx, "probe results", (rays.len() * 4) as u64, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
-        let mut image = tables::upload(ctx, &[table])?;
+        let mut image = match &method_tables {
+            Some(t) => Some(t.upload(ctx)?),
+            None => None,
+        };
         let sampler = unsafe { ctx.device.create_sampler(&vk::SamplerCreateInfo::default(), None) }?;
         let result = (|| {
             input.write(&data)?;
             set.write_buffer(ctx, 0, input.buffer);
             set.write_buffer(ctx, 1, output.buffer);
-            set.write_image(ctx, 2, image.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
+            if let Some(image) = &image {
+                set.write_image(ctx, 2, image.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
+            }
             let count = rays.len() as u32;
             ctx.one_shot(|d, cb| unsafe {
                 pipeline.bind(d, cb, set.set);
@@ -233,7 +248,9 @@ impl Probe {
             output.read::<f32>(rays.len()).map_err(Error::from)
         })();
         unsafe { ctx.device.destroy_sampler(sampler, None) };
-        image.destroy(ctx);
+        if let Some(image) = &mut image {
+            image.destroy(ctx);
+        }
         input.destroy(ctx);
         let mut output = output;
         output.destroy(ctx);

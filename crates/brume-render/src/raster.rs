@@ -111,7 +111,11 @@ impl RasterPass {
         let framebuffer = unsafe { ctx.device.create_framebuffer(&fb_info, None) }?;
         let set = DescriptorSet::new(
             ctx,
-            &[Binding { ty: vk::DescriptorType::STORAGE_BUFFER, stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT }],
+            &[Binding {
+                binding: 0,
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            }],
         )?;
         set.write_buffer(ctx, 0, frame_data.buffer);
         let attributes: Vec<_> = (0..3)

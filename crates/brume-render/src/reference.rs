@@ -58,7 +58,8 @@ fn distance_to_edge(t: &Triangle, hit: &Hit) -> f64 {
 /// A pixel whose centre ray passes this close to a triangle edge (as a fraction of the pixel's
 /// footprint) may be covered by the other triangle on the GPU: rasterisers snap vertices to a
 /// sub-pixel grid (`subPixelPrecisionBits`, 8 on lavapipe: up to 1/512 pixel). 1/128 pixel is
-/// four times that.
+/// four times that. (Away from edges the GPU does not depend on the snap: its fragments
+/// intersect their pixel ray with the triangle's exact plane, see shaders/raster.frag.)
 pub const EDGE_FRACTION: f64 = 1.0 / 128.0;
 
 /// Nearest hit beyond the near plane: (distance, triangle).
@@ -75,7 +76,7 @@ struct Sample {
     surface: [f32; 3],
     airlight: [f32; 3],
     depth: f32,
-    on_edge: bool,
+    ambiguous_pixel: bool,
 }
 
 /// Renders `state` of `scene` on the CPU. `progress` is called once per finished row.
@@ -93,7 +94,7 @@ pub fn render(scene: &Scene, state: &FrameState, progress: &(dyn Fn() + Sync)) -
                     let hit = nearest_hit(&camera, v, &scene.triangles);
                     let d = hit.map(|h| h.0.distance).unwrap_or(f64::INFINITY);
                     let footprint = d * 2.0 * camera.tan_half_v / scene.height as f64;
-                    let on_edge = hit.map(|(h, t)| distance_to_edge(t, &h) < EDGE_FRACTION * footprint).unwrap_or(false);
+                    let ambiguous_pixel = hit.map(|(h, t)| distance_to_edge(t, &h) < EDGE_FRACTION * footprint).unwrap_or(false);
                     let mut surface = [0.0; 3];
                     if let Some((_, tri)) = hit {
                         let x = add(camera.eye, scale(v, d));
@@ -128,7 +129,7 @@ pub fn render(scene: &Scene, state: &FrameState, progress: &(dyn Fn() + Sync)) -
                         surface: surface.map(|x| x as f32),
                         airlight: air.map(|x| x as f32),
                         depth: d as f32,
-                        on_edge,
+                        ambiguous_pixel,
                     }
                 })
                 .collect();
@@ -137,14 +138,14 @@ pub fn render(scene: &Scene, state: &FrameState, progress: &(dyn Fn() + Sync)) -
         })
         .collect();
     let mut frame = FrameImages::new(scene.width, scene.height);
-    let mut edge = vec![false; frame.depth.len()];
+    let mut ambiguous_mask = vec![false; frame.depth.len()];
     for (k, s) in rows.into_iter().flatten().enumerate() {
-        edge[k] = s.on_edge;
+        ambiguous_mask[k] = s.ambiguous_pixel;
         frame.radiance[k] = s.radiance;
         frame.surface[k] = s.surface;
         frame.airlight[k] = s.airlight;
         frame.depth[k] = s.depth;
     }
-    frame.edge = Some(edge);
+    frame.ambiguous = Some(ambiguous_mask);
     frame
 }

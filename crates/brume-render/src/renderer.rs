@@ -10,8 +10,9 @@ use crate::camera::{CameraBasis, NEAR};
 use crate::error::{Error, Result};
 use crate::frame::{FrameImages, PassTimes};
 use crate::gpu_frame;
+use crate::method::Method;
 use crate::raster::{self, RasterPass, RasterShaders};
-use crate::scatter::{ScatterPass, ScatterShaders};
+use crate::scatter::{self, ScatterPass, ScatterShaders};
 use crate::scene::{CameraDesc, Medium, PointLight, Scene};
 use crate::tables::{self, TableSource};
 use crate::variant::Variant;
@@ -29,11 +30,12 @@ pub struct RendererOptions {
     pub table_layout: Option<TailLayout>,
     /// Build only what the scene needs (default); `false` builds the all-features variant.
     pub prune: bool,
+    pub method: Method,
 }
 
 impl Default for RendererOptions {
     fn default() -> Self {
-        RendererOptions { context: ContextOptions::default(), table_layout: None, prune: true }
+        RendererOptions { context: ContextOptions::default(), table_layout: None, prune: true, method: Method::default() }
     }
 }
 
@@ -71,7 +73,7 @@ enum Readout {
 struct ScatterParts {
     out_final: Image,
     out_airlight: Image,
-    table: Image,
+    table: Option<Image>,
     pass: ScatterPass,
     floor_cb: vk::CommandBuffer,
     floor_timestamps: TimestampPool,
@@ -101,13 +103,23 @@ pub struct Renderer {
 
 impl Renderer {
     pub fn new(scene: &Scene, options: &RendererOptions) -> Result<Renderer> {
-        let variant = Variant::for_scene(scene, options.prune);
+        let mut variant = Variant::for_scene(scene, options.prune);
+        variant.method = match (options.method, options.table_layout) {
+            // An explicit grid is a table method at that grid.
+            (Method::Table { .. }, Some(_)) => Method::Table { res: None },
+            (m, _) => m,
+        };
         // Everything that can fail for reasons other than the device comes first, before any
         // Vulkan object exists.
         let raster_shaders = RasterShaders::compile()?;
-        let layout = options.table_layout.unwrap_or_else(|| TailLayout::covering(&variant.phases));
-        let scatter_shaders = if variant.scatter { Some(ScatterShaders::compile(&variant, &layout)?) } else { None };
-        let tails: Vec<_> = variant.phases.iter().map(|&p| (p, tables::tail_table(p, layout))).collect();
+        let mut method_tables = if variant.scatter { tables::for_method(&variant.method, &variant.phases) } else { None };
+        if let (Some(t), Some(layout)) = (&mut method_tables, options.table_layout) {
+            if matches!(variant.method, Method::Table { .. }) {
+                *t = tables::tail_tables(&variant.phases, layout);
+            }
+        }
+        let layout = method_tables.as_ref().and_then(|t| t.layout);
+        let scatter_shaders = if variant.scatter { Some(ScatterShaders::compile(&variant, layout.as_ref())?) } else { None };
         let ctx = Context::new(&options.context)?;
         let extent = vk::Extent2D { width: scene.width, height: scene.height };
         let pixels = (scene.width * scene.height) as u64;
@@ -140,13 +152,18 @@ impl Renderer {
                 let storage = vk::ImageUsageFlags::STORAGE | transfer;
                 let out_final = attachment("final radiance", vk::Format::R32G32B32A32_SFLOAT, storage)?;
                 let out_airlight = attachment("airlight", vk::Format::R32G32B32A32_SFLOAT, storage)?;
-                let table = tables::upload(&ctx, &tails.iter().map(|(_, (t, _))| t.clone()).collect::<Vec<_>>())?;
-                let pass = ScatterPass::new(&ctx, shaders)?;
+                let table = match &method_tables {
+                    Some(t) => Some(t.upload(&ctx)?),
+                    None => None,
+                };
+                let pass = ScatterPass::new(&ctx, shaders, table.is_some())?;
                 let set = &pass.set;
                 set.write_buffer(&ctx, 0, frame_data.buffer);
                 set.write_image(&ctx, 1, depth.view, raster::DEPTH_READ_LAYOUT, sampler);
                 set.write_image(&ctx, 2, colour.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
-                set.write_image(&ctx, 3, table.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
+                if let Some(table) = &table {
+                    set.write_image(&ctx, scatter::TABLE_BINDING, table.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
+                }
                 set.write_image(&ctx, 4, out_final.view, vk::ImageLayout::GENERAL, vk::Sampler::null());
                 set.write_image(&ctx, 5, out_airlight.view, vk::ImageLayout::GENERAL, vk::Sampler::null());
                 passes.push("scatter");
@@ -174,8 +191,8 @@ impl Renderer {
         passes.push("readback");
         let timestamps = TimestampPool::new(&ctx, 3)?;
         let frame_cb = ctx.allocate_command_buffer()?;
-        let table_bytes = tails.iter().map(|(_, (t, _))| t.bytes()).sum();
-        let table_sources = tails.into_iter().map(|(p, (_, source))| (p, source)).collect();
+        let table_bytes = method_tables.as_ref().map(|t| t.bytes()).unwrap_or(0);
+        let table_sources = method_tables.map(|t| t.sources).unwrap_or_default();
         let renderer = Renderer {
             ctx,
             extent,
@@ -403,7 +420,7 @@ impl Drop for Renderer {
             unsafe { ctx.device.free_command_buffers(ctx.command_pool, &[s.floor_cb]) };
             s.floor_timestamps.destroy(ctx);
             s.pass.destroy(ctx);
-            for image in [&mut s.out_final, &mut s.out_airlight, &mut s.table] {
+            for image in [Some(&mut s.out_final), Some(&mut s.out_airlight), s.table.as_mut()].into_iter().flatten() {
                 image.destroy(ctx);
             }
         }

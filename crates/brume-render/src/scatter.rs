@@ -12,27 +12,45 @@ use brume_vk::{vk, Context};
 
 pub const GROUP_SIZE: u32 = 8;
 
-/// Bindings of `scatter.comp`; `floor.comp` uses 0, 1 and 5 of the same set.
-pub fn bindings() -> Vec<Binding> {
+/// Binding of the method's table (tail or paper coefficients), when it has one.
+pub const TABLE_BINDING: u32 = 3;
+
+/// Bindings of `scatter.comp`; `floor.comp` uses 0, 1 and 5 of the same set. Methods without a
+/// table (march, quad) have no binding 3.
+pub fn bindings(uses_table: bool) -> Vec<Binding> {
     let c = vk::ShaderStageFlags::COMPUTE;
-    let sampled = Binding { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: c };
-    let storage = Binding { ty: vk::DescriptorType::STORAGE_IMAGE, stages: c };
-    vec![Binding { ty: vk::DescriptorType::STORAGE_BUFFER, stages: c }, sampled, sampled, sampled, storage, storage]
+    let b = |binding, ty| Binding { binding, ty, stages: c };
+    let mut v = vec![
+        b(0, vk::DescriptorType::STORAGE_BUFFER),
+        b(1, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+        b(2, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+        b(4, vk::DescriptorType::STORAGE_IMAGE),
+        b(5, vk::DescriptorType::STORAGE_IMAGE),
+    ];
+    if uses_table {
+        v.push(b(TABLE_BINDING, vk::DescriptorType::COMBINED_IMAGE_SAMPLER));
+    }
+    v
 }
 
-/// Macro definitions for the scatter shader of a variant: its phase function (or all of them,
-/// chosen at run time), the table's grid, and the grey-medium path.
-pub fn defines(variant: &Variant, layout: &TailLayout) -> Vec<(String, String)> {
+/// Macro definitions for the scatter shader of a variant: its method, its phase function (or
+/// all of them, chosen at run time), the tail table's grid (table method), and the grey path.
+pub fn defines(variant: &Variant, layout: Option<&TailLayout>) -> Vec<(String, String)> {
     let (model, g, layer) = if variant.prune {
         let p = variant.phases[0];
         (p.shader_id().to_string(), p.g(), "0".to_string())
     } else {
         ("5".to_string(), 0.0, "int(frame.phase.z)".to_string())
     };
-    let mut defines = vec![
-        ("PHASE_MODEL".into(), model),
-        ("PHASE_G".into(), format!("{g:.9}")),
-        ("TAIL_LAYER".into(), layer),
+    let mut defines = vec![("PHASE_MODEL".into(), model), ("PHASE_G".into(), format!("{g:.9}")), ("TAIL_LAYER".into(), layer)];
+    defines.extend(variant.method.defines());
+    let Some(layout) = layout else {
+        if variant.grey {
+            defines.push(("GREY_MEDIUM".into(), "1".into()));
+        }
+        return defines;
+    };
+    defines.extend([
         ("TAIL_NT".into(), layout.n_t.to_string()),
         ("TAIL_NA".into(), layout.n_a.to_string()),
         ("TAIL_LN_T_MIN".into(), format!("{:.9}", layout.ln_t_min)),
@@ -44,7 +62,7 @@ pub fn defines(variant: &Variant, layout: &TailLayout) -> Vec<(String, String)> 
         ("TAIL_X0".into(), format!("{:.9}", layout.column_offset())),
         ("TAIL_LN_A_MIN".into(), format!("{:.9}", layout.ln_a_min)),
         ("TAIL_LN_A_MAX".into(), format!("{:.9}", layout.ln_a_max)),
-    ];
+    ]);
     if variant.grey {
         defines.push(("GREY_MEDIUM".into(), "1".into()));
     }
@@ -64,7 +82,7 @@ pub struct ScatterShaders {
 }
 
 impl ScatterShaders {
-    pub fn compile(variant: &Variant, layout: &TailLayout) -> Result<ScatterShaders> {
+    pub fn compile(variant: &Variant, layout: Option<&TailLayout>) -> Result<ScatterShaders> {
         Ok(ScatterShaders {
             scatter: shader::compile(&SOURCES, "scatter.comp", Stage::Compute, &defines(variant, layout))?,
             floor: shader::compile(&SOURCES, "floor.comp", Stage::Compute, &[])?,
@@ -73,8 +91,8 @@ impl ScatterShaders {
 }
 
 impl ScatterPass {
-    pub fn new(ctx: &Context, shaders: &ScatterShaders) -> Result<ScatterPass> {
-        let set = DescriptorSet::new(ctx, &bindings())?;
+    pub fn new(ctx: &Context, shaders: &ScatterShaders, uses_table: bool) -> Result<ScatterPass> {
+        let set = DescriptorSet::new(ctx, &bindings(uses_table))?;
         let scatter = Pipeline::compute(ctx, &shaders.scatter, set.layout, 0)?;
         let floor = Pipeline::compute(ctx, &shaders.floor, set.layout, 0)?;
         Ok(ScatterPass { set, scatter, floor })

@@ -2,6 +2,7 @@
 //! each as a log-scale sweep of probe rays, and the report `brume stability` writes.
 
 use crate::error::Result;
+use crate::method::Method;
 use crate::probe::{relative_error, Probe, ProbeRay};
 use brume_tables::Phase;
 
@@ -159,7 +160,15 @@ pub fn outcome(gpu: &[f32], reference: &[f64]) -> Outcome {
     o
 }
 
-/// Runs every regime through the probe and returns the markdown report.
+/// The methods the report covers: the default and each other method at a few settings.
+pub fn methods() -> Vec<Method> {
+    ["table", "table:16", "paper-taylor:4", "paper-fit:4", "paper-fit:8", "march:64", "march:1024", "quad:8", "quad:64"]
+        .iter()
+        .map(|m| m.parse().expect("method names above are valid"))
+        .collect()
+}
+
+/// Runs every regime through the probe with every method and returns the markdown report.
 pub fn report(probe: &Probe, date: &str) -> Result<String> {
     let device = &probe.context().info;
     let mut md = String::new();
@@ -170,34 +179,49 @@ pub fn report(probe: &Probe, date: &str) -> Result<String> {
     md.push_str("integrator. Worst relative error; a reference below 1e-30 cd/m² counts as exact when the GPU also\n");
     md.push_str("gives below 1e-30. Failures are NaN or infinite results, and negative ones.\n\n");
     md.push_str(&format!("Device: {} ({}), Vulkan {}. Date: {date}.\n\n", device.name, device.kind_name(), device.api_string()));
-    md.push_str("Methods: `table` (the default, and so far the only one).\n\n");
-    md.push_str("| regime | rays | `table` worst rel. error | `table` failures | pinned by |\n|---|---|---|---|---|\n");
+    md.push_str("Each cell: worst relative error, and `F` with the count of failed rays (NaN, infinite or\n");
+    md.push_str("negative) where there are any. `table` is the default method; the test named in the last\n");
+    md.push_str("column pins it in that regime.\n\n");
+    let methods = methods();
+    md.push_str("| regime | rays |");
+    for m in &methods {
+        md.push_str(&format!(" `{m}` |"));
+    }
+    md.push_str(" pinned by |\n|---|---|");
+    md.push_str(&"---|".repeat(methods.len()));
+    md.push_str("---|\n");
     for regime in regimes() {
-        let gpu = probe.evaluate(&regime.rays)?;
         let reference: Vec<f64> = regime.rays.iter().map(ProbeRay::reference).collect();
-        let o = outcome(&gpu, &reference);
-        let w = &regime.rays[o.worst_ray];
-        let g = w.geometry();
-        tracing::info!(
-            "{}: worst ray {} (tp {:.3e}, h {:.3e}, r0 {:.3e}, r1 {:.3e}, d {:.3e}, σt {:.3e}, {:?}): GPU {:.6e}, reference {:.6e}",
-            regime.name,
-            o.worst_ray,
-            g.tp,
-            g.h,
-            g.r0,
-            g.r1,
-            g.d,
-            w.extinction,
-            w.phase,
-            gpu[o.worst_ray],
-            reference[o.worst_ray]
-        );
-        let failures = if o.non_finite + o.negative == 0 {
-            "none".to_string()
-        } else {
-            format!("{} non-finite, {} negative", o.non_finite, o.negative)
-        };
-        md.push_str(&format!("| {} | {} | {:.2e} | {} | `{}` |\n", regime.name, o.rays, o.worst, failures, regime.test));
+        md.push_str(&format!("| {} | {} |", regime.name, regime.rays.len()));
+        for m in &methods {
+            let gpu = probe.evaluate_with(&regime.rays, m)?;
+            let o = outcome(&gpu, &reference);
+            let failed = o.non_finite + o.negative;
+            md.push_str(&if failed == 0 { format!(" {:.1e} |", o.worst) } else { format!(" {:.1e} F{failed} |", o.worst) });
+            if *m == Method::default() {
+                log_worst(&regime, &o, &gpu, &reference);
+            }
+        }
+        md.push_str(&format!(" `{}` |\n", regime.test));
     }
     Ok(md)
+}
+
+fn log_worst(regime: &Regime, o: &Outcome, gpu: &[f32], reference: &[f64]) {
+    let w = &regime.rays[o.worst_ray];
+    let g = w.geometry();
+    tracing::info!(
+        "{}: worst ray {} (tp {:.3e}, h {:.3e}, r0 {:.3e}, r1 {:.3e}, d {:.3e}, σt {:.3e}, {:?}): GPU {:.6e}, reference {:.6e}",
+        regime.name,
+        o.worst_ray,
+        g.tp,
+        g.h,
+        g.r0,
+        g.r1,
+        g.d,
+        w.extinction,
+        w.phase,
+        gpu[o.worst_ray],
+        reference[o.worst_ray]
+    );
 }

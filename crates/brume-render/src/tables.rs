@@ -2,7 +2,9 @@
 //! cache (`table_cache`), else baked and stored there; and their upload to the GPU.
 
 use crate::error::Result;
+use crate::method::Method;
 use crate::table_cache::{self, Rejected};
+use brume_tables::paper::PaperTable;
 use brume_tables::tail::{TailLayout, TailTable};
 use brume_tables::Phase;
 use brume_vk::{vk, Buffer, Context, Image, MemoryLocation};
@@ -62,20 +64,26 @@ pub fn tail_table(phase: Phase, layout: TailLayout) -> (Arc<TailTable>, TableSou
     (table, TableSource::Baked { seconds, why })
 }
 
-/// Uploads tables of one layout as the layers of an R32_SFLOAT array image, left in
+/// Uploads tail tables of one layout as the layers of an R32_SFLOAT array image, left in
 /// SHADER_READ_ONLY_OPTIMAL layout.
 pub fn upload(ctx: &Context, tables: &[Arc<TailTable>]) -> Result<Image> {
     let layout = tables[0].layout;
-    let extent = vk::Extent2D { width: layout.n_t as u32, height: layout.n_a as u32 };
+    let layers: Vec<&[f32]> = tables.iter().map(|t| t.values.as_slice()).collect();
+    upload_layers(ctx, layout.n_t as u32, layout.n_a as u32, &layers)
+}
+
+/// Uploads equally sized `width` × `height` f32 tables as the layers of an array image.
+pub fn upload_layers(ctx: &Context, width: u32, height: u32, layers: &[&[f32]]) -> Result<Image> {
+    let extent = vk::Extent2D { width, height };
     let image = Image::new_2d_array(
         ctx,
-        "tail tables",
+        "tables",
         extent,
-        tables.len() as u32,
+        layers.len() as u32,
         vk::Format::R32_SFLOAT,
         vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
     )?;
-    let values: Vec<f32> = tables.iter().flat_map(|t| t.values.iter().copied()).collect();
+    let values: Vec<f32> = layers.iter().flat_map(|t| t.iter().copied()).collect();
     let mut staging =
         Buffer::new(ctx, "tail table staging", (values.len() * 4) as u64, vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::CpuToGpu)?;
     let result = staging.write(&values).and_then(|_| {
@@ -110,4 +118,62 @@ pub fn upload(ctx: &Context, tables: &[Arc<TailTable>]) -> Result<Image> {
         return Err(e.into());
     }
     Ok(image)
+}
+
+/// The tables a method needs for some phase functions, ready to upload: one layer each.
+pub struct MethodTables {
+    /// The tail-table grid (table method only).
+    pub layout: Option<TailLayout>,
+    pub width: u32,
+    pub height: u32,
+    pub layers: Vec<Vec<f32>>,
+    pub sources: Vec<(Phase, TableSource)>,
+}
+
+impl MethodTables {
+    pub fn bytes(&self) -> usize {
+        self.layers.iter().map(|l| l.len() * 4).sum()
+    }
+}
+
+/// The tail tables of `phases` on `layout`.
+pub fn tail_tables(phases: &[Phase], layout: TailLayout) -> MethodTables {
+    let tails: Vec<_> = phases.iter().map(|&p| (p, tail_table(p, layout))).collect();
+    MethodTables {
+        layout: Some(layout),
+        width: layout.n_t as u32,
+        height: layout.n_a as u32,
+        layers: tails.iter().map(|(_, (t, _))| t.values.clone()).collect(),
+        sources: tails.into_iter().map(|(p, (_, s))| (p, s)).collect(),
+    }
+}
+
+/// Bakes (or finds) the tables of `method` for `phases`; `None` for methods without tables.
+pub fn for_method(method: &Method, phases: &[Phase]) -> Option<MethodTables> {
+    if let Some(layout) = method.tail_layout(phases) {
+        return Some(tail_tables(phases, layout));
+    }
+    let Method::Paper { expansion, degree } = *method else { return None };
+    let mut layers = Vec::new();
+    let mut sources = Vec::new();
+    for &p in phases {
+        let start = std::time::Instant::now();
+        let t = PaperTable::bake(p, expansion, degree);
+        sources.push((
+            p,
+            TableSource::Baked {
+                seconds: start.elapsed().as_secs_f64(),
+                why: "coefficient tables are not cached (they bake in milliseconds)".into(),
+            },
+        ));
+        layers.push(t.values);
+    }
+    Some(MethodTables { layout: None, width: degree as u32 + 1, height: brume_tables::paper::PAPER_NA as u32, layers, sources })
+}
+
+impl MethodTables {
+    pub fn upload(&self, ctx: &Context) -> Result<Image> {
+        let layers: Vec<&[f32]> = self.layers.iter().map(|l| l.as_slice()).collect();
+        upload_layers(ctx, self.width, self.height, &layers)
+    }
 }

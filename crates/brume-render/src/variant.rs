@@ -5,6 +5,7 @@
 //! variant instead (every phase function chosen at run time, per-channel geometry, the scatter
 //! pass always), which `brume bench --no-prune` measures against.
 
+use crate::method::Method;
 use crate::scene::Scene;
 use brume_tables::Phase;
 
@@ -46,6 +47,8 @@ pub struct Variant {
     pub layers: Layers,
     /// Why the scatter pass is left out, when it is.
     pub no_scatter_reason: Option<String>,
+    /// The airlight method compiled into the scatter pass.
+    pub method: Method,
 }
 
 impl Variant {
@@ -70,6 +73,7 @@ impl Variant {
                 light_kinds: vec!["point"],
                 layers,
                 no_scatter_reason: None,
+                method: Method::default(),
             };
         }
         let no_scatter_reason = if !scatters {
@@ -89,6 +93,7 @@ impl Variant {
             light_kinds: if scene.lights.is_empty() { vec![] } else { vec!["point"] },
             layers,
             no_scatter_reason,
+            method: Method::default(),
         }
     }
 
@@ -104,7 +109,13 @@ impl Variant {
         }
         if self.scatter {
             let names: Vec<String> = self.phases.iter().map(describe_phase).collect();
-            lines.push(format!("compiled in: phase function(s) {} and one tail table each", names.join(", ")));
+            let tables = match self.method {
+                Method::Table { .. } => " and one tail table each",
+                Method::Paper { .. } => " and one coefficient table each",
+                _ => " (this method uses no table)",
+            };
+            lines.push(format!("compiled in: airlight method {}", self.method));
+            lines.push(format!("compiled in: phase function(s) {}{tables}", names.join(", ")));
             if self.prune {
                 let unused: Vec<&str> = ["isotropic", "hg", "rayleigh", "nishita-hazy", "nishita-murky"]
                     .into_iter()

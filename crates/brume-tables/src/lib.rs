@@ -9,6 +9,7 @@
 //! The maths is in `docs/method.md`; `shared/docs/airlight-math.md` gives the equations.
 
 pub mod geometry;
+pub mod paper;
 pub mod phase;
 pub mod quad;
 pub mod reference;

@@ -5,9 +5,10 @@ use crate::error::Result;
 use crate::shader;
 use ash::vk;
 
-/// One descriptor binding: its type and the stages that see it.
+/// One descriptor binding: its number, its type and the stages that see it.
 #[derive(Clone, Copy)]
 pub struct Binding {
+    pub binding: u32,
     pub ty: vk::DescriptorType,
     pub stages: vk::ShaderStageFlags,
 }
@@ -24,9 +25,8 @@ impl DescriptorSet {
     pub fn new(ctx: &Context, bindings: &[Binding]) -> Result<DescriptorSet> {
         let layout_bindings: Vec<_> = bindings
             .iter()
-            .enumerate()
-            .map(|(i, b)| {
-                vk::DescriptorSetLayoutBinding::default().binding(i as u32).descriptor_type(b.ty).descriptor_count(1).stage_flags(b.stages)
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default().binding(b.binding).descriptor_type(b.ty).descriptor_count(1).stage_flags(b.stages)
             })
             .collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings);
@@ -40,23 +40,21 @@ impl DescriptorSet {
         Ok(DescriptorSet { layout, pool, set, bindings: bindings.to_vec() })
     }
 
+    fn ty(&self, binding: u32) -> vk::DescriptorType {
+        self.bindings.iter().find(|b| b.binding == binding).map(|b| b.ty).expect("binding in the layout")
+    }
+
     pub fn write_buffer(&self, ctx: &Context, binding: u32, buffer: vk::Buffer) {
         let info = [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }];
-        let write = vk::WriteDescriptorSet::default()
-            .dst_set(self.set)
-            .dst_binding(binding)
-            .descriptor_type(self.bindings[binding as usize].ty)
-            .buffer_info(&info);
+        let write =
+            vk::WriteDescriptorSet::default().dst_set(self.set).dst_binding(binding).descriptor_type(self.ty(binding)).buffer_info(&info);
         unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
     }
 
     pub fn write_image(&self, ctx: &Context, binding: u32, view: vk::ImageView, layout: vk::ImageLayout, sampler: vk::Sampler) {
         let info = [vk::DescriptorImageInfo { sampler, image_view: view, image_layout: layout }];
-        let write = vk::WriteDescriptorSet::default()
-            .dst_set(self.set)
-            .dst_binding(binding)
-            .descriptor_type(self.bindings[binding as usize].ty)
-            .image_info(&info);
+        let write =
+            vk::WriteDescriptorSet::default().dst_set(self.set).dst_binding(binding).descriptor_type(self.ty(binding)).image_info(&info);
         unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
     }
 

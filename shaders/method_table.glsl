@@ -5,7 +5,7 @@
 // S is the table, bilinear in (a smooth function of ln T, ln(a (1 + T))). TAIL_* are defined by the renderer;
 // TAIL_LAYER is the layer of the scene's phase function in the table array (0 when pruned).
 
-layout(set = 0, binding = TAIL_BINDING) uniform sampler2DArray tail_table;
+layout(set = 0, binding = TABLE_BINDING) uniform sampler2DArray tail_table;
 
 float tail_q(float T) {
     float t2 = T * T;
@@ -68,15 +68,8 @@ float segment_integral(float a, float T0, float dT) {
     return sum * half_width;
 }
 
-// Airlight (rgb) of one point light, from the ray-light geometry: tp (along the ray to the
-// foot of the perpendicular), h (light to the ray's line), r0 (light to the eye), the end point
-// d (INF for the sky), s = d - tp and r1 (light to the end point). The probe calls this with
-// geometry computed in f64; s and r1 are given apart from d and tp so that a light within a
-// hair of the surface keeps its digits.
-vec3 point_airlight_geometry(float tp, float h, float r0, float d, float s, float r1, vec3 I, vec3 sigma_t, vec3 sigma_s) {
-    // A ray through the light itself (h = 0) has infinite airlight if the light is inside
-    // [0, d]; keep h positive so that the result stays finite.
-    h = max(h, max(1e-12 * r0, 1e-30));
+// The table method (see airlight.glsl for the arguments).
+vec3 method_airlight(float tp, float h, float r0, float d, float s, float r1, vec3 I, vec3 sigma_t, vec3 sigma_s) {
     // T = (r + u - tp)/h at the two ends, each in the form that does not cancel.
     float T0 = tp > 0.0 ? h / (r0 + tp) : (r0 - tp) / h;
     bool finite_end = d < INF;
@@ -90,11 +83,6 @@ vec3 point_airlight_geometry(float tp, float h, float r0, float d, float s, floa
     }
     // The geometric part depends on sigma_t alone: once for a grey medium (GREY_MEDIUM, set
     // when the three extinctions are equal), else per channel.
-#ifdef GREY_MEDIUM
-    const int channels = 1;
-#else
-    const int channels = 3;
-#endif
     vec3 per_h = vec3(0.0);  // (first - second) / h, per channel
     for (int c = 0; c < channels; ++c) {
         float st = sigma_t[c];
@@ -114,11 +102,3 @@ vec3 point_airlight_geometry(float tp, float h, float r0, float d, float s, floa
     return sigma_s * I * per_h;
 }
 
-// Airlight (rgb) of one point light at P along the ray eye + u v (v unit), u in [0, d].
-vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec3 sigma_s) {
-    vec3 delta = P - eye;
-    float tp = dot(delta, v);
-    float h = length(cross(delta, v));
-    float s = d - tp;  // INF for the sky, unused there
-    return point_airlight_geometry(tp, h, length(delta), d, s, length(vec2(s, h)), I, sigma_t, sigma_s);
-}

@@ -1,0 +1,230 @@
+//! `brume report`: renders the committed report scenes (`assets/scenes/report/`) with every
+//! airlight method and variant, times the scatter pass with timestamp queries, measures the
+//! error against the CPU integrator, and writes `docs/error-vs-runtime.md` and
+//! `docs/error-vs-runtime.svg`. Those files are only ever written by this command.
+
+use anyhow::{Context as _, Result};
+use brume_render::{compare, reference, FrameState, Method, Renderer, RendererOptions, Scene};
+use brume_tables::paper::{self, Expansion};
+use brume_tables::Phase;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Every method and variant the report measures.
+pub fn variants() -> Vec<Method> {
+    let mut v = vec!["table", "table:16", "table:32", "table:128"];
+    v.extend(["paper-taylor:0", "paper-taylor:2", "paper-taylor:4", "paper-taylor:6", "paper-taylor:8"]);
+    v.extend(["paper-fit:0", "paper-fit:2", "paper-fit:4", "paper-fit:6", "paper-fit:8"]);
+    v.extend(["march:16", "march:64", "march:256", "march:1024"]);
+    v.extend(["quad:4", "quad:8", "quad:16", "quad:32", "quad:64"]);
+    v.into_iter().map(|m| m.parse().expect("valid method names")).collect()
+}
+
+struct Measure {
+    scatter_ms: f64,
+    max: f64,
+    p99: f64,
+    mean: f64,
+}
+
+fn measure(scene: &Scene, reference: &brume_render::FrameImages, method: Method, frames: usize) -> Result<Measure> {
+    let mut renderer = Renderer::new(scene, &RendererOptions { method, ..Default::default() })?;
+    let state = FrameState::of_scene(scene);
+    renderer.render(&state)?; // warm-up
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..frames {
+        let (frame, t) = renderer.render(&state)?;
+        times.push(t.scatter_ns / 1e6);
+        last = Some(frame);
+    }
+    times.sort_by(f64::total_cmp);
+    let c = compare::compare(&last.expect("at least one frame"), reference)?;
+    let rgb = c.layer("RGB").expect("radiance layer");
+    Ok(Measure { scatter_ms: times[times.len() / 2], max: rgb.max, p99: rgb.p99, mean: rgb.mean })
+}
+
+fn fmt_e(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.2e}")
+    } else {
+        "inf".into()
+    }
+}
+
+pub fn run(scene_dir: &Path, out_dir: &Path, frames: usize, date: &str) -> Result<()> {
+    let mut scenes: Vec<_> = std::fs::read_dir(scene_dir)
+        .with_context(|| format!("{}: cannot list the report scenes", scene_dir.display()))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().map(|e| e == "toml").unwrap_or(false))
+        .collect();
+    scenes.sort();
+    let methods = variants();
+    // results[method][scene]
+    let mut results: Vec<Vec<Measure>> = methods.iter().map(|_| Vec::new()).collect();
+    let mut device = String::new();
+    for path in &scenes {
+        let scene = Scene::load(path)?;
+        eprintln!("{}: CPU reference ({}x{})", path.display(), scene.width, scene.height);
+        let bar = indicatif::ProgressBar::new(scene.height as u64);
+        let reference = reference::render(&scene, &FrameState::of_scene(&scene), &|| bar.inc(1));
+        bar.finish_and_clear();
+        for (i, m) in methods.iter().enumerate() {
+            let r = measure(&scene, &reference, *m, frames)?;
+            eprintln!("  {m:<16} scatter {:>9.2} ms  max {}  p99 {}", r.scatter_ms, fmt_e(r.max), fmt_e(r.p99));
+            results[i].push(r);
+        }
+        if device.is_empty() {
+            let renderer = Renderer::new(&scene, &RendererOptions::default())?;
+            let info = &renderer.context().info;
+            device = format!("{} ({}), Vulkan {}", info.name, info.kind_name(), info.api_string());
+        }
+    }
+    // Summary per variant: mean of the scenes' median times; worst max and p99; mean of means.
+    let summary: Vec<(Method, f64, f64, f64, f64)> = methods
+        .iter()
+        .zip(&results)
+        .map(|(m, r)| {
+            let n = r.len() as f64;
+            let worst = |f: &dyn Fn(&Measure) -> f64| {
+                r.iter().map(f).fold(0.0, |a: f64, b| if b.is_nan() || a.is_nan() { f64::NAN } else { a.max(b) })
+            };
+            (
+                *m,
+                r.iter().map(|x| x.scatter_ms).sum::<f64>() / n,
+                worst(&|x| x.max),
+                worst(&|x| x.p99),
+                r.iter().map(|x| x.mean).sum::<f64>() / n,
+            )
+        })
+        .collect();
+
+    let mut md = String::new();
+    writeln!(md, "# Error against run time of the airlight methods\n")?;
+    writeln!(md, "Written by `brume report` (from `assets/scenes/report/`); do not edit by hand. Device: {device}. Date: {date}.\n")?;
+    writeln!(md, "Each variant renders each scene at 1280×720; the scatter pass is timed with timestamp queries (median of {frames} frames after one warm-up), and the final radiance is compared per pixel with the f64 CPU integrator over the samples above 1e-6 of the image maximum (`brume compare`'s rule, silhouettes and edge ties left out and counted).\n")?;
+    writeln!(
+        md,
+        "Scenes: {}.\n",
+        scenes.iter().map(|p| format!("`{}`", p.file_name().unwrap().to_string_lossy())).collect::<Vec<_>>().join(", ")
+    )?;
+    writeln!(md, "## Summary over the scenes\n")?;
+    writeln!(md, "| method | scatter pass, mean of medians (ms) | max rel. error (worst scene) | p99 (worst scene) | mean (over scenes) |\n|---|---|---|---|---|")?;
+    for (m, t, max, p99, mean) in &summary {
+        writeln!(md, "| `{m}` | {t:.2} | {} | {} | {} |", fmt_e(*max), fmt_e(*p99), fmt_e(*mean))?;
+    }
+    writeln!(md, "\n## Conclusion (computed from the table above)\n")?;
+    for target in [1e-2, 1e-3, 1e-4] {
+        let best = summary.iter().filter(|s| s.2 <= target).min_by(|a, b| a.1.total_cmp(&b.1));
+        match best {
+            Some((m, t, max, _, _)) => {
+                writeln!(md, "- max relative error ≤ {target:.0e}: fastest is `{m}`, {t:.2} ms (max {}).", fmt_e(*max))?
+            }
+            None => writeln!(md, "- max relative error ≤ {target:.0e}: no variant reaches it on every scene.")?,
+        }
+    }
+    for exp in ["paper-taylor", "paper-fit"] {
+        let row: Vec<String> = summary
+            .iter()
+            .filter(|s| s.0.to_string().starts_with(exp))
+            .map(|s| format!("N = {}: {}", s.0.to_string().rsplit(':').next().unwrap(), fmt_e(s.2)))
+            .collect();
+        writeln!(md, "- `{exp}:N`, worst max relative error: {}.", row.join(", "))?;
+    }
+    writeln!(md, "\n## The paper's coefficients alone\n")?;
+    writeln!(md, "Worst |G − Σ c_k θ^k| over θ ∈ [−π/2, π/2] relative to max G, isotropic phase function, at a = σt h ∈ {{1e-3, 0.1, 1, 10}} (`brume_tables::paper::coefficient_error`; the test `paper_coefficients_stay_within_their_documented_bounds` pins these):\n")?;
+    let a_values = [1e-3, 0.1, 1.0, 10.0];
+    writeln!(md, "| N | taylor a=1e-3 | 0.1 | 1 | 10 | fit a=1e-3 | 0.1 | 1 | 10 |\n|---|---|---|---|---|---|---|---|---|")?;
+    for n in [0, 2, 4, 6, 8] {
+        let mut row = format!("| {n} |");
+        for e in [Expansion::Taylor, Expansion::Fit] {
+            for a in a_values {
+                row += &format!(" {} |", fmt_e(paper::coefficient_error(&Phase::Isotropic, e, n, a)));
+            }
+        }
+        writeln!(md, "{row}")?;
+    }
+    writeln!(md, "\n## Per scene\n")?;
+    for (s, path) in scenes.iter().enumerate() {
+        writeln!(
+            md,
+            "### `{}`\n\n| method | scatter (ms) | max | p99 | mean |\n|---|---|---|---|---|",
+            path.file_name().unwrap().to_string_lossy()
+        )?;
+        for (m, r) in methods.iter().zip(&results) {
+            let x = &r[s];
+            writeln!(md, "| `{m}` | {:.2} | {} | {} | {} |", x.scatter_ms, fmt_e(x.max), fmt_e(x.p99), fmt_e(x.mean))?;
+        }
+        writeln!(md)?;
+    }
+    std::fs::create_dir_all(out_dir)?;
+    std::fs::write(out_dir.join("error-vs-runtime.md"), md)?;
+    std::fs::write(out_dir.join("error-vs-runtime.svg"), svg(&summary, &device))?;
+    Ok(())
+}
+
+/// Max relative error against scatter time, log–log, one marker per variant, the Pareto front
+/// drawn. Written by hand: a few dozen SVG elements do not need a plotting crate.
+fn svg(summary: &[(Method, f64, f64, f64, f64)], device: &str) -> String {
+    let pts: Vec<(String, f64, f64)> =
+        summary.iter().filter(|s| s.1 > 0.0 && s.2.is_finite() && s.2 > 0.0).map(|s| (s.0.to_string(), s.1, s.2)).collect();
+    let (w, h, l, r, t, b) = (900.0, 600.0, 80.0, 180.0, 40.0, 60.0);
+    let lx = |v: f64| v.log10();
+    let (x0, x1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, c), p| (a.min(lx(p.1)), c.max(lx(p.1))));
+    let (y0, y1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, c), p| (a.min(lx(p.2)), c.max(lx(p.2))));
+    let (x0, x1, y0, y1) = (x0.floor(), x1.ceil().max(x0.floor() + 1.0), y0.floor(), y1.ceil().max(y0.floor() + 1.0));
+    let px = |v: f64| l + (lx(v) - x0) / (x1 - x0) * (w - l - r);
+    let py = |v: f64| h - b - (lx(v) - y0) / (y1 - y0) * (h - t - b);
+    let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
+    for e in (x0 as i32)..=(x1 as i32) {
+        let x = px(10f64.powi(e));
+        s += &format!("<line x1=\"{x:.1}\" y1=\"{t}\" x2=\"{x:.1}\" y2=\"{}\" stroke=\"#ddd\"/><text x=\"{x:.1}\" y=\"{}\" text-anchor=\"middle\">1e{e} ms</text>\n", h - b, h - b + 18.0);
+    }
+    for e in (y0 as i32)..=(y1 as i32) {
+        let y = py(10f64.powi(e));
+        s += &format!("<line x1=\"{l}\" y1=\"{y:.1}\" x2=\"{}\" y2=\"{y:.1}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">1e{e}</text>\n", w - r, l - 6.0, y + 4.0);
+    }
+    s += &format!(
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">scatter pass GPU time (mean of per-scene medians), {device}</text>\n",
+        (l + w - r) / 2.0,
+        h - 15.0
+    );
+    s += &format!(
+        "<text x=\"20\" y=\"{}\" transform=\"rotate(-90 20 {})\" text-anchor=\"middle\">max relative error (worst scene)</text>\n",
+        (t + h - b) / 2.0,
+        (t + h - b) / 2.0
+    );
+    // Pareto front: sorted by time, keep points better than every faster one.
+    let mut sorted = pts.clone();
+    sorted.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut front = Vec::new();
+    let mut best = f64::INFINITY;
+    for p in &sorted {
+        if p.2 < best {
+            best = p.2;
+            front.push(p.clone());
+        }
+    }
+    let path: Vec<String> = front.iter().map(|p| format!("{:.1},{:.1}", px(p.1), py(p.2))).collect();
+    s += &format!("<polyline points=\"{}\" fill=\"none\" stroke=\"#c33\" stroke-width=\"2\"/>\n", path.join(" "));
+    for p in &pts {
+        let colour = match p.0.split(':').next().unwrap() {
+            "table" => "#1b7",
+            "paper-taylor" => "#a5c",
+            "paper-fit" => "#c80",
+            "march" => "#37c",
+            _ => "#555",
+        };
+        s += &format!(
+            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"5\" fill=\"{colour}\"/><text x=\"{:.1}\" y=\"{:.1}\">{}</text>\n",
+            px(p.1),
+            py(p.2),
+            px(p.1) + 7.0,
+            py(p.2) + 4.0,
+            p.0
+        );
+    }
+    s += &format!("<text x=\"{}\" y=\"{}\" fill=\"#c33\">— Pareto front</text>\n</svg>\n", w - r + 10.0, t + 10.0);
+    s
+}
