@@ -17,17 +17,10 @@ float tail_k(float T) {
     return 1.0 / ((1.0 + T * T) * atan(1.0 / T));
 }
 
-float tail_ln_cosh(float z) {
-    z = abs(z);
-    return z + log(1.0 + exp(-2.0 * z)) - 0.693147181;
-}
-
-// Column of T: denser for T in the inner range (see TailLayout in brume-tables/src/tail.rs).
+// Column of T: piecewise linear in ln T, denser inside [TAIL_LN_T_LO, TAIL_LN_T_HI] (see
+// TailLayout in brume-tables/src/tail.rs).
 float tail_column(float ln_t) {
-    return TAIL_RHO_OUT * (ln_t - TAIL_LN_T_MIN)
-         + (TAIL_RHO_IN - TAIL_RHO_OUT) * 0.5 * TAIL_STEP_W
-           * (tail_ln_cosh((ln_t - TAIL_LN_T_LO) / TAIL_STEP_W) - tail_ln_cosh((ln_t - TAIL_LN_T_HI) / TAIL_STEP_W))
-         - TAIL_X0;
+    return TAIL_RHO_OUT * (ln_t - TAIL_LN_T_MIN) + (TAIL_RHO_IN - TAIL_RHO_OUT) * clamp(ln_t - TAIL_LN_T_LO, 0.0, TAIL_LN_T_HI - TAIL_LN_T_LO);
 }
 
 float tail_scaled(float a, float T) {

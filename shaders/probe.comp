@@ -1,6 +1,6 @@
 #version 450
 // The probe: the airlight of arbitrary single rays with the renderer's own point_airlight
-// (tail.glsl), one invocation per ray. Each ray carries its geometry (tp, h, r0, d, s, r1), computed
+// (airlight.glsl), one invocation per ray. Each ray carries its geometry (tp, h, r0, d, s, r1), computed
 // in f64 on the host: the probe measures the method, not the f32 rounding of a direction (which
 // alone makes h uncertain by r0 * 6e-8).
 #define TABLE_BINDING 2

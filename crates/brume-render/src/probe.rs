@@ -1,5 +1,5 @@
 //! The probe: the airlight of arbitrary single rays, on the GPU with the renderer's shader code
-//! (`shaders/probe.comp` calls `point_airlight` of `tail.glsl`), and from the f64 integrator.
+//! (`shaders/probe.comp` calls `point_airlight` of `airlight.glsl`), and from the f64 integrator.
 //! Rays are grouped by phase function; each group gets its shader variant and table.
 
 use crate::error::{Error, Result};

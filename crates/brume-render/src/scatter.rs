@@ -58,8 +58,6 @@ pub fn defines(variant: &Variant, layout: Option<&TailLayout>) -> Vec<(String, S
         ("TAIL_LN_T_HI".into(), format!("{:.9}", layout.ln_t_inner_hi)),
         ("TAIL_RHO_IN".into(), format!("{:.9}", layout.rho_inner)),
         ("TAIL_RHO_OUT".into(), format!("{:.9}", layout.rho_outer)),
-        ("TAIL_STEP_W".into(), format!("{:.9}", layout.step_width)),
-        ("TAIL_X0".into(), format!("{:.9}", layout.column_offset())),
         ("TAIL_LN_A_MIN".into(), format!("{:.9}", layout.ln_a_min)),
         ("TAIL_LN_A_MAX".into(), format!("{:.9}", layout.ln_a_max)),
     ]);

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"BRUMETBL";
 /// Bump when the baking changes (tolerance, normaliser, layout meaning).
-const FORMAT_VERSION: u32 = 2;
+const FORMAT_VERSION: u32 = 3;
 
 fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -53,7 +53,6 @@ fn key_bytes(phase: &Phase, layout: &TailLayout) -> Vec<u8> {
         layout.rho_outer,
         layout.ln_t_inner_lo,
         layout.ln_t_inner_hi,
-        layout.step_width,
         layout.ln_a_min,
         layout.ln_a_max,
     ] {

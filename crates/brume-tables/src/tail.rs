@@ -17,22 +17,24 @@
 //! which is exact for an isotropic phase function at `a = 0` and for any phase function as
 //! `a → ∞`; `S` stays of order one everywhere. The axes are `ln T` and `ln(a (1 + T))`: for
 //! `T → ∞`, `R` depends on `a T` alone, and for `T → 0` on `a` alone, so both clamped edges of
-//! the table are limits, not truncations. The shader (`shaders/tail.glsl`) evaluates `N` and the
+//! the table are limits, not truncations. The shader (`shaders/method_table.glsl`) evaluates `N` and the
 //! bilinear lookup exactly as [`TailTable::lookup`] does.
 
 use crate::phase::Phase;
 use crate::quad;
 use rayon::prelude::*;
 
-/// The grid of a tail table. Rows are uniform in `ln(a (1 + T))`. Columns follow `ln T` with a
-/// smoothly varying density: `t_inner` columns a decade for `T` in `[T_INNER_LO, T_INNER_HI]`
-/// (scattering angles from about 0.1° to 179°, where phase functions change), `t_outer` a
-/// decade beyond, where `R` follows power laws. The column coordinate is
+/// The grid of a tail table. Rows are uniform in `ln(a (1 + T))`. Columns follow `ln T` with
+/// `t_inner` columns a decade for `T` in `[1e-4, 1e2]` (scattering angles from about 0.01° to
+/// 179°, where phase functions change) and `t_outer` a decade beyond, where `R` follows power
+/// laws. The column coordinate is piecewise linear in `ℓ = ln T`:
 ///
-///   x(ℓ) = ρo (ℓ - ℓmin) + (ρi - ρo) (w/2) [lc((ℓ - ℓlo)/w) - lc((ℓ - ℓhi)/w)] - (same at ℓmin),
+///   x(ℓ) = ρo (ℓ - ℓmin) + (ρi - ρo) clamp(ℓ - ℓlo, 0, ℓhi - ℓlo),
 ///
-/// `ℓ = ln T`, `ρ = columns per unit ℓ`, `lc = ln cosh`: the integral of a density that steps
-/// from `ρo` to `ρi` and back over `w` in `ℓ`. `shaders/tail.glsl` computes the same `x`.
+/// `ρ` in columns per unit of `ℓ`: one `log` and one `clamp` in the shader
+/// (`shaders/method_table.glsl` computes the same `x`). Bilinear interpolation needs the mapping
+/// monotonic and continuous, not smooth: a smooth (`ln cosh`) step measured the same errors
+/// and cost two more `exp` and `log` per lookup.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TailLayout {
     pub n_t: usize,
@@ -44,21 +46,13 @@ pub struct TailLayout {
     pub rho_outer: f64,
     pub ln_t_inner_lo: f64,
     pub ln_t_inner_hi: f64,
-    /// Width of the density's steps, in `ln T`.
-    pub step_width: f64,
     pub ln_a_min: f64,
     pub ln_a_max: f64,
 }
 
-/// `ln cosh z` without overflow.
-fn ln_cosh(z: f64) -> f64 {
-    let z = z.abs();
-    z + (-2.0 * z).exp().ln_1p() - std::f64::consts::LN_2
-}
-
 impl TailLayout {
     /// `T ∈ [1e-7, 1e8]` (θ within 2e-7 of ±π/2) and `a (1 + T) ∈ [1e-9, 1e7]`; `t_inner` and
-    /// `t_outer` columns a decade of `T` inside and outside `[1e-3, 1e2]`, `a_per_decade` rows.
+    /// `t_outer` columns a decade of `T` inside and outside `[1e-4, 1e2]`, `a_per_decade` rows.
     pub fn with_density(t_inner: usize, t_outer: usize, a_per_decade: usize) -> TailLayout {
         let ln10 = std::f64::consts::LN_10;
         let mut l = TailLayout {
@@ -68,9 +62,8 @@ impl TailLayout {
             ln_t_max: 8.0 * ln10,
             rho_inner: t_inner as f64 / ln10,
             rho_outer: t_outer as f64 / ln10,
-            ln_t_inner_lo: -3.0 * ln10,
+            ln_t_inner_lo: -4.0 * ln10,
             ln_t_inner_hi: 2.0 * ln10,
-            step_width: 1.0,
             ln_a_min: -9.0 * ln10,
             ln_a_max: 7.0 * ln10,
         };
@@ -78,7 +71,7 @@ impl TailLayout {
         l
     }
 
-    /// Columns a decade inside and outside `[1e-3, 1e2]` and rows a decade, per phase function:
+    /// Columns a decade inside and outside `[1e-4, 1e2]` and rows a decade, per phase function:
     /// the least that keeps the measured interpolation error (`examples/table_error.rs`,
     /// `docs/method.md`) near or below 3e-4.
     pub fn densities(phase: &Phase) -> (usize, usize, usize) {
@@ -102,25 +95,13 @@ impl TailLayout {
         TailLayout::with_density(d.0, d.1, d.2)
     }
 
-    /// The isotropic grid (425 × 513 texels, 852 KiB in f32).
+    /// The isotropic grid (457 × 513 texels, 916 KiB in f32).
     pub fn standard() -> TailLayout {
         TailLayout::for_phase(&Phase::Isotropic)
     }
 
-    /// The column coordinate at `ln T = ln_t_min` before the shift that makes it 0 (the
-    /// shader's `TAIL_X0`).
-    pub fn column_offset(&self) -> f64 {
-        self.unshifted_column(self.ln_t_min)
-    }
-
-    fn unshifted_column(&self, l: f64) -> f64 {
-        let w = self.step_width;
-        self.rho_outer * (l - self.ln_t_min)
-            + (self.rho_inner - self.rho_outer) * 0.5 * w * (ln_cosh((l - self.ln_t_inner_lo) / w) - ln_cosh((l - self.ln_t_inner_hi) / w))
-    }
-
-    fn raw_column(&self, ln_t: f64) -> f64 {
-        self.unshifted_column(ln_t) - self.unshifted_column(self.ln_t_min)
+    fn raw_column(&self, l: f64) -> f64 {
+        self.rho_outer * (l - self.ln_t_min) + (self.rho_inner - self.rho_outer) * (l - self.ln_t_inner_lo).clamp(0.0, self.ln_t_inner_hi - self.ln_t_inner_lo)
     }
 
     /// The (unclamped) column coordinate of `T`.
