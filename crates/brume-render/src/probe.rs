@@ -10,6 +10,7 @@ use crate::tables;
 use brume_tables::reference::point_airlight;
 use brume_tables::vec3::{norm, Vec3};
 use brume_tables::{Phase, RayLight};
+use brume_vk::buffer::barrier_to_host;
 use brume_vk::pipeline::{Binding, DescriptorSet, Pipeline};
 use brume_vk::shader::{self, Stage};
 use brume_vk::{vk, Buffer, Context, ContextOptions, MemoryLocation};
@@ -233,17 +234,7 @@ impl Probe {
                 pipeline.bind(d, cb, set.set);
                 d.cmd_push_constants(cb, pipeline.layout, c, 0, &count.to_le_bytes());
                 d.cmd_dispatch(cb, count.div_ceil(64), 1, 1);
-                let to_host =
-                    vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::SHADER_WRITE).dst_access_mask(vk::AccessFlags::HOST_READ);
-                d.cmd_pipeline_barrier(
-                    cb,
-                    vk::PipelineStageFlags::COMPUTE_SHADER,
-                    vk::PipelineStageFlags::HOST,
-                    vk::DependencyFlags::empty(),
-                    &[to_host],
-                    &[],
-                    &[],
-                );
+                barrier_to_host(d, cb, vk::PipelineStageFlags::COMPUTE_SHADER, vk::AccessFlags::SHADER_WRITE);
             })?;
             output.read::<f32>(rays.len()).map_err(Error::from)
         })();

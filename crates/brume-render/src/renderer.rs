@@ -19,6 +19,7 @@ use crate::variant::Variant;
 use brume_tables::tail::TailLayout;
 use brume_tables::vec3::norm;
 use brume_tables::Phase;
+use brume_vk::buffer::barrier_to_host;
 use brume_vk::query::TimestampPool;
 use brume_vk::{vk, Buffer, Context, ContextOptions, Image, MemoryLocation};
 
@@ -259,16 +260,7 @@ impl Renderer {
         };
         if let Some(s) = &self.scatter {
             for image in [&s.out_final, &s.out_airlight] {
-                image.barrier(
-                    d,
-                    cb,
-                    vk::ImageLayout::UNDEFINED,
-                    vk::ImageLayout::GENERAL,
-                    vk::AccessFlags::empty(),
-                    vk::AccessFlags::SHADER_WRITE,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::PipelineStageFlags::COMPUTE_SHADER,
-                );
+                image.discard_for_compute_writes(d, cb);
             }
             s.pass.dispatch(d, cb, &s.pass.scatter, self.extent);
             for image in [&s.out_final, &s.out_airlight] {
@@ -295,20 +287,8 @@ impl Renderer {
             };
             image.copy_to_buffer(d, cb, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.buffer);
         }
-        let to_host =
-            vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::TRANSFER_WRITE).dst_access_mask(vk::AccessFlags::HOST_READ);
-        unsafe {
-            d.cmd_pipeline_barrier(
-                cb,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                &[to_host],
-                &[],
-                &[],
-            );
-            d.end_command_buffer(cb)
-        }?;
+        barrier_to_host(d, cb, vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_WRITE);
+        unsafe { d.end_command_buffer(cb) }?;
         Ok(())
     }
 
@@ -318,16 +298,7 @@ impl Renderer {
         let cb = s.floor_cb;
         unsafe { d.begin_command_buffer(cb, &vk::CommandBufferBeginInfo::default()) }?;
         s.floor_timestamps.reset(d, cb);
-        s.out_airlight.barrier(
-            d,
-            cb,
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::GENERAL,
-            vk::AccessFlags::empty(),
-            vk::AccessFlags::SHADER_WRITE,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-        );
+        s.out_airlight.discard_for_compute_writes(d, cb);
         s.floor_timestamps.write(d, cb, vk::PipelineStageFlags::TOP_OF_PIPE, 0);
         s.pass.dispatch(d, cb, &s.pass.floor, self.extent);
         s.floor_timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, 1);

@@ -101,7 +101,8 @@ impl TailLayout {
     }
 
     fn raw_column(&self, l: f64) -> f64 {
-        self.rho_outer * (l - self.ln_t_min) + (self.rho_inner - self.rho_outer) * (l - self.ln_t_inner_lo).clamp(0.0, self.ln_t_inner_hi - self.ln_t_inner_lo)
+        self.rho_outer * (l - self.ln_t_min)
+            + (self.rho_inner - self.rho_outer) * (l - self.ln_t_inner_lo).clamp(0.0, self.ln_t_inner_hi - self.ln_t_inner_lo)
     }
 
     /// The (unclamped) column coordinate of `T`.

@@ -67,3 +67,10 @@ impl Buffer {
         }
     }
 }
+
+/// Records a barrier that makes writes of `src_stage` (`src_access`) visible to host reads of
+/// mapped memory.
+pub fn barrier_to_host(device: &ash::Device, cb: vk::CommandBuffer, src_stage: vk::PipelineStageFlags, src_access: vk::AccessFlags) {
+    let to_host = vk::MemoryBarrier::default().src_access_mask(src_access).dst_access_mask(vk::AccessFlags::HOST_READ);
+    unsafe { device.cmd_pipeline_barrier(cb, src_stage, vk::PipelineStageFlags::HOST, vk::DependencyFlags::empty(), &[to_host], &[], &[]) };
+}

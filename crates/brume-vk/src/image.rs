@@ -116,6 +116,21 @@ impl Image {
         unsafe { device.cmd_pipeline_barrier(cb, src_stage, dst_stage, vk::DependencyFlags::empty(), &[], &[], &[barrier]) };
     }
 
+    /// Records the transition of an image whose contents are not needed (UNDEFINED) to GENERAL
+    /// for compute-shader writes, after earlier transfers from it.
+    pub fn discard_for_compute_writes(&self, device: &ash::Device, cb: vk::CommandBuffer) {
+        self.barrier(
+            device,
+            cb,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::GENERAL,
+            vk::AccessFlags::empty(),
+            vk::AccessFlags::SHADER_WRITE,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+        );
+    }
+
     /// Records a copy of the whole image (in `layout`) into a tightly packed buffer.
     pub fn copy_to_buffer(&self, device: &ash::Device, cb: vk::CommandBuffer, layout: vk::ImageLayout, buffer: vk::Buffer) {
         let region = vk::BufferImageCopy::default().image_subresource(self.all_layers()).image_extent(vk::Extent3D {
