@@ -147,7 +147,16 @@ fn any_ray() -> impl Strategy<Value = ProbeRay> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    // A fixed seed keeps CI reproducible; BRUME_PROPTEST_SEED and PROPTEST_CASES explore more
+    // by hand (300 cases with two other seeds passed).
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(24),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(
+            std::env::var("BRUME_PROPTEST_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0x6272_756d_6521),
+        ),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     /// Over wide log-uniform ranges of every input, the default method is finite, non-negative
     /// and within its bound of the integrator (references below 1e-30 cd/m² excepted, see
@@ -162,4 +171,25 @@ proptest! {
             prop_assert!(e < BOUND, "{r:?}: GPU {g:e}, reference {reference:e}, relative error {e:e}");
         }
     }
+}
+
+/// Found by the property test in CI: a light 226 m behind the eye, 2.4 µm off the ray's line,
+/// σt = 0.114, d = 27.7 km. The GPU was right; the integrator had stopped at 5 % off (an
+/// independent trapezoid sum gives 4.30504e-18 cd/m²).
+#[test]
+fn light_far_behind_in_dense_fog_with_a_long_ray_matches_an_independent_sum() {
+    let ray = ProbeRay {
+        origin: [0.0; 3],
+        direction: [0.0, 0.0, 1.0],
+        distance: 27717.3309313152,
+        extinction: 0.11437104667251019,
+        albedo: 1.0,
+        phase: Phase::Isotropic,
+        light_position: [2.3916688319002465e-6, 0.0, -226.29546729438619],
+        intensity: 1.0,
+    };
+    let reference = ray.reference();
+    assert!((reference / 4.3050409681e-18 - 1.0).abs() < 1e-6, "integrator: {reference:e}");
+    let gpu = probe().lock().unwrap().evaluate(&[ray]).unwrap()[0];
+    assert!(relative_error(gpu, reference) < BOUND, "GPU {gpu:e} against {reference:e}");
 }

@@ -36,13 +36,25 @@ pub fn point_airlight(geo: &RayLight, sigma_t: f64, sigma_s: f64, intensity: f64
         let cos_alpha = -x / r;
         (-sigma_t * ((u + r) - r0)).exp() * phase.eval(cos_alpha) / (r * r)
     };
-    // Break points: 0, tp ± h·10^k inside the segment, and d when it is finite.
+    // Break points: 0, tp ± h·10^k inside the segment, and d when it is finite; and a
+    // log-graded start from 0 on the integrand's other scales, the decay length 1/σt and the
+    // distance to the light. Without them a first rule over [0, d] can place every node where
+    // the integrand has already decayed and report convergence on a wrong value (a light 226 m
+    // behind the eye in dense fog, d = 28 km: 5 % off).
     let scale = h.max(1e-300);
     let mut breaks = vec![0.0, tp];
     for k in -2..=8 {
         let s = scale * 10f64.powi(k);
         breaks.push(tp - s);
         breaks.push(tp + s);
+    }
+    let decay = if sigma_t > 0.0 { 1.0 / sigma_t } else { f64::INFINITY };
+    for length in [decay, r0.max(h)] {
+        if length.is_finite() && length > 0.0 {
+            for k in -3..=3 {
+                breaks.push(length * 10f64.powi(k));
+            }
+        }
     }
     let end = if d.is_finite() { d } else { f64::INFINITY };
     let mut breaks: Vec<f64> = breaks.into_iter().filter(|&u| u >= 0.0 && u < end).collect();
