@@ -14,6 +14,11 @@ use std::sync::{Mutex, OnceLock};
 /// (docs/stability.md); the property test ranges over all inputs at once.
 const BOUND: f64 = 1e-3;
 
+/// A ray from the origin along `direction` and an isotropic point light at `light`.
+fn ray(direction: [f64; 3], distance: f64, extinction: f64, light: [f64; 3], intensity: f64) -> ProbeRay {
+    ProbeRay { origin: [0.0; 3], direction, distance, extinction, albedo: 1.0, phase: Phase::Isotropic, light_position: light, intensity }
+}
+
 fn probe() -> &'static Mutex<Probe> {
     static PROBE: OnceLock<Mutex<Probe>> = OnceLock::new();
     PROBE.get_or_init(|| Mutex::new(Probe::new(&ContextOptions { validation: Validation::Required, device: None }).expect("probe")))
@@ -36,17 +41,8 @@ fn check_regime(test: &str) {
 fn ray_through_the_light_grows_like_one_over_h_and_stays_finite() {
     check_regime("ray_through_the_light_grows_like_one_over_h_and_stays_finite");
     // And it does grow like 1/h: from h = 1e-4 to 1e-5 the airlight grows tenfold.
-    let ray = |h: f64| ProbeRay {
-        origin: [0.0; 3],
-        direction: [0.0, 0.0, 1.0],
-        distance: f64::INFINITY,
-        extinction: 0.05,
-        albedo: 1.0,
-        phase: Phase::Isotropic,
-        light_position: [h, 0.0, 20.0],
-        intensity: 100.0,
-    };
-    let v = probe().lock().unwrap().evaluate(&[ray(1e-4), ray(1e-5)]).unwrap();
+    let near = |h: f64| ray([0.0, 0.0, 1.0], f64::INFINITY, 0.05, [h, 0.0, 20.0], 100.0);
+    let v = probe().lock().unwrap().evaluate(&[near(1e-4), near(1e-5)]).unwrap();
     assert!((v[1] / v[0] - 10.0).abs() < 1e-3, "{v:?}");
 }
 
@@ -79,17 +75,8 @@ fn dense_fog_stays_finite_and_accurate() {
 fn clear_air_matches_the_closed_form_limit() {
     check_regime("clear_air_matches_the_closed_form_limit");
     // σt = 0 exactly: no medium, no airlight.
-    let ray = ProbeRay {
-        origin: [0.0; 3],
-        direction: [1.0, 0.0, 0.0],
-        distance: f64::INFINITY,
-        extinction: 0.0,
-        albedo: 1.0,
-        phase: Phase::Isotropic,
-        light_position: [30.0, 4.0, 0.0],
-        intensity: 1e4,
-    };
-    assert_eq!(probe().lock().unwrap().evaluate(&[ray]).unwrap(), [0.0]);
+    let no_medium = ray([1.0, 0.0, 0.0], f64::INFINITY, 0.0, [30.0, 4.0, 0.0], 1e4);
+    assert_eq!(probe().lock().unwrap().evaluate(&[no_medium]).unwrap(), [0.0]);
 }
 
 #[test]
@@ -178,18 +165,9 @@ proptest! {
 /// independent trapezoid sum gives 4.30504e-18 cd/m²).
 #[test]
 fn light_far_behind_in_dense_fog_with_a_long_ray_matches_an_independent_sum() {
-    let ray = ProbeRay {
-        origin: [0.0; 3],
-        direction: [0.0, 0.0, 1.0],
-        distance: 27717.3309313152,
-        extinction: 0.11437104667251019,
-        albedo: 1.0,
-        phase: Phase::Isotropic,
-        light_position: [2.3916688319002465e-6, 0.0, -226.29546729438619],
-        intensity: 1.0,
-    };
-    let reference = ray.reference();
+    let far = ray([0.0, 0.0, 1.0], 27717.3309313152, 0.11437104667251019, [2.3916688319002465e-6, 0.0, -226.29546729438619], 1.0);
+    let reference = far.reference();
     assert!((reference / 4.3050409681e-18 - 1.0).abs() < 1e-6, "integrator: {reference:e}");
-    let gpu = probe().lock().unwrap().evaluate(&[ray]).unwrap()[0];
+    let gpu = probe().lock().unwrap().evaluate(&[far]).unwrap()[0];
     assert!(relative_error(gpu, reference) < BOUND, "GPU {gpu:e} against {reference:e}");
 }
