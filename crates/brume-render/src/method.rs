@@ -85,10 +85,6 @@ impl Method {
         }
     }
 
-    pub fn uses_table(&self) -> bool {
-        matches!(self, Method::Table { .. } | Method::Paper { .. })
-    }
-
     /// Macro definitions of the method's own parameters.
     pub fn defines(&self) -> Vec<(String, String)> {
         let mut d = vec![("AIRLIGHT_METHOD".to_string(), self.shader_id().to_string())];

@@ -16,7 +16,6 @@ use crate::scatter::{self, ScatterPass, ScatterShaders};
 use crate::scene::{CameraDesc, Medium, PointLight, Scene};
 use crate::tables::{self, TableSource};
 use crate::variant::Variant;
-use brume_tables::tail::TailLayout;
 use brume_tables::vec3::norm;
 use brume_tables::Phase;
 use brume_vk::buffer::barrier_to_host;
@@ -26,9 +25,6 @@ use brume_vk::{vk, Buffer, Context, ContextOptions, Image, MemoryLocation};
 #[derive(Clone, Debug)]
 pub struct RendererOptions {
     pub context: ContextOptions,
-    /// The tables' grid; `None`: the grid for the scene's phase function (all-features: one
-    /// grid covering every phase function).
-    pub table_layout: Option<TailLayout>,
     /// Build only what the scene needs (default); `false` builds the all-features variant.
     pub prune: bool,
     pub method: Method,
@@ -36,7 +32,7 @@ pub struct RendererOptions {
 
 impl Default for RendererOptions {
     fn default() -> Self {
-        RendererOptions { context: ContextOptions::default(), table_layout: None, prune: true, method: Method::default() }
+        RendererOptions { context: ContextOptions::default(), prune: true, method: Method::default() }
     }
 }
 
@@ -105,20 +101,11 @@ pub struct Renderer {
 impl Renderer {
     pub fn new(scene: &Scene, options: &RendererOptions) -> Result<Renderer> {
         let mut variant = Variant::for_scene(scene, options.prune);
-        variant.method = match (options.method, options.table_layout) {
-            // An explicit grid is a table method at that grid.
-            (Method::Table { .. }, Some(_)) => Method::Table { res: None },
-            (m, _) => m,
-        };
+        variant.method = options.method;
         // Everything that can fail for reasons other than the device comes first, before any
         // Vulkan object exists.
         let raster_shaders = RasterShaders::compile()?;
-        let mut method_tables = if variant.scatter { tables::for_method(&variant.method, &variant.phases) } else { None };
-        if let (Some(t), Some(layout)) = (&mut method_tables, options.table_layout) {
-            if matches!(variant.method, Method::Table { .. }) {
-                *t = tables::tail_tables(&variant.phases, layout);
-            }
-        }
+        let method_tables = if variant.scatter { tables::for_method(&variant.method, &variant.phases) } else { None };
         let layout = method_tables.as_ref().and_then(|t| t.layout);
         let scatter_shaders = if variant.scatter { Some(ScatterShaders::compile(&variant, layout.as_ref())?) } else { None };
         let ctx = Context::new(&options.context)?;

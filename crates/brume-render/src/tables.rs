@@ -64,14 +64,6 @@ pub fn tail_table(phase: Phase, layout: TailLayout) -> (Arc<TailTable>, TableSou
     (table, TableSource::Baked { seconds, why })
 }
 
-/// Uploads tail tables of one layout as the layers of an R32_SFLOAT array image, left in
-/// SHADER_READ_ONLY_OPTIMAL layout.
-pub fn upload(ctx: &Context, tables: &[Arc<TailTable>]) -> Result<Image> {
-    let layout = tables[0].layout;
-    let layers: Vec<&[f32]> = tables.iter().map(|t| t.values.as_slice()).collect();
-    upload_layers(ctx, layout.n_t as u32, layout.n_a as u32, &layers)
-}
-
 /// Uploads equally sized `width` × `height` f32 tables as the layers of an array image.
 pub fn upload_layers(ctx: &Context, width: u32, height: u32, layers: &[&[f32]]) -> Result<Image> {
     let extent = vk::Extent2D { width, height };
@@ -137,7 +129,7 @@ impl MethodTables {
 }
 
 /// The tail tables of `phases` on `layout`.
-pub fn tail_tables(phases: &[Phase], layout: TailLayout) -> MethodTables {
+fn tail_tables(phases: &[Phase], layout: TailLayout) -> MethodTables {
     let tails: Vec<_> = phases.iter().map(|&p| (p, tail_table(p, layout))).collect();
     MethodTables {
         layout: Some(layout),
