@@ -22,14 +22,7 @@ fn integrator_reproduces_the_reference_rays_to_1e_9() {
             Value::String(s) if s == "inf" => f64::INFINITY,
             v => v.as_f64().unwrap(),
         };
-        let phase = match ray["phase"]["model"].as_str().unwrap() {
-            "isotropic" => Phase::Isotropic,
-            "hg" => Phase::HenyeyGreenstein { g: ray["phase"]["g"].as_f64().unwrap() },
-            "rayleigh" => Phase::Rayleigh,
-            "nishita-hazy" => Phase::NishitaHazy,
-            "nishita-murky" => Phase::NishitaMurky,
-            other => panic!("unknown phase {other}"),
-        };
+        let phase = Phase::from_model(ray["phase"]["model"].as_str().unwrap(), ray["phase"]["g"].as_f64()).unwrap();
         let sigma_t = ray["extinction"].as_f64().unwrap();
         let sigma_s = sigma_t * ray["albedo"].as_f64().unwrap();
         let light = &ray["light"];

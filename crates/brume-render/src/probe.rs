@@ -62,25 +62,7 @@ fn number_of(v: &Value, index: usize, key: &str) -> Result<f64> {
 
 pub fn parse_phase(v: &Value, index: usize) -> Result<Phase> {
     let model = v.get("model").and_then(Value::as_str).ok_or_else(|| ray_error(index, "phase.model is missing".into()))?;
-    Ok(match model {
-        "isotropic" => Phase::Isotropic,
-        "hg" => {
-            let g = v.get("g").and_then(Value::as_f64).ok_or_else(|| ray_error(index, "phase \"hg\" needs g in (-1, 1)".into()))?;
-            if !(g > -1.0 && g < 1.0) {
-                return Err(ray_error(index, format!("phase.g = {g} must be in (-1, 1)")));
-            }
-            Phase::HenyeyGreenstein { g }
-        }
-        "rayleigh" => Phase::Rayleigh,
-        "nishita-hazy" => Phase::NishitaHazy,
-        "nishita-murky" => Phase::NishitaMurky,
-        other => {
-            return Err(ray_error(
-                index,
-                format!("phase.model {other:?} is unknown; use isotropic, hg, rayleigh, nishita-hazy or nishita-murky"),
-            ))
-        }
-    })
+    Phase::from_model(model, v.get("g").and_then(Value::as_f64)).map_err(|message| ray_error(index, format!("phase: {message}")))
 }
 
 /// Parses the probe's JSON (`{"rays": [...]}`, keys as in the README); errors name the ray.

@@ -321,26 +321,9 @@ impl Scene {
 
 fn parse_phase(c: &Checker, p: &Spanned<RawPhase>) -> Result<Phase> {
     let raw = p.get_ref();
-    let phase = match raw.model.as_str() {
-        "isotropic" => Phase::Isotropic,
-        "hg" => {
-            let Some(g) = raw.g else {
-                return c.err(p.span(), "medium.phase: model \"hg\" needs g, the asymmetry, in (-1, 1)".into());
-            };
-            if !(g > -1.0 && g < 1.0) {
-                return c.err(p.span(), format!("medium.phase.g = {g} must be in (-1, 1)"));
-            }
-            Phase::HenyeyGreenstein { g }
-        }
-        "rayleigh" => Phase::Rayleigh,
-        "nishita-hazy" => Phase::NishitaHazy,
-        "nishita-murky" => Phase::NishitaMurky,
-        other => {
-            return c.err(
-                p.span(),
-                format!("medium.phase.model = {other:?} is unknown; use isotropic, hg, rayleigh, nishita-hazy or nishita-murky"),
-            );
-        }
+    let phase = match Phase::from_model(&raw.model, raw.g) {
+        Ok(phase) => phase,
+        Err(message) => return c.err(p.span(), format!("medium.phase: {message}")),
     };
     if raw.g.is_some() && raw.model != "hg" {
         return c.err(p.span(), format!("medium.phase.g is only for model \"hg\", not {:?}", raw.model));

@@ -32,6 +32,25 @@ impl Phase {
         }
     }
 
+    /// The phase function named `model` (scene and probe spelling), with `g` for `"hg"` (other
+    /// models ignore it). The error says what would be accepted.
+    pub fn from_model(model: &str, g: Option<f64>) -> Result<Phase, String> {
+        Ok(match model {
+            "isotropic" => Phase::Isotropic,
+            "hg" => {
+                let g = g.ok_or("model \"hg\" needs g, the asymmetry, in (-1, 1)")?;
+                if !(g > -1.0 && g < 1.0) {
+                    return Err(format!("g = {g} must be in (-1, 1)"));
+                }
+                Phase::HenyeyGreenstein { g }
+            }
+            "rayleigh" => Phase::Rayleigh,
+            "nishita-hazy" => Phase::NishitaHazy,
+            "nishita-murky" => Phase::NishitaMurky,
+            other => return Err(format!("model {other:?} is unknown; use isotropic, hg, rayleigh, nishita-hazy or nishita-murky")),
+        })
+    }
+
     /// The scene-file name of the model.
     pub fn model_name(&self) -> &'static str {
         match self {
