@@ -173,8 +173,8 @@ impl IesFile {
             _ if self.vertical[0] >= 0.0 => v.abs(),
             _ => v,
         };
-        let (hi, hf) = locate(&self.horizontal, h);
-        let (vi, vf) = locate(&self.vertical, v);
+        let (hi, hf) = crate::locate(&self.horizontal, h);
+        let (vi, vf) = crate::locate(&self.vertical, v);
         let at = |i: usize, j: usize| self.candela[i.min(self.horizontal.len() - 1)][j.min(self.vertical.len() - 1)];
         let lo = at(hi, vi) * (1.0 - vf) + at(hi, vi + 1) * vf;
         let up = at(hi + 1, vi) * (1.0 - vf) + at(hi + 1, vi + 1) * vf;
@@ -211,17 +211,4 @@ impl IesFile {
             _ => h,
         }
     }
-}
-
-/// Index of the grid cell holding `x` and the fraction across it (clamped to the grid).
-fn locate(grid: &[f64], x: f64) -> (usize, f64) {
-    if grid.len() == 1 || x <= grid[0] {
-        return (0, 0.0);
-    }
-    let last = grid.len() - 1;
-    if x >= grid[last] {
-        return (last, 0.0);
-    }
-    let i = grid.partition_point(|&g| g <= x) - 1;
-    (i, (x - grid[i]) / (grid[i + 1] - grid[i]))
 }

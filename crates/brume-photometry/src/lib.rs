@@ -1,11 +1,32 @@
 //! brume-photometry: measured luminous intensity distributions.
 //!
-//! [`ies`] reads IES LM-63 files (headers of 1986/1991, 1995, 2002 and 2019; photometric types
-//! A, B and C; `TILT=NONE`). Every malformed input is an error naming the line. No maintained,
-//! permissively licensed crate reads all of this (`lidrs` has no licence and only type C,
-//! `eulumdat` is AGPL), so it is written here. Sampling in a light's frame and EULUMDAT are
-//! the next steps of the headlamp issue and are not here yet.
+//! - [`ies`] reads IES LM-63 files (headers of 1986/1991, 1995, 2002 and 2019; photometric
+//!   types A, B and C; `TILT=NONE`).
+//! - [`ldt`] reads EULUMDAT files (symmetry indicators 0–4).
+//! - [`profile`] completes either into a full goniometric web by the file's symmetry and samples
+//!   it in a light's frame: the one `I(ω)` that the GPU, the CPU integrator and the tables share.
+//!
+//! Every malformed input is an error naming the line. No maintained, permissively licensed
+//! crate reads all of this (`lidrs` has no licence and only type C, `eulumdat` is AGPL), so it
+//! is written here.
 
 pub mod ies;
+pub mod ldt;
+pub mod profile;
 
 pub use ies::{IesFile, PhotometricType};
+pub use ldt::LdtFile;
+pub use profile::{LightFrame, Profile, ProfileError, System};
+
+/// Index of the grid cell holding `x` and the fraction across it (clamped to the grid).
+pub(crate) fn locate(grid: &[f64], x: f64) -> (usize, f64) {
+    if grid.len() == 1 || x <= grid[0] {
+        return (0, 0.0);
+    }
+    let last = grid.len() - 1;
+    if x >= grid[last] {
+        return (last, 0.0);
+    }
+    let i = grid.partition_point(|&g| g <= x) - 1;
+    (i, (x - grid[i]) / (grid[i + 1] - grid[i]))
+}

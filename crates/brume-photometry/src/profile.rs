@@ -1,0 +1,222 @@
+//! A luminous intensity distribution as brume uses it: the file's goniometric web completed by
+//! its symmetry into a full grid, sampled bilinearly, zero outside the measured angles.
+//!
+//! Completing the grid once (instead of folding angles at every sample) means the GPU, the CPU
+//! integrator and the great-circle tables all do the same plain bilinear lookup, so comparisons
+//! between them measure the airlight method, not the data. The completed grid's nodes are the
+//! file's nodes and their mirror images, so its bilinear interpolation equals the file's.
+//!
+//! Directions are taken in the light's frame ([`LightFrame`]): x = right, y = up, z = aim (the
+//! photometric axis, angles (0°, 0°)).
+//! - Type A (automotive): H = atan2(x, z) about the up axis, V = atan2(y, √(x² + z²)) the
+//!   elevation; both in degrees, V > 0 upwards.
+//! - Type B: V = atan2(y, z) about the right axis, H = atan2(x, √(y² + z²)).
+//! - Type C (and EULUMDAT): γ = angle from the aim (0 … 180°), C = atan2(x, y) from the up
+//!   vector towards right (0 … 360°). A street light aimed down has γ = 0 at nadir and C = 0
+//!   along its `up`.
+
+use crate::ies::{IesFile, PhotometricType};
+use crate::ldt::LdtFile;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum System {
+    A,
+    B,
+    C,
+}
+
+impl System {
+    /// The id the shaders use.
+    pub fn id(self) -> u32 {
+        match self {
+            System::A => 0,
+            System::B => 1,
+            System::C => 2,
+        }
+    }
+}
+
+#[derive(Debug, Error)]
+#[error("{}{}: {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct ProfileError {
+    pub path: PathBuf,
+    pub line: Option<usize>,
+    pub message: String,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Profile {
+    pub system: System,
+    /// Horizontal (A, B) or C angles, degrees, ascending. For type C they run from 0 to 360.
+    pub h: Vec<f64>,
+    /// Vertical (A, B) or γ angles, degrees, ascending.
+    pub v: Vec<f64>,
+    /// Candela at the nodes, `cd[ih * v.len() + iv]`.
+    pub cd: Vec<f64>,
+}
+
+/// Sorted, de-duplicated union of angle lists, kept within `[lo, hi]`.
+fn grid(parts: &[Vec<f64>], lo: f64, hi: f64) -> Vec<f64> {
+    let mut g: Vec<f64> = parts.iter().flatten().copied().filter(|&a| a >= lo && a <= hi).collect();
+    g.sort_by(f64::total_cmp);
+    g.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    g
+}
+
+impl Profile {
+    /// Reads an `.ies` or `.ldt` file (by its extension).
+    pub fn load(path: &Path) -> Result<Profile, ProfileError> {
+        let fail = |line, message: String| ProfileError { path: path.to_path_buf(), line, message };
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        let bytes = std::fs::read(path).map_err(|e| fail(None, format!("cannot read the profile: {e}")))?;
+        // Photometric files are often Latin-1: keep what is not UTF-8 as replacement characters.
+        let text = String::from_utf8_lossy(&bytes);
+        let profile = match ext.as_deref() {
+            Some("ies") => Profile::from_ies(&crate::ies::parse(&text).map_err(|e| fail(Some(e.line), e.message))?),
+            Some("ldt") => Profile::from_ldt(&crate::ldt::parse(&text).map_err(|e| fail(Some(e.line), e.message))?),
+            _ => return Err(fail(None, "unknown profile format; give an IES LM-63 file (.ies) or an EULUMDAT file (.ldt)".into())),
+        };
+        if profile.cd.iter().all(|&c| c == 0.0) {
+            return Err(fail(None, "every intensity is 0 cd; the light would emit nothing".into()));
+        }
+        Ok(profile)
+    }
+
+    /// The same intensity `cd` in every direction (type C, one plane).
+    pub fn constant(cd: f64) -> Profile {
+        Profile { system: System::C, h: vec![0.0, 360.0], v: vec![0.0, 180.0], cd: vec![cd; 4] }
+    }
+
+    fn from_nodes(system: System, h: Vec<f64>, v: Vec<f64>, at: impl Fn(f64, f64) -> f64) -> Profile {
+        let cd = h.iter().flat_map(|&a| v.iter().map(move |&b| (a, b))).map(|(a, b)| at(a, b)).collect();
+        Profile { system, h, v, cd }
+    }
+
+    pub fn from_ies(f: &IesFile) -> Profile {
+        let hs = &f.horizontal;
+        let mirror = |v: &[f64], k: f64, s: f64| v.iter().map(|a| k + s * a).collect::<Vec<f64>>();
+        match f.photometric_type {
+            PhotometricType::C => {
+                let last = *hs.last().expect("at least one angle");
+                let h = if hs.len() == 1 {
+                    vec![0.0, 360.0]
+                } else if last <= 90.0 {
+                    grid(&[hs.clone(), mirror(hs, 180.0, -1.0), mirror(hs, 180.0, 1.0), mirror(hs, 360.0, -1.0), vec![0.0, 360.0]], 0.0, 360.0)
+                } else if last <= 180.0 {
+                    grid(&[hs.clone(), mirror(hs, 360.0, -1.0), vec![0.0, 360.0]], 0.0, 360.0)
+                } else {
+                    grid(&[hs.clone(), vec![0.0, 360.0]], 0.0, 360.0)
+                };
+                Profile::from_nodes(System::C, h, f.vertical.clone(), |a, b| f.intensity(a, b))
+            }
+            t => {
+                let system = if t == PhotometricType::A { System::A } else { System::B };
+                let h = if hs.len() == 1 {
+                    vec![-180.0, 180.0]
+                } else if hs[0] >= 0.0 {
+                    grid(&[hs.clone(), mirror(hs, 0.0, -1.0)], -180.0, 180.0)
+                } else {
+                    hs.clone()
+                };
+                let vs = &f.vertical;
+                let v = if vs[0] >= 0.0 { grid(&[vs.clone(), mirror(vs, 0.0, -1.0)], -180.0, 180.0) } else { vs.clone() };
+                Profile::from_nodes(system, h, v, |a, b| f.intensity(a, b))
+            }
+        }
+    }
+
+    pub fn from_ldt(f: &LdtFile) -> Profile {
+        let h = if f.symmetry == 1 { vec![0.0, 360.0] } else { grid(&[f.c_angles.clone(), vec![0.0, 360.0]], 0.0, 360.0) };
+        Profile::from_nodes(System::C, h, f.gamma.clone(), |c, g| f.intensity(c, g))
+    }
+
+    /// Candela at angles `h`, `v` (degrees, in this profile's system); 0 outside the web.
+    pub fn at_angles(&self, h: f64, v: f64) -> f64 {
+        let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
+        let (h0, h1, v0, v1) = (self.h[0], *self.h.last().unwrap(), self.v[0], *self.v.last().unwrap());
+        if !(h >= h0 && h <= h1 && v >= v0 && v <= v1) {
+            return 0.0;
+        }
+        let (hi, hf) = crate::locate(&self.h, h);
+        let (vi, vf) = crate::locate(&self.v, v);
+        let nv = self.v.len();
+        let at = |i: usize, j: usize| self.cd[i.min(self.h.len() - 1) * nv + j.min(nv - 1)];
+        let lo = at(hi, vi) * (1.0 - vf) + at(hi, vi + 1) * vf;
+        let up = at(hi + 1, vi) * (1.0 - vf) + at(hi + 1, vi + 1) * vf;
+        lo * (1.0 - hf) + up * hf
+    }
+
+    /// The profile's angles of a direction in the light's frame (need not be unit length).
+    pub fn angles_of(&self, local: [f64; 3]) -> (f64, f64) {
+        let [x, y, z] = local;
+        let (h, v) = match self.system {
+            System::A => (x.atan2(z), y.atan2(x.hypot(z))),
+            System::B => (x.atan2(y.hypot(z)), y.atan2(z)),
+            System::C => (x.atan2(y), x.hypot(y).atan2(z)),
+        };
+        (h.to_degrees(), v.to_degrees())
+    }
+
+    /// Candela towards a direction in the light's frame (x right, y up, z aim).
+    pub fn at_direction(&self, local: [f64; 3]) -> f64 {
+        let (h, v) = self.angles_of(local);
+        self.at_angles(h, v)
+    }
+
+    pub fn max_candela(&self) -> f64 {
+        self.cd.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// Luminous flux (lm): ∫ I dω by the midpoint rule on a fine sphere grid (0.25° by 0.5°).
+    pub fn flux(&self) -> f64 {
+        let (n_theta, n_phi) = (720, 720);
+        let mut sum = 0.0;
+        for i in 0..n_theta {
+            let theta = (i as f64 + 0.5) * std::f64::consts::PI / n_theta as f64;
+            let (st, ct) = theta.sin_cos();
+            for j in 0..n_phi {
+                let phi = (j as f64 + 0.5) * std::f64::consts::TAU / n_phi as f64;
+                sum += self.at_direction([st * phi.cos(), st * phi.sin(), ct]) * st;
+            }
+        }
+        sum * std::f64::consts::PI / n_theta as f64 * std::f64::consts::TAU / n_phi as f64
+    }
+}
+
+/// A light's orientation: `aim` (the photometric axis) and `up`, made orthonormal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightFrame {
+    pub right: [f64; 3],
+    pub up: [f64; 3],
+    pub aim: [f64; 3],
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+impl LightFrame {
+    /// `None` when `aim` is zero or `up` is (nearly) parallel to it.
+    pub fn new(aim: [f64; 3], up: [f64; 3]) -> Option<LightFrame> {
+        let unit = |v: [f64; 3]| {
+            let n = dot(v, v).sqrt();
+            (n > 0.0 && n.is_finite()).then(|| v.map(|c| c / n))
+        };
+        let aim = unit(aim)?;
+        let u = unit(up)?;
+        let along = dot(u, aim);
+        if along.abs() > 1.0 - 1e-9 {
+            return None;
+        }
+        let up = unit([0, 1, 2].map(|k| u[k] - along * aim[k]))?;
+        let right = [aim[1] * up[2] - aim[2] * up[1], aim[2] * up[0] - aim[0] * up[2], aim[0] * up[1] - aim[1] * up[0]];
+        Some(LightFrame { right, up, aim })
+    }
+
+    /// A world direction in the light's frame (x right, y up, z aim).
+    pub fn to_local(&self, w: [f64; 3]) -> [f64; 3] {
+        [dot(w, self.right), dot(w, self.up), dot(w, self.aim)]
+    }
+}

@@ -1,0 +1,107 @@
+//! The completed web samples exactly as the files do, the light frame's conventions, and
+//! loading by extension with errors that name the file and line.
+
+use brume_photometry::{ies, ldt, LightFrame, Profile, System};
+use std::f64::consts::PI;
+
+const TYPE_C_QUADRANT: &str = "IESNA:LM-63-2002\nTILT=NONE\n1 1000 2.0 3 3 1 2 0.1 0.1 0.0\n0.5 1.0 50\n\
+0 45 90\n0 30 90\n100 80 10\n200 160 20\n50 40 5\n";
+
+const TYPE_A: &str = "IESNA:LM-63-1995\nTILT=NONE\n1 -1 1 3 2 3 2 0 0 0\n1 1 55\n-5 0 5\n0 10\n\
+1000 20000 300\n100 400 50\n";
+
+/// Angles over the whole sphere and beyond, on a grid that does not hit the nodes.
+fn angle_pairs() -> impl Iterator<Item = (f64, f64)> {
+    (0..73).flat_map(|i| (0..37).map(move |j| (-362.3 + i as f64 * 10.03, -181.7 + j as f64 * 10.07)))
+}
+
+#[test]
+fn completed_type_c_web_equals_the_files_own_sampling() {
+    let f = ies::parse(TYPE_C_QUADRANT).unwrap();
+    let p = Profile::from_ies(&f);
+    assert_eq!(p.system, System::C);
+    assert_eq!(p.h, [0.0, 30.0, 90.0, 150.0, 180.0, 210.0, 270.0, 330.0, 360.0]);
+    for (h, v) in angle_pairs().filter(|&(_, v)| (0.0..=90.0).contains(&v)) {
+        assert!((p.at_angles(h, v) - f.intensity(h, v)).abs() < 1e-9, "C {h} γ {v}");
+    }
+    assert_eq!(p.at_angles(10.0, 120.0), 0.0, "beyond the measured γ there is no light");
+}
+
+#[test]
+fn completed_type_a_web_mirrors_the_horizontal_half() {
+    let f = ies::parse(TYPE_A).unwrap();
+    let p = Profile::from_ies(&f);
+    assert_eq!(p.h, [-10.0, 0.0, 10.0]);
+    for (h, v) in angle_pairs().filter(|&(h, v)| h.abs() <= 10.0 && v.abs() <= 5.0) {
+        assert!((p.at_angles(h, v) - f.intensity(h, v)).abs() < 1e-9, "H {h} V {v}");
+    }
+    assert_eq!(p.at_angles(0.0, 0.0), 20000.0);
+    assert_eq!(p.at_angles(12.0, 0.0), 0.0);
+}
+
+#[test]
+fn completed_eulumdat_web_equals_the_files_own_sampling() {
+    let mut lines = vec!["t", "1", "4", "8", "45", "3", "45", "r", "lum", "n", "f", "d"];
+    lines.extend(["1", "1", "1", "1", "1", "0", "0", "0", "0", "100", "80", "1", "0", "1"]);
+    lines.extend(["1", "LED", "1000", "3000", "80", "10"]);
+    lines.extend(["0"; 10]);
+    lines.extend(["0", "45", "90", "135", "180", "225", "270", "315", "0", "45", "90"]);
+    lines.extend(["300", "200", "0", "250", "150", "0", "100", "50", "0"]);
+    let f = ldt::parse(&lines.join("\n")).unwrap();
+    let p = Profile::from_ldt(&f);
+    for (c, g) in angle_pairs().filter(|&(_, g)| (0.0..=90.0).contains(&g)) {
+        assert!((p.at_angles(c, g) - f.intensity(c, g)).abs() < 1e-9, "C {c} γ {g}");
+    }
+}
+
+#[test]
+fn light_frame_conventions() {
+    let frame = LightFrame::new([0.0, 0.0, -2.0], [0.0, 3.0, 0.5]).unwrap();
+    assert_eq!(frame.aim, [0.0, 0.0, -1.0]);
+    assert_eq!(frame.up, [0.0, 1.0, 0.0]);
+    assert_eq!(frame.right, [1.0, 0.0, 0.0]);
+    assert!(LightFrame::new([0.0, 1.0, 0.0], [0.0, 2.0, 0.0]).is_none());
+    assert!(LightFrame::new([0.0; 3], [0.0, 1.0, 0.0]).is_none());
+    // Type A: H about up (positive to the right), V upwards.
+    let a = Profile::from_ies(&ies::parse(TYPE_A).unwrap());
+    let deg = |x: f64| x.to_radians();
+    let (h, v) = a.angles_of([deg(10.0).sin(), 0.0, deg(10.0).cos()]);
+    assert!((h - 10.0).abs() < 1e-9 && v.abs() < 1e-9);
+    let (h, v) = a.angles_of([0.0, deg(5.0).sin(), deg(5.0).cos()]);
+    assert!(h.abs() < 1e-9 && (v - 5.0).abs() < 1e-9);
+    // Type C: γ from the aim, C from up towards right.
+    let c = Profile::constant(1.0);
+    let (cc, g) = c.angles_of([1.0, 0.0, 0.0]);
+    assert!((cc - 90.0).abs() < 1e-9 && (g - 90.0).abs() < 1e-9);
+    let (cc, g) = c.angles_of([0.0, 0.0, 1.0]);
+    assert!(cc.abs() < 1e-9 && g.abs() < 1e-9);
+}
+
+#[test]
+fn constant_profile_has_the_flux_of_a_point_light() {
+    let p = Profile::constant(250.0);
+    for dir in [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [0.3, -0.2, 0.1], [-1.0, 0.0, 0.0]] {
+        assert_eq!(p.at_direction(dir), 250.0);
+    }
+    assert!((p.flux() / (4.0 * PI * 250.0) - 1.0).abs() < 1e-5);
+}
+
+#[test]
+fn loading_names_the_file_and_line() {
+    let dir = std::env::temp_dir().join(format!("brume-profile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.ies");
+    std::fs::write(&bad, TYPE_A.replace("20000", "-1")).unwrap();
+    let e = Profile::load(&bad).unwrap_err().to_string();
+    assert!(e.contains("bad.ies:7:") && e.contains("negative"), "{e}");
+    let other = dir.join("beam.txt");
+    std::fs::write(&other, TYPE_A).unwrap();
+    let e = Profile::load(&other).unwrap_err().to_string();
+    assert!(e.contains("beam.txt") && e.contains(".ies") && e.contains(".ldt"), "{e}");
+    let e = Profile::load(&dir.join("missing.ies")).unwrap_err().to_string();
+    assert!(e.contains("missing.ies") && e.contains("cannot read"), "{e}");
+    let good = dir.join("good.IES");
+    std::fs::write(&good, TYPE_A).unwrap();
+    assert_eq!(Profile::load(&good).unwrap().max_candela(), 20000.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
