@@ -4,11 +4,13 @@
 //! - [`quad`]: adaptive Gauss–Kronrod quadrature with global error control.
 //! - [`geometry`]: the quantities of one ray and one light (`tp`, `h`, `T0`, `T1`).
 //! - [`reference`]: the reference integrator of the distance form; it uses no table.
+//! - [`great_circle`]: running integrals `D_n(ψ)` of an intensity distribution over great circles.
 //! - [`tail`]: the exact tail `R(a, T)` of the angular form and its baked 2-D table.
 //!
 //! The maths is in `docs/method.md`; `shared/docs/airlight-math.md` gives the equations.
 
 pub mod geometry;
+pub mod great_circle;
 pub mod paper;
 pub mod phase;
 pub mod quad;

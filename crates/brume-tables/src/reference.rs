@@ -23,7 +23,18 @@ pub struct Airlight {
 
 /// Airlight of an isotropic point light of intensity `intensity` (cd) along one ray.
 pub fn point_airlight(geo: &RayLight, sigma_t: f64, sigma_s: f64, intensity: f64, phase: &Phase) -> Airlight {
-    if sigma_s == 0.0 || intensity == 0.0 || geo.d <= 0.0 {
+    if intensity == 0.0 {
+        return Airlight { value: 0.0, error: 0.0 };
+    }
+    let unit = airlight(geo, sigma_t, sigma_s, &|_| 1.0, phase);
+    Airlight { value: unit.value * intensity, error: unit.error * intensity }
+}
+
+/// Airlight along one ray of a light whose intensity (cd) towards the point `u` metres along
+/// the ray is `intensity_at(u)` (a light with a luminous intensity distribution; the caller
+/// maps `u` to the direction from the light).
+pub fn airlight(geo: &RayLight, sigma_t: f64, sigma_s: f64, intensity_at: &dyn Fn(f64) -> f64, phase: &Phase) -> Airlight {
+    if sigma_s == 0.0 || geo.d <= 0.0 {
         return Airlight { value: 0.0, error: 0.0 };
     }
     let RayLight { tp, h, r0, d, .. } = *geo;
@@ -34,7 +45,7 @@ pub fn point_airlight(geo: &RayLight, sigma_t: f64, sigma_s: f64, intensity: f64
             return 0.0; // the ray passes through the light: an integrable point, measure zero
         }
         let cos_alpha = -x / r;
-        (-sigma_t * ((u + r) - r0)).exp() * phase.eval(cos_alpha) / (r * r)
+        (-sigma_t * ((u + r) - r0)).exp() * phase.eval(cos_alpha) / (r * r) * intensity_at(u)
     };
     // Break points: 0, tp ± h·10^k inside the segment, and d when it is finite; and a
     // log-graded start from 0 on the integrand's other scales, the decay length 1/σt and the
@@ -70,7 +81,7 @@ pub fn point_airlight(geo: &RayLight, sigma_t: f64, sigma_s: f64, intensity: f64
         let tail = quad::integrate_to_infinity(f, last, tail_scale, REL_TOL, 0.0, 20000);
         quad::Estimate { value: finite.value + tail.value, error: finite.error + tail.error, evaluations: 0 }
     };
-    let factor = sigma_s * intensity * (-sigma_t * r0).exp();
+    let factor = sigma_s * (-sigma_t * r0).exp();
     total.value *= factor;
     total.error *= factor;
     Airlight { value: total.value, error: total.error }
