@@ -1,7 +1,10 @@
-// Airlight of a point light by the method the renderer compiled in: AIRLIGHT_METHOD 0 table
-// (method_table.glsl), 1 march (method_march.glsl), 2 quad (method_quad.glsl), 3 the seed
-// paper's polynomial (method_paper.glsl). Each defines
+// Airlight of a light by the method the renderer compiled in: AIRLIGHT_METHOD 0 table
+// (method_table.glsl; profile lights by method_graded.glsl), 1 march (method_march.glsl), 2 quad
+// (method_quad.glsl), 3 the seed paper's polynomial (method_paper.glsl), 4 dn (point lights as
+// table, profile lights by the great-circle tables of method_circle.glsl). Each defines
 //   vec3 method_airlight(tp, h, r0, d, s, r1, I, sigma_t, sigma_s)
+// (and, for profile lights (PROFILE_LIGHTS), method_profile_airlight with the ray's v and h_hat
+// in the light's frame, the profile's index and the scale on its candela)
 // from the ray-light geometry: tp (along the ray to the foot of the perpendicular), h (light to
 // the ray's line), r0 (light to the eye), the end point d (INF for the sky), s = d - tp and r1
 // (light to the end point). The probe passes geometry computed in f64; s and r1 come apart
@@ -12,7 +15,33 @@ const int channels = 1;  // the geometric part depends on sigma_t alone: once fo
 const int channels = 3;
 #endif
 
-#if AIRLIGHT_METHOD == 0
+// The angular form's integrand at theta, per channel: e^{-sigma_t h (T - T0)} p(theta + pi/2) I(omega),
+// with the exponent taken relative to its value at the eye (sigma_t r0, factored out by the
+// caller), so that nothing underflows before the final scaling. I is the profile's candela
+// towards omega(theta) = sin(theta) v - cos(theta) h_hat (vl, hl: in the light's frame), or 1
+// when profile < 0 (a point light).
+vec3 angular_integrand(float theta, float h, float T0, vec3 sigma_t, vec3 vl, vec3 hl, int profile) {
+    float sn = sin(theta);
+    float cs = cos(theta);
+    // cos(alpha) = -sin(theta); 1 + sin and 1 - sin without cancellation near -pi/2, pi/2.
+    float one_plus = sn >= 0.0 ? 1.0 + sn : cs * cs / (1.0 - sn);
+    float one_minus = sn <= 0.0 ? 1.0 - sn : cs * cs / (1.0 + sn);
+    float T = one_plus / cs;
+    float w = phase(-sn, one_plus, one_minus);
+#ifdef PROFILE_LIGHTS
+    if (profile >= 0) w *= profile_at(profile, sn * vl - cs * hl);
+#endif
+    vec3 out_value = vec3(0.0);
+    for (int c = 0; c < channels; ++c) out_value[c] = exp(-sigma_t[c] * h * (T - T0)) * w;
+    return out_value;
+}
+
+// T at the eye, (r0 - tp) / h, in the form that does not cancel.
+float eye_T(float tp, float h, float r0) {
+    return tp > 0.0 ? h / (r0 + tp) : (r0 - tp) / h;
+}
+
+#if AIRLIGHT_METHOD == 0 || AIRLIGHT_METHOD == 4
 #include "method_table.glsl"
 #elif AIRLIGHT_METHOD == 1
 #include "method_march.glsl"
@@ -37,3 +66,21 @@ vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec
     float s = d - tp;  // INF for the sky, unused there
     return point_airlight_geometry(tp, h, length(delta), d, s, length(vec2(s, h)), I, sigma_t, sigma_s);
 }
+
+#ifdef PROFILE_LIGHTS
+// Airlight of profile light i along the ray eye + u v (v unit), u in [0, d].
+vec3 profile_airlight(int i, vec3 eye, vec3 v, float d, vec3 sigma_t, vec3 sigma_s) {
+    vec3 delta = frame.lights[i].position.xyz - eye;
+    float tp = dot(delta, v);
+    vec3 c = cross(delta, v);
+    float h = length(c);
+    float r0 = length(delta);
+    float s = d - tp;
+    // h_hat, from the foot of the perpendicular towards the light: v x (delta x v) / h.
+    vec3 h_hat = h > 0.0 ? cross(v, c) / h : normalize(abs(v.x) < 0.9 ? cross(v, vec3(1.0, 0.0, 0.0)) : cross(v, vec3(0.0, 1.0, 0.0)));
+    float r1 = length(vec2(s, h));
+    h = max(h, max(1e-12 * r0, 1e-30));
+    return method_profile_airlight(tp, h, r0, d, s, r1, light_local(i, v), light_local(i, h_hat), int(frame.lights[i].intensity.w),
+                                   frame.lights[i].intensity.rgb, sigma_t, sigma_s);
+}
+#endif

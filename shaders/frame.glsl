@@ -1,8 +1,10 @@
 // Per-frame data shared by the raster and scatter passes (std430, see brume-render/src/gpu_frame.rs).
 #include "constants.glsl"
-struct PointLight {
-    vec4 position;   // xyz, metres
-    vec4 intensity;  // rgb, candela
+struct Light {
+    vec4 position;   // xyz, metres; w: 0 point, 1 profile
+    vec4 intensity;  // rgb: candela (point) or the scale on the profile's candela; w: profile index
+    vec4 aim;        // profile lights: the photometric axis (unit)
+    vec4 up;         // profile lights: up, orthogonal to aim (unit)
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer FrameData {
@@ -15,7 +17,7 @@ layout(std430, set = 0, binding = 0) readonly buffer FrameData {
     vec4 sigma_s;        // rgb scattering, 1/m
     vec4 params;         // width, height, near plane, light count
     vec4 phase;          // model id (read only by the all-features variant), HG g, table layer
-    PointLight lights[];
+    Light lights[];
 } frame;
 
 

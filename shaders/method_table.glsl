@@ -95,3 +95,11 @@ vec3 method_airlight(float tp, float h, float r0, float d, float s, float r1, ve
     return sigma_s * I * per_h;
 }
 
+
+#ifdef PROFILE_LIGHTS
+#if AIRLIGHT_METHOD == 4
+#include "method_circle.glsl"
+#else
+#include "method_cells.glsl"
+#endif
+#endif

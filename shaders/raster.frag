@@ -1,6 +1,6 @@
 #version 450
-// Fogged colour: Lambertian surface lit by each point light through the medium
-// (E = I cos(beta) / r^2 e^{-sigma_t r}), then attenuated towards the eye by e^{-sigma_t d}.
+// Fogged colour: Lambertian surface lit by each light through the medium
+// (E = I cos(beta) / r^2 e^{-sigma_t r}, I sampled from the profile for profile lights), then attenuated towards the eye by e^{-sigma_t d}.
 // No shadows. Surfaces are two-sided: the normal is turned to face the eye.
 // The shaded point is where the pixel's ray meets the triangle's exact plane (face normal and a
 // vertex, flat inputs), and that distance is written as the fragment's depth (near / view
@@ -8,6 +8,10 @@
 // depth, comes from vertices snapped to 1/256 pixel: at grazing incidence far away that moves
 // the hit by centimetres along the ray (1e-2 errors seen 200 m out); the plane does not.
 #include "frame.glsl"
+#ifdef PROFILE_LIGHTS
+#define PROFILE_BINDING 1
+#include "profile.glsl"
+#endif
 
 layout(location = 0) flat in vec3 plane_point;
 layout(location = 1) flat in vec3 normal;
@@ -32,7 +36,15 @@ void main() {
         vec3 l = frame.lights[i].position.xyz - world_position;
         float r = length(l);
         float cos_beta = max(dot(n, l) / r, 0.0);
-        radiance += frame.lights[i].intensity.rgb * (cos_beta / (r * r)) * exp(-frame.sigma_t.rgb * r);
+        vec3 I = frame.lights[i].intensity.rgb;
+#ifdef PROFILE_LIGHTS
+        // A profile light's candela towards this point (light to point: -l).
+#ifdef POINT_LIGHTS
+        if (frame.lights[i].position.w > 0.5)
+#endif
+            I *= profile_at(int(frame.lights[i].intensity.w), light_local(i, -l));
+#endif
+        radiance += I * (cos_beta / (r * r)) * exp(-frame.sigma_t.rgb * r);
     }
     radiance *= albedo / PI;
     out_colour = vec4(radiance * exp(-frame.sigma_t.rgb * length(to_eye)), 1.0);

@@ -117,6 +117,9 @@ fn explain(renderer: &Renderer) {
     for (phase, source) in &renderer.table_sources {
         println!("table: {} tail table, {source}", phase.model_name());
     }
+    for (profile, source) in &renderer.circle_sources {
+        println!("table: great-circle table of {profile}, {source}");
+    }
     println!("passes: {}", renderer.passes().join(", "));
 }
 
@@ -222,7 +225,8 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
     println!("method     {method}");
     println!("variant    {}", if no_prune { "all features (--no-prune)" } else { "pruned to the scene" });
     println!("passes     {}", renderer.passes().join(", "));
-    let sources: Vec<String> = renderer.table_sources.iter().map(|(p, s)| format!("{} {s}", p.model_name())).collect();
+    let mut sources: Vec<String> = renderer.table_sources.iter().map(|(p, s)| format!("{} {s}", p.model_name())).collect();
+    sources.extend(renderer.circle_sources.iter().map(|(p, s)| format!("great circles of {p} {s}")));
     println!(
         "start-up   {:.3} s (device, tables, pipelines); tables: {}",
         startup,

@@ -160,7 +160,10 @@ pub fn parse(text: &str) -> Result<LdtFile, LdtError> {
     };
     let stored_c: Vec<f64> = if symmetry == 1 { vec![0.0] } else { c_angles.iter().copied().filter(|&c| c >= lo && c <= hi).collect() };
     if stored_c.is_empty() || (symmetry >= 2 && (stored_c[0] != lo || *stored_c.last().unwrap() != hi)) {
-        return err(4, format!("symmetry indicator {symmetry} stores the C planes {lo}..{hi}°, but the C angles do not run from {lo} to {hi}"));
+        return err(
+            4,
+            format!("symmetry indicator {symmetry} stores the C planes {lo}..{hi}°, but the C angles do not run from {lo} to {hi}"),
+        );
     }
     let scale = flux / 1000.0 * factor;
     let mut candela = Vec::with_capacity(stored_c.len());
@@ -176,7 +179,10 @@ pub fn parse(text: &str) -> Result<LdtFile, LdtError> {
         candela.push(row);
     }
     if let Some(&(line, tok)) = tokens.get(next) {
-        return err(line, format!("unexpected {tok:?} after the last intensity ({} planes × {ng} angles for symmetry {symmetry})", stored_c.len()));
+        return err(
+            line,
+            format!("unexpected {tok:?} after the last intensity ({} planes × {ng} angles for symmetry {symmetry})", stored_c.len()),
+        );
     }
     Ok(LdtFile { name, symmetry, c_angles, gamma, stored_c, candela })
 }

@@ -78,6 +78,9 @@ impl Profile {
             Some("ldt") => Profile::from_ldt(&crate::ldt::parse(&text).map_err(|e| fail(Some(e.line), e.message))?),
             _ => return Err(fail(None, "unknown profile format; give an IES LM-63 file (.ies) or an EULUMDAT file (.ldt)".into())),
         };
+        if profile.v.len() < 2 {
+            return Err(fail(None, "only one vertical (γ) angle; a distribution needs at least two".into()));
+        }
         if profile.cd.iter().all(|&c| c == 0.0) {
             return Err(fail(None, "every intensity is 0 cd; the light would emit nothing".into()));
         }
@@ -103,7 +106,11 @@ impl Profile {
                 let h = if hs.len() == 1 {
                     vec![0.0, 360.0]
                 } else if last <= 90.0 {
-                    grid(&[hs.clone(), mirror(hs, 180.0, -1.0), mirror(hs, 180.0, 1.0), mirror(hs, 360.0, -1.0), vec![0.0, 360.0]], 0.0, 360.0)
+                    grid(
+                        &[hs.clone(), mirror(hs, 180.0, -1.0), mirror(hs, 180.0, 1.0), mirror(hs, 360.0, -1.0), vec![0.0, 360.0]],
+                        0.0,
+                        360.0,
+                    )
                 } else if last <= 180.0 {
                     grid(&[hs.clone(), mirror(hs, 360.0, -1.0), vec![0.0, 360.0]], 0.0, 360.0)
                 } else {
@@ -163,6 +170,56 @@ impl Profile {
     pub fn at_direction(&self, local: [f64; 3]) -> f64 {
         let (h, v) = self.angles_of(local);
         self.at_angles(h, v)
+    }
+
+    /// Every θ in `(theta0, theta1)` where the arc `ω(θ) = sin θ v - cos θ ĥ` (`v`, `ĥ` unit and
+    /// orthogonal, in the light's frame) crosses a line of the web: the planes through the web's
+    /// axis (H for type A, V for B, C for C) and the cones about it (V, H, γ). Between two
+    /// crossings `I` is smooth; at them it has kinks (steep ones at a cut-off) and, at the web's
+    /// edge, steps. Sorted ascending.
+    pub fn arc_crossings(&self, v: [f64; 3], h_hat: [f64; 3], theta0: f64, theta1: f64) -> Vec<f64> {
+        use std::f64::consts::PI;
+        let (axis, planes, cones): ([f64; 3], &[f64], &[f64]) = match self.system {
+            System::A => ([0.0, 1.0, 0.0], &self.h, &self.v),
+            System::B => ([1.0, 0.0, 0.0], &self.v, &self.h),
+            System::C => ([0.0, 0.0, 1.0], &self.h, &self.v),
+        };
+        let mut out = Vec::new();
+        // Roots of A sin θ - B cos θ = c in (theta0, theta1).
+        let mut roots = |a: f64, b: f64, c: f64| {
+            let r = a.hypot(b);
+            if !(r > 0.0) || c.abs() > r {
+                return;
+            }
+            let phi = b.atan2(a);
+            let s = (c / r).clamp(-1.0, 1.0).asin();
+            for root in [phi + s, phi + PI - s] {
+                let mut x = root + 2.0 * PI * ((theta0 - root) / (2.0 * PI)).ceil();
+                while x < theta1 {
+                    if x > theta0 {
+                        out.push(x);
+                    }
+                    x += 2.0 * PI;
+                }
+            }
+        };
+        for &angle in planes {
+            let (s, c) = angle.to_radians().sin_cos();
+            let m = match self.system {
+                System::A => [c, 0.0, -s],
+                System::B => [0.0, c, -s],
+                System::C => [c, -s, 0.0],
+            };
+            roots(dot(v, m), dot(h_hat, m), 0.0);
+        }
+        for &angle in cones {
+            let x = angle.to_radians();
+            let value = if self.system == System::C { x.cos() } else { x.sin() };
+            roots(dot(v, axis), dot(h_hat, axis), value);
+        }
+        out.sort_by(f64::total_cmp);
+        out.dedup();
+        out
     }
 
     pub fn max_candela(&self) -> f64 {

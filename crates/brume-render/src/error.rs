@@ -10,6 +10,9 @@ pub enum Error {
     Scene { path: PathBuf, line: Option<usize>, message: String },
     #[error("{path}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
     Mesh { path: PathBuf, line: Option<usize>, message: String },
+    /// A photometric file that cannot be used; the message names the file and line.
+    #[error("{0}")]
+    Profile(String),
     #[error("{path}: {message}")]
     Image { path: PathBuf, message: String },
     #[error(transparent)]

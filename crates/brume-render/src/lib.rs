@@ -10,6 +10,7 @@ pub mod gpu_frame;
 pub mod mesh;
 pub mod method;
 pub mod probe;
+pub mod profiles;
 pub mod raster;
 pub mod reference;
 pub mod renderer;

@@ -6,10 +6,19 @@
 //!   or least-squares coefficients (`brume_tables::paper`).
 //! - `march:N`: N uniform steps along the ray (what engines do).
 //! - `quad:N`: N-point Gauss–Legendre in the angle seen from the light.
+//! - `dn`, `dn:K`: the seed paper's way for profile lights, great-circle tables `D_n(ψ)` with
+//!   the arc cut into K pieces (default 16); point lights as `table`.
+//!
+//! Profile lights under `table` use graded Gauss–Legendre in the angle seen from the light,
+//! sampling the profile itself (see `shaders/method_graded.glsl` and docs/method.md): no table
+//! of the profile can follow a headlamp's 1° cut-off along every great circle.
 
 use brume_tables::paper::{self, Expansion};
 use brume_tables::tail::TailLayout;
 use brume_tables::Phase;
+
+/// Pieces of a ray's arc for `dn` (see method_circle.glsl).
+pub const DEFAULT_SEGMENTS: usize = 16;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Method {
@@ -17,6 +26,7 @@ pub enum Method {
     Paper { expansion: Expansion, degree: usize },
     March(usize),
     Quad(usize),
+    Circles { segments: usize },
 }
 
 impl Default for Method {
@@ -34,6 +44,8 @@ impl std::fmt::Display for Method {
             Method::Paper { expansion: Expansion::Fit, degree } => write!(f, "paper-fit:{degree}"),
             Method::March(n) => write!(f, "march:{n}"),
             Method::Quad(n) => write!(f, "quad:{n}"),
+            Method::Circles { segments } if *segments == DEFAULT_SEGMENTS => write!(f, "dn"),
+            Method::Circles { segments } => write!(f, "dn:{segments}"),
         }
     }
 }
@@ -60,7 +72,13 @@ impl std::str::FromStr for Method {
             "paper-fit" => Method::Paper { expansion: Expansion::Fit, degree: number(0, 8)? },
             "march" => Method::March(number(1, 65536)?),
             "quad" => Method::Quad(number(1, 128)?),
-            other => return Err(format!("unknown method {other:?}; use table, table:RES, paper-taylor:N, paper-fit:N, march:N or quad:N")),
+            "dn" if arg.is_none() => Method::Circles { segments: DEFAULT_SEGMENTS },
+            "dn" => Method::Circles { segments: number(1, 256)? },
+            other => {
+                return Err(format!(
+                    "unknown method {other:?}; use table, table:RES, paper-taylor:N, paper-fit:N, march:N, quad:N, dn or dn:K"
+                ))
+            }
         })
     }
 }
@@ -73,13 +91,14 @@ impl Method {
             Method::March(_) => 1,
             Method::Quad(_) => 2,
             Method::Paper { .. } => 3,
+            Method::Circles { .. } => 4,
         }
     }
 
     /// The tail-table grid this method needs for these phase functions, if any.
     pub fn tail_layout(&self, phases: &[Phase]) -> Option<TailLayout> {
         match *self {
-            Method::Table { res: None } => Some(TailLayout::covering(phases)),
+            Method::Table { res: None } | Method::Circles { .. } => Some(TailLayout::covering(phases)),
             Method::Table { res: Some(r) } => Some(TailLayout::with_density(r, (r / 8).max(2), (r / 2).max(4))),
             _ => None,
         }
@@ -90,6 +109,7 @@ impl Method {
         let mut d = vec![("AIRLIGHT_METHOD".to_string(), self.shader_id().to_string())];
         match *self {
             Method::Table { .. } => {}
+            Method::Circles { segments } => d.push(("PROFILE_SEGMENTS".into(), segments.to_string())),
             Method::March(n) => d.push(("MARCH_N".into(), n.to_string())),
             Method::Quad(n) => {
                 let (x, w) = paper::gauss_legendre(n);

@@ -173,6 +173,7 @@ impl Probe {
             phase_layer: 0,
             grey: true,
             light_kinds: vec!["point"],
+            profiles: 0,
             layers: crate::variant::Layers::ALL,
             no_scatter_reason: None,
             method: *method,

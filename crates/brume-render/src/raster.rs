@@ -3,7 +3,9 @@
 
 use crate::error::Result;
 use crate::mesh::Triangle;
+use crate::scatter;
 use crate::shaders::SOURCES;
+use crate::variant::Variant;
 use brume_vk::pipeline::{Binding, DescriptorSet, GraphicsDesc, Pipeline};
 use brume_vk::shader::{self, Stage};
 use brume_vk::{vk, Buffer, Context, Image, MemoryLocation};
@@ -83,13 +85,17 @@ pub struct RasterShaders {
 }
 
 impl RasterShaders {
-    pub fn compile() -> Result<RasterShaders> {
+    /// Compiled for the light kinds of `variant` (profile sampling only with profile lights).
+    pub fn compile(variant: &Variant) -> Result<RasterShaders> {
         Ok(RasterShaders {
             vertex: shader::compile(&SOURCES, "raster.vert", Stage::Vertex, &[])?,
-            fragment: shader::compile(&SOURCES, "raster.frag", Stage::Fragment, &[])?,
+            fragment: shader::compile(&SOURCES, "raster.frag", Stage::Fragment, &scatter::light_defines(variant))?,
         })
     }
 }
+
+/// Binding of the profile webs in the raster pass's set (profile lights only).
+pub const PROFILE_BINDING: u32 = 1;
 
 impl RasterPass {
     pub fn new(
@@ -99,6 +105,7 @@ impl RasterPass {
         colour: &Image,
         depth: &Image,
         frame_data: &Buffer,
+        profile_webs: Option<&Buffer>,
     ) -> Result<RasterPass> {
         let render_pass = create_render_pass(ctx)?;
         let views = [colour.view, depth.view];
@@ -109,15 +116,23 @@ impl RasterPass {
             .height(colour.extent.height)
             .layers(1);
         let framebuffer = unsafe { ctx.device.create_framebuffer(&fb_info, None) }?;
-        let set = DescriptorSet::new(
-            ctx,
-            &[Binding {
-                binding: 0,
+        let mut bindings = vec![Binding {
+            binding: 0,
+            ty: vk::DescriptorType::STORAGE_BUFFER,
+            stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+        }];
+        if profile_webs.is_some() {
+            bindings.push(Binding {
+                binding: PROFILE_BINDING,
                 ty: vk::DescriptorType::STORAGE_BUFFER,
-                stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-            }],
-        )?;
+                stages: vk::ShaderStageFlags::FRAGMENT,
+            });
+        }
+        let set = DescriptorSet::new(ctx, &bindings)?;
         set.write_buffer(ctx, 0, frame_data.buffer);
+        if let Some(webs) = profile_webs {
+            set.write_buffer(ctx, PROFILE_BINDING, webs.buffer);
+        }
         let attributes: Vec<_> = (0..3)
             .map(|i| vk::VertexInputAttributeDescription { location: i, binding: 0, format: vk::Format::R32G32B32_SFLOAT, offset: i * 12 })
             .collect();

@@ -1,13 +1,14 @@
 //! The CPU reference renderer: the same image as the GPU, from first principles in f64. Its own
 //! ray–triangle intersection, surface lighting in f64, and the airlight of every light from the
 //! adaptive quadrature of the distance form (`brume_tables::reference`), which uses no table.
+//! Profile lights are sampled from the same completed web as on the GPU (`Profile::at_direction`).
 
 use crate::camera::{CameraBasis, NEAR};
 use crate::frame::FrameImages;
 use crate::mesh::Triangle;
 use crate::renderer::FrameState;
 use crate::scene::Scene;
-use brume_tables::reference::point_airlight;
+use brume_tables::reference::airlight;
 use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, sub, Vec3};
 use brume_tables::RayLight;
 use rayon::prelude::*;
@@ -103,8 +104,9 @@ pub fn render(scene: &Scene, state: &FrameState, progress: &(dyn Fn() + Sync)) -
                             let to_light = sub(l.position, x);
                             let r = norm(to_light);
                             let cos_beta = (dot(n, to_light) / r).max(0.0);
+                            let distribution = l.distribution(&scene.profiles, scale(to_light, -1.0));
                             for c in 0..3 {
-                                surface[c] += l.intensity[c] * cos_beta / (r * r) * (-sigma_t[c] * r).exp();
+                                surface[c] += l.intensity[c] * distribution * cos_beta / (r * r) * (-sigma_t[c] * r).exp();
                             }
                         }
                         for c in 0..3 {
@@ -114,11 +116,14 @@ pub fn render(scene: &Scene, state: &FrameState, progress: &(dyn Fn() + Sync)) -
                     let mut air = [0.0; 3];
                     for l in &state.lights {
                         let geo = RayLight::new(camera.eye, v, d, l.position);
+                        // The light's distribution towards the point u along the ray (1 for a point light).
+                        let towards = |u: f64| l.distribution(&scene.profiles, sub(add(camera.eye, scale(v, u)), l.position));
+                        let kinks = l.kinks_along(&scene.profiles, camera.eye, v, &geo);
                         let mut unit: Option<(f64, f64, f64)> = None; // (σt, σs, value) of the last channel
                         for c in 0..3 {
                             let value = match unit {
                                 Some((st, ss, value)) if st == sigma_t[c] && ss == sigma_s[c] => value,
-                                _ => point_airlight(&geo, sigma_t[c], sigma_s[c], 1.0, &medium.phase).value,
+                                _ => airlight(&geo, sigma_t[c], sigma_s[c], &towards, &kinks, &medium.phase).value,
                             };
                             unit = Some((sigma_t[c], sigma_s[c], value));
                             air[c] += l.intensity[c] * value;

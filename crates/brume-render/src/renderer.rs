@@ -11,11 +11,13 @@ use crate::error::{Error, Result};
 use crate::frame::{FrameImages, PassTimes};
 use crate::gpu_frame;
 use crate::method::Method;
+use crate::profiles;
 use crate::raster::{self, RasterPass, RasterShaders};
 use crate::scatter::{self, ScatterPass, ScatterShaders};
-use crate::scene::{CameraDesc, Medium, PointLight, Scene};
+use crate::scene::{CameraDesc, Light, Medium, Scene};
 use crate::tables::{self, TableSource};
 use crate::variant::Variant;
+use brume_tables::great_circle::CircleLayout;
 use brume_tables::vec3::norm;
 use brume_tables::Phase;
 use brume_vk::buffer::barrier_to_host;
@@ -40,7 +42,7 @@ impl Default for RendererOptions {
 #[derive(Clone, Debug)]
 pub struct FrameState {
     pub camera: CameraDesc,
-    pub lights: Vec<PointLight>,
+    pub lights: Vec<Light>,
 }
 
 impl FrameState {
@@ -81,7 +83,12 @@ pub struct Renderer {
     extent: vk::Extent2D,
     medium: Medium,
     variant: Variant,
-    light_count: usize,
+    /// Kind and profile of each light, which every frame must keep.
+    lights: Vec<(&'static str, Option<usize>)>,
+    profile_webs: Option<Buffer>,
+    circle_tables: Option<Buffer>,
+    /// Each profile's great-circle table and where it came from.
+    pub circle_sources: Vec<(String, TableSource)>,
     frame_data: Buffer,
     colour: Image,
     depth: Image,
@@ -104,7 +111,15 @@ impl Renderer {
         variant.method = options.method;
         // Everything that can fail for reasons other than the device comes first, before any
         // Vulkan object exists.
-        let raster_shaders = RasterShaders::compile()?;
+        if let (Method::Paper { .. }, Some(i)) = (variant.method, scene.lights.iter().position(|l| l.kind() == "profile")) {
+            return Err(Error::Other(format!(
+                "method {} has no form for profile lights (light[{i}] of {}): the paper's polynomial needs moments of I that \
+                 brume does not tabulate (docs/method.md); use table, quad:N or march:N",
+                variant.method,
+                scene.path.display()
+            )));
+        }
+        let raster_shaders = RasterShaders::compile(&variant)?;
         let method_tables = if variant.scatter { tables::for_method(&variant.method, &variant.phases) } else { None };
         let layout = method_tables.as_ref().and_then(|t| t.layout);
         let scatter_shaders = if variant.scatter { Some(ScatterShaders::compile(&variant, layout.as_ref())?) } else { None };
@@ -125,13 +140,26 @@ impl Renderer {
         )?;
         let frame_bytes = (gpu_frame::HEADER_BYTES + gpu_frame::LIGHT_BYTES * scene.lights.len().max(1)) as u64;
         let frame_data = Buffer::new(&ctx, "frame data", frame_bytes, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
+        let storage = |name: &str, values: &[f32]| -> Result<Buffer> {
+            let mut b = Buffer::new(&ctx, name, (values.len() * 4) as u64, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
+            b.write(values)?;
+            Ok(b)
+        };
+        let profile_webs =
+            if variant.has_kind("profile") { Some(storage("profile webs", &profiles::pack_webs(&scene.profiles))?) } else { None };
+        let (circle_tables, circle_sources) = if variant.uses_circle_tables() {
+            let (values, sources) = profiles::circle_tables(&scene.profiles, CircleLayout::DEFAULT);
+            (Some(storage("great-circle tables", &values)?), sources)
+        } else {
+            (None, Vec::new())
+        };
         let sampler_info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::NEAREST)
             .min_filter(vk::Filter::NEAREST)
             .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE);
         let sampler = unsafe { ctx.device.create_sampler(&sampler_info, None) }?;
-        let raster = RasterPass::new(&ctx, &raster_shaders, &scene.triangles, &colour, &depth, &frame_data)?;
+        let raster = RasterPass::new(&ctx, &raster_shaders, &scene.triangles, &colour, &depth, &frame_data, profile_webs.as_ref())?;
 
         let mut passes = vec!["raster"];
         let scatter = match &scatter_shaders {
@@ -144,13 +172,19 @@ impl Renderer {
                     Some(t) => Some(t.upload(&ctx)?),
                     None => None,
                 };
-                let pass = ScatterPass::new(&ctx, shaders, table.is_some())?;
+                let pass = ScatterPass::new(&ctx, shaders, &variant, table.is_some())?;
                 let set = &pass.set;
                 set.write_buffer(&ctx, 0, frame_data.buffer);
                 set.write_image(&ctx, 1, depth.view, raster::DEPTH_READ_LAYOUT, sampler);
                 set.write_image(&ctx, 2, colour.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
                 if let Some(table) = &table {
                     set.write_image(&ctx, scatter::TABLE_BINDING, table.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
+                }
+                if let Some(webs) = &profile_webs {
+                    set.write_buffer(&ctx, scatter::PROFILE_BINDING, webs.buffer);
+                }
+                if let Some(circles) = &circle_tables {
+                    set.write_buffer(&ctx, scatter::CIRCLE_BINDING, circles.buffer);
                 }
                 set.write_image(&ctx, 4, out_final.view, vk::ImageLayout::GENERAL, vk::Sampler::null());
                 set.write_image(&ctx, 5, out_airlight.view, vk::ImageLayout::GENERAL, vk::Sampler::null());
@@ -179,14 +213,18 @@ impl Renderer {
         passes.push("readback");
         let timestamps = TimestampPool::new(&ctx, 3)?;
         let frame_cb = ctx.allocate_command_buffer()?;
-        let table_bytes = method_tables.as_ref().map(|t| t.bytes()).unwrap_or(0);
+        let table_bytes =
+            method_tables.as_ref().map(|t| t.bytes()).unwrap_or(0) + circle_tables.as_ref().map(|b| b.size as usize).unwrap_or(0);
         let table_sources = method_tables.map(|t| t.sources).unwrap_or_default();
         let renderer = Renderer {
             ctx,
             extent,
             medium: scene.medium.clone(),
             variant,
-            light_count: scene.lights.len(),
+            lights: scene.lights.iter().map(|l| l.emitter_key()).collect(),
+            profile_webs,
+            circle_tables,
+            circle_sources,
             frame_data,
             colour,
             depth,
@@ -295,11 +333,21 @@ impl Renderer {
 
     /// Renders one frame and reads back the layers the scene asks for.
     pub fn render(&mut self, state: &FrameState) -> Result<(FrameImages, PassTimes)> {
-        if state.lights.len() != self.light_count {
+        if state.lights.len() != self.lights.len() {
             return Err(Error::Other(format!(
                 "a frame has {} lights but the renderer was built for {}; build a renderer per light count",
                 state.lights.len(),
-                self.light_count
+                self.lights.len()
+            )));
+        }
+        if let Some(i) = (0..self.lights.len()).find(|&i| state.lights[i].emitter_key() != self.lights[i]) {
+            return Err(Error::Other(format!(
+                "light[{i}] of the frame is a {} light with profile {:?}, but the renderer was built for a {} light with profile {:?}; \
+                 a frame may move lights, not change their kind or profile",
+                state.lights[i].kind(),
+                state.lights[i].emitter_key().1,
+                self.lights[i].0,
+                self.lights[i].1
             )));
         }
         let camera = CameraBasis::new(&state.camera, self.extent.width, self.extent.height);
@@ -385,6 +433,9 @@ impl Drop for Renderer {
         self.raster.destroy(ctx);
         unsafe { ctx.device.destroy_sampler(self.sampler, None) };
         self.frame_data.destroy(ctx);
+        for b in [self.profile_webs.as_mut(), self.circle_tables.as_mut()].into_iter().flatten() {
+            b.destroy(ctx);
+        }
         self.colour.destroy(ctx);
         self.depth.destroy(ctx);
     }

@@ -5,6 +5,7 @@
 use crate::error::Result;
 use crate::shaders::SOURCES;
 use crate::variant::Variant;
+use brume_tables::great_circle::CircleLayout;
 use brume_tables::tail::TailLayout;
 use brume_vk::pipeline::{Binding, DescriptorSet, Pipeline};
 use brume_vk::shader::{self, Stage};
@@ -15,9 +16,13 @@ pub const GROUP_SIZE: u32 = 8;
 /// Binding of the method's table (tail or paper coefficients), when it has one.
 pub const TABLE_BINDING: u32 = 3;
 
+/// Binding of the profile webs, and of their great-circle tables (table method).
+pub const PROFILE_BINDING: u32 = 6;
+pub const CIRCLE_BINDING: u32 = 7;
+
 /// Bindings of `scatter.comp`; `floor.comp` uses 0, 1 and 5 of the same set. Methods without a
-/// table (march, quad) have no binding 3.
-pub fn bindings(uses_table: bool) -> Vec<Binding> {
+/// table (march, quad) have no binding 3; scenes without profile lights no 6 or 7.
+pub fn bindings(uses_table: bool, profiles: bool, circles: bool) -> Vec<Binding> {
     let c = vk::ShaderStageFlags::COMPUTE;
     let b = |binding, ty| Binding { binding, ty, stages: c };
     let mut v = vec![
@@ -29,6 +34,12 @@ pub fn bindings(uses_table: bool) -> Vec<Binding> {
     ];
     if uses_table {
         v.push(b(TABLE_BINDING, vk::DescriptorType::COMBINED_IMAGE_SAMPLER));
+    }
+    if profiles {
+        v.push(b(PROFILE_BINDING, vk::DescriptorType::STORAGE_BUFFER));
+    }
+    if circles {
+        v.push(b(CIRCLE_BINDING, vk::DescriptorType::STORAGE_BUFFER));
     }
     v
 }
@@ -44,6 +55,11 @@ pub fn defines(variant: &Variant, layout: Option<&TailLayout>) -> Vec<(String, S
     };
     let mut defines = vec![("PHASE_MODEL".into(), model), ("PHASE_G".into(), format!("{g:.9}")), ("TAIL_LAYER".into(), layer)];
     defines.extend(variant.method.defines());
+    defines.extend(light_defines(variant));
+    if variant.uses_circle_tables() {
+        let l = CircleLayout::DEFAULT;
+        defines.extend([("DN_NN".into(), l.n_normal.to_string()), ("DN_NPSI".into(), l.n_psi.to_string())]);
+    }
     let Some(layout) = layout else {
         if variant.grey {
             defines.push(("GREY_MEDIUM".into(), "1".into()));
@@ -65,6 +81,15 @@ pub fn defines(variant: &Variant, layout: Option<&TailLayout>) -> Vec<(String, S
         defines.push(("GREY_MEDIUM".into(), "1".into()));
     }
     defines
+}
+
+/// POINT_LIGHTS and PROFILE_LIGHTS for the light kinds a variant compiles.
+pub fn light_defines(variant: &Variant) -> Vec<(String, String)> {
+    [("point", "POINT_LIGHTS"), ("profile", "PROFILE_LIGHTS")]
+        .into_iter()
+        .filter(|(kind, _)| variant.has_kind(kind))
+        .map(|(_, name)| (name.to_string(), "1".to_string()))
+        .collect()
 }
 
 pub struct ScatterPass {
@@ -89,8 +114,8 @@ impl ScatterShaders {
 }
 
 impl ScatterPass {
-    pub fn new(ctx: &Context, shaders: &ScatterShaders, uses_table: bool) -> Result<ScatterPass> {
-        let set = DescriptorSet::new(ctx, &bindings(uses_table))?;
+    pub fn new(ctx: &Context, shaders: &ScatterShaders, variant: &Variant, uses_table: bool) -> Result<ScatterPass> {
+        let set = DescriptorSet::new(ctx, &bindings(uses_table, variant.has_kind("profile"), variant.uses_circle_tables()))?;
         let scatter = Pipeline::compute(ctx, &shaders.scatter, set.layout, 0)?;
         let floor = Pipeline::compute(ctx, &shaders.floor, set.layout, 0)?;
         Ok(ScatterPass { set, scatter, floor })

@@ -6,11 +6,13 @@
 use crate::error::{Error, Result};
 use crate::mesh::{self, Triangle};
 use crate::variant::Layers;
+use brume_photometry::{LightFrame, Profile};
 use brume_tables::vec3::{cross, norm, sub};
 use brume_tables::Phase;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use toml::Spanned;
 
 /// The largest accepted image side, in pixels.
@@ -101,7 +103,11 @@ struct RawPhase {
 struct RawLight {
     kind: Spanned<String>,
     position: Spanned<[f64; 3]>,
-    intensity_cd: Spanned<Rgb>,
+    intensity_cd: Option<Spanned<Rgb>>,
+    profile: Option<Spanned<String>>,
+    aim: Option<Spanned<[f64; 3]>>,
+    up: Option<Spanned<[f64; 3]>>,
+    scale: Option<Spanned<Rgb>>,
 }
 
 #[derive(Deserialize)]
@@ -133,10 +139,74 @@ impl Medium {
     }
 }
 
+/// A light. For a point light `intensity` is its candela per channel; for a profile light it
+/// multiplies the profile's candela per channel (the scene's `scale`).
 #[derive(Clone, Debug)]
-pub struct PointLight {
+pub struct Light {
     pub position: [f64; 3],
     pub intensity: [f64; 3],
+    pub emitter: Emitter,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Emitter {
+    /// The same intensity in every direction.
+    Point,
+    /// A measured distribution: `Scene::profiles[profile]`, oriented by `frame`.
+    Profile { profile: usize, frame: LightFrame },
+}
+
+impl Light {
+    pub fn kind(&self) -> &'static str {
+        match self.emitter {
+            Emitter::Point => "point",
+            Emitter::Profile { .. } => "profile",
+        }
+    }
+
+    /// What a frame may not change: the kind, and the profile's index.
+    pub fn emitter_key(&self) -> (&'static str, Option<usize>) {
+        match self.emitter {
+            Emitter::Point => ("point", None),
+            Emitter::Profile { profile, .. } => ("profile", Some(profile)),
+        }
+    }
+
+    /// The distances along a ray (from `eye`, unit `v`, geometry `geo`) where the light's
+    /// distribution has kinks (none for a point light): break points for the reference integrator.
+    pub fn kinks_along(&self, profiles: &[ProfileRef], eye: [f64; 3], v: [f64; 3], geo: &brume_tables::RayLight) -> Vec<f64> {
+        use brume_tables::vec3::{cross, sub};
+        let Emitter::Profile { profile, frame } = &self.emitter else { return Vec::new() };
+        if !(geo.h > 0.0) {
+            return Vec::new();
+        }
+        // ĥ: from the foot of the perpendicular towards the light, as the GPU computes it.
+        let foot = cross(v, cross(sub(self.position, eye), v));
+        let h_hat = foot.map(|c| c / geo.h);
+        let theta0 = (-geo.tp / geo.h).atan();
+        let theta1 = if geo.d.is_finite() { ((geo.d - geo.tp) / geo.h).atan() } else { std::f64::consts::FRAC_PI_2 };
+        profiles[*profile]
+            .profile
+            .arc_crossings(frame.to_local(v), frame.to_local(h_hat), theta0, theta1)
+            .into_iter()
+            .map(|theta| geo.tp + geo.h * theta.tan())
+            .collect()
+    }
+
+    /// The factor on `intensity` towards the world direction `towards` (from the light).
+    pub fn distribution(&self, profiles: &[ProfileRef], towards: [f64; 3]) -> f64 {
+        match &self.emitter {
+            Emitter::Point => 1.0,
+            Emitter::Profile { profile, frame } => profiles[*profile].profile.at_direction(frame.to_local(towards)),
+        }
+    }
+}
+
+/// A profile a scene uses, loaded once however many lights share it.
+#[derive(Clone, Debug)]
+pub struct ProfileRef {
+    pub path: PathBuf,
+    pub profile: Arc<Profile>,
 }
 
 #[derive(Clone, Debug)]
@@ -146,7 +216,9 @@ pub struct Scene {
     pub height: u32,
     pub camera: CameraDesc,
     pub medium: Medium,
-    pub lights: Vec<PointLight>,
+    pub lights: Vec<Light>,
+    /// The intensity distributions of the profile lights, each file once.
+    pub profiles: Vec<ProfileRef>,
     pub triangles: Vec<Triangle>,
     /// Layers written besides R, G, B (`[output] layers`, default all).
     pub layers: Layers,
@@ -291,18 +363,86 @@ impl Scene {
             }
         };
 
+        let base = path.parent().unwrap_or(Path::new("."));
         let mut lights = Vec::new();
+        let mut profiles: Vec<ProfileRef> = Vec::new();
         for (i, l) in raw.light.iter().enumerate() {
-            if l.kind.get_ref() != "point" {
-                return c.err(l.kind.span(), format!("light[{i}].kind = {:?} is not supported; use \"point\"", l.kind.get_ref()));
-            }
             let position = c.finite3(&format!("light[{i}].position"), &l.position)?;
-            let intensity =
-                c.non_negative(&format!("light[{i}].intensity_cd"), &l.intensity_cd, "intensity is in candela and must be ≥ 0")?;
-            lights.push(PointLight { position, intensity });
+            let (kind, kind_span) = (l.kind.get_ref().as_str(), l.kind.span());
+            let only = |present: bool, key: &str, kinds: &str| -> Result<()> {
+                if present {
+                    return c.err(kind_span.clone(), format!("light[{i}].{key} is only for kind = {kinds}, not {kind:?}"));
+                }
+                Ok(())
+            };
+            match kind {
+                "point" => {
+                    for (present, key) in
+                        [(l.profile.is_some(), "profile"), (l.aim.is_some(), "aim"), (l.up.is_some(), "up"), (l.scale.is_some(), "scale")]
+                    {
+                        only(present, key, "\"profile\"")?;
+                    }
+                    let Some(cd) = &l.intensity_cd else {
+                        return c
+                            .err(kind_span, format!("light[{i}] (kind = \"point\") needs intensity_cd = candela, a number or [r, g, b]"));
+                    };
+                    let intensity = c.non_negative(&format!("light[{i}].intensity_cd"), cd, "intensity is in candela and must be ≥ 0")?;
+                    lights.push(Light { position, intensity, emitter: Emitter::Point });
+                }
+                "profile" => {
+                    only(l.intensity_cd.is_some(), "intensity_cd", "\"point\" (a profile light's candela come from its file; use scale)")?;
+                    let Some(file) = &l.profile else {
+                        return c.err(kind_span, format!("light[{i}] (kind = \"profile\") needs profile = \"path/to/file.ies\" (or .ldt), relative to the scene file"));
+                    };
+                    let Some(aim) = &l.aim else {
+                        return c.err(
+                            kind_span,
+                            format!("light[{i}] (kind = \"profile\") needs aim = [x, y, z], the direction of the photometric axis"),
+                        );
+                    };
+                    let aim_v = c.finite3(&format!("light[{i}].aim"), aim)?;
+                    let up = match &l.up {
+                        Some(u) => c.finite3(&format!("light[{i}].up"), u)?,
+                        None => [0.0, 1.0, 0.0],
+                    };
+                    let Some(frame) = LightFrame::new(aim_v, up) else {
+                        let span = l.up.as_ref().map(|u| u.span()).unwrap_or(aim.span());
+                        return c.err(
+                            span,
+                            format!("light[{i}]: aim = {aim_v:?} is zero or parallel to up = {up:?}; give an up vector at an angle to aim"),
+                        );
+                    };
+                    let intensity = match &l.scale {
+                        Some(s) => {
+                            c.non_negative(&format!("light[{i}].scale"), s, "scale multiplies the profile's candela and must be ≥ 0")?
+                        }
+                        None => [1.0; 3],
+                    };
+                    let profile_path = base.join(file.get_ref());
+                    let index = match profiles.iter().position(|p| p.path == profile_path) {
+                        Some(k) => k,
+                        None => {
+                            if !profile_path.is_file() {
+                                return c.err(
+                                    file.span(),
+                                    format!(
+                                        "light[{i}].profile: no such file {} (paths are relative to the scene file)",
+                                        profile_path.display()
+                                    ),
+                                );
+                            }
+                            let profile = Profile::load(&profile_path)
+                                .map_err(|e| Error::Profile(format!("{e} (the profile of light[{i}] in {})", path.display())))?;
+                            profiles.push(ProfileRef { path: profile_path, profile: Arc::new(profile) });
+                            profiles.len() - 1
+                        }
+                    };
+                    lights.push(Light { position, intensity, emitter: Emitter::Profile { profile: index, frame } });
+                }
+                other => return c.err(kind_span, format!("light[{i}].kind = {other:?} is not supported; use \"point\" or \"profile\"")),
+            }
         }
 
-        let base = path.parent().unwrap_or(Path::new("."));
         let mut triangles = Vec::new();
         for (i, m) in raw.mesh.iter().enumerate() {
             let obj_path = base.join(m.obj.get_ref());
@@ -315,7 +455,7 @@ impl Scene {
             triangles.extend(mesh::load_obj(&obj_path)?);
         }
 
-        Ok(Scene { path: path.to_path_buf(), width: size[0], height: size[1], camera, medium, lights, triangles, layers })
+        Ok(Scene { path: path.to_path_buf(), width: size[0], height: size[1], camera, medium, lights, profiles, triangles, layers })
     }
 }
 

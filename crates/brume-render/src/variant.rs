@@ -43,7 +43,10 @@ pub struct Variant {
     pub phase_layer: usize,
     /// One extinction for all channels: the geometric part is computed once.
     pub grey: bool,
+    /// Light kinds compiled in ("point", "profile"), in that order.
     pub light_kinds: Vec<&'static str>,
+    /// Profiles (intensity distributions) uploaded; their great-circle tables too for `table`.
+    pub profiles: usize,
     pub layers: Layers,
     /// Why the scatter pass is left out, when it is.
     pub no_scatter_reason: Option<String>,
@@ -70,7 +73,8 @@ impl Variant {
                 phases,
                 phase_layer,
                 grey: false,
-                light_kinds: vec!["point"],
+                light_kinds: vec!["point", "profile"],
+                profiles: scene.profiles.len(),
                 layers,
                 no_scatter_reason: None,
                 method: Method::default(),
@@ -90,11 +94,21 @@ impl Variant {
             phases: if scatter { vec![m.phase] } else { vec![] },
             phase_layer: 0,
             grey: e[0] == e[1] && e[1] == e[2],
-            light_kinds: if scene.lights.is_empty() { vec![] } else { vec!["point"] },
+            light_kinds: ["point", "profile"].into_iter().filter(|k| scene.lights.iter().any(|l| l.kind() == *k)).collect(),
+            profiles: scene.profiles.len(),
             layers,
             no_scatter_reason,
             method: Method::default(),
         }
+    }
+
+    pub fn has_kind(&self, kind: &str) -> bool {
+        self.light_kinds.contains(&kind)
+    }
+
+    /// Whether the great-circle tables of the profiles are baked and bound.
+    pub fn uses_circle_tables(&self) -> bool {
+        self.scatter && self.has_kind("profile") && matches!(self.method, Method::Circles { .. })
     }
 
     /// What was compiled in and what was left out, and why, one line each.
@@ -110,7 +124,7 @@ impl Variant {
         if self.scatter {
             let names: Vec<String> = self.phases.iter().map(describe_phase).collect();
             let tables = match self.method {
-                Method::Table { .. } => " and one tail table each",
+                Method::Table { .. } | Method::Circles { .. } => " and one tail table each",
                 Method::Paper { .. } => " and one coefficient table each",
                 _ => " (this method uses no table)",
             };
@@ -135,6 +149,19 @@ impl Variant {
         match self.light_kinds.is_empty() {
             true => lines.push("left out: light code, because the scene has no lights".to_string()),
             false => lines.push(format!("compiled in: light kind(s) {}", self.light_kinds.join(", "))),
+        }
+        if self.prune && !self.light_kinds.is_empty() {
+            for kind in ["point", "profile"].into_iter().filter(|k| !self.has_kind(k)) {
+                lines.push(format!("left out: the {kind}-light code, because the scene has no {kind} light"));
+            }
+        }
+        if self.has_kind("profile") {
+            let tables = if self.uses_circle_tables() {
+                " and their great-circle tables D_n(ψ)"
+            } else {
+                " (this method samples them directly, no great-circle tables)"
+            };
+            lines.push(format!("compiled in: {} intensity distribution(s){tables}", self.profiles));
         }
         let asked = self.layers.names();
         lines.push(format!("layers written: R, G, B{}", asked.iter().map(|n| format!(", {n}")).collect::<String>()));

@@ -180,6 +180,31 @@ mod tests {
         }
     }
 
+    /// A smooth, direction-dependent I: the table's arc integrals against direct quadrature.
+    #[test]
+    fn arc_integrals_match_direct_quadrature() {
+        let intensity = |w: Vec3| 2.0 + w[0] + 3.0 * w[2] * w[2] - w[1] * w[2];
+        let t = CircleTable::bake(CircleLayout { n_normal: 65, n_psi: 512 }, &intensity);
+        let mut worst: f64 = 0.0;
+        for k in 0..40 {
+            let f = k as f64;
+            let v = normalize([(f * 1.3).sin(), (f * 0.7).cos(), (f * 2.1).sin() + 0.1]);
+            let h_hat = normalize(cross(v, normalize([(f * 0.9).cos(), 0.5, (f * 1.7).sin()])));
+            let (a, b) = (-1.5 + 0.03 * f, 1.2 - 0.01 * f);
+            let direct = crate::quad::integrate(
+                |th: f64| intensity([0, 1, 2].map(|m| th.sin() * v[m] - th.cos() * h_hat[m])),
+                &[a, b],
+                1e-12,
+                0.0,
+                10000,
+            )
+            .value;
+            let got = t.arc_integral(v, h_hat, a, b);
+            worst = worst.max((got - direct).abs() / direct.abs());
+        }
+        assert!(worst < 1e-3, "worst relative error {worst:.3e}");
+    }
+
     #[test]
     fn constant_intensity_integrates_to_the_arc_length() {
         let t = CircleTable::bake(CircleLayout { n_normal: 9, n_psi: 32 }, &|_| 3.0);

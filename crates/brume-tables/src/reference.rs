@@ -26,14 +26,16 @@ pub fn point_airlight(geo: &RayLight, sigma_t: f64, sigma_s: f64, intensity: f64
     if intensity == 0.0 {
         return Airlight { value: 0.0, error: 0.0 };
     }
-    let unit = airlight(geo, sigma_t, sigma_s, &|_| 1.0, phase);
+    let unit = airlight(geo, sigma_t, sigma_s, &|_| 1.0, &[], phase);
     Airlight { value: unit.value * intensity, error: unit.error * intensity }
 }
 
 /// Airlight along one ray of a light whose intensity (cd) towards the point `u` metres along
 /// the ray is `intensity_at(u)` (a light with a luminous intensity distribution; the caller
-/// maps `u` to the direction from the light).
-pub fn airlight(geo: &RayLight, sigma_t: f64, sigma_s: f64, intensity_at: &dyn Fn(f64) -> f64, phase: &Phase) -> Airlight {
+/// maps `u` to the direction from the light). `kinks` are the `u` where `intensity_at` is not
+/// smooth (a profile's web lines, its edge): without them as break points, a light that shines
+/// on only a sliver of the ray can fall between every node of the first rule and be missed.
+pub fn airlight(geo: &RayLight, sigma_t: f64, sigma_s: f64, intensity_at: &dyn Fn(f64) -> f64, kinks: &[f64], phase: &Phase) -> Airlight {
     if sigma_s == 0.0 || geo.d <= 0.0 {
         return Airlight { value: 0.0, error: 0.0 };
     }
@@ -67,6 +69,7 @@ pub fn airlight(geo: &RayLight, sigma_t: f64, sigma_s: f64, intensity_at: &dyn F
             }
         }
     }
+    breaks.extend_from_slice(kinks);
     let end = if d.is_finite() { d } else { f64::INFINITY };
     let mut breaks: Vec<f64> = breaks.into_iter().filter(|&u| u >= 0.0 && u < end).collect();
     breaks.sort_by(f64::total_cmp);

@@ -1,0 +1,139 @@
+// The default (table) method for profile lights: the arc [theta0, theta1] walked cell by cell
+// through the profile's web, with 3-point Gauss-Legendre inside each piece.
+//
+// A web is bilinear between its nodes, so along the arc omega(theta) = sin(theta) v - cos(theta) h_hat
+// I is smooth inside a cell and has kinks (a headlamp's cut-off: steep ones) on the cell
+// edges. Every edge is a plane through the web's axis (H for type A, V for B, C for C) or a
+// cone about it (V, H, gamma), and omega . m = sin(theta) (v . m) - cos(theta) (h_hat . m) is a
+// sinusoid in theta, so the next edge crossing has a closed form. The pieces are also cut where
+// the medium's weight has its scales, as the reference integrator cuts the distance form:
+// - u - tp = +-h 10^k (k = -1..3), i.e. theta = +-atan(10^k): the 1/r^2 peak and its tails;
+// - u = c / sigma_t (c = 1/4, 1, 4, 16): where the attenuation has fallen.
+// Pieces outside the measured web (I = 0) cost nothing. No table of the profile is used: none
+// follows a 1 degree cut-off along every great circle (see docs/method.md, "Profile lights").
+
+const int CELL_MAX_PIECES = 1024;
+const float CELL_GL_X[3] = float[3](0.112701665, 0.5, 0.887298335);  // on [0, 1]
+const float CELL_GL_W[3] = float[3](0.277777778, 0.444444444, 0.277777778);
+
+// The smallest root of A sin(theta) - B cos(theta) = c above `after` (INF if none).
+float next_root(float A, float B, float c, float after) {
+    float R = length(vec2(A, B));
+    if (!(R > 0.0) || abs(c) > R) return INF;
+    float phi = safe_atan(B, A);
+    float q = clamp(c / R, -1.0, 1.0);
+    float s = safe_atan(q, sqrt(max(1.0 - q * q, 0.0)));  // asin(q)
+    float best = INF;
+    float roots[2] = float[2](phi + s, phi + PI - s);
+    for (int k = 0; k < 2; ++k) {
+        // The next member of roots[k] + 2 pi n above `after`.
+        float r = roots[k] + 2.0 * PI * ceil((after - roots[k]) / (2.0 * PI));
+        if (r <= after) r += 2.0 * PI;
+        best = min(best, r);
+    }
+    return best;
+}
+
+// Web of profile `index`: the axis and which list (0: h, 1: v) holds the planes.
+void web_geometry(int system, out vec3 axis, out int plane_list) {
+    if (system == 0) { axis = vec3(0.0, 1.0, 0.0); plane_list = 0; }       // A: H planes about up, V cones
+    else if (system == 1) { axis = vec3(1.0, 0.0, 0.0); plane_list = 1; }  // B: V planes about right, H cones
+    else { axis = vec3(0.0, 0.0, 1.0); plane_list = 0; }                   // C: C planes about aim, gamma cones
+}
+
+// Normal of the plane at angle x (radians) of the plane family of `system`.
+vec3 plane_normal(int system, float x) {
+    float c = cos(x), s = sin(x);
+    if (system == 0) return vec3(c, 0.0, -s);   // contains (sin H, 0, cos H)
+    if (system == 1) return vec3(0.0, c, -s);   // contains (0, sin V, cos V)
+    return vec3(c, -s, 0.0);                    // contains (sin C, cos C, 0)
+}
+
+// omega . axis on the cone at angle x of the cone family.
+float cone_value(int system, float x) {
+    return system == 2 ? cos(x) : sin(x);
+}
+
+vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, float r1, vec3 vl, vec3 hl, int profile,
+                             vec3 scale, vec3 sigma_t, vec3 sigma_s) {
+    float theta0 = safe_atan(-tp, h);
+    float theta1 = d < INF ? safe_atan(s, h) : 0.5 * PI;
+    float T0 = eye_T(tp, h, r0);
+    // The medium's breaks, ascending after sorting.
+    const float geometric[5] = float[5](0.0996686525, 0.785398163, 1.47112767, 1.56079666, 1.56979633);
+    const float decay[4] = float[4](0.25, 1.0, 4.0, 16.0);
+    float st_min = min(sigma_t.r, min(sigma_t.g, sigma_t.b));
+    float brk[14];
+    for (int k = 0; k < 5; ++k) { brk[2 * k] = geometric[k]; brk[2 * k + 1] = -geometric[k]; }
+    for (int k = 0; k < 4; ++k) brk[10 + k] = st_min > 0.0 ? safe_atan(decay[k] / st_min - tp, h) : INF;
+    for (int i = 1; i < 14; ++i) {
+        float x = brk[i];
+        int j = i - 1;
+        while (j >= 0 && brk[j] > x) { brk[j + 1] = brk[j]; --j; }
+        brk[j + 1] = x;
+    }
+    int next_break = 0;
+    // The probe that finds a piece's cell is eps past its start: far enough that f32 rounding
+    // of a crossing (about 1e-7 rad) rarely puts it back in the cell just left.
+
+    int base = int(profile_data.data[4 * profile]);
+    int nh = int(profile_data.data[4 * profile + 1]);
+    int nv = int(profile_data.data[4 * profile + 2]);
+    int system = int(profile_data.data[4 * profile + 3]);
+    vec3 axis;
+    int plane_list;
+    web_geometry(system, axis, plane_list);
+    int plane_base = plane_list == 0 ? base : base + nh;
+    int plane_n = plane_list == 0 ? nh : nv;
+    int cone_base = plane_list == 0 ? base + nh : base;
+    int cone_n = plane_list == 0 ? nv : nh;
+    float A_axis = dot(vl, axis), B_axis = dot(hl, axis);
+
+    float eps = 2e-5 * max(theta1 - theta0, 1e-30);
+    vec3 sum = vec3(0.0);
+    float a = theta0;
+    for (int piece = 0; piece < CELL_MAX_PIECES && a < theta1; ++piece) {
+        while (next_break < 14 && brk[next_break] <= a + eps) ++next_break;
+        float b = next_break < 14 ? min(theta1, brk[next_break]) : theta1;
+        // The piece ends at the first edge of the cell just after a; the cell is found again at
+        // the piece's midpoint, in case f32 rounding put the first probe back in the cell left.
+        bool inside = true;
+        float probe = min(a + eps, theta1);
+        for (int pass = 0; pass < 2; ++pass) {
+            vec3 w = sin(probe) * vl - cos(probe) * hl;
+            float hv[2];  // the point's angles: [0] h list, [1] v list (as profile_at)
+            if (system == 0) { hv[0] = safe_atan(w.x, w.z); hv[1] = safe_atan(w.y, length(w.xz)); }
+            else if (system == 1) { hv[0] = safe_atan(w.x, length(w.yz)); hv[1] = safe_atan(w.y, w.z); }
+            else { hv[0] = safe_atan(w.x, w.y); if (hv[0] < 0.0) hv[0] += 2.0 * PI; hv[1] = safe_atan(length(w.xy), w.z); }
+            float x_plane = hv[plane_list], x_cone = hv[1 - plane_list];
+            inside = true;
+            // The planes either side, or the web's edge planes from outside it; the same for cones.
+            float p_lo = profile_data.data[plane_base], p_hi = profile_data.data[plane_base + plane_n - 1];
+            vec2 planes = vec2(p_lo, p_hi);
+            if (x_plane < p_lo || x_plane > p_hi) inside = false;
+            else { float f; int i = profile_cell(plane_base, plane_n, x_plane, f); planes = vec2(profile_data.data[plane_base + i], profile_data.data[plane_base + i + 1]); }
+            float c_lo = profile_data.data[cone_base], c_hi = profile_data.data[cone_base + cone_n - 1];
+            vec2 cones = vec2(c_lo, c_hi);
+            if (x_cone < c_lo || x_cone > c_hi) inside = false;
+            else { float f; int j = profile_cell(cone_base, cone_n, x_cone, f); cones = vec2(profile_data.data[cone_base + j], profile_data.data[cone_base + j + 1]); }
+            for (int k = 0; k < 2; ++k) {
+                vec3 m = plane_normal(system, planes[k]);
+                b = min(b, next_root(dot(vl, m), dot(hl, m), 0.0, a + eps));
+                b = min(b, next_root(A_axis, B_axis, cone_value(system, cones[k]), a + eps));
+            }
+            b = clamp(b, a + eps, theta1);
+            probe = 0.5 * (a + b);
+        }
+        if (inside) {
+            float width = b - a;
+            vec3 piece_sum = vec3(0.0);
+            for (int q = 0; q < 3; ++q) piece_sum += CELL_GL_W[q] * angular_integrand(a + width * CELL_GL_X[q], h, T0, sigma_t, vl, hl, profile);
+            sum += piece_sum * width;
+        }
+        a = b;
+    }
+#ifdef GREY_MEDIUM
+    sum = vec3(sum[0]);
+#endif
+    return sigma_s * scale / h * exp(-sigma_t * r0) * sum;
+}

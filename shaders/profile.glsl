@@ -1,0 +1,78 @@
+// Luminous intensity distributions (profile lights), packed by brume-render/src/profiles.rs:
+// for profile i, data[4i .. 4i+3] = (offset, nh, nv, system); at offset, nh horizontal (or C)
+// angles, nv vertical (or gamma) angles, both radians, ascending, then nh * nv candela
+// (horizontal-major). The web is already completed by the file's symmetry, so sampling is
+// plain bilinear, and zero outside the measured angles: the same as Profile::at_angles.
+// Directions are in the light's frame: x right, y up, z aim (see brume-photometry's profile.rs).
+layout(std430, set = 0, binding = PROFILE_BINDING) readonly buffer ProfileData { float data[]; } profile_data;
+
+// Cell of x in the ascending grid data[base .. base + n): its index (0 .. n-2) and fraction.
+int profile_cell(int base, int n, float x, out float f) {
+    int lo = 0;
+    int hi = n - 1;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (profile_data.data[base + mid] <= x) lo = mid; else hi = mid;
+    }
+    float a = profile_data.data[base + lo];
+    float b = profile_data.data[base + lo + 1];
+    f = clamp((x - a) / (b - a), 0.0, 1.0);
+    return lo;
+}
+
+// atan(y, x) to about 2 f32 ulps, and 0 (not undefined) at the origin. The built-in's
+// precision is loose (Vulkan allows 4096 ulps) and Mesa's asin is a short polynomial, 2e-4 rad
+// off: enough to move a crossing of a headlamp's cut-off, so profiles use this instead.
+float safe_atan(float y, float x) {
+    float ax = abs(x), ay = abs(y);
+    float big = max(ax, ay);
+    if (big == 0.0) return 0.0;
+    float t = min(ax, ay) / big;                     // in [0, 1]
+    bool shifted = t > 0.414213562;                  // tan(pi/8): atan(t) = pi/4 + atan((t-1)/(t+1))
+    float s = shifted ? (t - 1.0) / (t + 1.0) : t;   // |s| <= tan(pi/8)
+    float s2 = s * s;
+    // Taylor series to s^17: the first term left out is below 2e-8 for |s| <= tan(pi/8).
+    float r = s * (1.0 + s2 * (-1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (-1.0 / 7.0 + s2 * (1.0 / 9.0 + s2 * (-1.0 / 11.0
+              + s2 * (1.0 / 13.0 + s2 * (-1.0 / 15.0 + s2 * (1.0 / 17.0)))))))));
+    if (shifted) r += 0.25 * PI;
+    if (ay > ax) r = 0.5 * PI - r;
+    if (x < 0.0) r = PI - r;
+    return y < 0.0 ? -r : r;
+}
+
+// Candela of profile `index` towards the direction `w` of the light's frame (any length).
+float profile_at(int index, vec3 w) {
+    int base = int(profile_data.data[4 * index]);
+    int nh = int(profile_data.data[4 * index + 1]);
+    int nv = int(profile_data.data[4 * index + 2]);
+    int system = int(profile_data.data[4 * index + 3]);
+    float h, v;
+    if (system == 0) {         // type A: H about up, V elevation
+        h = safe_atan(w.x, w.z);
+        v = safe_atan(w.y, length(w.xz));
+    } else if (system == 1) {  // type B: V about right, H towards right
+        h = safe_atan(w.x, length(w.yz));
+        v = safe_atan(w.y, w.z);
+    } else {                   // type C: C from up towards right, gamma from the aim
+        h = safe_atan(w.x, w.y);
+        if (h < 0.0) h += 2.0 * PI;
+        v = safe_atan(length(w.xy), w.z);
+    }
+    int vbase = base + nh;
+    if (!(h >= profile_data.data[base] && h <= profile_data.data[vbase - 1] &&
+          v >= profile_data.data[vbase] && v <= profile_data.data[vbase + nv - 1])) return 0.0;
+    float fh, fv;
+    int ih = profile_cell(base, nh, h, fh);
+    int iv = profile_cell(vbase, nv, v, fv);
+    int c = vbase + nv + ih * nv + iv;
+    float lo = mix(profile_data.data[c], profile_data.data[c + 1], fv);
+    float hi = mix(profile_data.data[c + nv], profile_data.data[c + nv + 1], fv);
+    return mix(lo, hi, fh);
+}
+
+// A world direction in the frame of light i (aim and up are orthonormal; right = aim x up).
+vec3 light_local(int i, vec3 w) {
+    vec3 aim = frame.lights[i].aim.xyz;
+    vec3 up = frame.lights[i].up.xyz;
+    return vec3(dot(w, cross(aim, up)), dot(w, up), dot(w, aim));
+}
