@@ -23,6 +23,9 @@ const int channels = 3;
 vec3 angular_integrand(float theta, float h, float T0, vec3 sigma_t, vec3 vl, vec3 hl, int profile) {
     float sn = sin(theta);
     float cs = cos(theta);
+    // f32 pi/2 is above pi/2: a node of a hair-thin piece at the sky's end can have cos < 0,
+    // where the optical path T would turn negative; the integrand is 0 there (T = infinity).
+    if (!(cs > 0.0)) return vec3(0.0);
     // cos(alpha) = -sin(theta); 1 + sin and 1 - sin without cancellation near -pi/2, pi/2.
     float one_plus = sn >= 0.0 ? 1.0 + sn : cs * cs / (1.0 - sn);
     float one_minus = sn <= 0.0 ? 1.0 - sn : cs * cs / (1.0 + sn);

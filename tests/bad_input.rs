@@ -263,3 +263,50 @@ fn probe_writes_results_in_input_order() {
         assert!(res["rel_err"].as_f64().unwrap() < 1e-3, "{res}");
     }
 }
+
+/// A profile light's keys and file: each mistake is named with its line or file.
+#[test]
+fn bad_profile_lights_are_clear_errors() {
+    let light = "[[light]]\nkind = \"point\"\nposition = [3.0, 5.0, -30.0]\nintensity_cd = 5000.0\n";
+    let with = |replacement: &str| GOOD.replace(light, replacement);
+    let profile = |extra: &str| format!("[[light]]\nkind = \"profile\"\nposition = [3.0, 5.0, -30.0]\n{extra}");
+    let ies = "IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 2 1 1 2 0 0 0\n1 1 10\n0 90\n0\n100 50\n";
+    let cases: &[(&str, String, &[&str])] = &[
+        ("profile-no-file", profile("aim = [0.0, -1.0, 0.0]\n"), &["scene.toml:15", "needs profile ="]),
+        ("profile-no-aim", profile("profile = \"p.ies\"\n"), &["scene.toml:15", "needs aim ="]),
+        ("profile-missing", profile("profile = \"nope.ies\"\naim = [0.0, -1.0, 0.0]\n"), &["scene.toml:17", "no such file", "nope.ies"]),
+        (
+            "profile-aim-up",
+            profile("profile = \"p.ies\"\naim = [0.0, 2.0, 0.0]\nup = [0.0, 1.0, 0.0]\n"),
+            &["scene.toml:19", "parallel to up"],
+        ),
+        ("profile-aim-nan", profile("profile = \"p.ies\"\naim = [nan, -1.0, 0.0]\n"), &["scene.toml:18", "not finite"]),
+        ("profile-scale", profile("profile = \"p.ies\"\naim = [0.0, -1.0, 0.0]\nscale = -2.0\n"), &["scene.toml:19", "negative", "scale"]),
+        ("profile-candela", profile("profile = \"p.ies\"\naim = [0.0, -1.0, 0.0]\nintensity_cd = 5.0\n"), &["scene.toml:15", "use scale"]),
+        ("point-aim", format!("{light}aim = [0.0, -1.0, 0.0]\n"), &["scene.toml:15", "aim is only for kind = \"profile\""]),
+        ("profile-bad-ies", profile("profile = \"bad.ies\"\naim = [0.0, -1.0, 0.0]\n"), &["bad.ies:7", "negative", "light[0]"]),
+        ("profile-format", profile("profile = \"p.txt\"\naim = [0.0, -1.0, 0.0]\n"), &["p.txt", "unknown profile format"]),
+    ];
+    for (name, light_text, expected) in cases {
+        let dir = temp_dir(name);
+        let scene_path = write(&dir, "scene.toml", &with(light_text));
+        write(&dir, "m.obj", OBJ);
+        write(&dir, "p.ies", ies);
+        write(&dir, "p.txt", ies);
+        write(&dir, "bad.ies", &ies.replace("100 50", "100 -50"));
+        fails_with(&scene_path, &dir.join("out.exr"), &[], expected);
+    }
+}
+
+#[test]
+fn paper_methods_refuse_profile_lights() {
+    let dir = temp_dir("paper-profile");
+    let out = dir.join("out.exr");
+    let scene = root().join("tests/scenes/headlamps.toml");
+    let result =
+        brume().args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--method", "paper-fit:4"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("no form for profile lights") && stderr.contains("light[0]") && stderr.contains("use table"), "{stderr}");
+    assert!(!out.exists());
+}

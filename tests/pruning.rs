@@ -6,35 +6,51 @@ use brume_render::{compare, exr_io, FrameState, Renderer, RendererOptions, Scene
 use common::*;
 use std::path::Path;
 
-/// (file, scatter pass, phase functions compiled in, grey path, layers besides R, G, B)
-const EXPECTED: &[(&str, bool, &[&str], bool, &[&str])] = &[
-    ("assets/scenes/street-lights.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
-    ("assets/scenes/two-lights-fog.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
-    ("assets/scenes/two-lights-clear.toml", false, &[], true, &["surface", "airlight", "depth"]),
-    ("tests/scenes/light-ahead.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
-    ("tests/scenes/light-behind.toml", true, &["isotropic"], false, &["surface", "airlight", "depth"]),
-    ("tests/scenes/light-near-rays.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
-    ("tests/scenes/clear-night.toml", false, &[], true, &["surface", "airlight", "depth"]),
-    ("tests/scenes/hazy-depth-only.toml", true, &["nishita-hazy"], false, &["depth"]),
-    ("tests/scenes/extreme.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
-    ("assets/scenes/report/dense-fog-near-light.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
-    ("assets/scenes/report/forward-hg.toml", true, &["hg"], true, &["surface", "airlight", "depth"]),
-    ("assets/scenes/report/light-behind-camera.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
-    ("assets/scenes/report/light-fog-distant-light.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"]),
-    ("assets/scenes/report/rayleigh.toml", true, &["rayleigh"], true, &["surface", "airlight", "depth"]),
+/// (file, scatter pass, phase functions compiled in, grey path, layers besides R, G, B, light kinds)
+type Expected = (&'static str, bool, &'static [&'static str], bool, &'static [&'static str], &'static [&'static str]);
+const EXPECTED: &[Expected] = &[
+    ("assets/scenes/street-lights.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/two-lights-fog.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/two-lights-clear.toml", false, &[], true, &["surface", "airlight", "depth"], &["point"]),
+    ("tests/scenes/light-ahead.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("tests/scenes/light-behind.toml", true, &["isotropic"], false, &["surface", "airlight", "depth"], &["point"]),
+    ("tests/scenes/light-near-rays.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("tests/scenes/clear-night.toml", false, &[], true, &["surface", "airlight", "depth"], &["point"]),
+    ("tests/scenes/hazy-depth-only.toml", true, &["nishita-hazy"], false, &["depth"], &["point"]),
+    ("tests/scenes/extreme.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/report/dense-fog-near-light.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/report/forward-hg.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/report/light-behind-camera.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/report/light-fog-distant-light.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/report/rayleigh.toml", true, &["rayleigh"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/night-road-fog.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
+    ("assets/scenes/report-profiles/headlamps.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
+    ("assets/scenes/report-profiles/night-road-fog.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
+    (
+        "assets/scenes/report-profiles/street-light-and-point.toml",
+        true,
+        &["isotropic"],
+        true,
+        &["surface", "airlight", "depth"],
+        &["point", "profile"],
+    ),
+    ("tests/scenes/headlamps.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
+    ("tests/scenes/night-road-fog-small.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
+    ("tests/scenes/constant-profile.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["profile"]),
+    ("tests/scenes/constant-point.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
 ];
 
 #[test]
 fn every_committed_scene_gets_the_expected_variant() {
     let mut seen = 0;
-    for dir in ["assets/scenes", "assets/scenes/report", "tests/scenes"] {
+    for dir in ["assets/scenes", "assets/scenes/report", "assets/scenes/report-profiles", "tests/scenes"] {
         for entry in std::fs::read_dir(root().join(dir)).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().map(|e| e != "toml").unwrap_or(true) {
                 continue;
             }
             let rel = format!("{dir}/{}", path.file_name().unwrap().to_string_lossy());
-            let (_, scatter, phases, grey, layers) =
+            let (_, scatter, phases, grey, layers, kinds) =
                 EXPECTED.iter().find(|e| e.0 == rel).unwrap_or_else(|| panic!("{rel}: add its expected variant to this test"));
             let scene = Scene::load(&path).unwrap();
             let v = Variant::for_scene(&scene, true);
@@ -43,10 +59,32 @@ fn every_committed_scene_gets_the_expected_variant() {
             assert_eq!(v.phases.iter().map(|p| p.model_name()).collect::<Vec<_>>(), *phases, "{rel}: phases");
             assert_eq!(v.grey, *grey, "{rel}: grey path");
             assert_eq!(v.layers.names(), *layers, "{rel}: layers");
+            assert_eq!(v.light_kinds, *kinds, "{rel}: light kinds");
             seen += 1;
         }
     }
     assert_eq!(seen, EXPECTED.len(), "a listed scene is missing");
+}
+
+/// Only the light kinds a scene has are compiled: no profile sampling, buffer or binding for a
+/// point-light scene, no point-light branch for a profile-only one.
+#[test]
+fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
+    use brume_render::scatter;
+    let has = |defines: &[(String, String)], name: &str| defines.iter().any(|(k, _)| k == name);
+    let point = Variant::for_scene(&scene("light-ahead.toml"), true);
+    let d = scatter::defines(&point, None);
+    assert!(has(&d, "POINT_LIGHTS") && !has(&d, "PROFILE_LIGHTS"));
+    assert!(!scatter::bindings(true, point.has_kind("profile"), point.uses_circle_tables()).iter().any(|b| b.binding >= 6));
+    let profile = Variant::for_scene(&scene("headlamps.toml"), true);
+    let d = scatter::defines(&profile, None);
+    assert!(has(&d, "PROFILE_LIGHTS") && !has(&d, "POINT_LIGHTS"));
+    assert!(!profile.uses_circle_tables(), "the default method needs no great-circle tables");
+    let renderer = Renderer::new(&scene("headlamps.toml"), &options()).unwrap();
+    assert!(renderer.circle_sources.is_empty());
+    let points = Renderer::new(&scene("light-ahead.toml"), &options()).unwrap();
+    // The profile sampling adds SPIR-V only where it is compiled in.
+    assert!(renderer.scatter_spirv_bytes() > points.scatter_spirv_bytes());
 }
 
 #[test]

@@ -401,8 +401,10 @@ impl Scene {
                         );
                     };
                     let aim_v = c.finite3(&format!("light[{i}].aim"), aim)?;
+                    // Default up: the world's, or -z (along the road) for a light aimed straight up or down.
                     let up = match &l.up {
                         Some(u) => c.finite3(&format!("light[{i}].up"), u)?,
+                        None if LightFrame::new(aim_v, [0.0, 1.0, 0.0]).is_none() => [0.0, 0.0, -1.0],
                         None => [0.0, 1.0, 0.0],
                     };
                     let Some(frame) = LightFrame::new(aim_v, up) else {

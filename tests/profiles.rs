@@ -1,0 +1,96 @@
+//! Lights with measured intensity distributions: a constant profile is a point light, and the
+//! GPU matches the f64 CPU integrator (which samples the same completed web) on the headlamp
+//! scene and on the demo scene, per pixel, with the bound each method reaches.
+
+mod common;
+use brume_photometry::LightFrame;
+use brume_render::compare::{self, Comparison};
+use brume_render::scene::Emitter;
+use brume_render::{reference, FrameState, Method, Renderer, RendererOptions};
+use common::*;
+
+fn with_method(name: &str, method: &str) -> Comparison {
+    let scene = scene(name);
+    let mut renderer =
+        Renderer::new(&scene, &RendererOptions { method: method.parse::<Method>().unwrap(), ..options() }).expect("renderer");
+    let (gpu, c) = gpu_against_reference(&scene, &mut renderer, &FrameState::of_scene(&scene), &format!("{name}, {method}"));
+    assert!(gpu.all_finite(), "{name}: non-finite values");
+    c
+}
+
+fn max_of(c: &Comparison, layer: &str) -> f64 {
+    c.layer(layer).expect("layer").max
+}
+
+#[test]
+fn a_constant_profile_renders_the_point_lights_image() {
+    let profile = scene("constant-profile.toml");
+    let point = scene("constant-point.toml");
+    // CPU: the same integrals (the profile is 2000 cd × scale in every direction).
+    let a = reference::render(&profile, &FrameState::of_scene(&profile), &|| {});
+    let b = reference::render(&point, &FrameState::of_scene(&point), &|| {});
+    let c = compare::compare(&a, &b).unwrap();
+    for l in &c.layers {
+        assert!(l.max < 1e-9, "CPU {}: {:e}", l.layer, l.max);
+    }
+    // GPU profile light against the CPU point light, for the default method and quad.
+    for method in ["table", "quad:64"] {
+        let mut renderer = Renderer::new(&profile, &RendererOptions { method: method.parse().unwrap(), ..options() }).unwrap();
+        let (gpu, _) = renderer.render(&FrameState::of_scene(&profile)).unwrap();
+        assert_eq!(renderer.context().validation_errors(), 0);
+        let c = compare::compare(&gpu, &b).unwrap();
+        println!("{method}: RGB {:.3e} airlight {:.3e} surface {:.3e}", max_of(&c, "RGB"), max_of(&c, "airlight"), max_of(&c, "surface"));
+        assert_within_1e_3(&c, method);
+    }
+}
+
+#[test]
+fn headlamps_match_the_integrator() {
+    let c = with_method("headlamps.toml", "table");
+    assert_within_1e_3(&c, "headlamps");
+}
+
+#[test]
+fn the_demo_scene_matches_the_integrator() {
+    let c = with_method("night-road-fog-small.toml", "table");
+    assert_within_1e_3(&c, "night road in fog");
+}
+
+/// The other methods on the headlamps, each held to about twice its measured error on lavapipe
+/// (quad:128 2.9e-1, dn 8.2 and dn:64 1.9: neither follows the 1° cut-off; docs/method.md).
+#[test]
+fn sampling_and_great_circle_methods_within_their_measured_bounds() {
+    for (method, bound) in [("quad:128", 0.6), ("dn", 17.0), ("dn:64", 4.0)] {
+        let c = with_method("headlamps.toml", method);
+        let worst = max_of(&c, "RGB");
+        assert!(worst < bound, "{method}: max relative error {worst:.3e} above its bound {bound}");
+        assert!(max_of(&c, "surface") < 1e-3, "{method}: surfaces are lit by the same profile");
+    }
+}
+
+/// The simulator's shape: one renderer; the car drives 6 m on and turns 4° left; every frame
+/// against the integrator.
+#[test]
+fn one_renderer_follows_moving_and_turning_headlamps() {
+    let scene = scene("headlamps.toml");
+    let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
+    for step in 1..3 {
+        let mut state = FrameState::of_scene(&scene);
+        let yaw = (4.0f64 * step as f64).to_radians();
+        let aim = [-yaw.sin(), 0.0, -yaw.cos()];
+        for light in &mut state.lights {
+            light.position[2] -= 3.0 * step as f64;
+            let Emitter::Profile { frame, .. } = &mut light.emitter else { panic!("profile lights") };
+            *frame = LightFrame::new(aim, [0.0, 1.0, 0.0]).unwrap();
+        }
+        state.camera.position[2] -= 3.0 * step as f64;
+        state.camera.look_at[2] -= 3.0 * step as f64;
+        let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, &format!("frame {step}"));
+        assert_within_1e_3(&c, &format!("frame {step}"));
+    }
+    // A frame may move lights, not change their kind.
+    let mut state = FrameState::of_scene(&scene);
+    state.lights[1].emitter = Emitter::Point;
+    let err = renderer.render(&state).expect_err("a profile light turned into a point light").to_string();
+    assert!(err.contains("light[1]") && err.contains("not change their kind"), "{err}");
+}
