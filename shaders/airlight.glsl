@@ -19,8 +19,9 @@ const int channels = 3;
 // with the exponent taken relative to its value at the eye (sigma_t r0, factored out by the
 // caller), so that nothing underflows before the final scaling. I is the profile's candela
 // towards omega(theta) = sin(theta) v - cos(theta) h_hat (vl, hl: in the light's frame), or 1
-// when profile < 0 (a point light).
-vec3 angular_integrand(float theta, float h, float T0, vec3 sigma_t, vec3 vl, vec3 hl, int profile) {
+// when profile < 0 (a point light); `cell` is the direction's cell of the web when the caller
+// knows it (x < 0: search for it).
+vec3 angular_integrand(float theta, float h, float T0, vec3 sigma_t, vec3 vl, vec3 hl, int profile, ivec2 cell) {
     float sn = sin(theta);
     float cs = cos(theta);
     // f32 pi/2 is above pi/2: a node of a hair-thin piece at the sky's end can have cos < 0,
@@ -32,7 +33,7 @@ vec3 angular_integrand(float theta, float h, float T0, vec3 sigma_t, vec3 vl, ve
     float T = one_plus / cs;
     float w = phase(-sn, one_plus, one_minus);
 #ifdef PROFILE_LIGHTS
-    if (profile >= 0) w *= profile_at(profile, sn * vl - cs * hl);
+    if (profile >= 0) w *= cell.x >= 0 ? profile_in_cell(profile, cell, sn * vl - cs * hl) : profile_at(profile, sn * vl - cs * hl);
 #endif
     vec3 out_value = vec3(0.0);
     for (int c = 0; c < channels; ++c) out_value[c] = exp(-sigma_t[c] * h * (T - T0)) * w;

@@ -98,24 +98,24 @@ vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, floa
         // The piece ends at the first edge of the cell just after a; the cell is found again at
         // the piece's midpoint, in case f32 rounding put the first probe back in the cell left.
         bool inside = true;
+        ivec2 cell = ivec2(0);  // (h, v) indices of the piece's cell
         float probe = min(a + eps, theta1);
         for (int pass = 0; pass < 2; ++pass) {
-            vec3 w = sin(probe) * vl - cos(probe) * hl;
-            float hv[2];  // the point's angles: [0] h list, [1] v list (as profile_at)
-            if (system == 0) { hv[0] = safe_atan(w.x, w.z); hv[1] = safe_atan(w.y, length(w.xz)); }
-            else if (system == 1) { hv[0] = safe_atan(w.x, length(w.yz)); hv[1] = safe_atan(w.y, w.z); }
-            else { hv[0] = safe_atan(w.x, w.y); if (hv[0] < 0.0) hv[0] += 2.0 * PI; hv[1] = safe_atan(length(w.xy), w.z); }
+            vec2 hv = profile_angles(system, sin(probe) * vl - cos(probe) * hl);
             float x_plane = hv[plane_list], x_cone = hv[1 - plane_list];
             inside = true;
             // The planes either side, or the web's edge planes from outside it; the same for cones.
             float p_lo = profile_data.data[plane_base], p_hi = profile_data.data[plane_base + plane_n - 1];
             vec2 planes = vec2(p_lo, p_hi);
+            float f;
+            int i = 0, j = 0;
             if (x_plane < p_lo || x_plane > p_hi) inside = false;
-            else { float f; int i = profile_cell(plane_base, plane_n, x_plane, f); planes = vec2(profile_data.data[plane_base + i], profile_data.data[plane_base + i + 1]); }
+            else { i = profile_cell(plane_base, plane_n, x_plane, f); planes = vec2(profile_data.data[plane_base + i], profile_data.data[plane_base + i + 1]); }
             float c_lo = profile_data.data[cone_base], c_hi = profile_data.data[cone_base + cone_n - 1];
             vec2 cones = vec2(c_lo, c_hi);
             if (x_cone < c_lo || x_cone > c_hi) inside = false;
-            else { float f; int j = profile_cell(cone_base, cone_n, x_cone, f); cones = vec2(profile_data.data[cone_base + j], profile_data.data[cone_base + j + 1]); }
+            else { j = profile_cell(cone_base, cone_n, x_cone, f); cones = vec2(profile_data.data[cone_base + j], profile_data.data[cone_base + j + 1]); }
+            cell = plane_list == 0 ? ivec2(i, j) : ivec2(j, i);
             for (int k = 0; k < 2; ++k) {
                 vec3 m = plane_normal(system, planes[k]);
                 b = min(b, next_root(dot(vl, m), dot(hl, m), 0.0, a + eps));
@@ -127,7 +127,7 @@ vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, floa
         if (inside) {
             float width = b - a;
             vec3 piece_sum = vec3(0.0);
-            for (int q = 0; q < 3; ++q) piece_sum += CELL_GL_W[q] * angular_integrand(a + width * CELL_GL_X[q], h, T0, sigma_t, vl, hl, profile);
+            for (int q = 0; q < 3; ++q) piece_sum += CELL_GL_W[q] * angular_integrand(a + width * CELL_GL_X[q], h, T0, sigma_t, vl, hl, profile, cell);
             sum += piece_sum * width;
         }
         a = b;

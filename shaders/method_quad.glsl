@@ -14,7 +14,7 @@ vec3 quad_sum(float tp, float h, float r0, float d, float s, vec3 sigma_t, vec3 
     float mid = 0.5 * (theta1 + theta0);
     float T0 = eye_T(tp, h, r0);
     vec3 sum = vec3(0.0);
-    for (int k = 0; k < QUAD_N; ++k) sum += ws[k] * angular_integrand(mid + half_width * xs[k], h, T0, sigma_t, vl, hl, profile);
+    for (int k = 0; k < QUAD_N; ++k) sum += ws[k] * angular_integrand(mid + half_width * xs[k], h, T0, sigma_t, vl, hl, profile, ivec2(-1));
 #ifdef GREY_MEDIUM
     sum = vec3(sum[0]);
 #endif

@@ -40,34 +40,46 @@ float safe_atan(float y, float x) {
     return y < 0.0 ? -r : r;
 }
 
+// The profile's angles (h, v) of a direction w in the light's frame, radians (as Profile::angles_of).
+vec2 profile_angles(int system, vec3 w) {
+    if (system == 0) return vec2(safe_atan(w.x, w.z), safe_atan(w.y, length(w.xz)));  // type A: H about up, V elevation
+    if (system == 1) return vec2(safe_atan(w.x, length(w.yz)), safe_atan(w.y, w.z));  // type B: V about right
+    float c = safe_atan(w.x, w.y);                                                     // type C: C from up towards right,
+    return vec2(c < 0.0 ? c + 2.0 * PI : c, safe_atan(length(w.xy), w.z));              // gamma from the aim
+}
+
+// Bilinear candela in the cell (ih, iv) of the web at base (fractions clamped to the cell).
+float profile_bilinear(int base, int nh, int nv, ivec2 cell, vec2 hv) {
+    int vbase = base + nh;
+    float h0 = profile_data.data[base + cell.x], h1 = profile_data.data[base + cell.x + 1];
+    float v0 = profile_data.data[vbase + cell.y], v1 = profile_data.data[vbase + cell.y + 1];
+    float fh = clamp((hv.x - h0) / (h1 - h0), 0.0, 1.0);
+    float fv = clamp((hv.y - v0) / (v1 - v0), 0.0, 1.0);
+    int c = vbase + nv + cell.x * nv + cell.y;
+    float lo = mix(profile_data.data[c], profile_data.data[c + 1], fv);
+    float hi = mix(profile_data.data[c + nv], profile_data.data[c + nv + 1], fv);
+    return mix(lo, hi, fh);
+}
+
 // Candela of profile `index` towards the direction `w` of the light's frame (any length).
 float profile_at(int index, vec3 w) {
     int base = int(profile_data.data[4 * index]);
     int nh = int(profile_data.data[4 * index + 1]);
     int nv = int(profile_data.data[4 * index + 2]);
-    int system = int(profile_data.data[4 * index + 3]);
-    float h, v;
-    if (system == 0) {         // type A: H about up, V elevation
-        h = safe_atan(w.x, w.z);
-        v = safe_atan(w.y, length(w.xz));
-    } else if (system == 1) {  // type B: V about right, H towards right
-        h = safe_atan(w.x, length(w.yz));
-        v = safe_atan(w.y, w.z);
-    } else {                   // type C: C from up towards right, gamma from the aim
-        h = safe_atan(w.x, w.y);
-        if (h < 0.0) h += 2.0 * PI;
-        v = safe_atan(length(w.xy), w.z);
-    }
+    vec2 hv = profile_angles(int(profile_data.data[4 * index + 3]), w);
     int vbase = base + nh;
-    if (!(h >= profile_data.data[base] && h <= profile_data.data[vbase - 1] &&
-          v >= profile_data.data[vbase] && v <= profile_data.data[vbase + nv - 1])) return 0.0;
-    float fh, fv;
-    int ih = profile_cell(base, nh, h, fh);
-    int iv = profile_cell(vbase, nv, v, fv);
-    int c = vbase + nv + ih * nv + iv;
-    float lo = mix(profile_data.data[c], profile_data.data[c + 1], fv);
-    float hi = mix(profile_data.data[c + nv], profile_data.data[c + nv + 1], fv);
-    return mix(lo, hi, fh);
+    if (!(hv.x >= profile_data.data[base] && hv.x <= profile_data.data[vbase - 1] &&
+          hv.y >= profile_data.data[vbase] && hv.y <= profile_data.data[vbase + nv - 1])) return 0.0;
+    float f;
+    ivec2 cell = ivec2(profile_cell(base, nh, hv.x, f), profile_cell(vbase, nv, hv.y, f));
+    return profile_bilinear(base, nh, nv, cell, hv);
+}
+
+// The same where the caller knows the direction's cell (ih, iv) already.
+float profile_in_cell(int index, ivec2 cell, vec3 w) {
+    int base = int(profile_data.data[4 * index]);
+    return profile_bilinear(base, int(profile_data.data[4 * index + 1]), int(profile_data.data[4 * index + 2]), cell,
+                            profile_angles(int(profile_data.data[4 * index + 3]), w));
 }
 
 // A world direction in the frame of light i (aim and up are orthonormal; right = aim x up).

@@ -67,10 +67,16 @@ enum Command {
         #[arg(short, long, default_value = "docs/stability.md")]
         output: PathBuf,
     },
-    /// Renders the report scenes with every method; writes docs/error-vs-runtime.{md,svg}.
+    /// Renders the report scenes with every method; writes docs/error-vs-runtime.{md,svg} and,
+    /// for the profile-light scenes, docs/error-vs-runtime-profiles.{md,svg}.
     Report {
         #[arg(long, default_value = "assets/scenes/report")]
         scenes: PathBuf,
+        #[arg(long, default_value = "assets/scenes/report-profiles")]
+        profile_scenes: PathBuf,
+        /// Only one of the two reports: "points" or "profiles".
+        #[arg(long)]
+        only: Option<String>,
         #[arg(long, default_value = "docs")]
         output: PathBuf,
         #[arg(long, default_value_t = 10)]
@@ -331,7 +337,18 @@ fn run(cli: &Cli) -> Result<bool> {
         Command::Compare { a, b, max_rel } => compare_cmd(a, b, *max_rel),
         Command::Probe { rays, output, method } => probe_cmd(cli, rays, output, method).map(|_| true),
         Command::Stability { output } => stability_cmd(cli, output).map(|_| true),
-        Command::Report { scenes, output, frames } => report::run(scenes, output, *frames, &today()).map(|_| true),
+        Command::Report { scenes, profile_scenes, only, output, frames } => {
+            let groups = [("points", report::Group::points(), scenes), ("profiles", report::Group::profiles(), profile_scenes)];
+            if let Some(o) = only.as_deref().filter(|o| !groups.iter().any(|g| g.0 == *o)) {
+                Err(anyhow::anyhow!("--only {o:?}: use \"points\" or \"profiles\""))
+            } else {
+                groups
+                    .iter()
+                    .filter(|g| only.as_deref().map(|o| o == g.0).unwrap_or(true))
+                    .try_for_each(|(_, group, dir)| report::run(group, dir, output, *frames, &today()))
+                    .map(|_| true)
+            }
+        }
         Command::Bench { scene, frames, warmup, no_prune, method } => bench(cli, scene, *frames, *warmup, *no_prune, *method).map(|_| true),
     }
 }

@@ -10,7 +10,28 @@ use brume_tables::Phase;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Every method and variant the report measures.
+/// The two reports: point-light scenes (`assets/scenes/report/`, every method) and profile-light
+/// scenes (`assets/scenes/report-profiles/`, the methods that have a form for profiles).
+pub struct Group {
+    /// File stem under the output folder.
+    pub stem: &'static str,
+    pub methods: Vec<Method>,
+    /// The paper's polynomial sections (point lights only).
+    pub paper_sections: bool,
+}
+
+impl Group {
+    pub fn points() -> Group {
+        Group { stem: "error-vs-runtime", methods: variants(), paper_sections: true }
+    }
+
+    pub fn profiles() -> Group {
+        let names = ["table", "quad:16", "quad:32", "quad:64", "quad:128", "dn:8", "dn", "dn:64", "march:64", "march:256", "march:1024"];
+        Group { stem: "error-vs-runtime-profiles", methods: names.iter().map(|m| m.parse().expect("valid method names")).collect(), paper_sections: false }
+    }
+}
+
+/// Every method and variant the point-light report measures.
 pub fn variants() -> Vec<Method> {
     let mut v = vec!["table", "table:16", "table:32", "table:128"];
     v.extend(["paper-taylor:0", "paper-taylor:2", "paper-taylor:4", "paper-taylor:6", "paper-taylor:8"]);
@@ -52,7 +73,7 @@ fn fmt_e(x: f64) -> String {
     }
 }
 
-pub fn run(scene_dir: &Path, out_dir: &Path, frames: usize, date: &str) -> Result<()> {
+pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date: &str) -> Result<()> {
     let mut scenes: Vec<_> = std::fs::read_dir(scene_dir)
         .with_context(|| format!("{}: cannot list the report scenes", scene_dir.display()))?
         .flatten()
@@ -60,7 +81,7 @@ pub fn run(scene_dir: &Path, out_dir: &Path, frames: usize, date: &str) -> Resul
         .filter(|p| p.extension().map(|e| e == "toml").unwrap_or(false))
         .collect();
     scenes.sort();
-    let methods = variants();
+    let methods = &group.methods;
     // results[method][scene]
     let mut results: Vec<Vec<Measure>> = methods.iter().map(|_| Vec::new()).collect();
     let mut device = String::new();
@@ -103,7 +124,10 @@ pub fn run(scene_dir: &Path, out_dir: &Path, frames: usize, date: &str) -> Resul
     let mut md = String::new();
     writeln!(md, "# Error against run time of the airlight methods\n")?;
     writeln!(md, "Written by `brume report` (from `assets/scenes/report/`); do not edit by hand. Device: {device}. Date: {date}.\n")?;
-    writeln!(md, "Each variant renders each scene at 1280×720; the scatter pass is timed with timestamp queries (median of {frames} frames after one warm-up), and the final radiance is compared per pixel with the f64 CPU integrator over the samples above 1e-6 of the image maximum (`brume compare`'s rule, silhouettes and edge ties left out and counted).\n")?;
+    let sizes: Vec<String> = scenes.iter().map(|p| Scene::load(p).map(|s| format!("{}×{}", s.width, s.height))).collect::<Result<_, _>>()?;
+    let mut sizes_seen = sizes.clone();
+    sizes_seen.dedup();
+    writeln!(md, "Each variant renders each scene at {}; the scatter pass is timed with timestamp queries (median of {frames} frames after one warm-up), and the final radiance is compared per pixel with the f64 CPU integrator over the samples above 1e-6 of the image maximum (`brume compare`'s rule, silhouettes and edge ties left out and counted).\n", sizes_seen.join(" or "))?;
     writeln!(
         md,
         "Scenes: {}.\n",
@@ -124,7 +148,7 @@ pub fn run(scene_dir: &Path, out_dir: &Path, frames: usize, date: &str) -> Resul
             None => writeln!(md, "- max relative error ≤ {target:.0e}: no variant reaches it on every scene.")?,
         }
     }
-    for exp in ["paper-taylor", "paper-fit"] {
+    for exp in ["paper-taylor", "paper-fit"].into_iter().filter(|_| group.paper_sections) {
         let row: Vec<String> = summary
             .iter()
             .filter(|s| s.0.to_string().starts_with(exp))
@@ -132,18 +156,8 @@ pub fn run(scene_dir: &Path, out_dir: &Path, frames: usize, date: &str) -> Resul
             .collect();
         writeln!(md, "- `{exp}:N`, worst max relative error: {}.", row.join(", "))?;
     }
-    writeln!(md, "\n## The paper's coefficients alone\n")?;
-    writeln!(md, "Worst |G − Σ c_k θ^k| over θ ∈ [−π/2, π/2] relative to max G, isotropic phase function, at a = σt h ∈ {{1e-3, 0.1, 1, 10}} (`brume_tables::paper::coefficient_error`; the test `paper_coefficients_stay_within_their_documented_bounds` pins these):\n")?;
-    let a_values = [1e-3, 0.1, 1.0, 10.0];
-    writeln!(md, "| N | taylor a=1e-3 | 0.1 | 1 | 10 | fit a=1e-3 | 0.1 | 1 | 10 |\n|---|---|---|---|---|---|---|---|---|")?;
-    for n in [0, 2, 4, 6, 8] {
-        let mut row = format!("| {n} |");
-        for e in [Expansion::Taylor, Expansion::Fit] {
-            for a in a_values {
-                row += &format!(" {} |", fmt_e(paper::coefficient_error(&Phase::Isotropic, e, n, a)));
-            }
-        }
-        writeln!(md, "{row}")?;
+    if group.paper_sections {
+        paper_coefficients(&mut md)?;
     }
     writeln!(md, "\n## Per scene\n")?;
     for (s, path) in scenes.iter().enumerate() {
@@ -159,8 +173,25 @@ pub fn run(scene_dir: &Path, out_dir: &Path, frames: usize, date: &str) -> Resul
         writeln!(md)?;
     }
     std::fs::create_dir_all(out_dir)?;
-    std::fs::write(out_dir.join("error-vs-runtime.md"), md)?;
-    std::fs::write(out_dir.join("error-vs-runtime.svg"), svg(&summary, &device))?;
+    std::fs::write(out_dir.join(format!("{}.md", group.stem)), md)?;
+    std::fs::write(out_dir.join(format!("{}.svg", group.stem)), svg(&summary, &device))?;
+    Ok(())
+}
+
+fn paper_coefficients(md: &mut String) -> Result<()> {
+    writeln!(md, "\n## The paper's coefficients alone\n")?;
+    writeln!(md, "Worst |G − Σ c_k θ^k| over θ ∈ [−π/2, π/2] relative to max G, isotropic phase function, at a = σt h ∈ {{1e-3, 0.1, 1, 10}} (`brume_tables::paper::coefficient_error`; the test `paper_coefficients_stay_within_their_documented_bounds` pins these):\n")?;
+    let a_values = [1e-3, 0.1, 1.0, 10.0];
+    writeln!(md, "| N | taylor a=1e-3 | 0.1 | 1 | 10 | fit a=1e-3 | 0.1 | 1 | 10 |\n|---|---|---|---|---|---|---|---|---|")?;
+    for n in [0, 2, 4, 6, 8] {
+        let mut row = format!("| {n} |");
+        for e in [Expansion::Taylor, Expansion::Fit] {
+            for a in a_values {
+                row += &format!(" {} |", fmt_e(paper::coefficient_error(&Phase::Isotropic, e, n, a)));
+            }
+        }
+        writeln!(md, "{row}")?;
+    }
     Ok(())
 }
 
@@ -214,6 +245,7 @@ fn svg(summary: &[(Method, f64, f64, f64, f64)], device: &str) -> String {
             "paper-taylor" => "#a5c",
             "paper-fit" => "#c80",
             "march" => "#37c",
+            "dn" => "#c36",
             _ => "#555",
         };
         s += &format!(
