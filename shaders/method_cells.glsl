@@ -5,7 +5,9 @@
 // I is smooth inside a cell and has kinks (a headlamp's cut-off: steep ones) on the cell
 // edges. Every edge is a plane through the web's axis (H for type A, V for B, C for C) or a
 // cone about it (V, H, gamma), and omega . m = sin(theta) (v . m) - cos(theta) (h_hat . m) is a
-// sinusoid in theta, so the next edge crossing has a closed form. The pieces are also cut where
+// sinusoid in theta, so the next edge crossing has a closed form. The cell is looked up again
+// at the piece's midpoint (cheaply: only if the midpoint left it is it searched for again), so
+// that f32 rounding of a crossing cannot leave a piece in the cell just left. The pieces are also cut where
 // the medium's weight has its scales, as the reference integrator cuts the distance form:
 // - u - tp = +-h 10^k (k = -1..3), i.e. theta = +-atan(10^k): the 1/r^2 peak and its tails;
 // - u = c / sigma_t (c = 1/4, 1, 4, 16): where the attenuation has fallen.
@@ -16,22 +18,26 @@ const int CELL_MAX_PIECES = 1024;
 const float CELL_GL_X[3] = float[3](0.112701665, 0.5, 0.887298335);  // on [0, 1]
 const float CELL_GL_W[3] = float[3](0.277777778, 0.444444444, 0.277777778);
 
-// The smallest root of A sin(theta) - B cos(theta) = c above `after` (INF if none).
-float next_root(float A, float B, float c, float after) {
-    float R = length(vec2(A, B));
+// The smallest member of root + period n above `after`.
+float next_member(float root, float period, float after) {
+    float r = root + period * ceil((after - root) / period);
+    return r <= after ? r + period : r;
+}
+
+// The smallest root of A sin(theta) - B cos(theta) = R sin(theta - phi) = c above `after`
+// (INF if none), given R and phi.
+float next_root(float R, float phi, float c, float after) {
     if (!(R > 0.0) || abs(c) > R) return INF;
-    float phi = safe_atan(B, A);
     float q = clamp(c / R, -1.0, 1.0);
     float s = safe_atan(q, sqrt(max(1.0 - q * q, 0.0)));  // asin(q)
-    float best = INF;
-    float roots[2] = float[2](phi + s, phi + PI - s);
-    for (int k = 0; k < 2; ++k) {
-        // The next member of roots[k] + 2 pi n above `after`.
-        float r = roots[k] + 2.0 * PI * ceil((after - roots[k]) / (2.0 * PI));
-        if (r <= after) r += 2.0 * PI;
-        best = min(best, r);
-    }
-    return best;
+    return min(next_member(phi + s, 2.0 * PI, after), next_member(phi + PI - s, 2.0 * PI, after));
+}
+
+// The same for c = 0 (a plane through the axis): roots phi + pi n.
+float next_plane_root(vec3 m, vec3 vl, vec3 hl, float after) {
+    float A = dot(vl, m), B = dot(hl, m);
+    if (A == 0.0 && B == 0.0) return INF;
+    return next_member(safe_atan(B, A), PI, after);
 }
 
 // Web of profile `index`: the axis and which list (0: h, 1: v) holds the planes.
@@ -87,7 +93,10 @@ vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, floa
     int plane_n = plane_list == 0 ? nh : nv;
     int cone_base = plane_list == 0 ? base + nh : base;
     int cone_n = plane_list == 0 ? nv : nh;
+    // omega . axis = R_axis sin(theta - phi_axis): the same sinusoid for every cone.
     float A_axis = dot(vl, axis), B_axis = dot(hl, axis);
+    float R_axis = length(vec2(A_axis, B_axis));
+    float phi_axis = safe_atan(B_axis, A_axis);
 
     float eps = 2e-5 * max(theta1 - theta0, 1e-30);
     vec3 sum = vec3(0.0);
@@ -99,27 +108,32 @@ vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, floa
         // the piece's midpoint, in case f32 rounding put the first probe back in the cell left.
         bool inside = true;
         ivec2 cell = ivec2(0);  // (h, v) indices of the piece's cell
+        vec2 planes, cones;     // the cell's edges (or the web's, from outside)
+        bvec2 in_family;        // inside the web in the plane and cone families
         float probe = min(a + eps, theta1);
         for (int pass = 0; pass < 2; ++pass) {
             vec2 hv = profile_angles(system, sin(probe) * vl - cos(probe) * hl);
             float x_plane = hv[plane_list], x_cone = hv[1 - plane_list];
-            inside = true;
-            // The planes either side, or the web's edge planes from outside it; the same for cones.
+            if (pass == 1) {
+                // The second look, at the piece's midpoint: done if it is in the same cell.
+                bool same_plane = in_family.x ? (x_plane >= planes.x && x_plane <= planes.y) : (x_plane < planes.x || x_plane > planes.y);
+                bool same_cone = in_family.y ? (x_cone >= cones.x && x_cone <= cones.y) : (x_cone < cones.x || x_cone > cones.y);
+                if (same_plane && same_cone) break;
+            }
             float p_lo = profile_data.data[plane_base], p_hi = profile_data.data[plane_base + plane_n - 1];
-            vec2 planes = vec2(p_lo, p_hi);
+            float c_lo = profile_data.data[cone_base], c_hi = profile_data.data[cone_base + cone_n - 1];
+            in_family = bvec2(x_plane >= p_lo && x_plane <= p_hi, x_cone >= c_lo && x_cone <= c_hi);
+            inside = all(in_family);
+            planes = vec2(p_lo, p_hi);
+            cones = vec2(c_lo, c_hi);
             float f;
             int i = 0, j = 0;
-            if (x_plane < p_lo || x_plane > p_hi) inside = false;
-            else { i = profile_cell(plane_base, plane_n, x_plane, f); planes = vec2(profile_data.data[plane_base + i], profile_data.data[plane_base + i + 1]); }
-            float c_lo = profile_data.data[cone_base], c_hi = profile_data.data[cone_base + cone_n - 1];
-            vec2 cones = vec2(c_lo, c_hi);
-            if (x_cone < c_lo || x_cone > c_hi) inside = false;
-            else { j = profile_cell(cone_base, cone_n, x_cone, f); cones = vec2(profile_data.data[cone_base + j], profile_data.data[cone_base + j + 1]); }
+            if (in_family.x) { i = profile_cell(plane_base, plane_n, x_plane, f); planes = vec2(profile_data.data[plane_base + i], profile_data.data[plane_base + i + 1]); }
+            if (in_family.y) { j = profile_cell(cone_base, cone_n, x_cone, f); cones = vec2(profile_data.data[cone_base + j], profile_data.data[cone_base + j + 1]); }
             cell = plane_list == 0 ? ivec2(i, j) : ivec2(j, i);
             for (int k = 0; k < 2; ++k) {
-                vec3 m = plane_normal(system, planes[k]);
-                b = min(b, next_root(dot(vl, m), dot(hl, m), 0.0, a + eps));
-                b = min(b, next_root(A_axis, B_axis, cone_value(system, cones[k]), a + eps));
+                b = min(b, next_plane_root(plane_normal(system, planes[k]), vl, hl, a + eps));
+                b = min(b, next_root(R_axis, phi_axis, cone_value(system, cones[k]), a + eps));
             }
             b = clamp(b, a + eps, theta1);
             probe = 0.5 * (a + b);

@@ -56,6 +56,14 @@ fn the_demo_scene_matches_the_integrator() {
     assert_within_1e_3(&c, "night road in fog");
 }
 
+/// Stiff cases with profiles: a low beam 3 cm beside the view rays and aimed along them, a
+/// high beam 2 km behind the camera in 50 m fog, a street light 2 cm above the eye, HG 0.9, sky.
+#[test]
+fn stiff_profile_scene_is_finite_and_matches_the_integrator() {
+    let c = with_method("profile-extreme.toml", "table");
+    assert_within_1e_3(&c, "stiff profiles");
+}
+
 /// The other methods on the headlamps, each held to about twice its measured error on lavapipe
 /// (quad:128 2.9e-1, dn 8.2 and dn:64 1.9: neither follows the 1° cut-off; docs/method.md).
 #[test]
