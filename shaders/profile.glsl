@@ -75,11 +75,17 @@ float profile_at(int index, vec3 w) {
     return profile_bilinear(base, nh, nv, cell, hv);
 }
 
-// The same where the caller knows the direction's cell (ih, iv) already.
+// The same where the caller expects the direction in the cell (ih, iv); it checks, and
+// searches when the direction is not there (a crossing that f32 rounding made the caller miss).
 float profile_in_cell(int index, ivec2 cell, vec3 w) {
     int base = int(profile_data.data[4 * index]);
-    return profile_bilinear(base, int(profile_data.data[4 * index + 1]), int(profile_data.data[4 * index + 2]), cell,
-                            profile_angles(int(profile_data.data[4 * index + 3]), w));
+    int nh = int(profile_data.data[4 * index + 1]);
+    int nv = int(profile_data.data[4 * index + 2]);
+    vec2 hv = profile_angles(int(profile_data.data[4 * index + 3]), w);
+    int vbase = base + nh;
+    bool in_cell = hv.x >= profile_data.data[base + cell.x] && hv.x <= profile_data.data[base + cell.x + 1] &&
+                   hv.y >= profile_data.data[vbase + cell.y] && hv.y <= profile_data.data[vbase + cell.y + 1];
+    return in_cell ? profile_bilinear(base, nh, nv, cell, hv) : profile_at(index, w);
 }
 
 // A world direction in the frame of light i (aim and up are orthonormal; right = aim x up).

@@ -1,4 +1,4 @@
-//! `brume`: renders point lights in fog on Vulkan, or on the CPU for reference, to OpenEXR.
+//! `brume`: renders point and profile lights (IES, EULUMDAT) in fog on Vulkan, or on the CPU for reference, to OpenEXR.
 
 mod report;
 
@@ -9,7 +9,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "brume", version, about = "Light in fog: airlight of point lights, rendered on Vulkan to OpenEXR")]
+#[command(
+    name = "brume",
+    version,
+    about = "Light in fog: airlight of point lights and measured light distributions, rendered on Vulkan to OpenEXR"
+)]
 struct Cli {
     /// Vulkan device to use: a case-insensitive part of its name (see `brume devices`).
     /// Also BRUME_DEVICE.

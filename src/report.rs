@@ -27,7 +27,11 @@ impl Group {
 
     pub fn profiles() -> Group {
         let names = ["table", "quad:16", "quad:32", "quad:64", "quad:128", "dn:8", "dn", "dn:64", "march:64", "march:256", "march:1024"];
-        Group { stem: "error-vs-runtime-profiles", methods: names.iter().map(|m| m.parse().expect("valid method names")).collect(), paper_sections: false }
+        Group {
+            stem: "error-vs-runtime-profiles",
+            methods: names.iter().map(|m| m.parse().expect("valid method names")).collect(),
+            paper_sections: false,
+        }
     }
 }
 
@@ -124,7 +128,8 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
     let mut md = String::new();
     writeln!(md, "# Error against run time of the airlight methods\n")?;
     writeln!(md, "Written by `brume report` (from `assets/scenes/report/`); do not edit by hand. Device: {device}. Date: {date}.\n")?;
-    let sizes: Vec<String> = scenes.iter().map(|p| Scene::load(p).map(|s| format!("{}×{}", s.width, s.height))).collect::<Result<_, _>>()?;
+    let sizes: Vec<String> =
+        scenes.iter().map(|p| Scene::load(p).map(|s| format!("{}×{}", s.width, s.height))).collect::<Result<_, _>>()?;
     let mut sizes_seen = sizes.clone();
     sizes_seen.dedup();
     writeln!(md, "Each variant renders each scene at {}; the scatter pass is timed with timestamp queries (median of {frames} frames after one warm-up), and the final radiance is compared per pixel with the f64 CPU integrator over the samples above 1e-6 of the image maximum (`brume compare`'s rule, silhouettes and edge ties left out and counted).\n", sizes_seen.join(" or "))?;
