@@ -127,7 +127,7 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
 
     let mut md = String::new();
     writeln!(md, "# Error against run time of the airlight methods\n")?;
-    writeln!(md, "Written by `brume report` (from `assets/scenes/report/`); do not edit by hand. Device: {device}. Date: {date}.\n")?;
+    writeln!(md, "Written by `brume report` (from `{}/`); do not edit by hand. Device: {device}. Date: {date}.\n", scene_dir.display())?;
     let sizes: Vec<String> =
         scenes.iter().map(|p| Scene::load(p).map(|s| format!("{}×{}", s.width, s.height))).collect::<Result<_, _>>()?;
     let mut sizes_seen = sizes.clone();

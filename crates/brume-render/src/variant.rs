@@ -156,10 +156,10 @@ impl Variant {
             }
         }
         if self.has_kind("profile") {
-            let tables = if self.uses_circle_tables() {
-                " and their great-circle tables D_n(ψ)"
-            } else {
-                " (this method samples them directly, no great-circle tables)"
+            let tables = match self.method {
+                Method::Circles { .. } => " and their great-circle tables D_n(ψ)",
+                Method::Table { .. } => " (walked cell by cell along each ray's arc; no table of a profile is needed)",
+                _ => " (sampled at the method's nodes; no table of a profile is needed)",
             };
             lines.push(format!("compiled in: {} intensity distribution(s){tables}", self.profiles));
         }
