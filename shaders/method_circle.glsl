@@ -36,7 +36,7 @@ vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, floa
                              vec3 scale, vec3 sigma_t, vec3 sigma_s) {
     float theta0 = atan(-tp, h);
     float theta1 = d < INF ? atan(s, h) : 0.5 * PI;
-    float T0 = tp > 0.0 ? h / (r0 + tp) : (r0 - tp) / h;
+    float T0 = eye_T(tp, h, r0);
     // Beyond a (T - T0) = 30 nothing counts (e^{-30}): the pieces go where the light is.
     float a_min = min(sigma_t.r, min(sigma_t.g, sigma_t.b)) * h;
     if (a_min > 0.0) theta1 = min(theta1, 2.0 * atan(T0 + 30.0 / a_min) - 0.5 * PI);
@@ -67,16 +67,10 @@ vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, floa
         float mean_I = max(sense * (D_next - D_prev) / width, 0.0);
         D_prev = D_next;
         float start = theta0 + float(k) * width;
-        for (int q = 0; q < 4; ++q) {
-            float theta = start + width * GL4_X[q];
-            float sn = sin(theta);
-            float cs = cos(theta);
-            float one_plus = sn >= 0.0 ? 1.0 + sn : cs * cs / (1.0 - sn);
-            float one_minus = sn <= 0.0 ? 1.0 - sn : cs * cs / (1.0 + sn);
-            float T = one_plus / cs;
-            float w = GL4_W[q] * mean_I * phase(-sn, one_plus, one_minus);
-            for (int ch = 0; ch < channels; ++ch) sum[ch] += exp(-sigma_t[ch] * h * (T - T0)) * w;
-        }
+        // The medium's weight over the piece (profile -1: without I), times the mean I.
+        vec3 weight = vec3(0.0);
+        for (int q = 0; q < 4; ++q) weight += GL4_W[q] * angular_integrand(start + width * GL4_X[q], h, T0, sigma_t, vl, hl, -1, ivec2(-1));
+        sum += mean_I * weight;
     }
 #ifdef GREY_MEDIUM
     sum = vec3(sum[0]);

@@ -105,3 +105,50 @@ fn loading_names_the_file_and_line() {
     assert_eq!(Profile::load(&good).unwrap().max_candela(), 20000.0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Between two consecutive arc crossings the arc stays in one cell of the web (or outside it):
+/// the break points the CPU integrator relies on.
+#[test]
+fn arc_crossings_separate_the_cells_the_arc_passes_through() {
+    let p = Profile::from_ies(&ies::parse(TYPE_A).unwrap());
+    let p_c = Profile::from_ies(&ies::parse(TYPE_C_QUADRANT).unwrap());
+    let cell = |p: &Profile, w: [f64; 3]| {
+        let (h, v) = p.angles_of(w);
+        let h = if p.system == System::C { h.rem_euclid(360.0) } else { h };
+        let pos = |g: &[f64], x: f64| g.iter().filter(|&&a| a <= x).count();
+        (pos(&p.h, h), pos(&p.v, v))
+    };
+    let unit = |a: [f64; 3]| {
+        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        a.map(|c| c / n)
+    };
+    for (k, profile) in [&p, &p_c].into_iter().enumerate() {
+        for j in 0..12 {
+            let f = j as f64 + 0.37 * k as f64;
+            let v = unit([(f * 0.7).sin() * 0.3, (f * 1.3).cos() * 0.2, 1.0]);
+            let other = unit([(f * 2.1).cos(), 1.0, (f * 0.4).sin()]);
+            // ĥ: orthogonal to v.
+            let d = v[0] * other[0] + v[1] * other[1] + v[2] * other[2];
+            let h_hat = unit([0, 1, 2].map(|m| other[m] - d * v[m]));
+            let (t0, t1) = (-1.5, 1.55);
+            let at = |t: f64| [0, 1, 2].map(|m| t.sin() * v[m] - t.cos() * h_hat[m]);
+            let mut breaks = vec![t0];
+            breaks.extend(profile.arc_crossings(v, h_hat, t0, t1));
+            breaks.push(t1);
+            assert!(breaks.windows(2).all(|w| w[0] <= w[1]), "sorted");
+            for w in breaks.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                if b - a < 1e-9 {
+                    continue;
+                }
+                let first = cell(profile, at(a + 1e-3 * (b - a)));
+                for s in 1..20 {
+                    let t = a + (b - a) * s as f64 / 20.0;
+                    assert_eq!(cell(profile, at(t)), first, "profile {k}, ray {j}: the cell changes inside [{a}, {b}] at {t}");
+                }
+            }
+            // (The other way round is not required: a plane's other half, 180° away, is also a
+            // crossing and may change nothing; an extra break costs the integrator only time.)
+        }
+    }
+}
