@@ -158,10 +158,7 @@ pub enum Emitter {
 
 impl Light {
     pub fn kind(&self) -> &'static str {
-        match self.emitter {
-            Emitter::Point => "point",
-            Emitter::Profile { .. } => "profile",
-        }
+        self.emitter_key().0
     }
 
     /// What a frame may not change: the kind, and the profile's index.
@@ -175,7 +172,6 @@ impl Light {
     /// The distances along a ray (from `eye`, unit `v`, geometry `geo`) where the light's
     /// distribution has kinks (none for a point light): break points for the reference integrator.
     pub fn kinks_along(&self, profiles: &[ProfileRef], eye: [f64; 3], v: [f64; 3], geo: &brume_tables::RayLight) -> Vec<f64> {
-        use brume_tables::vec3::{cross, sub};
         let Emitter::Profile { profile, frame } = &self.emitter else { return Vec::new() };
         if !(geo.h > 0.0) {
             return Vec::new();
@@ -241,6 +237,14 @@ impl Checker<'_> {
             return self.err(v.span(), format!("{key} = {:?} is not finite; give three ordinary numbers", v.get_ref()));
         }
         Ok(*v.get_ref())
+    }
+    /// The path of a file named relative to the scene file; an error naming `key` if it is not there.
+    fn existing_file(&self, key: &str, name: &Spanned<String>) -> Result<PathBuf> {
+        let file = self.path.parent().unwrap_or(Path::new(".")).join(name.get_ref());
+        if !file.is_file() {
+            return self.err(name.span(), format!("{key}: no such file {} (paths are relative to the scene file)", file.display()));
+        }
+        Ok(file)
     }
     fn non_negative(&self, key: &str, v: &Spanned<Rgb>, what: &str) -> Result<[f64; 3]> {
         let x = v.get_ref().0;
@@ -363,102 +367,88 @@ impl Scene {
             }
         };
 
-        let base = path.parent().unwrap_or(Path::new("."));
         let mut lights = Vec::new();
         let mut profiles: Vec<ProfileRef> = Vec::new();
         for (i, l) in raw.light.iter().enumerate() {
             let position = c.finite3(&format!("light[{i}].position"), &l.position)?;
-            let (kind, kind_span) = (l.kind.get_ref().as_str(), l.kind.span());
-            let only = |present: bool, key: &str, kinds: &str| -> Result<()> {
-                if present {
-                    return c.err(kind_span.clone(), format!("light[{i}].{key} is only for kind = {kinds}, not {kind:?}"));
+            lights.push(match l.kind.get_ref().as_str() {
+                "point" => point_light(&c, i, l, position)?,
+                "profile" => profile_light(&c, i, l, position, &mut profiles)?,
+                other => {
+                    return c.err(l.kind.span(), format!("light[{i}].kind = {other:?} is not supported; use \"point\" or \"profile\""))
                 }
-                Ok(())
-            };
-            match kind {
-                "point" => {
-                    for (present, key) in
-                        [(l.profile.is_some(), "profile"), (l.aim.is_some(), "aim"), (l.up.is_some(), "up"), (l.scale.is_some(), "scale")]
-                    {
-                        only(present, key, "\"profile\"")?;
-                    }
-                    let Some(cd) = &l.intensity_cd else {
-                        return c
-                            .err(kind_span, format!("light[{i}] (kind = \"point\") needs intensity_cd = candela, a number or [r, g, b]"));
-                    };
-                    let intensity = c.non_negative(&format!("light[{i}].intensity_cd"), cd, "intensity is in candela and must be ≥ 0")?;
-                    lights.push(Light { position, intensity, emitter: Emitter::Point });
-                }
-                "profile" => {
-                    only(l.intensity_cd.is_some(), "intensity_cd", "\"point\" (a profile light's candela come from its file; use scale)")?;
-                    let Some(file) = &l.profile else {
-                        return c.err(kind_span, format!("light[{i}] (kind = \"profile\") needs profile = \"path/to/file.ies\" (or .ldt), relative to the scene file"));
-                    };
-                    let Some(aim) = &l.aim else {
-                        return c.err(
-                            kind_span,
-                            format!("light[{i}] (kind = \"profile\") needs aim = [x, y, z], the direction of the photometric axis"),
-                        );
-                    };
-                    let aim_v = c.finite3(&format!("light[{i}].aim"), aim)?;
-                    // Default up: the world's, or -z (along the road) for a light aimed straight up or down.
-                    let up = match &l.up {
-                        Some(u) => c.finite3(&format!("light[{i}].up"), u)?,
-                        None if LightFrame::new(aim_v, [0.0, 1.0, 0.0]).is_none() => [0.0, 0.0, -1.0],
-                        None => [0.0, 1.0, 0.0],
-                    };
-                    let Some(frame) = LightFrame::new(aim_v, up) else {
-                        let span = l.up.as_ref().map(|u| u.span()).unwrap_or(aim.span());
-                        return c.err(
-                            span,
-                            format!("light[{i}]: aim = {aim_v:?} is zero or parallel to up = {up:?}; give an up vector at an angle to aim"),
-                        );
-                    };
-                    let intensity = match &l.scale {
-                        Some(s) => {
-                            c.non_negative(&format!("light[{i}].scale"), s, "scale multiplies the profile's candela and must be ≥ 0")?
-                        }
-                        None => [1.0; 3],
-                    };
-                    let profile_path = base.join(file.get_ref());
-                    let index = match profiles.iter().position(|p| p.path == profile_path) {
-                        Some(k) => k,
-                        None => {
-                            if !profile_path.is_file() {
-                                return c.err(
-                                    file.span(),
-                                    format!(
-                                        "light[{i}].profile: no such file {} (paths are relative to the scene file)",
-                                        profile_path.display()
-                                    ),
-                                );
-                            }
-                            let profile = Profile::load(&profile_path)
-                                .map_err(|e| Error::Profile(format!("{e} (the profile of light[{i}] in {})", path.display())))?;
-                            profiles.push(ProfileRef { path: profile_path, profile: Arc::new(profile) });
-                            profiles.len() - 1
-                        }
-                    };
-                    lights.push(Light { position, intensity, emitter: Emitter::Profile { profile: index, frame } });
-                }
-                other => return c.err(kind_span, format!("light[{i}].kind = {other:?} is not supported; use \"point\" or \"profile\"")),
-            }
+            });
         }
 
         let mut triangles = Vec::new();
         for (i, m) in raw.mesh.iter().enumerate() {
-            let obj_path = base.join(m.obj.get_ref());
-            if !obj_path.is_file() {
-                return c.err(
-                    m.obj.span(),
-                    format!("mesh[{i}].obj: no such file {} (paths are relative to the scene file)", obj_path.display()),
-                );
-            }
-            triangles.extend(mesh::load_obj(&obj_path)?);
+            triangles.extend(mesh::load_obj(&c.existing_file(&format!("mesh[{i}].obj"), &m.obj)?)?);
         }
 
         Ok(Scene { path: path.to_path_buf(), width: size[0], height: size[1], camera, medium, lights, profiles, triangles, layers })
     }
+}
+
+/// An error if `present`: the key belongs to other light kinds.
+fn only_for(c: &Checker, i: usize, l: &RawLight, present: bool, key: &str, kinds: &str) -> Result<()> {
+    if present {
+        return c.err(l.kind.span(), format!("light[{i}].{key} is only for kind = {kinds}, not {:?}", l.kind.get_ref()));
+    }
+    Ok(())
+}
+
+fn point_light(c: &Checker, i: usize, l: &RawLight, position: [f64; 3]) -> Result<Light> {
+    for (present, key) in [(l.profile.is_some(), "profile"), (l.aim.is_some(), "aim"), (l.up.is_some(), "up"), (l.scale.is_some(), "scale")]
+    {
+        only_for(c, i, l, present, key, "\"profile\"")?;
+    }
+    let Some(cd) = &l.intensity_cd else {
+        return c.err(l.kind.span(), format!("light[{i}] (kind = \"point\") needs intensity_cd = candela, a number or [r, g, b]"));
+    };
+    let intensity = c.non_negative(&format!("light[{i}].intensity_cd"), cd, "intensity is in candela and must be ≥ 0")?;
+    Ok(Light { position, intensity, emitter: Emitter::Point })
+}
+
+/// A profile light; its file is loaded into `profiles` unless an earlier light loaded it.
+fn profile_light(c: &Checker, i: usize, l: &RawLight, position: [f64; 3], profiles: &mut Vec<ProfileRef>) -> Result<Light> {
+    only_for(c, i, l, l.intensity_cd.is_some(), "intensity_cd", "\"point\" (a profile light's candela come from its file; use scale)")?;
+    let Some(file) = &l.profile else {
+        return c.err(
+            l.kind.span(),
+            format!("light[{i}] (kind = \"profile\") needs profile = \"path/to/file.ies\" (or .ldt), relative to the scene file"),
+        );
+    };
+    let Some(aim) = &l.aim else {
+        return c
+            .err(l.kind.span(), format!("light[{i}] (kind = \"profile\") needs aim = [x, y, z], the direction of the photometric axis"));
+    };
+    let aim_v = c.finite3(&format!("light[{i}].aim"), aim)?;
+    // Default up: the world's, or -z (along the road) for a light aimed straight up or down.
+    let up = match &l.up {
+        Some(u) => c.finite3(&format!("light[{i}].up"), u)?,
+        None if LightFrame::new(aim_v, [0.0, 1.0, 0.0]).is_none() => [0.0, 0.0, -1.0],
+        None => [0.0, 1.0, 0.0],
+    };
+    let Some(frame) = LightFrame::new(aim_v, up) else {
+        let span = l.up.as_ref().map(|u| u.span()).unwrap_or(aim.span());
+        return c
+            .err(span, format!("light[{i}]: aim = {aim_v:?} is zero or parallel to up = {up:?}; give an up vector at an angle to aim"));
+    };
+    let intensity = match &l.scale {
+        Some(s) => c.non_negative(&format!("light[{i}].scale"), s, "scale multiplies the profile's candela and must be ≥ 0")?,
+        None => [1.0; 3],
+    };
+    let profile_path = c.existing_file(&format!("light[{i}].profile"), file)?;
+    let index = match profiles.iter().position(|p| p.path == profile_path) {
+        Some(k) => k,
+        None => {
+            let profile = Profile::load(&profile_path)
+                .map_err(|e| Error::Profile(format!("{e} (the profile of light[{i}] in {})", c.path.display())))?;
+            profiles.push(ProfileRef { path: profile_path, profile: Arc::new(profile) });
+            profiles.len() - 1
+        }
+    };
+    Ok(Light { position, intensity, emitter: Emitter::Profile { profile: index, frame } })
 }
 
 fn parse_phase(c: &Checker, p: &Spanned<RawPhase>) -> Result<Phase> {
