@@ -9,10 +9,13 @@ use brume_render::scene::Emitter;
 use brume_render::{reference, FrameState, Method, Renderer, RendererOptions};
 use common::*;
 
+fn renderer_with(scene: &brume_render::Scene, method: &str) -> Renderer {
+    Renderer::new(scene, &RendererOptions { method: method.parse::<Method>().unwrap(), ..options() }).expect("renderer")
+}
+
 fn with_method(name: &str, method: &str) -> Comparison {
     let scene = scene(name);
-    let mut renderer =
-        Renderer::new(&scene, &RendererOptions { method: method.parse::<Method>().unwrap(), ..options() }).expect("renderer");
+    let mut renderer = renderer_with(&scene, method);
     let (gpu, c) = gpu_against_reference(&scene, &mut renderer, &FrameState::of_scene(&scene), &format!("{name}, {method}"));
     assert!(gpu.all_finite(), "{name}: non-finite values");
     c
@@ -35,11 +38,7 @@ fn a_constant_profile_renders_the_point_lights_image() {
     }
     // GPU profile light against the CPU point light, for the default method and quad.
     for method in ["table", "quad:64"] {
-        let mut renderer = Renderer::new(&profile, &RendererOptions { method: method.parse().unwrap(), ..options() }).unwrap();
-        let (gpu, _) = renderer.render(&FrameState::of_scene(&profile)).unwrap();
-        assert_eq!(renderer.context().validation_errors(), 0);
-        let c = compare::compare(&gpu, &b).unwrap();
-        println!("{method}: RGB {:.3e} airlight {:.3e} surface {:.3e}", max_of(&c, "RGB"), max_of(&c, "airlight"), max_of(&c, "surface"));
+        let (_, c) = gpu_against_image(&mut renderer_with(&profile, method), &FrameState::of_scene(&profile), &b, method);
         assert_within_1e_3(&c, method);
     }
 }
@@ -68,8 +67,12 @@ fn stiff_profile_scene_is_finite_and_matches_the_integrator() {
 /// (quad:128 2.9e-1, dn 8.2 and dn:64 1.9: neither follows the 1° cut-off; docs/method.md).
 #[test]
 fn sampling_and_great_circle_methods_within_their_measured_bounds() {
+    let scene = scene("headlamps.toml");
+    let state = FrameState::of_scene(&scene);
+    let cpu = reference::render(&scene, &state, &|| {});
     for (method, bound) in [("quad:128", 0.6), ("dn", 17.0), ("dn:64", 4.0)] {
-        let c = with_method("headlamps.toml", method);
+        let (gpu, c) = gpu_against_image(&mut renderer_with(&scene, method), &state, &cpu, method);
+        assert!(gpu.all_finite(), "{method}: non-finite values");
         let worst = max_of(&c, "RGB");
         assert!(worst < bound, "{method}: max relative error {worst:.3e} above its bound {bound}");
         assert!(max_of(&c, "surface") < 1e-3, "{method}: surfaces are lit by the same profile");

@@ -22,11 +22,17 @@ pub fn options() -> RendererOptions {
 
 /// Renders `state` on the GPU (failing on any validation error) and on the CPU, and compares.
 pub fn gpu_against_reference(scene: &Scene, renderer: &mut Renderer, state: &FrameState, label: &str) -> (FrameImages, Comparison) {
+    let cpu = reference::render(scene, state, &|| {});
+    gpu_against_image(renderer, state, &cpu, label)
+}
+
+/// Renders `state` on the GPU (failing on any validation error) and compares it with `cpu`, a
+/// CPU reference image rendered once for several renderers.
+pub fn gpu_against_image(renderer: &mut Renderer, state: &FrameState, cpu: &FrameImages, label: &str) -> (FrameImages, Comparison) {
     let (gpu, _) = renderer.render(state).expect("GPU render");
     let errors = renderer.context().validation_errors();
     assert_eq!(errors, 0, "validation errors: {:#?}", renderer.context().validation_messages());
-    let cpu = reference::render(scene, state, &|| {});
-    let c = compare::compare(&gpu, &cpu).expect("same size");
+    let c = compare::compare(&gpu, cpu).expect("same size");
     println!("{label}: {} pixels; left out: {} silhouette, {} edge ties", c.pixels, c.silhouette_pixels, c.ambiguous_pixels);
     for l in &c.layers {
         println!("  {:<9} max {:.3e}  p99 {:.3e}  mean {:.3e}  ({} samples)", l.layer, l.max, l.p99, l.mean, l.samples);
