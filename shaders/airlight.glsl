@@ -1,5 +1,5 @@
 // Airlight of a light by the method the renderer compiled in: AIRLIGHT_METHOD 0 table
-// (method_table.glsl; profile lights by method_graded.glsl), 1 march (method_march.glsl), 2 quad
+// (method_table.glsl; profile lights by method_cells.glsl), 1 march (method_march.glsl), 2 quad
 // (method_quad.glsl), 3 the seed paper's polynomial (method_paper.glsl), 4 dn (point lights as
 // table, profile lights by the great-circle tables of method_circle.glsl). Each defines
 //   vec3 method_airlight(tp, h, r0, d, s, r1, I, sigma_t, sigma_s)

@@ -1,4 +1,4 @@
-// The table method for profile lights: the seed paper's great-circle running integrals
+// The dn method for profile lights: the seed paper's great-circle running integrals
 // D_n(psi) (brume-tables/src/great_circle.rs; docs/method.md, "Profile lights") combined with
 // the exact angular weights of the medium. The ray's arc [theta0, theta1] is cut into
 // PROFILE_SEGMENTS equal pieces; on each, the mean intensity is exact along the circle,

@@ -9,9 +9,9 @@
 //! - `dn`, `dn:K`: the seed paper's way for profile lights, great-circle tables `D_n(ψ)` with
 //!   the arc cut into K pieces (default 16); point lights as `table`.
 //!
-//! Profile lights under `table` use graded Gauss–Legendre in the angle seen from the light,
-//! sampling the profile itself (see `shaders/method_graded.glsl` and docs/method.md): no table
-//! of the profile can follow a headlamp's 1° cut-off along every great circle.
+//! Profile lights under `table` walk the profile's web cell by cell along each ray's great
+//! circle, sampling the profile itself (see `shaders/method_cells.glsl` and docs/method.md): no
+//! table of the profile follows a headlamp's 1° cut-off along every great circle.
 
 use brume_tables::paper::{self, Expansion};
 use brume_tables::tail::TailLayout;

@@ -1,5 +1,5 @@
 //! Profile lights on the GPU: every completed web of a scene packed into one storage buffer
-//! (read by the raster and scatter passes, layout in `shaders/profile.glsl`), and, for the table
+//! (read by the raster and scatter passes, layout in `shaders/profile.glsl`), and, for the `dn`
 //! method, each profile's great-circle table `D_n(ψ)` (`brume_tables::great_circle`).
 
 use crate::scene::ProfileRef;

@@ -114,7 +114,7 @@ impl Renderer {
         if let (Method::Paper { .. }, Some(i)) = (variant.method, scene.lights.iter().position(|l| l.kind() == "profile")) {
             return Err(Error::Other(format!(
                 "method {} has no form for profile lights (light[{i}] of {}): the paper's polynomial needs moments of I that \
-                 brume does not tabulate (docs/method.md); use table, quad:N or march:N",
+                 brume does not tabulate (docs/method.md); use table, quad:N, march:N or dn",
                 variant.method,
                 scene.path.display()
             )));

@@ -16,7 +16,7 @@ pub const GROUP_SIZE: u32 = 8;
 /// Binding of the method's table (tail or paper coefficients), when it has one.
 pub const TABLE_BINDING: u32 = 3;
 
-/// Binding of the profile webs, and of their great-circle tables (table method).
+/// Binding of the profile webs, and of their great-circle tables (`dn` method).
 pub const PROFILE_BINDING: u32 = 6;
 pub const CIRCLE_BINDING: u32 = 7;
 

@@ -45,7 +45,7 @@ pub struct Variant {
     pub grey: bool,
     /// Light kinds compiled in ("point", "profile"), in that order.
     pub light_kinds: Vec<&'static str>,
-    /// Profiles (intensity distributions) uploaded; their great-circle tables too for `table`.
+    /// Profiles (intensity distributions) uploaded; their great-circle tables too for `dn`.
     pub profiles: usize,
     pub layers: Layers,
     /// Why the scatter pass is left out, when it is.
