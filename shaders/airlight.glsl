@@ -1,7 +1,7 @@
-// Airlight of a light by the method the renderer compiled in: AIRLIGHT_METHOD 0 table
-// (method_table.glsl; profile lights by method_cells.glsl), 1 march (method_march.glsl), 2 quad
-// (method_quad.glsl), 3 the seed paper's polynomial (method_paper.glsl), 4 dn (point lights as
-// table, profile lights by the great-circle tables of method_circle.glsl). Each defines
+// Airlight of a light by the method the renderer compiled in: the generated method.glsl includes
+// the method's file for each light kind (brume-render/src/methods/: point_table.glsl,
+// profile_cells.glsl, profile_circles.glsl, method_quad.glsl, method_march.glsl,
+// method_paper.glsl). They define
 //   vec3 method_airlight(tp, h, r0, d, s, r1, I, sigma_t, sigma_s)
 // (and, for profile lights (PROFILE_LIGHTS), method_profile_airlight with the ray's v and h_hat
 // in the light's frame, the profile's index and the scale on its candela)
@@ -45,16 +45,11 @@ float eye_T(float tp, float h, float r0) {
     return tp > 0.0 ? h / (r0 + tp) : (r0 - tp) / h;
 }
 
-#if AIRLIGHT_METHOD == 0 || AIRLIGHT_METHOD == 4
-#include "method_table.glsl"
-#elif AIRLIGHT_METHOD == 1
-#include "method_march.glsl"
-#elif AIRLIGHT_METHOD == 2
-#include "method_quad.glsl"
-#elif AIRLIGHT_METHOD == 3
-#include "method_paper.glsl"
-#endif
+// The method's files for the light kinds compiled in (generated from its module in
+// brume-render/src/methods/).
+#include "method.glsl"
 
+#ifdef POINT_LIGHTS
 vec3 point_airlight_geometry(float tp, float h, float r0, float d, float s, float r1, vec3 I, vec3 sigma_t, vec3 sigma_s) {
     // A ray through the light itself (h = 0) has infinite airlight if the light is inside
     // [0, d]; keep h positive so that the result stays finite.
@@ -71,10 +66,12 @@ vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec
     return point_airlight_geometry(tp, h, length(delta), d, s, length(vec2(s, h)), I, sigma_t, sigma_s);
 }
 
+#endif
+
 #ifdef PROFILE_LIGHTS
 // Airlight of profile light i along the ray eye + u v (v unit), u in [0, d].
 vec3 profile_airlight(int i, vec3 eye, vec3 v, float d, vec3 sigma_t, vec3 sigma_s) {
-    vec3 delta = frame.lights[i].position.xyz - eye;
+    vec3 delta = frame.lights[i].position - eye;
     float tp = dot(delta, v);
     vec3 c = cross(delta, v);
     float h = length(c);
@@ -84,7 +81,7 @@ vec3 profile_airlight(int i, vec3 eye, vec3 v, float d, vec3 sigma_t, vec3 sigma
     vec3 h_hat = h > 0.0 ? cross(v, c) / h : normalize(abs(v.x) < 0.9 ? cross(v, vec3(1.0, 0.0, 0.0)) : cross(v, vec3(0.0, 1.0, 0.0)));
     float r1 = length(vec2(s, h));
     h = max(h, max(1e-12 * r0, 1e-30));
-    return method_profile_airlight(tp, h, r0, d, s, r1, light_local(i, v), light_local(i, h_hat), int(frame.lights[i].intensity.w),
-                                   frame.lights[i].intensity.rgb, sigma_t, sigma_s);
+    return method_profile_airlight(tp, h, r0, d, s, r1, light_local(i, v), light_local(i, h_hat), int(frame.lights[i].profile),
+                                   frame.lights[i].intensity, sigma_t, sigma_s);
 }
 #endif

@@ -2,8 +2,8 @@
 //   A = sigma_s I / h  e^{-sigma_t tp}  sum_k c_k(a) [theta^{k+1} / (k+1)]_{theta0}^{theta1},
 // with c_k(a) (a = sigma_t h) tabulated against ln a (PAPER_*: defined by the renderer) and
 // linearly interpolated. The e^{-sigma_t tp} factor is kept as the paper gives it: it overflows
-// f32 once -sigma_t tp > 88 (docs/stability.md shows where).
-layout(set = 0, binding = TABLE_BINDING) uniform sampler2DArray paper_table;
+// f32 once -sigma_t tp > 88 (docs/stability.md shows where). paper_table (sampler2DArray) is
+// declared in the generated interface.glsl.
 
 vec3 method_airlight(float tp, float h, float r0, float d, float s, float r1, vec3 I, vec3 sigma_t, vec3 sigma_s) {
     float theta0 = atan(-tp, h);

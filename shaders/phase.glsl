@@ -2,7 +2,7 @@
 // PHASE_MODEL (0 isotropic, 1 Henyey-Greenstein with PHASE_G, 2 Rayleigh, 3 Nishita hazy,
 // 4 Nishita murky) is defined by the renderer; only the chosen one is compiled. PHASE_MODEL 5
 // is the all-features variant (brume --no-prune): every model, chosen at run time from
-// frame.phase.x with g = frame.phase.y.
+// frame.phase_model with g = frame.phase_g.
 #ifndef PHASE_MODEL
 #error "PHASE_MODEL must be defined"
 #endif
@@ -18,8 +18,8 @@ float hg(float g, float omc, float opc) {
 float phase(float c, float omc, float opc) {
     c = clamp(c, -1.0, 1.0);
 #if PHASE_MODEL == 5
-    int model = int(frame.phase.x);
-    float g = frame.phase.y;
+    int model = int(frame.phase_model);
+    float g = frame.phase_g;
     float x = opc * 0.5;
     float x2 = x * x; float x4 = x2 * x2; float x8 = x4 * x4; float x16 = x8 * x8;
     if (model == 1) return hg(g, omc, opc);

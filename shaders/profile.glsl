@@ -1,10 +1,10 @@
 // Luminous intensity distributions (profile lights), packed by brume-render/src/profiles.rs:
-// for profile i, data[4i .. 4i+3] = (offset, nh, nv, system); at offset, nh horizontal (or C)
-// angles, nv vertical (or gamma) angles, both radians, ascending, then nh * nv candela
-// (horizontal-major). The web is already completed by the file's symmetry, so sampling is
-// plain bilinear, and zero outside the measured angles: the same as Profile::at_angles.
-// Directions are in the light's frame: x right, y up, z aim (see brume-photometry's profile.rs).
-layout(std430, set = 0, binding = PROFILE_BINDING) readonly buffer ProfileData { float data[]; } profile_data;
+// profile_dir.data[i] (a ProfileEntry) gives where profile i lies in profile_data: at offset,
+// nh horizontal (or C) angles, nv vertical (or gamma) angles, both radians, ascending, then
+// nh * nv candela (horizontal-major). The web is already completed by the file's symmetry, so
+// sampling is plain bilinear, and zero outside the measured angles: the same as
+// Profile::at_angles. Directions are in the light's frame: x right, y up, z aim (see
+// brume-photometry's profile.rs). Both buffers are declared in the generated interface.glsl.
 
 // Cell of x in the ascending grid data[base .. base + n): its index (0 .. n-2) and fraction.
 int profile_cell(int base, int n, float x, out float f) {
@@ -63,10 +63,11 @@ float profile_bilinear(int base, int nh, int nv, ivec2 cell, vec2 hv) {
 
 // Candela of profile `index` towards the direction `w` of the light's frame (any length).
 float profile_at(int index, vec3 w) {
-    int base = int(profile_data.data[4 * index]);
-    int nh = int(profile_data.data[4 * index + 1]);
-    int nv = int(profile_data.data[4 * index + 2]);
-    vec2 hv = profile_angles(int(profile_data.data[4 * index + 3]), w);
+    ProfileEntry e = profile_dir.data[index];
+    int base = int(e.offset);
+    int nh = int(e.nh);
+    int nv = int(e.nv);
+    vec2 hv = profile_angles(int(e.system), w);
     int vbase = base + nh;
     if (!(hv.x >= profile_data.data[base] && hv.x <= profile_data.data[vbase - 1] &&
           hv.y >= profile_data.data[vbase] && hv.y <= profile_data.data[vbase + nv - 1])) return 0.0;
@@ -78,10 +79,11 @@ float profile_at(int index, vec3 w) {
 // The same where the caller expects the direction in the cell (ih, iv); it checks, and
 // searches when the direction is not there (a crossing that f32 rounding made the caller miss).
 float profile_in_cell(int index, ivec2 cell, vec3 w) {
-    int base = int(profile_data.data[4 * index]);
-    int nh = int(profile_data.data[4 * index + 1]);
-    int nv = int(profile_data.data[4 * index + 2]);
-    vec2 hv = profile_angles(int(profile_data.data[4 * index + 3]), w);
+    ProfileEntry e = profile_dir.data[index];
+    int base = int(e.offset);
+    int nh = int(e.nh);
+    int nv = int(e.nv);
+    vec2 hv = profile_angles(int(e.system), w);
     int vbase = base + nh;
     bool in_cell = hv.x >= profile_data.data[base + cell.x] && hv.x <= profile_data.data[base + cell.x + 1] &&
                    hv.y >= profile_data.data[vbase + cell.y] && hv.y <= profile_data.data[vbase + cell.y + 1];
@@ -90,7 +92,7 @@ float profile_in_cell(int index, ivec2 cell, vec3 w) {
 
 // A world direction in the frame of light i (aim and up are orthonormal; right = aim x up).
 vec3 light_local(int i, vec3 w) {
-    vec3 aim = frame.lights[i].aim.xyz;
-    vec3 up = frame.lights[i].up.xyz;
+    vec3 aim = frame.lights[i].aim;
+    vec3 up = frame.lights[i].up;
     return vec3(dot(w, cross(aim, up)), dot(w, up), dot(w, aim));
 }

@@ -7,9 +7,9 @@
 // distance), which the scatter pass reads. An interpolated position, or the rasteriser's own
 // depth, comes from vertices snapped to 1/256 pixel: at grazing incidence far away that moves
 // the hit by centimetres along the ray (1e-2 errors seen 200 m out); the plane does not.
+#include "interface.glsl"
 #include "frame.glsl"
 #ifdef PROFILE_LIGHTS
-#define PROFILE_BINDING 1
 #include "profile.glsl"
 #endif
 
@@ -24,25 +24,25 @@ void main() {
     float facing = dot(normal, dir);
     float view_distance = dot(normal, plane_point - frame.eye.xyz) / facing;
     // Edge-on or behind: keep the rasteriser's depth.
-    if (!(abs(facing) > 1e-12 && view_distance >= frame.params.z)) view_distance = frame.params.z / gl_FragCoord.z;
-    gl_FragDepth = frame.params.z / view_distance;
+    if (!(abs(facing) > 1e-12 && view_distance >= frame.near)) view_distance = frame.near / gl_FragCoord.z;
+    gl_FragDepth = frame.near / view_distance;
     vec3 world_position = frame.eye.xyz + dir * view_distance;
     vec3 to_eye = frame.eye.xyz - world_position;
     vec3 n = normalize(normal);
     if (dot(n, to_eye) < 0.0) n = -n;
     vec3 radiance = vec3(0.0);
-    int count = int(frame.params.w);
+    int count = int(frame.light_count);
     for (int i = 0; i < count; ++i) {
-        vec3 l = frame.lights[i].position.xyz - world_position;
+        vec3 l = frame.lights[i].position - world_position;
         float r = length(l);
         float cos_beta = max(dot(n, l) / r, 0.0);
-        vec3 I = frame.lights[i].intensity.rgb;
+        vec3 I = frame.lights[i].intensity;
 #ifdef PROFILE_LIGHTS
         // A profile light's candela towards this point (light to point: -l).
 #ifdef POINT_LIGHTS
-        if (frame.lights[i].position.w > 0.5)
+        if (frame.lights[i].kind == LIGHT_PROFILE)
 #endif
-            I *= profile_at(int(frame.lights[i].intensity.w), light_local(i, -l));
+            I *= profile_at(int(frame.lights[i].profile), light_local(i, -l));
 #endif
         radiance += I * (cos_beta / (r * r)) * exp(-frame.sigma_t.rgb * r);
     }

@@ -1,5 +1,5 @@
 #version 450
-#include "frame.glsl"
+#include "interface.glsl"
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;

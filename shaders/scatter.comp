@@ -2,9 +2,9 @@
 // Scatter pass: for each pixel, the distance d along its ray from the depth attachment
 // (infinite reversed-z: view distance = near / depth; d = INF where depth = 0, the sky), and the
 // airlight of every light added to the fogged colour.
-#define TABLE_BINDING 3
-#define PROFILE_BINDING 6
-#define CIRCLE_BINDING 7
+// Its bindings (frame data, depth_image, surface_image, out_final: rgb and a = d, out_airlight,
+// the profile webs and the method's tables) are declared in the generated interface.glsl.
+#include "interface.glsl"
 #include "frame.glsl"
 #include "phase.glsl"
 #ifdef PROFILE_LIGHTS
@@ -12,28 +12,24 @@
 #endif
 #include "airlight.glsl"
 
-layout(local_size_x = 8, local_size_y = 8) in;
-layout(set = 0, binding = 1) uniform sampler2D depth_image;
-layout(set = 0, binding = 2) uniform sampler2D surface_image;
-layout(set = 0, binding = 4, rgba32f) uniform writeonly image2D out_final;   // rgb, a = d
-layout(set = 0, binding = 5, rgba32f) uniform writeonly image2D out_airlight;
+layout(local_size_x = GROUP_SIZE, local_size_y = GROUP_SIZE) in;
 
 void main() {
     uvec2 px = gl_GlobalInvocationID.xy;
-    if (px.x >= uint(frame.params.x) || px.y >= uint(frame.params.y)) return;
+    if (px.x >= frame.width || px.y >= frame.height) return;
     vec3 dir = pixel_ray(px);
     float len = length(dir);
     vec3 v = dir / len;
     float depth = texelFetch(depth_image, ivec2(px), 0).r;
-    float d = depth > 0.0 ? frame.params.z / depth * len : INF;
+    float d = depth > 0.0 ? frame.near / depth * len : INF;
     vec3 surface = texelFetch(surface_image, ivec2(px), 0).rgb;
     vec3 air = vec3(0.0);
-    int count = int(frame.params.w);
+    int count = int(frame.light_count);
     // Only the light kinds the scene has are compiled (POINT_LIGHTS, PROFILE_LIGHTS).
     for (int i = 0; i < count; ++i) {
 #ifdef PROFILE_LIGHTS
 #ifdef POINT_LIGHTS
-        if (frame.lights[i].position.w > 0.5)
+        if (frame.lights[i].kind == LIGHT_PROFILE)
 #endif
         {
             air += profile_airlight(i, frame.eye.xyz, v, d, frame.sigma_t.rgb, frame.sigma_s.rgb);
@@ -41,8 +37,8 @@ void main() {
         }
 #endif
 #ifdef POINT_LIGHTS
-        air += point_airlight(frame.eye.xyz, v, d, frame.lights[i].position.xyz,
-                              frame.lights[i].intensity.rgb, frame.sigma_t.rgb, frame.sigma_s.rgb);
+        air += point_airlight(frame.eye.xyz, v, d, frame.lights[i].position,
+                              frame.lights[i].intensity, frame.sigma_t.rgb, frame.sigma_s.rgb);
 #endif
     }
     imageStore(out_final, ivec2(px), vec4(surface + air, d));

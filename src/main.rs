@@ -3,7 +3,8 @@
 mod report;
 
 use anyhow::{bail, Result};
-use brume_render::{compare, exr_io, probe, reference, stability, FrameState, Method, Renderer, RendererOptions, Scene};
+use brume_reference::{compare, probe, reference, stability};
+use brume_render::{exr_io, FrameState, Method, Renderer, RendererOptions, Scene};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -110,6 +111,10 @@ fn options(cli: &Cli, no_prune: bool, method: Method) -> RendererOptions {
     options
 }
 
+fn pass_names(renderer: &Renderer) -> String {
+    renderer.passes().iter().map(|p| p.name()).collect::<Vec<_>>().join(", ")
+}
+
 /// Fails when the validation layer reported errors during the run.
 fn check_validation(renderer: &Renderer) -> Result<()> {
     let n = renderer.context().validation_errors();
@@ -124,13 +129,10 @@ fn explain(renderer: &Renderer) {
     for line in renderer.variant().explain() {
         println!("{line}");
     }
-    for (phase, source) in &renderer.table_sources {
-        println!("table: {} tail table, {source}", phase.model_name());
+    for (table, source) in renderer.table_sources() {
+        println!("table: {table}, {source}");
     }
-    for (profile, source) in &renderer.circle_sources {
-        println!("table: great-circle table of {profile}, {source}");
-    }
-    println!("passes: {}", renderer.passes().join(", "));
+    println!("passes: {}", pass_names(renderer));
 }
 
 fn render(
@@ -159,7 +161,8 @@ fn render(
         frame.keep_layers(&scene.layers);
         frame
     } else {
-        let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method))?;
+        // One frame: one slot is enough.
+        let mut renderer = Renderer::new(&scene, &RendererOptions { frames_in_flight: 1, ..options(cli, no_prune, method) })?;
         if show {
             explain(&renderer);
         }
@@ -212,7 +215,7 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
     }
     let scene = Scene::load(scene_path)?;
     let start = std::time::Instant::now();
-    let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method))?;
+    let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method.clone()))?;
     let startup = start.elapsed().as_secs_f64();
     let state = FrameState::of_scene(&scene);
     for _ in 0..warmup {
@@ -228,24 +231,23 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
         }
     }
     check_validation(&renderer)?;
-    let info = &renderer.context().info;
+    let info = renderer.context().info();
     println!("scene      {}", scene_path.display());
     println!("device     {} ({}, Vulkan {})", info.name, info.kind_name(), info.api_string());
     println!("image      {}x{}, {} light(s), {} triangle(s)", scene.width, scene.height, scene.lights.len(), scene.triangles.len());
     println!("method     {method}");
     println!("variant    {}", if no_prune { "all features (--no-prune)" } else { "pruned to the scene" });
-    println!("passes     {}", renderer.passes().join(", "));
-    let mut sources: Vec<String> = renderer.table_sources.iter().map(|(p, s)| format!("{} {s}", p.model_name())).collect();
-    sources.extend(renderer.circle_sources.iter().map(|(p, s)| format!("great circles of {p} {s}")));
+    println!("passes     {}", pass_names(&renderer));
+    let sources: Vec<String> = renderer.table_sources().iter().map(|(t, s)| format!("{t} {s}")).collect();
     println!(
         "start-up   {:.3} s (device, tables, pipelines); tables: {}",
         startup,
         if sources.is_empty() { "none".into() } else { sources.join("; ") }
     );
-    println!("tables     {} KiB; scatter SPIR-V {} bytes", renderer.table_bytes / 1024, renderer.scatter_spirv_bytes());
+    println!("tables     {} KiB; scatter SPIR-V {} bytes", renderer.table_bytes() / 1024, renderer.scatter_spirv_bytes());
     println!("median GPU time over {frames} frames (timestamp queries):");
     println!("  raster   {:>9.3} ms", median(raster) / 1e6);
-    if renderer.passes().contains(&"scatter") {
+    if renderer.has_scatter_pass() {
         println!("  scatter  {:>9.3} ms", median(scatter) / 1e6);
     } else {
         println!("  scatter    not run  (left out: {})", renderer.variant().no_scatter_reason.as_deref().unwrap_or("pruned"));
@@ -278,7 +280,7 @@ fn probe_cmd(cli: &Cli, rays_path: &PathBuf, output: &PathBuf, method: &Method) 
             serde_json::json!({ "airlight": g, "reference": reference, "rel_err": if rel.is_finite() { serde_json::json!(rel) } else { serde_json::json!("inf") } })
         })
         .collect();
-    let info = &p.context().info;
+    let info = p.context().info();
     let doc = serde_json::json!({ "method": method.to_string(), "device": info.name, "results": results });
     let text = serde_json::to_string_pretty(&doc)? + "\n";
     write_atomically(output, text.as_bytes())?;
@@ -336,7 +338,7 @@ fn run(cli: &Cli) -> Result<bool> {
             Ok(true)
         }
         Command::Render { scene, output, reference, explain, no_prune, method } => {
-            render(cli, scene, output, *reference, *explain, *no_prune, *method).map(|_| true)
+            render(cli, scene, output, *reference, *explain, *no_prune, method.clone()).map(|_| true)
         }
         Command::Compare { a, b, max_rel } => compare_cmd(a, b, *max_rel),
         Command::Probe { rays, output, method } => probe_cmd(cli, rays, output, method).map(|_| true),
@@ -353,7 +355,9 @@ fn run(cli: &Cli) -> Result<bool> {
                     .map(|_| true)
             }
         }
-        Command::Bench { scene, frames, warmup, no_prune, method } => bench(cli, scene, *frames, *warmup, *no_prune, *method).map(|_| true),
+        Command::Bench { scene, frames, warmup, no_prune, method } => {
+            bench(cli, scene, *frames, *warmup, *no_prune, method.clone()).map(|_| true)
+        }
     }
 }
 

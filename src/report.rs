@@ -4,7 +4,8 @@
 //! `docs/error-vs-runtime.svg`. Those files are only ever written by this command.
 
 use anyhow::{Context as _, Result};
-use brume_render::{compare, reference, FrameState, Method, Renderer, RendererOptions, Scene};
+use brume_reference::{compare, reference};
+use brume_render::{FrameState, Method, Renderer, RendererOptions, Scene};
 use brume_tables::paper::{self, Expansion};
 use brume_tables::Phase;
 use std::fmt::Write as _;
@@ -96,13 +97,13 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
         let reference = reference::render(&scene, &FrameState::of_scene(&scene), &|| bar.inc(1));
         bar.finish_and_clear();
         for (i, m) in methods.iter().enumerate() {
-            let r = measure(&scene, &reference, *m, frames)?;
+            let r = measure(&scene, &reference, m.clone(), frames)?;
             eprintln!("  {m:<16} scatter {:>9.2} ms  max {}  p99 {}", r.scatter_ms, fmt_e(r.max), fmt_e(r.p99));
             results[i].push(r);
         }
         if device.is_empty() {
             let renderer = Renderer::new(&scene, &RendererOptions::default())?;
-            let info = &renderer.context().info;
+            let info = renderer.context().info();
             device = format!("{} ({}), Vulkan {}", info.name, info.kind_name(), info.api_string());
         }
     }
@@ -116,7 +117,7 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
                 r.iter().map(f).fold(0.0, |a: f64, b| if b.is_nan() || a.is_nan() { f64::NAN } else { a.max(b) })
             };
             (
-                *m,
+                m.clone(),
                 r.iter().map(|x| x.scatter_ms).sum::<f64>() / n,
                 worst(&|x| x.max),
                 worst(&|x| x.p99),

@@ -30,16 +30,16 @@ const BOUNDS: &[(&str, f64)] = &[
 #[test]
 fn every_method_stays_within_its_bound_of_the_integrator() {
     let scenes: Vec<_> = ["light-ahead.toml", "light-behind.toml"].iter().map(|n| scene(n)).collect();
-    let references: Vec<_> = scenes.iter().map(|s| brume_render::reference::render(s, &FrameState::of_scene(s), &|| {})).collect();
+    let references: Vec<_> = scenes.iter().map(|s| brume_reference::reference::render(s, &FrameState::of_scene(s), &|| {})).collect();
     let mut failures = Vec::new();
     for (name, bound) in BOUNDS {
         let method: Method = name.parse().unwrap();
         let mut worst: f64 = 0.0;
         for (scene, reference) in scenes.iter().zip(&references) {
-            let mut renderer = Renderer::new(scene, &RendererOptions { method, ..options() }).expect("renderer");
+            let mut renderer = Renderer::new(scene, &RendererOptions { method: method.clone(), ..options() }).expect("renderer");
             let (gpu, _) = renderer.render(&FrameState::of_scene(scene)).unwrap();
             assert_eq!(renderer.context().validation_errors(), 0, "{name}: {:?}", renderer.context().validation_messages());
-            let c = brume_render::compare::compare(&gpu, reference).unwrap();
+            let c = brume_reference::compare::compare(&gpu, reference).unwrap();
             worst = worst.max(c.layer("RGB").unwrap().max);
         }
         println!("{name:<16} max relative error {worst:.3e} (bound {bound:e})");

@@ -4,9 +4,10 @@
 
 mod common;
 use brume_photometry::LightFrame;
-use brume_render::compare::{self, Comparison};
+use brume_reference::compare::{self, Comparison};
+use brume_reference::reference;
 use brume_render::scene::Emitter;
-use brume_render::{reference, FrameState, Method, Renderer, RendererOptions};
+use brume_render::{FrameState, Method, Renderer, RendererOptions};
 use common::*;
 
 fn renderer_with(scene: &brume_render::Scene, method: &str) -> Renderer {

@@ -2,7 +2,8 @@
 //! without fog, the all-features build giving the same image, and the table cache.
 
 mod common;
-use brume_render::{compare, exr_io, FrameState, Renderer, RendererOptions, Scene, Variant};
+use brume_reference::compare;
+use brume_render::{exr_io, FrameState, Pass, Renderer, RendererOptions, Scene, Variant};
 use common::*;
 use std::path::Path;
 
@@ -60,7 +61,7 @@ fn every_committed_scene_gets_the_expected_variant() {
             assert_eq!(v.phases.iter().map(|p| p.model_name()).collect::<Vec<_>>(), *phases, "{rel}: phases");
             assert_eq!(v.grey, *grey, "{rel}: grey path");
             assert_eq!(v.layers.names(), *layers, "{rel}: layers");
-            assert_eq!(v.light_kinds, *kinds, "{rel}: light kinds");
+            assert_eq!(v.light_kinds.iter().map(|k| k.name()).collect::<Vec<_>>(), *kinds, "{rel}: light kinds");
             seen += 1;
         }
     }
@@ -68,21 +69,35 @@ fn every_committed_scene_gets_the_expected_variant() {
 }
 
 /// Only the light kinds a scene has are compiled: no profile sampling, buffer or binding for a
-/// point-light scene, no point-light branch for a profile-only one.
+/// point-light scene; no point-light branch, tail table or binding for a profile-only one.
 #[test]
 fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
-    use brume_render::scatter;
-    let has = |defines: &[(String, String)], name: &str| defines.iter().any(|(k, _)| k == name);
-    let point = Variant::for_scene(&scene("light-ahead.toml"), true);
-    let d = scatter::defines(&point, None);
-    assert!(has(&d, "POINT_LIGHTS") && !has(&d, "PROFILE_LIGHTS"));
-    assert!(!scatter::bindings(true, point.has_kind("profile"), point.uses_circle_tables()).iter().any(|b| b.binding >= 6));
-    let profile = Variant::for_scene(&scene("headlamps.toml"), true);
-    let d = scatter::defines(&profile, None);
-    assert!(has(&d, "PROFILE_LIGHTS") && !has(&d, "POINT_LIGHTS"));
-    assert!(!profile.uses_circle_tables(), "the default method needs no great-circle tables");
+    use brume_render::gpu::program;
+    use brume_render::methods::MethodInputs;
+    use brume_render::passes::scatter::ScatterPass;
+    use brume_render::LightKind;
+    let plan = |name: &str| {
+        let v = Variant::for_scene(&scene(name), true);
+        let s = scene(name);
+        let inputs = MethodInputs { phases: &v.phases, profiles: &s.profiles, kinds: &v.light_kinds };
+        let resources = v.method.imp().resources(&inputs);
+        let interface = ScatterPass::interface(v.has_kind(LightKind::Profile), &resources);
+        let names: Vec<String> = interface.entries().iter().map(|e| e.name.clone()).collect();
+        (program::scatter_program(&v, &inputs, &interface), names)
+    };
+    let has = |p: &program::Program, name: &str| p.defines.iter().any(|(k, _)| k == name);
+    let method_file = |p: &program::Program| p.generated.iter().find(|(n, _)| n == "method.glsl").unwrap().1.clone();
+    let (point, bindings) = plan("light-ahead.toml");
+    assert!(has(&point, "POINT_LIGHTS") && !has(&point, "PROFILE_LIGHTS"));
+    assert!(bindings.contains(&"tail_table".to_string()) && !bindings.iter().any(|b| b.starts_with("profile")), "{bindings:?}");
+    assert_eq!(method_file(&point), "#include \"point_table.glsl\"\n");
+    let (profile, bindings) = plan("headlamps.toml");
+    assert!(has(&profile, "PROFILE_LIGHTS") && !has(&profile, "POINT_LIGHTS"));
+    assert!(!bindings.contains(&"tail_table".to_string()) && !bindings.contains(&"circle_data".to_string()), "{bindings:?}");
+    assert!(bindings.contains(&"profile_dir".to_string()), "{bindings:?}");
+    assert_eq!(method_file(&profile), "#include \"profile_cells.glsl\"\n");
     let renderer = Renderer::new(&scene("headlamps.toml"), &options()).unwrap();
-    assert!(renderer.circle_sources.is_empty());
+    assert!(renderer.table_sources().is_empty(), "a profile-only scene needs no table under the default method");
     let points = Renderer::new(&scene("light-ahead.toml"), &options()).unwrap();
     // The profile sampling adds SPIR-V only where it is compiled in.
     assert!(renderer.scatter_spirv_bytes() > points.scatter_spirv_bytes());
@@ -92,9 +107,9 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
 fn a_scene_without_fog_runs_no_scatter_pass_and_matches_the_integrator() {
     let scene = scene("clear-night.toml");
     let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
-    assert_eq!(renderer.passes(), ["raster", "readback"]);
-    assert_eq!(renderer.table_bytes, 0);
-    assert!(renderer.table_sources.is_empty());
+    assert_eq!(renderer.passes(), [Pass::Raster, Pass::Readback]);
+    assert_eq!(renderer.table_bytes(), 0);
+    assert!(renderer.table_sources().is_empty());
     let (gpu, c) = gpu_against_reference(&scene, &mut renderer, &FrameState::of_scene(&scene), "clear night");
     // No medium: the airlight is exactly zero, and the image is the surface layer.
     assert!(gpu.airlight.iter().flatten().all(|&x| x == 0.0));
@@ -111,8 +126,8 @@ fn the_all_features_variant_renders_the_same_images() {
         let state = FrameState::of_scene(&scene);
         let mut pruned = Renderer::new(&scene, &options()).unwrap();
         let mut full = Renderer::new(&scene, &RendererOptions { prune: false, ..options() }).unwrap();
-        assert!(full.passes().contains(&"scatter"));
-        assert_eq!(full.table_sources.len(), 5, "{name}: all five phase functions are tabulated");
+        assert!(full.passes().contains(&Pass::Scatter));
+        assert_eq!(full.table_sources().len(), 5, "{name}: all five phase functions are tabulated");
         let (a, _) = pruned.render(&state).unwrap();
         // The all-features tables share one grid fine enough for every phase function, so the
         // images differ by the tables' interpolation error (each below 5e-4 of the integrator).

@@ -1,8 +1,8 @@
 //! The default method (`table`) in every regime of shared/docs/airlight-math.md, through the
 //! probe on the GPU (f32, the renderer's shader code), against the f64 integrator.
 
-use brume_render::probe::{relative_error, Probe, ProbeRay};
-use brume_render::stability::{outcome, regimes};
+use brume_reference::probe::{relative_error, Probe, ProbeRay};
+use brume_reference::stability::{outcome, regimes};
 use brume_tables::Phase;
 use brume_vk::{ContextOptions, Validation};
 use proptest::prelude::*;
@@ -21,7 +21,9 @@ fn ray(direction: [f64; 3], distance: f64, extinction: f64, light: [f64; 3], int
 
 fn probe() -> &'static Mutex<Probe> {
     static PROBE: OnceLock<Mutex<Probe>> = OnceLock::new();
-    PROBE.get_or_init(|| Mutex::new(Probe::new(&ContextOptions { validation: Validation::Required, device: None }).expect("probe")))
+    PROBE.get_or_init(|| {
+        Mutex::new(Probe::new(&ContextOptions { validation: Validation::Required, device: None, fail_after_objects: None }).expect("probe"))
+    })
 }
 
 fn check_regime(test: &str) {

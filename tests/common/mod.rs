@@ -1,8 +1,9 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
 
-use brume_render::compare::{self, Comparison};
-use brume_render::{reference, FrameImages, FrameState, Renderer, RendererOptions, Scene};
+use brume_reference::compare::{self, Comparison};
+use brume_reference::reference;
+use brume_render::{FrameImages, FrameState, Renderer, RendererOptions, Scene};
 use brume_vk::{ContextOptions, Validation};
 use std::path::{Path, PathBuf};
 
@@ -17,7 +18,10 @@ pub fn scene(name: &str) -> Scene {
 
 /// Renderer options for tests: validation layer required, default device.
 pub fn options() -> RendererOptions {
-    RendererOptions { context: ContextOptions { validation: Validation::Required, device: None }, ..Default::default() }
+    RendererOptions {
+        context: ContextOptions { validation: Validation::Required, device: None, fail_after_objects: None },
+        ..Default::default()
+    }
 }
 
 /// Renders `state` on the GPU (failing on any validation error) and on the CPU, and compares.

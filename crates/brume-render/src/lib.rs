@@ -1,30 +1,41 @@
-//! brume-render: scenes, the Vulkan frame (raster subpass + compute scatter pass), EXR output,
-//! and the CPU reference renderer that every GPU image is checked against.
+//! brume-render: the runtime engine. A scene file (TOML, OBJ meshes, IES/EULUMDAT profiles)
+//! becomes a [`Renderer`], built once, that renders frame after frame on Vulkan: the raster
+//! subpass (fogged surfaces, depth) and the compute scatter pass (the airlight of every light,
+//! by the [`Method`] chosen), with frames in flight.
+//!
+//! It depends on `brume-vk` (the device layer), `brume-tables` (the f64 tables it uploads) and
+//! `brume-photometry` (profiles). It must not depend on the offline tools (`brume-reference`:
+//! the CPU integrator's renderer, comparison, probe, stability), which check it.
+//!
+//! - scenes: [`scene`], [`mesh`], [`camera`], [`profiles`];
+//! - what a scene compiles to: [`variant`], [`methods`] (one module per airlight method);
+//! - the GPU side: [`gpu`] (data layout shared with GLSL, pass interfaces, programs),
+//!   [`passes`] (raster, scatter), [`engine`] (built once), [`frames`] (one frame in flight),
+//!   [`renderer`] (the ring and its API), [`tables`] and [`table_cache`];
+//! - output: [`frame`] (the layers in host memory), [`exr_io`].
 
 pub mod camera;
-pub mod compare;
+pub mod engine;
 pub mod error;
 pub mod exr_io;
 pub mod frame;
-pub mod gpu_frame;
+pub mod frames;
+pub mod gpu;
 pub mod mesh;
-pub mod method;
-pub mod probe;
+pub mod methods;
+pub mod passes;
 pub mod profiles;
-pub mod raster;
-pub mod reference;
 pub mod renderer;
-pub mod scatter;
 pub mod scene;
 pub mod shaders;
-pub mod stability;
 pub mod table_cache;
 pub mod tables;
 pub mod variant;
 
+pub use engine::{Pass, RendererOptions};
 pub use error::{Error, Result};
 pub use frame::{FrameImages, PassTimes};
-pub use method::Method;
-pub use renderer::{FrameState, Renderer, RendererOptions};
-pub use scene::Scene;
+pub use methods::Method;
+pub use renderer::{FrameState, FrameTicket, Renderer};
+pub use scene::{LightKind, Scene};
 pub use variant::Variant;

@@ -1,28 +1,33 @@
-//! Profile lights on the GPU: every completed web of a scene packed into one storage buffer
-//! (read by the raster and scatter passes, layout in `shaders/profile.glsl`), and, for the `dn`
-//! method, each profile's great-circle table `D_n(ψ)` (`brume_tables::great_circle`).
+//! Profile lights on the GPU: every completed web of a scene packed into two storage buffers, a
+//! directory of [`ProfileEntry`] and the webs' values (read by the raster and scatter passes,
+//! `shaders/profile.glsl`), and, for the `dn` method, each profile's great-circle table
+//! `D_n(ψ)` (`brume_tables::great_circle`).
 
+use crate::gpu::layout::ProfileEntry;
 use crate::scene::ProfileRef;
 use crate::tables::TableSource;
 use brume_photometry::Profile;
 use brume_tables::great_circle::{CircleLayout, CircleTable};
 use std::sync::{Arc, Mutex};
 
-/// The profile webs: a directory of (offset, nh, nv, system) per profile, then each web's angles
-/// (radians) and candela. Never empty (the all-features variant binds it without profiles).
-pub fn pack_webs(profiles: &[ProfileRef]) -> Vec<f32> {
-    let mut directory = Vec::with_capacity(4 * profiles.len().max(1));
+/// The profile webs: a directory entry per profile, and each web's angles (radians) and
+/// candela. Neither is empty (the all-features variant binds them without profiles).
+pub fn pack_webs(profiles: &[ProfileRef]) -> (Vec<ProfileEntry>, Vec<f32>) {
+    let mut directory = Vec::with_capacity(profiles.len().max(1));
     let mut data = Vec::new();
-    let start = 4 * profiles.len().max(1);
     for p in profiles {
         let web = &p.profile;
-        directory.extend([(start + data.len()) as f32, web.h.len() as f32, web.v.len() as f32, web.system.id() as f32]);
+        directory.push(ProfileEntry { offset: data.len() as u32, nh: web.h.len() as u32, nv: web.v.len() as u32, system: web.system.id() });
         data.extend(web.h.iter().chain(&web.v).map(|a| a.to_radians() as f32));
         data.extend(web.cd.iter().map(|&c| c as f32));
     }
-    directory.resize(start, 0.0);
-    directory.extend(data);
-    directory
+    if directory.is_empty() {
+        directory.push(ProfileEntry::default());
+    }
+    if data.is_empty() {
+        data.push(0.0);
+    }
+    (directory, data)
 }
 
 type Baked = (Profile, CircleLayout, Arc<Vec<f32>>);

@@ -156,16 +156,57 @@ pub enum Emitter {
     Profile { profile: usize, frame: LightFrame },
 }
 
+/// The kinds of light, each compiled into the shaders only when a scene has one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum LightKind {
+    Point,
+    Profile,
+}
+
+impl LightKind {
+    pub const ALL: [LightKind; 2] = [LightKind::Point, LightKind::Profile];
+
+    /// The scene file's `kind`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LightKind::Point => "point",
+            LightKind::Profile => "profile",
+        }
+    }
+
+    /// The shader macro that compiles its code in.
+    pub fn define(self) -> &'static str {
+        match self {
+            LightKind::Point => "POINT_LIGHTS",
+            LightKind::Profile => "PROFILE_LIGHTS",
+        }
+    }
+
+    /// `GpuLight::kind`.
+    pub fn gpu_id(self) -> u32 {
+        match self {
+            LightKind::Point => crate::gpu::layout::LIGHT_POINT,
+            LightKind::Profile => crate::gpu::layout::LIGHT_PROFILE,
+        }
+    }
+}
+
+impl std::fmt::Display for LightKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl Light {
-    pub fn kind(&self) -> &'static str {
+    pub fn kind(&self) -> LightKind {
         self.emitter_key().0
     }
 
     /// What a frame may not change: the kind, and the profile's index.
-    pub fn emitter_key(&self) -> (&'static str, Option<usize>) {
+    pub fn emitter_key(&self) -> (LightKind, Option<usize>) {
         match self.emitter {
-            Emitter::Point => ("point", None),
-            Emitter::Profile { profile, .. } => ("profile", Some(profile)),
+            Emitter::Point => (LightKind::Point, None),
+            Emitter::Profile { profile, .. } => (LightKind::Profile, Some(profile)),
         }
     }
 

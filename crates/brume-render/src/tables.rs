@@ -2,9 +2,7 @@
 //! cache (`table_cache`), else baked and stored there; and their upload to the GPU.
 
 use crate::error::Result;
-use crate::method::Method;
 use crate::table_cache::{self, Rejected};
-use brume_tables::paper::PaperTable;
 use brume_tables::tail::{TailLayout, TailTable};
 use brume_tables::Phase;
 use brume_vk::{vk, Buffer, Context, Image, MemoryLocation};
@@ -77,95 +75,47 @@ pub fn upload_layers(ctx: &Context, width: u32, height: u32, layers: &[&[f32]]) 
     )?;
     let values: Vec<f32> = layers.iter().flat_map(|t| t.iter().copied()).collect();
     let mut staging =
-        Buffer::new(ctx, "tail table staging", (values.len() * 4) as u64, vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::CpuToGpu)?;
-    let result = staging.write(&values).and_then(|_| {
-        ctx.one_shot(|device, cb| {
-            image.barrier(
-                device,
-                cb,
-                vk::ImageLayout::UNDEFINED,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                vk::AccessFlags::empty(),
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::PipelineStageFlags::TOP_OF_PIPE,
-                vk::PipelineStageFlags::TRANSFER,
-            );
-            image.copy_from_buffer(device, cb, vk::ImageLayout::TRANSFER_DST_OPTIMAL, staging.buffer);
-            image.barrier(
-                device,
-                cb,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::AccessFlags::SHADER_READ,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-            );
-        })
-    });
-    staging.destroy(ctx);
-    let mut image = image;
-    if let Err(e) = result {
-        image.destroy(ctx);
-        return Err(e.into());
-    }
+        Buffer::new(ctx, "table staging", (values.len() * 4) as u64, vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::CpuToGpu)?;
+    staging.write(&values)?;
+    ctx.one_shot(|device, cb| {
+        image.barrier(
+            device,
+            cb,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::AccessFlags::empty(),
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::PipelineStageFlags::TOP_OF_PIPE,
+            vk::PipelineStageFlags::TRANSFER,
+        );
+        image.copy_from_buffer(device, cb, vk::ImageLayout::TRANSFER_DST_OPTIMAL, staging.raw());
+        image.barrier(
+            device,
+            cb,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::AccessFlags::SHADER_READ,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+        );
+    })?;
     Ok(image)
 }
 
-/// The tables a method needs for some phase functions, ready to upload: one layer each.
-pub struct MethodTables {
-    /// The tail-table grid (table method only).
-    pub layout: Option<TailLayout>,
-    pub width: u32,
-    pub height: u32,
-    pub layers: Vec<Vec<f32>>,
-    pub sources: Vec<(Phase, TableSource)>,
+/// A method's table on the GPU.
+pub enum Uploaded {
+    Image(Image),
+    Buffer(Buffer),
 }
 
-impl MethodTables {
-    pub fn bytes(&self) -> usize {
-        self.layers.iter().map(|l| l.len() * 4).sum()
-    }
-}
-
-/// The tail tables of `phases` on `layout`.
-fn tail_tables(phases: &[Phase], layout: TailLayout) -> MethodTables {
-    let tails: Vec<_> = phases.iter().map(|&p| (p, tail_table(p, layout))).collect();
-    MethodTables {
-        layout: Some(layout),
-        width: layout.n_t as u32,
-        height: layout.n_a as u32,
-        layers: tails.iter().map(|(_, (t, _))| t.values.clone()).collect(),
-        sources: tails.into_iter().map(|(p, (_, s))| (p, s)).collect(),
-    }
-}
-
-/// Bakes (or finds) the tables of `method` for `phases`; `None` for methods without tables.
-pub fn for_method(method: &Method, phases: &[Phase]) -> Option<MethodTables> {
-    if let Some(layout) = method.tail_layout(phases) {
-        return Some(tail_tables(phases, layout));
-    }
-    let Method::Paper { expansion, degree } = *method else { return None };
-    let mut layers = Vec::new();
-    let mut sources = Vec::new();
-    for &p in phases {
-        let start = std::time::Instant::now();
-        let t = PaperTable::bake(p, expansion, degree);
-        sources.push((
-            p,
-            TableSource::Baked {
-                seconds: start.elapsed().as_secs_f64(),
-                why: "coefficient tables are not cached (they bake in milliseconds)".into(),
-            },
-        ));
-        layers.push(t.values);
-    }
-    Some(MethodTables { layout: None, width: degree as u32 + 1, height: brume_tables::paper::PAPER_NA as u32, layers, sources })
-}
-
-impl MethodTables {
-    pub fn upload(&self, ctx: &Context) -> Result<Image> {
-        let layers: Vec<&[f32]> = self.layers.iter().map(|l| l.as_slice()).collect();
-        upload_layers(ctx, self.width, self.height, &layers)
-    }
+/// Uploads one of a method's tables.
+pub fn upload(ctx: &Context, resource: &crate::methods::MethodResource) -> Result<Uploaded> {
+    Ok(match &resource.data {
+        crate::methods::ResourceData::Layers { width, height, layers } => {
+            let slices: Vec<&[f32]> = layers.iter().map(|l| l.as_slice()).collect();
+            Uploaded::Image(upload_layers(ctx, *width, *height, &slices)?)
+        }
+        crate::methods::ResourceData::Floats(values) => Uploaded::Buffer(Buffer::storage_with(ctx, resource.name, values)?),
+    })
 }

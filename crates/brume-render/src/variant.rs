@@ -5,8 +5,8 @@
 //! variant instead (every phase function chosen at run time, per-channel geometry, the scatter
 //! pass always), which `brume bench --no-prune` measures against.
 
-use crate::method::Method;
-use crate::scene::Scene;
+use crate::methods::Method;
+use crate::scene::{LightKind, Scene};
 use brume_tables::Phase;
 
 /// Output layers besides the final radiance.
@@ -43,9 +43,9 @@ pub struct Variant {
     pub phase_layer: usize,
     /// One extinction for all channels: the geometric part is computed once.
     pub grey: bool,
-    /// Light kinds compiled in ("point", "profile"), in that order.
-    pub light_kinds: Vec<&'static str>,
-    /// Profiles (intensity distributions) uploaded; their great-circle tables too for `dn`.
+    /// Light kinds compiled in, in `LightKind::ALL` order.
+    pub light_kinds: Vec<LightKind>,
+    /// Profiles (intensity distributions) uploaded.
     pub profiles: usize,
     pub layers: Layers,
     /// Why the scatter pass is left out, when it is.
@@ -73,7 +73,7 @@ impl Variant {
                 phases,
                 phase_layer,
                 grey: false,
-                light_kinds: vec!["point", "profile"],
+                light_kinds: LightKind::ALL.to_vec(),
                 profiles: scene.profiles.len(),
                 layers,
                 no_scatter_reason: None,
@@ -94,7 +94,7 @@ impl Variant {
             phases: if scatter { vec![m.phase] } else { vec![] },
             phase_layer: 0,
             grey: e[0] == e[1] && e[1] == e[2],
-            light_kinds: ["point", "profile"].into_iter().filter(|k| scene.lights.iter().any(|l| l.kind() == *k)).collect(),
+            light_kinds: LightKind::ALL.into_iter().filter(|k| scene.lights.iter().any(|l| l.kind() == *k)).collect(),
             profiles: scene.profiles.len(),
             layers,
             no_scatter_reason,
@@ -102,13 +102,8 @@ impl Variant {
         }
     }
 
-    pub fn has_kind(&self, kind: &str) -> bool {
+    pub fn has_kind(&self, kind: LightKind) -> bool {
         self.light_kinds.contains(&kind)
-    }
-
-    /// Whether the great-circle tables of the profiles are baked and bound.
-    pub fn uses_circle_tables(&self) -> bool {
-        self.scatter && self.has_kind("profile") && matches!(self.method, Method::Circles { .. })
     }
 
     /// What was compiled in and what was left out, and why, one line each.
@@ -123,13 +118,8 @@ impl Variant {
         }
         if self.scatter {
             let names: Vec<String> = self.phases.iter().map(describe_phase).collect();
-            let tables = match self.method {
-                Method::Table { .. } | Method::Circles { .. } => " and one tail table each",
-                Method::Paper { .. } => " and one coefficient table each",
-                _ => " (this method uses no table)",
-            };
             lines.push(format!("compiled in: airlight method {}", self.method));
-            lines.push(format!("compiled in: phase function(s) {}{tables}", names.join(", ")));
+            lines.push(format!("compiled in: phase function(s) {}", names.join(", ")));
             if self.prune {
                 let unused: Vec<&str> = ["isotropic", "hg", "rayleigh", "nishita-hazy", "nishita-murky"]
                     .into_iter()
@@ -148,20 +138,23 @@ impl Variant {
         }
         match self.light_kinds.is_empty() {
             true => lines.push("left out: light code, because the scene has no lights".to_string()),
-            false => lines.push(format!("compiled in: light kind(s) {}", self.light_kinds.join(", "))),
+            false => {
+                let kinds: Vec<&str> = self.light_kinds.iter().map(|k| k.name()).collect();
+                lines.push(format!("compiled in: light kind(s) {}", kinds.join(", ")))
+            }
         }
         if self.prune && !self.light_kinds.is_empty() {
-            for kind in ["point", "profile"].into_iter().filter(|k| !self.has_kind(k)) {
+            for kind in LightKind::ALL.into_iter().filter(|k| !self.has_kind(*k)) {
                 lines.push(format!("left out: the {kind}-light code, because the scene has no {kind} light"));
             }
         }
-        if self.has_kind("profile") {
-            let tables = match self.method {
-                Method::Circles { .. } => " and their great-circle tables D_n(ψ)",
-                Method::Table { .. } => " (walked cell by cell along each ray's arc; no table of a profile is needed)",
-                _ => " (sampled at the method's nodes; no table of a profile is needed)",
-            };
-            lines.push(format!("compiled in: {} intensity distribution(s){tables}", self.profiles));
+        if self.scatter {
+            for &kind in &self.light_kinds {
+                lines.push(format!("compiled in: {kind} lights by {}", self.method.imp().describe(kind)));
+            }
+        }
+        if self.has_kind(LightKind::Profile) {
+            lines.push(format!("compiled in: {} intensity distribution(s)", self.profiles));
         }
         let asked = self.layers.names();
         lines.push(format!("layers written: R, G, B{}", asked.iter().map(|n| format!(", {n}")).collect::<String>()));

@@ -1,70 +1,98 @@
-//! Buffers with their memory.
+//! Buffers with their memory, freed on drop. Host access is typed by `bytemuck::Pod`: only
+//! types without padding or invalid bit patterns can be copied in and out as bytes.
 
 use crate::context::Context;
+use crate::device::{create, Device};
 use crate::error::{Error, Result};
 use ash::vk;
+use bytemuck::Pod;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
 
 pub struct Buffer {
-    pub buffer: vk::Buffer,
-    pub size: u64,
+    device: Arc<Device>,
+    buffer: vk::Buffer,
+    size: u64,
     allocation: Option<Allocation>,
 }
 
 impl Buffer {
     pub fn new(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags, location: MemoryLocation) -> Result<Buffer> {
+        let device = ctx.shared();
         let info = vk::BufferCreateInfo::default().size(size.max(4)).usage(usage);
-        let buffer = unsafe { ctx.device.create_buffer(&info, None) }?;
-        let requirements = unsafe { ctx.device.get_buffer_memory_requirements(buffer) };
-        let allocation = ctx.allocator.lock().expect("allocator lock").allocate(&AllocationCreateDesc {
+        let buffer = create(device, name, |d| unsafe { d.create_buffer(&info, None) })?;
+        // From here the buffer frees itself if anything below fails.
+        let mut out = Buffer { device: device.clone(), buffer, size, allocation: None };
+        let requirements = unsafe { device.raw().get_buffer_memory_requirements(buffer) };
+        device.may_create(name)?;
+        let allocation = device.allocator().allocate(&AllocationCreateDesc {
             name,
             requirements,
             location,
             linear: true,
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        });
-        let allocation = match allocation {
-            Ok(a) => a,
-            Err(e) => {
-                unsafe { ctx.device.destroy_buffer(buffer, None) };
-                return Err(e.into());
-            }
-        };
-        unsafe { ctx.device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }?;
-        Ok(Buffer { buffer, size, allocation: Some(allocation) })
+        })?;
+        let bound = unsafe { device.raw().bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) };
+        out.allocation = Some(allocation);
+        bound?;
+        Ok(out)
+    }
+
+    /// A host-visible storage buffer holding `values`.
+    pub fn storage_with<T: Pod>(ctx: &Context, name: &str, values: &[T]) -> Result<Buffer> {
+        let mut b =
+            Buffer::new(ctx, name, std::mem::size_of_val(values) as u64, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
+        b.write(values)?;
+        Ok(b)
+    }
+
+    pub fn raw(&self) -> vk::Buffer {
+        self.buffer
+    }
+
+    pub fn size(&self) -> u64 {
+        self.size
     }
 
     /// Copies `data` to the start of a host-visible buffer.
-    pub fn write<T: Copy>(&mut self, data: &[T]) -> Result<()> {
-        let bytes = unsafe { std::slice::from_raw_parts(data.as_ptr() as *const u8, std::mem::size_of_val(data)) };
+    pub fn write<T: Pod>(&mut self, data: &[T]) -> Result<()> {
+        self.write_at(0, data)
+    }
+
+    /// Copies `data` to byte `offset` of a host-visible buffer.
+    pub fn write_at<T: Pod>(&mut self, offset: usize, data: &[T]) -> Result<()> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
         let slice =
             self.allocation.as_mut().and_then(|a| a.mapped_slice_mut()).ok_or_else(|| Error::Other("buffer is not host-visible".into()))?;
-        if bytes.len() > slice.len() {
-            return Err(Error::Other(format!("write of {} bytes into a {}-byte buffer", bytes.len(), slice.len())));
+        if offset + bytes.len() > slice.len() {
+            return Err(Error::Other(format!("write of {} bytes at {offset} into a {}-byte buffer", bytes.len(), slice.len())));
         }
-        slice[..bytes.len()].copy_from_slice(bytes);
+        slice[offset..offset + bytes.len()].copy_from_slice(bytes);
         Ok(())
     }
 
     /// Reads `count` values of `T` from the start of a host-visible buffer.
-    pub fn read<T: Copy + Default>(&self, count: usize) -> Result<Vec<T>> {
+    pub fn read<T: Pod>(&self, count: usize) -> Result<Vec<T>> {
         let slice =
             self.allocation.as_ref().and_then(|a| a.mapped_slice()).ok_or_else(|| Error::Other("buffer is not host-visible".into()))?;
         let bytes = count * std::mem::size_of::<T>();
         if bytes > slice.len() {
             return Err(Error::Other(format!("read of {bytes} bytes from a {}-byte buffer", slice.len())));
         }
-        let mut out = vec![T::default(); count];
-        unsafe { std::ptr::copy_nonoverlapping(slice.as_ptr(), out.as_mut_ptr() as *mut u8, bytes) };
+        // The mapping need not be aligned for T: copy through bytes.
+        let mut out = vec![T::zeroed(); count];
+        bytemuck::cast_slice_mut::<T, u8>(&mut out).copy_from_slice(&slice[..bytes]);
         Ok(out)
     }
+}
 
-    pub fn destroy(&mut self, ctx: &Context) {
+impl Drop for Buffer {
+    fn drop(&mut self) {
         if let Some(a) = self.allocation.take() {
-            let _ = ctx.allocator.lock().map(|mut al| al.free(a));
-            unsafe { ctx.device.destroy_buffer(self.buffer, None) };
+            let _ = self.device.allocator().free(a);
         }
+        unsafe { self.device.raw().destroy_buffer(self.buffer, None) };
     }
 }
 

@@ -17,6 +17,11 @@ pub enum Error {
     NoValidationLayer,
     #[error("shader {name}: {message}")]
     Shader { name: String, message: String },
+    #[error("cannot create the {what}: {result} (the device is out of resources, or the driver failed)")]
+    Create { what: String, result: ash::vk::Result },
+    /// A failure injected by a test (`ContextOptions::fail_after_objects`).
+    #[error("injected fault: creating the {0} failed on purpose")]
+    InjectedFault(String),
     #[error("Vulkan call failed: {0}")]
     Vk(#[from] ash::vk::Result),
     #[error("GPU memory: {0}")]

@@ -1,14 +1,17 @@
-//! 2-D images with their memory and one view.
+//! 2-D images with their memory and one view, freed on drop.
 
 use crate::context::Context;
+use crate::device::{create, Device};
 use crate::error::Result;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
 
 pub struct Image {
-    pub image: vk::Image,
-    pub view: vk::ImageView,
+    device: Arc<Device>,
+    image: vk::Image,
+    view: vk::ImageView,
     pub format: vk::Format,
     pub extent: vk::Extent2D,
     pub aspect: vk::ImageAspectFlags,
@@ -57,30 +60,38 @@ impl Image {
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(usage)
             .initial_layout(vk::ImageLayout::UNDEFINED);
-        let image = unsafe { ctx.device.create_image(&info, None) }?;
-        let requirements = unsafe { ctx.device.get_image_memory_requirements(image) };
-        let allocation = ctx.allocator.lock().expect("allocator lock").allocate(&AllocationCreateDesc {
+        let device = ctx.shared();
+        let image = create(device, name, |d| unsafe { d.create_image(&info, None) })?;
+        // From here the image frees itself if anything below fails.
+        let mut out =
+            Image { device: device.clone(), image, view: vk::ImageView::null(), format, extent, aspect, layers, allocation: None };
+        let requirements = unsafe { device.raw().get_image_memory_requirements(image) };
+        device.may_create(name)?;
+        let allocation = device.allocator().allocate(&AllocationCreateDesc {
             name,
             requirements,
             location: MemoryLocation::GpuOnly,
             linear: false,
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        });
-        let allocation = match allocation {
-            Ok(a) => a,
-            Err(e) => {
-                unsafe { ctx.device.destroy_image(image, None) };
-                return Err(e.into());
-            }
-        };
-        unsafe { ctx.device.bind_image_memory(image, allocation.memory(), allocation.offset()) }?;
+        })?;
+        let bound = unsafe { device.raw().bind_image_memory(image, allocation.memory(), allocation.offset()) };
+        out.allocation = Some(allocation);
+        bound?;
         let view_info = vk::ImageViewCreateInfo::default()
             .image(image)
             .view_type(if array.is_some() { vk::ImageViewType::TYPE_2D_ARRAY } else { vk::ImageViewType::TYPE_2D })
             .format(format)
             .subresource_range(subresource_range(aspect, layers));
-        let view = unsafe { ctx.device.create_image_view(&view_info, None) }?;
-        Ok(Image { image, view, format, extent, aspect, layers, allocation: Some(allocation) })
+        out.view = create(device, name, |d| unsafe { d.create_image_view(&view_info, None) })?;
+        Ok(out)
+    }
+
+    pub fn raw(&self) -> vk::Image {
+        self.image
+    }
+
+    pub fn view(&self) -> vk::ImageView {
+        self.view
     }
 
     pub fn range(&self) -> vk::ImageSubresourceRange {
@@ -151,13 +162,19 @@ impl Image {
         });
         unsafe { device.cmd_copy_buffer_to_image(cb, buffer, self.image, layout, &[region]) };
     }
+}
 
-    pub fn destroy(&mut self, ctx: &Context) {
-        if let Some(a) = self.allocation.take() {
-            unsafe { ctx.device.destroy_image_view(self.view, None) };
-            let _ = ctx.allocator.lock().map(|mut al| al.free(a));
-            unsafe { ctx.device.destroy_image(self.image, None) };
+impl Drop for Image {
+    fn drop(&mut self) {
+        unsafe {
+            if self.view != vk::ImageView::null() {
+                self.device.raw().destroy_image_view(self.view, None);
+            }
         }
+        if let Some(a) = self.allocation.take() {
+            let _ = self.device.allocator().free(a);
+        }
+        unsafe { self.device.raw().destroy_image(self.image, None) };
     }
 }
 

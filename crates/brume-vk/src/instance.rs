@@ -27,13 +27,18 @@ pub fn validation_layer_available(entry: &ash::Entry) -> bool {
 /// can fail on them.
 #[derive(Default)]
 pub struct ValidationLog {
-    pub errors: AtomicUsize,
-    pub messages: Mutex<Vec<String>>,
+    errors: AtomicUsize,
+    messages: Mutex<Vec<String>>,
 }
 
 impl ValidationLog {
     pub fn error_count(&self) -> usize {
         self.errors.load(Ordering::SeqCst)
+    }
+
+    /// The text of every error reported so far.
+    pub fn messages(&self) -> Vec<String> {
+        self.messages.lock().map(|m| m.clone()).unwrap_or_default()
     }
 }
 

@@ -13,6 +13,44 @@ pub struct DeviceInfo {
     pub timestamp_period_ns: f32,
 }
 
+/// The device limits a scene can run into (checked before building, so that a scene that
+/// does not fit fails with the key and the limit instead of rendering garbage).
+#[derive(Clone, Copy, Debug)]
+pub struct DeviceLimits {
+    pub max_storage_buffer_range: u64,
+    pub max_image_dimension_2d: u32,
+    pub max_image_array_layers: u32,
+    /// The largest single allocation (`maxMemoryAllocationSize`, Vulkan 1.1).
+    pub max_allocation_bytes: u64,
+    /// The largest device-local heap.
+    pub max_heap_bytes: u64,
+    pub max_compute_work_group_count: [u32; 3],
+}
+
+/// Reads the limits of a physical device.
+pub fn limits(instance: &ash::Instance, pd: vk::PhysicalDevice) -> DeviceLimits {
+    let mut v11 = vk::PhysicalDeviceVulkan11Properties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut v11);
+    unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
+    let l = props2.properties.limits;
+    let max_allocation_bytes = v11.max_memory_allocation_size;
+    let memory = unsafe { instance.get_physical_device_memory_properties(pd) };
+    let max_heap_bytes = memory.memory_heaps[..memory.memory_heap_count as usize]
+        .iter()
+        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+        .map(|h| h.size)
+        .max()
+        .unwrap_or(0);
+    DeviceLimits {
+        max_storage_buffer_range: l.max_storage_buffer_range as u64,
+        max_image_dimension_2d: l.max_image_dimension2_d,
+        max_image_array_layers: l.max_image_array_layers,
+        max_allocation_bytes,
+        max_heap_bytes,
+        max_compute_work_group_count: l.max_compute_work_group_count,
+    }
+}
+
 impl DeviceInfo {
     pub fn kind_name(&self) -> &'static str {
         match self.kind {

@@ -1,28 +1,30 @@
-//! Descriptor set layouts, pipeline layouts, and compute and graphics pipelines.
+//! Descriptor set layouts and sets, pipeline layouts, compute and graphics pipelines, render
+//! passes, framebuffers and samplers; each destroys itself on drop.
 
 use crate::context::Context;
+use crate::device::{create, Device};
 use crate::error::Result;
 use crate::shader;
 use ash::vk;
+use std::sync::Arc;
 
 /// One descriptor binding: its number, its type and the stages that see it.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Binding {
     pub binding: u32,
     pub ty: vk::DescriptorType,
     pub stages: vk::ShaderStageFlags,
 }
 
-/// A descriptor set layout and one set of it, allocated from its own pool.
-pub struct DescriptorSet {
-    pub layout: vk::DescriptorSetLayout,
-    pub pool: vk::DescriptorPool,
-    pub set: vk::DescriptorSet,
-    pub bindings: Vec<Binding>,
+/// A descriptor set layout; sets and pipeline layouts keep it alive.
+pub struct DescriptorLayout {
+    device: Arc<Device>,
+    layout: vk::DescriptorSetLayout,
+    bindings: Vec<Binding>,
 }
 
-impl DescriptorSet {
-    pub fn new(ctx: &Context, bindings: &[Binding]) -> Result<DescriptorSet> {
+impl DescriptorLayout {
+    pub fn new(ctx: &Context, bindings: &[Binding]) -> Result<Arc<DescriptorLayout>> {
         let layout_bindings: Vec<_> = bindings
             .iter()
             .map(|b| {
@@ -30,69 +32,212 @@ impl DescriptorSet {
             })
             .collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings);
-        let layout = unsafe { ctx.device.create_descriptor_set_layout(&info, None) }?;
-        let sizes: Vec<_> = bindings.iter().map(|b| vk::DescriptorPoolSize { ty: b.ty, descriptor_count: 1 }).collect();
+        let layout = create(ctx.shared(), "descriptor set layout", |d| unsafe { d.create_descriptor_set_layout(&info, None) })?;
+        Ok(Arc::new(DescriptorLayout { device: ctx.shared().clone(), layout, bindings: bindings.to_vec() }))
+    }
+
+    pub fn raw(&self) -> vk::DescriptorSetLayout {
+        self.layout
+    }
+
+    pub fn bindings(&self) -> &[Binding] {
+        &self.bindings
+    }
+}
+
+impl Drop for DescriptorLayout {
+    fn drop(&mut self) {
+        unsafe { self.device.raw().destroy_descriptor_set_layout(self.layout, None) };
+    }
+}
+
+/// One descriptor set of a layout, allocated from its own pool.
+pub struct DescriptorSet {
+    layout: Arc<DescriptorLayout>,
+    pool: vk::DescriptorPool,
+    set: vk::DescriptorSet,
+}
+
+impl DescriptorSet {
+    pub fn new(ctx: &Context, layout: &Arc<DescriptorLayout>) -> Result<DescriptorSet> {
+        let sizes: Vec<_> = layout.bindings.iter().map(|b| vk::DescriptorPoolSize { ty: b.ty, descriptor_count: 1 }).collect();
         let pool_info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes);
-        let pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }?;
-        let layouts = [layout];
+        let pool = create(ctx.shared(), "descriptor pool", |d| unsafe { d.create_descriptor_pool(&pool_info, None) })?;
+        let mut out = DescriptorSet { layout: layout.clone(), pool, set: vk::DescriptorSet::null() };
+        let layouts = [layout.layout];
         let alloc = vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&layouts);
-        let set = unsafe { ctx.device.allocate_descriptor_sets(&alloc) }?[0];
-        Ok(DescriptorSet { layout, pool, set, bindings: bindings.to_vec() })
+        out.set = create(ctx.shared(), "descriptor set", |d| unsafe { d.allocate_descriptor_sets(&alloc) })?[0];
+        Ok(out)
+    }
+
+    pub fn raw(&self) -> vk::DescriptorSet {
+        self.set
+    }
+
+    pub fn layout(&self) -> &Arc<DescriptorLayout> {
+        &self.layout
     }
 
     fn ty(&self, binding: u32) -> vk::DescriptorType {
-        self.bindings.iter().find(|b| b.binding == binding).map(|b| b.ty).expect("binding in the layout")
+        self.layout.bindings.iter().find(|b| b.binding == binding).map(|b| b.ty).expect("binding in the layout")
     }
 
-    pub fn write_buffer(&self, ctx: &Context, binding: u32, buffer: vk::Buffer) {
+    pub fn write_buffer(&self, binding: u32, buffer: vk::Buffer) {
         let info = [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }];
         let write =
             vk::WriteDescriptorSet::default().dst_set(self.set).dst_binding(binding).descriptor_type(self.ty(binding)).buffer_info(&info);
-        unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
+        unsafe { self.layout.device.raw().update_descriptor_sets(&[write], &[]) };
     }
 
-    pub fn write_image(&self, ctx: &Context, binding: u32, view: vk::ImageView, layout: vk::ImageLayout, sampler: vk::Sampler) {
+    pub fn write_image(&self, binding: u32, view: vk::ImageView, layout: vk::ImageLayout, sampler: vk::Sampler) {
         let info = [vk::DescriptorImageInfo { sampler, image_view: view, image_layout: layout }];
         let write =
             vk::WriteDescriptorSet::default().dst_set(self.set).dst_binding(binding).descriptor_type(self.ty(binding)).image_info(&info);
-        unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
+        unsafe { self.layout.device.raw().update_descriptor_sets(&[write], &[]) };
+    }
+}
+
+impl Drop for DescriptorSet {
+    fn drop(&mut self) {
+        unsafe { self.layout.device.raw().destroy_descriptor_pool(self.pool, None) };
+    }
+}
+
+/// A sampler; nearest, clamped: brume reads its tables and images with `texelFetch`.
+pub struct Sampler {
+    device: Arc<Device>,
+    sampler: vk::Sampler,
+}
+
+impl Sampler {
+    pub fn nearest_clamped(ctx: &Context) -> Result<Sampler> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE);
+        let sampler = create(ctx.shared(), "sampler", |d| unsafe { d.create_sampler(&info, None) })?;
+        Ok(Sampler { device: ctx.shared().clone(), sampler })
     }
 
-    pub fn destroy(&self, ctx: &Context) {
-        unsafe {
-            ctx.device.destroy_descriptor_pool(self.pool, None);
-            ctx.device.destroy_descriptor_set_layout(self.layout, None);
-        }
+    pub fn raw(&self) -> vk::Sampler {
+        self.sampler
+    }
+}
+
+impl Drop for Sampler {
+    fn drop(&mut self) {
+        unsafe { self.device.raw().destroy_sampler(self.sampler, None) };
+    }
+}
+
+/// A render pass.
+pub struct RenderPass {
+    device: Arc<Device>,
+    pass: vk::RenderPass,
+}
+
+impl RenderPass {
+    pub fn new(ctx: &Context, info: &vk::RenderPassCreateInfo) -> Result<RenderPass> {
+        let pass = create(ctx.shared(), "render pass", |d| unsafe { d.create_render_pass(info, None) })?;
+        Ok(RenderPass { device: ctx.shared().clone(), pass })
+    }
+
+    pub fn raw(&self) -> vk::RenderPass {
+        self.pass
+    }
+}
+
+impl Drop for RenderPass {
+    fn drop(&mut self) {
+        unsafe { self.device.raw().destroy_render_pass(self.pass, None) };
+    }
+}
+
+/// A framebuffer of a render pass over some image views.
+pub struct Framebuffer {
+    device: Arc<Device>,
+    framebuffer: vk::Framebuffer,
+}
+
+impl Framebuffer {
+    pub fn new(ctx: &Context, pass: &RenderPass, views: &[vk::ImageView], extent: vk::Extent2D) -> Result<Framebuffer> {
+        let info = vk::FramebufferCreateInfo::default()
+            .render_pass(pass.raw())
+            .attachments(views)
+            .width(extent.width)
+            .height(extent.height)
+            .layers(1);
+        let framebuffer = create(ctx.shared(), "framebuffer", |d| unsafe { d.create_framebuffer(&info, None) })?;
+        Ok(Framebuffer { device: ctx.shared().clone(), framebuffer })
+    }
+
+    pub fn raw(&self) -> vk::Framebuffer {
+        self.framebuffer
+    }
+}
+
+impl Drop for Framebuffer {
+    fn drop(&mut self) {
+        unsafe { self.device.raw().destroy_framebuffer(self.framebuffer, None) };
     }
 }
 
 pub struct Pipeline {
-    pub pipeline: vk::Pipeline,
-    pub layout: vk::PipelineLayout,
+    device: Arc<Device>,
+    pipeline: vk::Pipeline,
+    layout: vk::PipelineLayout,
+    /// The set layout the pipeline layout was made with (kept alive with it).
+    _set_layout: Arc<DescriptorLayout>,
     pub bind_point: vk::PipelineBindPoint,
     /// Size of the SPIR-V it was built from, in bytes (what the shaders cost to carry).
     pub spirv_bytes: usize,
 }
 
 impl Pipeline {
-    pub fn compute(ctx: &Context, spirv: &[u32], set_layout: vk::DescriptorSetLayout, push_bytes: u32) -> Result<Pipeline> {
-        let layout = pipeline_layout(ctx, set_layout, push_bytes, vk::ShaderStageFlags::COMPUTE)?;
-        let module = shader::create_module(ctx, spirv)?;
-        let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(module).name(c"main");
+    pub fn compute(ctx: &Context, spirv: &[u32], set_layout: &Arc<DescriptorLayout>, push_bytes: u32) -> Result<Pipeline> {
+        let layout = pipeline_layout(ctx, set_layout.raw(), push_bytes, vk::ShaderStageFlags::COMPUTE)?;
+        let mut out = Pipeline {
+            device: ctx.shared().clone(),
+            pipeline: vk::Pipeline::null(),
+            layout,
+            _set_layout: set_layout.clone(),
+            bind_point: vk::PipelineBindPoint::COMPUTE,
+            spirv_bytes: spirv.len() * 4,
+        };
+        let module = shader::Module::new(ctx, spirv)?;
+        let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(module.raw()).name(c"main");
         let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
-        let result = unsafe { ctx.device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
-        unsafe { ctx.device.destroy_shader_module(module, None) };
-        let pipeline = result.map_err(|(_, e)| e)?[0];
-        Ok(Pipeline { pipeline, layout, bind_point: vk::PipelineBindPoint::COMPUTE, spirv_bytes: spirv.len() * 4 })
+        out.pipeline = create(ctx.shared(), "compute pipeline", |d| unsafe {
+            d.create_compute_pipelines(vk::PipelineCache::null(), &info, None).map_err(|(_, e)| e)
+        })?[0];
+        Ok(out)
+    }
+
+    pub fn raw(&self) -> vk::Pipeline {
+        self.pipeline
+    }
+
+    pub fn layout(&self) -> vk::PipelineLayout {
+        self.layout
     }
 
     pub fn graphics(ctx: &Context, desc: &GraphicsDesc) -> Result<Pipeline> {
-        let layout = pipeline_layout(ctx, desc.set_layout, desc.push_bytes, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)?;
-        let vs = shader::create_module(ctx, desc.vertex_spirv)?;
-        let fs = shader::create_module(ctx, desc.fragment_spirv)?;
+        let layout =
+            pipeline_layout(ctx, desc.set_layout.raw(), desc.push_bytes, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)?;
+        let mut out = Pipeline {
+            device: ctx.shared().clone(),
+            pipeline: vk::Pipeline::null(),
+            layout,
+            _set_layout: desc.set_layout.clone(),
+            bind_point: vk::PipelineBindPoint::GRAPHICS,
+            spirv_bytes: (desc.vertex_spirv.len() + desc.fragment_spirv.len()) * 4,
+        };
+        let vs = shader::Module::new(ctx, desc.vertex_spirv)?;
+        let fs = shader::Module::new(ctx, desc.fragment_spirv)?;
         let stages = [
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs).name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs.raw()).name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.raw()).name(c"main"),
         ];
         let vertex_bindings =
             [vk::VertexInputBindingDescription { binding: 0, stride: desc.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }];
@@ -132,20 +277,12 @@ impl Pipeline {
             .depth_stencil_state(&depth)
             .color_blend_state(&blend)
             .layout(layout)
-            .render_pass(desc.render_pass)
+            .render_pass(desc.render_pass.raw())
             .subpass(0)];
-        let result = unsafe { ctx.device.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
-        unsafe {
-            ctx.device.destroy_shader_module(vs, None);
-            ctx.device.destroy_shader_module(fs, None);
-        }
-        let pipeline = result.map_err(|(_, e)| e)?[0];
-        Ok(Pipeline {
-            pipeline,
-            layout,
-            bind_point: vk::PipelineBindPoint::GRAPHICS,
-            spirv_bytes: (desc.vertex_spirv.len() + desc.fragment_spirv.len()) * 4,
-        })
+        out.pipeline = create(ctx.shared(), "graphics pipeline", |d| unsafe {
+            d.create_graphics_pipelines(vk::PipelineCache::null(), &info, None).map_err(|(_, e)| e)
+        })?[0];
+        Ok(out)
     }
 
     pub fn bind(&self, device: &ash::Device, cb: vk::CommandBuffer, set: vk::DescriptorSet) {
@@ -155,10 +292,20 @@ impl Pipeline {
         }
     }
 
-    pub fn destroy(&self, ctx: &Context) {
+    /// Records `vkCmdDispatch` after binding the pipeline and `set`.
+    pub fn dispatch(&self, device: &ash::Device, cb: vk::CommandBuffer, set: vk::DescriptorSet, groups: [u32; 3]) {
+        self.bind(device, cb, set);
+        unsafe { device.cmd_dispatch(cb, groups[0], groups[1], groups[2]) };
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
         unsafe {
-            ctx.device.destroy_pipeline(self.pipeline, None);
-            ctx.device.destroy_pipeline_layout(self.layout, None);
+            if self.pipeline != vk::Pipeline::null() {
+                self.device.raw().destroy_pipeline(self.pipeline, None);
+            }
+            self.device.raw().destroy_pipeline_layout(self.layout, None);
         }
     }
 }
@@ -169,9 +316,9 @@ pub struct GraphicsDesc<'a> {
     pub fragment_spirv: &'a [u32],
     pub vertex_stride: u32,
     pub vertex_attributes: &'a [vk::VertexInputAttributeDescription],
-    pub set_layout: vk::DescriptorSetLayout,
+    pub set_layout: &'a Arc<DescriptorLayout>,
     pub push_bytes: u32,
-    pub render_pass: vk::RenderPass,
+    pub render_pass: &'a RenderPass,
     pub extent: vk::Extent2D,
     pub depth_compare: vk::CompareOp,
 }
@@ -188,5 +335,5 @@ fn pipeline_layout(
     if push_bytes > 0 {
         info = info.push_constant_ranges(&ranges);
     }
-    Ok(unsafe { ctx.device.create_pipeline_layout(&info, None) }?)
+    create(ctx.shared(), "pipeline layout", |d| unsafe { d.create_pipeline_layout(&info, None) })
 }

@@ -1,20 +1,23 @@
 //! Timestamp queries: GPU time of each pass, in nanoseconds.
 
 use crate::context::Context;
-use crate::error::Result;
+use crate::device::{create, Device};
+use crate::error::{Error, Result};
 use ash::vk;
+use std::sync::Arc;
 
 pub struct TimestampPool {
-    pub pool: vk::QueryPool,
-    pub count: u32,
+    device: Arc<Device>,
+    pool: vk::QueryPool,
+    count: u32,
     period_ns: f64,
 }
 
 impl TimestampPool {
     pub fn new(ctx: &Context, count: u32) -> Result<TimestampPool> {
         let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(count);
-        let pool = unsafe { ctx.device.create_query_pool(&info, None) }?;
-        Ok(TimestampPool { pool, count, period_ns: ctx.info.timestamp_period_ns as f64 })
+        let pool = create(ctx.shared(), "timestamp query pool", |d| unsafe { d.create_query_pool(&info, None) })?;
+        Ok(TimestampPool { device: ctx.shared().clone(), pool, count, period_ns: ctx.info().timestamp_period_ns as f64 })
     }
 
     /// Records the reset of every query; must be outside a render pass.
@@ -26,14 +29,28 @@ impl TimestampPool {
         unsafe { device.cmd_write_timestamp(cb, stage, self.pool, index) };
     }
 
-    /// Waits for every query and returns them in nanoseconds.
-    pub fn read_ns(&self, ctx: &Context) -> Result<Vec<f64>> {
-        let mut raw = vec![0u64; self.count as usize];
-        unsafe { ctx.device.get_query_pool_results(self.pool, 0, &mut raw, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT) }?;
-        Ok(raw.into_iter().map(|t| t as f64 * self.period_ns).collect())
+    /// Every query in nanoseconds, for a submission known to have finished (the caller waited
+    /// on its timeline value): nothing here blocks, and a query not yet available is an error.
+    pub fn read_ns(&self) -> Result<Vec<f64>> {
+        // Value and availability word per query.
+        let mut raw = vec![[0u64; 2]; self.count as usize];
+        unsafe {
+            self.device.raw().get_query_pool_results(
+                self.pool,
+                0,
+                &mut raw,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WITH_AVAILABILITY,
+            )
+        }?;
+        if raw.iter().any(|r| r[1] == 0) {
+            return Err(Error::Other("timestamps read before their submission finished".into()));
+        }
+        Ok(raw.into_iter().map(|r| r[0] as f64 * self.period_ns).collect())
     }
+}
 
-    pub fn destroy(&self, ctx: &Context) {
-        unsafe { ctx.device.destroy_query_pool(self.pool, None) };
+impl Drop for TimestampPool {
+    fn drop(&mut self) {
+        unsafe { self.device.raw().destroy_query_pool(self.pool, None) };
     }
 }

@@ -1,9 +1,12 @@
 //! GLSL to SPIR-V with shaderc. Sources come from a caller-given table of named files (brume
-//! embeds `shaders/` in the binary), so `#include "x.glsl"` resolves without touching the disk.
+//! embeds `shaders/` in the binary) and from files the caller generates (declarations written
+//! from host types), so `#include "x.glsl"` resolves without touching the disk.
 
 use crate::context::Context;
+use crate::device::{create, Device};
 use crate::error::{Error, Result};
 use ash::vk;
+use std::sync::Arc;
 
 #[derive(Clone, Copy, Debug)]
 pub enum Stage {
@@ -23,10 +26,20 @@ impl ShaderSources {
     }
 }
 
-/// Compiles `name` from `sources` with the given `#define`s.
-pub fn compile(sources: &ShaderSources, name: &str, stage: Stage, defines: &[(String, String)]) -> Result<Vec<u32>> {
+/// Compiles `name` from `sources` with the given `#define`s; `generated` are further files,
+/// found before `sources` by `#include`.
+pub fn compile(
+    sources: &ShaderSources,
+    name: &str,
+    stage: Stage,
+    defines: &[(String, String)],
+    generated: &[(String, String)],
+) -> Result<Vec<u32>> {
     let err = |message: String| Error::Shader { name: name.to_string(), message };
-    let source = sources.get(name).ok_or_else(|| err("no such shader source".into()))?;
+    let find = |file: &str| -> Option<String> {
+        generated.iter().find(|(n, _)| n == file).map(|(_, s)| s.clone()).or_else(|| sources.get(file).map(str::to_string))
+    };
+    let source = find(name).ok_or_else(|| err("no such shader source".into()))?;
     let compiler = shaderc::Compiler::new().ok_or_else(|| err("shaderc failed to initialise".into()))?;
     let mut options = shaderc::CompileOptions::new().ok_or_else(|| err("shaderc options failed".into()))?;
     options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
@@ -35,9 +48,8 @@ pub fn compile(sources: &ShaderSources, name: &str, stage: Stage, defines: &[(St
         options.add_macro_definition(k, Some(v));
     }
     options.set_include_callback(|requested, _kind, _from, _depth| {
-        sources
-            .get(requested)
-            .map(|content| shaderc::ResolvedInclude { resolved_name: requested.to_string(), content: content.to_string() })
+        find(requested)
+            .map(|content| shaderc::ResolvedInclude { resolved_name: requested.to_string(), content })
             .ok_or_else(|| format!("cannot find include {requested:?}"))
     });
     let kind = match stage {
@@ -45,11 +57,30 @@ pub fn compile(sources: &ShaderSources, name: &str, stage: Stage, defines: &[(St
         Stage::Fragment => shaderc::ShaderKind::Fragment,
         Stage::Compute => shaderc::ShaderKind::Compute,
     };
-    let artifact = compiler.compile_into_spirv(source, kind, name, "main", Some(&options)).map_err(|e| err(e.to_string()))?;
+    let artifact = compiler.compile_into_spirv(&source, kind, name, "main", Some(&options)).map_err(|e| err(e.to_string()))?;
     Ok(artifact.as_binary().to_vec())
 }
 
-pub fn create_module(ctx: &Context, spirv: &[u32]) -> Result<vk::ShaderModule> {
-    let info = vk::ShaderModuleCreateInfo::default().code(spirv);
-    Ok(unsafe { ctx.device.create_shader_module(&info, None) }?)
+/// A shader module, destroyed on drop (pipelines do not need it once they are made).
+pub struct Module {
+    device: Arc<Device>,
+    module: vk::ShaderModule,
+}
+
+impl Module {
+    pub fn new(ctx: &Context, spirv: &[u32]) -> Result<Module> {
+        let info = vk::ShaderModuleCreateInfo::default().code(spirv);
+        let module = create(ctx.shared(), "shader module", |d| unsafe { d.create_shader_module(&info, None) })?;
+        Ok(Module { device: ctx.shared().clone(), module })
+    }
+
+    pub fn raw(&self) -> vk::ShaderModule {
+        self.module
+    }
+}
+
+impl Drop for Module {
+    fn drop(&mut self) {
+        unsafe { self.device.raw().destroy_shader_module(self.module, None) };
+    }
 }

@@ -1,9 +1,9 @@
 //! The regimes that break naive airlight code (`shared/docs/airlight-math.md`, last section),
 //! each as a log-scale sweep of probe rays, and the report `brume stability` writes.
 
-use crate::error::Result;
-use crate::method::Method;
 use crate::probe::{relative_error, Probe, ProbeRay};
+use brume_render::error::Result;
+use brume_render::methods::Method;
 use brume_tables::Phase;
 
 pub struct Regime {
@@ -170,7 +170,7 @@ pub fn methods() -> Vec<Method> {
 
 /// Runs every regime through the probe with every method and returns the markdown report.
 pub fn report(probe: &Probe, date: &str) -> Result<String> {
-    let device = &probe.context().info;
+    let device = probe.context().info();
     let mut md = String::new();
     md.push_str("# Stability of the airlight methods\n\n");
     md.push_str("Written by `brume stability -o docs/stability.md`; do not edit by hand. Each regime of\n");

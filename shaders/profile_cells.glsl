@@ -15,8 +15,8 @@
 // follows a 1 degree cut-off along every great circle (see docs/method.md, "Profile lights").
 
 const int CELL_MAX_PIECES = 1024;
-const float CELL_GL_X[3] = float[3](0.112701665, 0.5, 0.887298335);  // on [0, 1]
-const float CELL_GL_W[3] = float[3](0.277777778, 0.444444444, 0.277777778);
+const float CELL_X[3] = CELL_GL_X;  // 3-point Gauss-Legendre on [0, 1] (methods/table.rs)
+const float CELL_W[3] = CELL_GL_W;
 
 // The smallest member of root + period n above `after`.
 float next_member(float root, float period, float after) {
@@ -82,10 +82,11 @@ vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, floa
     // The probe that finds a piece's cell is eps past its start: far enough that f32 rounding
     // of a crossing (about 1e-7 rad) rarely puts it back in the cell just left.
 
-    int base = int(profile_data.data[4 * profile]);
-    int nh = int(profile_data.data[4 * profile + 1]);
-    int nv = int(profile_data.data[4 * profile + 2]);
-    int system = int(profile_data.data[4 * profile + 3]);
+    ProfileEntry entry = profile_dir.data[profile];
+    int base = int(entry.offset);
+    int nh = int(entry.nh);
+    int nv = int(entry.nv);
+    int system = int(entry.system);
     vec3 axis;
     int plane_list;
     web_geometry(system, axis, plane_list);
@@ -141,7 +142,7 @@ vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, floa
         if (inside) {
             float width = b - a;
             vec3 piece_sum = vec3(0.0);
-            for (int q = 0; q < 3; ++q) piece_sum += CELL_GL_W[q] * angular_integrand(a + width * CELL_GL_X[q], h, T0, sigma_t, vl, hl, profile, cell);
+            for (int q = 0; q < 3; ++q) piece_sum += CELL_W[q] * angular_integrand(a + width * CELL_X[q], h, T0, sigma_t, vl, hl, profile, cell);
             sum += piece_sum * width;
         }
         a = b;

@@ -2,17 +2,20 @@
 //! (`shaders/probe.comp` calls `point_airlight` of `airlight.glsl`), and from the f64 integrator.
 //! Rays are grouped by phase function; each group gets its shader variant and table.
 
-use crate::error::{Error, Result};
-use crate::method::Method;
-use crate::scatter;
-use crate::shaders::SOURCES;
-use crate::tables;
+use brume_render::error::{Error, Result};
+use brume_render::gpu::interface::{Interface, Slot};
+use brume_render::gpu::layout::ProbeRayGpu;
+use brume_render::gpu::program::{self, Program, PROBE_GROUP_SIZE};
+use brume_render::methods::{Method, MethodInputs, ResourceData};
+use brume_render::scene::LightKind;
+use brume_render::tables::{self, Uploaded};
+use brume_render::variant::{Layers, Variant};
 use brume_tables::reference::point_airlight;
 use brume_tables::vec3::{norm, Vec3};
 use brume_tables::{Phase, RayLight};
 use brume_vk::buffer::barrier_to_host;
-use brume_vk::pipeline::{Binding, DescriptorSet, Pipeline};
-use brume_vk::shader::{self, Stage};
+use brume_vk::pipeline::{DescriptorSet, Pipeline, Sampler};
+use brume_vk::shader::Stage;
 use brume_vk::{vk, Buffer, Context, ContextOptions, MemoryLocation};
 use serde_json::Value;
 use std::path::Path;
@@ -121,10 +124,7 @@ pub fn load_rays(path: &Path) -> Result<Vec<ProbeRay>> {
     parse_rays(&text).map_err(|e| Error::Other(format!("{}: {e}", path.display())))
 }
 
-/// Floats per ray in the GPU buffer (three vec4).
-const RAY_FLOATS: usize = 12;
-
-/// A device and the probe shader's descriptor layout; pipelines are made per phase function.
+/// A device; pipelines are made per phase function (each its own shader variant and table).
 pub struct Probe {
     ctx: Context,
 }
@@ -165,72 +165,82 @@ impl Probe {
 
     fn evaluate_group(&self, phase: Phase, rays: &[&ProbeRay], method: &Method) -> Result<Vec<f32>> {
         let ctx = &self.ctx;
-        let method_tables = tables::for_method(method, &[phase]);
-        let variant = crate::variant::Variant {
+        // The variant of a grey scene with point lights of this phase function.
+        let variant = Variant {
             prune: true,
             scatter: true,
             phases: vec![phase],
             phase_layer: 0,
             grey: true,
-            light_kinds: vec!["point"],
+            light_kinds: vec![LightKind::Point],
             profiles: 0,
-            layers: crate::variant::Layers::ALL,
+            layers: Layers::ALL,
             no_scatter_reason: None,
-            method: *method,
+            method: method.clone(),
         };
-        let layout = method_tables.as_ref().and_then(|t| t.layout);
-        let spirv = shader::compile(&SOURCES, "probe.comp", Stage::Compute, &scatter::defines(&variant, layout.as_ref()))?;
-        let mut data = Vec::with_capacity(rays.len() * RAY_FLOATS);
-        for r in rays {
-            let g = r.geometry();
-            data.extend([g.tp as f32, g.h as f32, g.r0 as f32, g.d as f32]);
-            let s = if g.d.is_finite() { g.d - g.tp } else { f64::INFINITY };
-            data.extend([s as f32, g.r1 as f32, 0.0, 0.0]);
-            data.extend([r.intensity as f32, r.extinction as f32, (r.extinction * r.albedo) as f32, 0.0]);
-        }
+        let inputs = MethodInputs { phases: &variant.phases, profiles: &[], kinds: &variant.light_kinds };
+        let resources = method.imp().resources(&inputs);
         let c = vk::ShaderStageFlags::COMPUTE;
-        let storage = |binding| Binding { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages: c };
-        let mut bindings = vec![storage(0), storage(1)];
-        if method_tables.is_some() {
-            bindings.push(Binding { binding: 2, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: c });
+        let mut interface = Interface::new();
+        interface.add("rays", Slot::ReadBuffer { element: "ProbeRayGpu" }, c).add("results", Slot::WriteBuffer { element: "float" }, c);
+        for r in &resources {
+            let slot = match r.data {
+                ResourceData::Layers { .. } => Slot::Sampler2DArray,
+                ResourceData::Floats(_) => Slot::ReadBuffer { element: "float" },
+            };
+            interface.add(r.name, slot, c);
         }
-        let set = DescriptorSet::new(ctx, &bindings)?;
-        let pipeline = Pipeline::compute(ctx, &spirv, set.layout, 4)?;
-        let mut input =
-            Buffer::new(ctx, "probe rays", (data.len() * 4) as u64, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
+        let mut defines = program::variant_defines(&variant);
+        defines.extend(method.imp().defines(&inputs));
+        let prog = Program {
+            defines,
+            generated: vec![
+                ("interface.glsl".into(), program::interface_glsl(&interface)),
+                ("method.glsl".into(), program::method_glsl(method, &variant.light_kinds)),
+            ],
+        };
+        let spirv = prog.compile("probe.comp", Stage::Compute)?;
+        let data: Vec<ProbeRayGpu> = rays
+            .iter()
+            .map(|r| {
+                let g = r.geometry();
+                let s = if g.d.is_finite() { g.d - g.tp } else { f64::INFINITY };
+                ProbeRayGpu {
+                    geometry: [g.tp as f32, g.h as f32, g.r0 as f32, g.d as f32],
+                    end: [s as f32, g.r1 as f32, 0.0, 0.0],
+                    medium: [r.intensity as f32, r.extinction as f32, (r.extinction * r.albedo) as f32, 0.0],
+                }
+            })
+            .collect();
+        let layout = interface.layout(ctx)?;
+        let set = DescriptorSet::new(ctx, &layout)?;
+        let pipeline = Pipeline::compute(ctx, &spirv, &layout, 4)?;
+        let input = Buffer::storage_with(ctx, "probe rays", &data)?;
         let output =
             Buffer::new(ctx, "probe results", (rays.len() * 4) as u64, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
-        let mut image = match &method_tables {
-            Some(t) => Some(t.upload(ctx)?),
-            None => None,
-        };
-        let sampler = unsafe { ctx.device.create_sampler(&vk::SamplerCreateInfo::default(), None) }?;
-        let result = (|| {
-            input.write(&data)?;
-            set.write_buffer(ctx, 0, input.buffer);
-            set.write_buffer(ctx, 1, output.buffer);
-            if let Some(image) = &image {
-                set.write_image(ctx, 2, image.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
-            }
-            let count = rays.len() as u32;
-            ctx.one_shot(|d, cb| unsafe {
-                pipeline.bind(d, cb, set.set);
-                d.cmd_push_constants(cb, pipeline.layout, c, 0, &count.to_le_bytes());
-                d.cmd_dispatch(cb, count.div_ceil(64), 1, 1);
-                barrier_to_host(d, cb, vk::PipelineStageFlags::COMPUTE_SHADER, vk::AccessFlags::SHADER_WRITE);
-            })?;
-            output.read::<f32>(rays.len()).map_err(Error::from)
-        })();
-        unsafe { ctx.device.destroy_sampler(sampler, None) };
-        if let Some(image) = &mut image {
-            image.destroy(ctx);
+        let sampler = Sampler::nearest_clamped(ctx)?;
+        let mut uploaded = Vec::new();
+        for r in &resources {
+            uploaded.push((r.name, tables::upload(ctx, r)?));
         }
-        input.destroy(ctx);
-        let mut output = output;
-        output.destroy(ctx);
-        pipeline.destroy(ctx);
-        set.destroy(ctx);
-        result
+        set.write_buffer(interface.binding("rays"), input.raw());
+        set.write_buffer(interface.binding("results"), output.raw());
+        for (name, table) in &uploaded {
+            match table {
+                Uploaded::Image(image) => {
+                    set.write_image(interface.binding(name), image.view(), vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler.raw())
+                }
+                Uploaded::Buffer(buffer) => set.write_buffer(interface.binding(name), buffer.raw()),
+            }
+        }
+        let count = rays.len() as u32;
+        ctx.one_shot(|d, cb| unsafe {
+            pipeline.bind(d, cb, set.raw());
+            d.cmd_push_constants(cb, pipeline.layout(), c, 0, &count.to_le_bytes());
+            d.cmd_dispatch(cb, count.div_ceil(PROBE_GROUP_SIZE), 1, 1);
+            barrier_to_host(d, cb, vk::PipelineStageFlags::COMPUTE_SHADER, vk::AccessFlags::SHADER_WRITE);
+        })?;
+        Ok(output.read::<f32>(rays.len())?)
     }
 }
 

@@ -3,11 +3,11 @@
 //! adaptive quadrature of the distance form (`brume_tables::reference`), which uses no table.
 //! Profile lights are sampled from the same completed web as on the GPU (`Profile::at_direction`).
 
-use crate::camera::{CameraBasis, NEAR};
-use crate::frame::FrameImages;
-use crate::mesh::Triangle;
-use crate::renderer::FrameState;
-use crate::scene::Scene;
+use brume_render::camera::{CameraBasis, NEAR};
+use brume_render::frame::FrameImages;
+use brume_render::mesh::Triangle;
+use brume_render::renderer::FrameState;
+use brume_render::scene::Scene;
 use brume_tables::reference::airlight;
 use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, sub, Vec3};
 use brume_tables::RayLight;

@@ -1,14 +1,15 @@
 //! The raster subpass: fogged surface colour into an RGBA32F attachment and distance-encoding
-//! depth into D32 (infinite reversed-z, cleared to 0 = sky, GREATER passes).
+//! depth into D32 (infinite reversed-z, cleared to 0 = sky, GREATER passes). The pipeline is
+//! built once ([`RasterPass`]); each frame slot has its own attachments, framebuffer and set.
 
 use crate::error::Result;
+use crate::gpu::interface::{Interface, Slot};
+use crate::gpu::program::Program;
 use crate::mesh::Triangle;
-use crate::scatter;
-use crate::shaders::SOURCES;
-use crate::variant::Variant;
-use brume_vk::pipeline::{Binding, DescriptorSet, GraphicsDesc, Pipeline};
-use brume_vk::shader::{self, Stage};
+use brume_vk::pipeline::{DescriptorLayout, DescriptorSet, Framebuffer, GraphicsDesc, Pipeline, RenderPass};
+use brume_vk::shader::Stage;
 use brume_vk::{vk, Buffer, Context, Image, MemoryLocation};
+use std::sync::Arc;
 
 pub const COLOUR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -19,15 +20,15 @@ pub const DEPTH_READ_LAYOUT: vk::ImageLayout = vk::ImageLayout::DEPTH_STENCIL_RE
 const VERTEX_FLOATS: usize = 9;
 
 pub struct RasterPass {
-    pub render_pass: vk::RenderPass,
-    pub framebuffer: vk::Framebuffer,
-    pub set: DescriptorSet,
-    pub pipeline: Pipeline,
-    pub vertices: Buffer,
-    pub vertex_count: u32,
+    interface: Interface,
+    set_layout: Arc<DescriptorLayout>,
+    render_pass: RenderPass,
+    pipeline: Pipeline,
+    vertices: Buffer,
+    vertex_count: u32,
 }
 
-fn create_render_pass(ctx: &Context) -> Result<vk::RenderPass> {
+fn create_render_pass(ctx: &Context) -> Result<RenderPass> {
     let attachments = [
         vk::AttachmentDescription::default()
             .format(COLOUR_FORMAT)
@@ -75,7 +76,7 @@ fn create_render_pass(ctx: &Context) -> Result<vk::RenderPass> {
             .dst_access_mask(vk::AccessFlags::SHADER_READ),
     ];
     let info = vk::RenderPassCreateInfo::default().attachments(&attachments).subpasses(&subpass).dependencies(&dependencies);
-    Ok(unsafe { ctx.device.create_render_pass(&info, None) }?)
+    Ok(RenderPass::new(ctx, &info)?)
 }
 
 /// SPIR-V of the raster pass's two stages.
@@ -85,54 +86,41 @@ pub struct RasterShaders {
 }
 
 impl RasterShaders {
-    /// Compiled for the light kinds of `variant` (profile sampling only with profile lights).
-    pub fn compile(variant: &Variant) -> Result<RasterShaders> {
+    /// Compiled for the light kinds of the program's variant (profile sampling only with
+    /// profile lights).
+    pub fn compile(program: &Program) -> Result<RasterShaders> {
         Ok(RasterShaders {
-            vertex: shader::compile(&SOURCES, "raster.vert", Stage::Vertex, &[])?,
-            fragment: shader::compile(&SOURCES, "raster.frag", Stage::Fragment, &scatter::light_defines(variant))?,
+            vertex: program.compile("raster.vert", Stage::Vertex)?,
+            fragment: program.compile("raster.frag", Stage::Fragment)?,
         })
     }
 }
 
-/// Binding of the profile webs in the raster pass's set (profile lights only).
-pub const PROFILE_BINDING: u32 = 1;
-
 impl RasterPass {
+    /// What the raster shaders read: the frame data and, with profile lights, the webs.
+    pub fn interface(profiles: bool) -> Interface {
+        let mut i = Interface::new();
+        i.add("frame", Slot::FrameData, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT);
+        if profiles {
+            let fs = vk::ShaderStageFlags::FRAGMENT;
+            i.add("profile_dir", Slot::ReadBuffer { element: "ProfileEntry" }, fs).add(
+                "profile_data",
+                Slot::ReadBuffer { element: "float" },
+                fs,
+            );
+        }
+        i
+    }
+
     pub fn new(
         ctx: &Context,
+        interface: Interface,
         shaders: &RasterShaders,
         triangles: &[Triangle],
-        colour: &Image,
-        depth: &Image,
-        frame_data: &Buffer,
-        profile_webs: Option<&Buffer>,
+        extent: vk::Extent2D,
     ) -> Result<RasterPass> {
         let render_pass = create_render_pass(ctx)?;
-        let views = [colour.view, depth.view];
-        let fb_info = vk::FramebufferCreateInfo::default()
-            .render_pass(render_pass)
-            .attachments(&views)
-            .width(colour.extent.width)
-            .height(colour.extent.height)
-            .layers(1);
-        let framebuffer = unsafe { ctx.device.create_framebuffer(&fb_info, None) }?;
-        let mut bindings = vec![Binding {
-            binding: 0,
-            ty: vk::DescriptorType::STORAGE_BUFFER,
-            stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-        }];
-        if profile_webs.is_some() {
-            bindings.push(Binding {
-                binding: PROFILE_BINDING,
-                ty: vk::DescriptorType::STORAGE_BUFFER,
-                stages: vk::ShaderStageFlags::FRAGMENT,
-            });
-        }
-        let set = DescriptorSet::new(ctx, &bindings)?;
-        set.write_buffer(ctx, 0, frame_data.buffer);
-        if let Some(webs) = profile_webs {
-            set.write_buffer(ctx, PROFILE_BINDING, webs.buffer);
-        }
+        let set_layout = interface.layout(ctx)?;
         let attributes: Vec<_> = (0..3)
             .map(|i| vk::VertexInputAttributeDescription { location: i, binding: 0, format: vk::Format::R32G32B32_SFLOAT, offset: i * 12 })
             .collect();
@@ -143,14 +131,14 @@ impl RasterPass {
                 fragment_spirv: &shaders.fragment,
                 vertex_stride: (VERTEX_FLOATS * 4) as u32,
                 vertex_attributes: &attributes,
-                set_layout: set.layout,
+                set_layout: &set_layout,
                 push_bytes: 0,
-                render_pass,
-                extent: colour.extent,
+                render_pass: &render_pass,
+                extent,
                 depth_compare: vk::CompareOp::GREATER,
             },
         )?;
-        let mut data = Vec::with_capacity(triangles.len() * 3 * VERTEX_FLOATS);
+        let mut data: Vec<f32> = Vec::with_capacity(triangles.len() * 3 * VERTEX_FLOATS);
         for t in triangles {
             for v in &t.vertices {
                 data.extend(v.iter().chain(&t.normal).chain(&t.reflectance).map(|&x| x as f32));
@@ -159,37 +147,50 @@ impl RasterPass {
         let mut vertices =
             Buffer::new(ctx, "vertices", (data.len() * 4) as u64, vk::BufferUsageFlags::VERTEX_BUFFER, MemoryLocation::CpuToGpu)?;
         vertices.write(&data)?;
-        Ok(RasterPass { render_pass, framebuffer, set, pipeline, vertices, vertex_count: (triangles.len() * 3) as u32 })
+        Ok(RasterPass { interface, set_layout, render_pass, pipeline, vertices, vertex_count: (triangles.len() * 3) as u32 })
     }
 
-    pub fn record(&self, device: &ash::Device, cb: vk::CommandBuffer, extent: vk::Extent2D) {
+    /// The framebuffer of one slot's attachments.
+    pub fn framebuffer(&self, ctx: &Context, colour: &Image, depth: &Image) -> Result<Framebuffer> {
+        Ok(Framebuffer::new(ctx, &self.render_pass, &[colour.view(), depth.view()], colour.extent)?)
+    }
+
+    /// One slot's descriptor set: its frame data, and the profile webs (shared) if any.
+    pub fn set(&self, ctx: &Context, frame_data: &Buffer, profiles: Option<(&Buffer, &Buffer)>) -> Result<DescriptorSet> {
+        let set = DescriptorSet::new(ctx, &self.set_layout)?;
+        set.write_buffer(self.interface.binding("frame"), frame_data.raw());
+        if let Some((dir, data)) = profiles {
+            set.write_buffer(self.interface.binding("profile_dir"), dir.raw());
+            set.write_buffer(self.interface.binding("profile_data"), data.raw());
+        }
+        Ok(set)
+    }
+
+    pub fn record(
+        &self,
+        device: &ash::Device,
+        cb: vk::CommandBuffer,
+        framebuffer: &Framebuffer,
+        set: &DescriptorSet,
+        extent: vk::Extent2D,
+    ) {
         let clear = [
             vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },
             vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } },
         ];
         let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.render_pass)
-            .framebuffer(self.framebuffer)
+            .render_pass(self.render_pass.raw())
+            .framebuffer(framebuffer.raw())
             .render_area(vk::Rect2D { offset: vk::Offset2D { x: 0, y: 0 }, extent })
             .clear_values(&clear);
         unsafe {
             device.cmd_begin_render_pass(cb, &begin, vk::SubpassContents::INLINE);
             if self.vertex_count > 0 {
-                self.pipeline.bind(device, cb, self.set.set);
-                device.cmd_bind_vertex_buffers(cb, 0, &[self.vertices.buffer], &[0]);
+                self.pipeline.bind(device, cb, set.raw());
+                device.cmd_bind_vertex_buffers(cb, 0, &[self.vertices.raw()], &[0]);
                 device.cmd_draw(cb, self.vertex_count, 1, 0, 0);
             }
             device.cmd_end_render_pass(cb);
-        }
-    }
-
-    pub fn destroy(&mut self, ctx: &Context) {
-        self.pipeline.destroy(ctx);
-        self.set.destroy(ctx);
-        self.vertices.destroy(ctx);
-        unsafe {
-            ctx.device.destroy_framebuffer(self.framebuffer, None);
-            ctx.device.destroy_render_pass(self.render_pass, None);
         }
     }
 }

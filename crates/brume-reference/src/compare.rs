@@ -9,8 +9,8 @@
 //! other way). Both are counted and left out of every layer, never
 //! silently.
 
-use crate::error::{Error, Result};
-use crate::frame::FrameImages;
+use brume_render::error::{Error, Result};
+use brume_render::frame::FrameImages;
 
 /// Samples below this fraction of the layer maximum are not compared.
 pub const SIGNIFICANT_FRACTION: f64 = 1e-6;

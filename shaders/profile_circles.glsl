@@ -4,8 +4,8 @@
 // PROFILE_SEGMENTS equal pieces; on each, the mean intensity is exact along the circle,
 //   mean I = (D(psi_b) - D(psi_a)) / width   (D trilinear in the circle's normal and psi),
 // and it multiplies the integral of e^{-sigma_t h (T - T0)} p(theta + pi/2) over the piece (4-point
-// Gauss-Legendre). DN_NN, DN_NPSI and PROFILE_SEGMENTS are defined by the renderer.
-layout(std430, set = 0, binding = CIRCLE_BINDING) readonly buffer CircleData { float data[]; } circle_data;
+// Gauss-Legendre). DN_NN, DN_NPSI, PROFILE_SEGMENTS and GL4_X/W are defined by the renderer
+// (methods/circles.rs); circle_data is declared in the generated interface.glsl.
 
 // Duff et al. 2017: e1 x e2 = n, continuous for n.z > -1 (the table holds n.z >= 0).
 void circle_basis(vec3 n, out vec3 e1, out vec3 e2) {
@@ -29,8 +29,8 @@ float circle_D(ivec4 bases, vec4 weights, float psi) {
     return sum;
 }
 
-const float GL4_X[4] = float[4](0.0694318442, 0.330009478, 0.669990522, 0.930568156);
-const float GL4_W[4] = float[4](0.173927423, 0.326072577, 0.326072577, 0.173927423);
+const float GL4_XS[4] = GL4_X;
+const float GL4_WS[4] = GL4_W;
 
 vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, float r1, vec3 vl, vec3 hl, int profile,
                              vec3 scale, vec3 sigma_t, vec3 sigma_s) {
@@ -69,7 +69,7 @@ vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, floa
         float start = theta0 + float(k) * width;
         // The medium's weight over the piece (profile -1: without I), times the mean I.
         vec3 weight = vec3(0.0);
-        for (int q = 0; q < 4; ++q) weight += GL4_W[q] * angular_integrand(start + width * GL4_X[q], h, T0, sigma_t, vl, hl, -1, ivec2(-1));
+        for (int q = 0; q < 4; ++q) weight += GL4_WS[q] * angular_integrand(start + width * GL4_XS[q], h, T0, sigma_t, vl, hl, -1, ivec2(-1));
         sum += mean_I * weight;
     }
 #ifdef GREY_MEDIUM

@@ -1,0 +1,168 @@
+//! The engine: everything a renderer builds once and never changes, shared by every frame
+//! slot (`frames.rs`): the device, the variant, the pipelines, the profile webs, the method's
+//! tables and the sampler.
+//!
+//! Everything that can fail for reasons other than the device (the method's refusal, shader
+//! compilation, table baking) comes before the device is made; every Vulkan object frees
+//! itself on drop, so a failure at any later step leaks nothing.
+
+use crate::error::{Error, Result};
+use crate::gpu::program;
+use crate::methods::{Method, MethodInputs};
+use crate::passes::raster::{RasterPass, RasterShaders};
+use crate::passes::scatter::{ScatterPass, ScatterShaders};
+use crate::profiles;
+use crate::scene::{LightKind, Medium, Scene};
+use crate::tables::{self, TableSource, Uploaded};
+use crate::variant::Variant;
+use brume_tables::Phase;
+use brume_vk::pipeline::Sampler;
+use brume_vk::{vk, Buffer, Context, ContextOptions};
+
+#[derive(Clone, Debug)]
+pub struct RendererOptions {
+    pub context: ContextOptions,
+    /// Build only what the scene needs (default); `false` builds the all-features variant.
+    pub prune: bool,
+    pub method: Method,
+    /// Frames that may be on the GPU at once (1 to 4; 2 by default): frame n + 1 is recorded
+    /// and submitted while frame n is still running.
+    pub frames_in_flight: usize,
+}
+
+impl Default for RendererOptions {
+    fn default() -> Self {
+        RendererOptions { context: ContextOptions::default(), prune: true, method: Method::default(), frames_in_flight: 2 }
+    }
+}
+
+/// The passes a frame records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pass {
+    Raster,
+    Scatter,
+    Readback,
+}
+
+impl Pass {
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass::Raster => "raster",
+            Pass::Scatter => "scatter",
+            Pass::Readback => "readback",
+        }
+    }
+}
+
+pub struct Engine {
+    pub(crate) ctx: Context,
+    pub(crate) extent: vk::Extent2D,
+    pub(crate) medium: Medium,
+    pub(crate) variant: Variant,
+    /// Kind and profile of each light, which every frame must keep.
+    pub(crate) light_keys: Vec<(LightKind, Option<usize>)>,
+    pub(crate) sampler: Sampler,
+    /// The profile directory and webs (profile lights only).
+    pub(crate) profile_buffers: Option<(Buffer, Buffer)>,
+    /// The method's tables, with the names they are bound by.
+    pub(crate) method_tables: Vec<(&'static str, Uploaded)>,
+    pub(crate) raster: RasterPass,
+    pub(crate) scatter: Option<ScatterPass>,
+    /// Bytes of the method's tables on the device.
+    pub table_bytes: usize,
+    /// Each table and where it came from.
+    pub table_sources: Vec<(String, TableSource)>,
+}
+
+impl Engine {
+    pub fn new(scene: &Scene, options: &RendererOptions) -> Result<Engine> {
+        let mut variant = Variant::for_scene(scene, options.prune);
+        variant.method = options.method.clone();
+        let method = &variant.method;
+        if let Some((i, light)) = scene.lights.iter().enumerate().find(|(_, l)| !method.has_form_for(l.kind())) {
+            let others: Vec<String> = crate::methods::FAMILIES
+                .iter()
+                .map(|f| (f.parse)(None).or_else(|_| (f.parse)(Some("4"))).expect("every family parses a plain or :4 name"))
+                .zip(crate::methods::FAMILIES)
+                .filter(|(m, _)| m.has_form_for(light.kind()))
+                .map(|(_, f)| f.usage.to_string())
+                .collect();
+            return Err(Error::Other(format!(
+                "method {method} has no form for {} lights (light[{i}] of {}): {}; use {}",
+                light.kind(),
+                scene.path.display(),
+                method.imp().describe(light.kind()),
+                others.join(", ")
+            )));
+        }
+        let phases: &[Phase] = &variant.phases;
+        let inputs = MethodInputs { phases, profiles: &scene.profiles, kinds: &variant.light_kinds };
+        let resources = if variant.scatter { method.imp().resources(&inputs) } else { Vec::new() };
+        let profiles = variant.has_kind(LightKind::Profile);
+        let raster_interface = RasterPass::interface(profiles);
+        let raster_shaders = RasterShaders::compile(&program::plain_program(&variant, &raster_interface))?;
+        let scatter_parts = if variant.scatter {
+            let interface = ScatterPass::interface(profiles, &resources);
+            let shaders = ScatterShaders::compile(&program::scatter_program(&variant, &inputs, &interface))?;
+            Some((interface, shaders))
+        } else {
+            None
+        };
+
+        let ctx = Context::new(&options.context)?;
+        let extent = vk::Extent2D { width: scene.width, height: scene.height };
+        let profile_buffers = if profiles {
+            let (dir, data) = profiles::pack_webs(&scene.profiles);
+            Some((Buffer::storage_with(&ctx, "profile directory", &dir)?, Buffer::storage_with(&ctx, "profile webs", &data)?))
+        } else {
+            None
+        };
+        let mut method_tables = Vec::new();
+        for r in &resources {
+            method_tables.push((r.name, tables::upload(&ctx, r)?));
+        }
+        let sampler = Sampler::nearest_clamped(&ctx)?;
+        let raster = RasterPass::new(&ctx, raster_interface, &raster_shaders, &scene.triangles, extent)?;
+        let scatter = match scatter_parts {
+            Some((interface, shaders)) => Some(ScatterPass::new(&ctx, interface, &shaders)?),
+            None => None,
+        };
+        Ok(Engine {
+            ctx,
+            extent,
+            medium: scene.medium.clone(),
+            light_keys: scene.lights.iter().map(|l| l.emitter_key()).collect(),
+            sampler,
+            profile_buffers,
+            method_tables,
+            raster,
+            scatter,
+            table_bytes: resources.iter().map(|r| r.bytes()).sum(),
+            table_sources: resources.into_iter().flat_map(|r| r.sources).collect(),
+            variant,
+        })
+    }
+
+    pub fn context(&self) -> &Context {
+        &self.ctx
+    }
+
+    pub fn variant(&self) -> &Variant {
+        &self.variant
+    }
+
+    /// The passes a frame records, in order.
+    pub fn passes(&self) -> Vec<Pass> {
+        let mut p = vec![Pass::Raster];
+        if self.scatter.is_some() {
+            p.push(Pass::Scatter);
+        }
+        p.push(Pass::Readback);
+        p
+    }
+
+    /// Bytes of SPIR-V in the scatter pipeline (0 without one).
+    pub fn scatter_spirv_bytes(&self) -> usize {
+        self.scatter.as_ref().map(|s| s.scatter.spirv_bytes).unwrap_or(0)
+    }
+}

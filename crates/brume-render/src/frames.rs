@@ -1,0 +1,193 @@
+//! A frame slot: what one frame in flight owns. Its frame data, attachments, output images,
+//! framebuffer, descriptor sets, command buffer (recorded once: only the frame data changes
+//! between frames), timestamps and readback buffers. The renderer keeps a ring of them.
+
+use crate::camera::CameraBasis;
+use crate::engine::Engine;
+use crate::error::Result;
+use crate::gpu::frame_data;
+use crate::passes::raster::{self, DEPTH_READ_LAYOUT};
+use brume_vk::buffer::barrier_to_host;
+use brume_vk::pipeline::{DescriptorSet, Framebuffer};
+use brume_vk::query::TimestampPool;
+use brume_vk::{vk, Buffer, CommandBuffer, Image, MemoryLocation};
+
+/// Timestamp indices of a frame.
+pub const TS_START: u32 = 0;
+pub const TS_RASTER: u32 = 1;
+pub const TS_SCATTER: u32 = 2;
+
+/// What one readback buffer holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Readout {
+    /// RGBA32F: final radiance, distance in alpha (scatter variant).
+    Final,
+    Airlight,
+    /// RGBA32F fogged surface colour.
+    Surface,
+    /// D32 depth (variant without scatter pass).
+    Depth,
+}
+
+/// A submitted frame not yet read.
+#[derive(Clone, Copy, Debug)]
+pub struct Pending {
+    pub frame: u64,
+    /// The timeline value its submission signals.
+    pub timeline_value: u64,
+    /// Its camera (depth becomes distance along the ray on the host without a scatter pass).
+    pub camera: CameraBasis,
+}
+
+/// The scatter pass's per-slot part.
+pub struct ScatterTargets {
+    pub out_final: Image,
+    pub out_airlight: Image,
+    pub set: DescriptorSet,
+}
+
+pub struct FrameSlot {
+    pub frame_data: Buffer,
+    pub colour: Image,
+    pub depth: Image,
+    pub framebuffer: Framebuffer,
+    pub raster_set: DescriptorSet,
+    pub scatter: Option<ScatterTargets>,
+    pub cb: CommandBuffer,
+    pub timestamps: TimestampPool,
+    pub readback: Vec<(Readout, Buffer)>,
+    pub pending: Option<Pending>,
+}
+
+impl FrameSlot {
+    pub fn new(engine: &Engine, light_capacity: usize) -> Result<FrameSlot> {
+        let ctx = &engine.ctx;
+        let extent = engine.extent;
+        let pixels = (extent.width * extent.height) as u64;
+        let attachment = |name, format, usage| Image::new_2d(ctx, name, extent, format, usage);
+        let transfer = vk::ImageUsageFlags::TRANSFER_SRC;
+        let colour = attachment(
+            "surface colour",
+            raster::COLOUR_FORMAT,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED | transfer,
+        )?;
+        let depth = attachment(
+            "depth",
+            raster::DEPTH_FORMAT,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED | transfer,
+        )?;
+        let frame_data = Buffer::new(
+            ctx,
+            "frame data",
+            frame_data::bytes(light_capacity),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let framebuffer = engine.raster.framebuffer(ctx, &colour, &depth)?;
+        let profiles = engine.profile_buffers.as_ref().map(|(d, w)| (d, w));
+        let raster_set = engine.raster.set(ctx, &frame_data, profiles)?;
+        let scatter = match &engine.scatter {
+            None => None,
+            Some(pass) => {
+                let storage = vk::ImageUsageFlags::STORAGE | transfer;
+                let out_final = attachment("final radiance", vk::Format::R32G32B32A32_SFLOAT, storage)?;
+                let out_airlight = attachment("airlight", vk::Format::R32G32B32A32_SFLOAT, storage)?;
+                let set = pass.new_set(ctx)?;
+                let sampler = engine.sampler.raw();
+                set.write_buffer(pass.binding("frame"), frame_data.raw());
+                set.write_image(pass.binding("depth_image"), depth.view(), DEPTH_READ_LAYOUT, sampler);
+                set.write_image(pass.binding("surface_image"), colour.view(), vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
+                set.write_image(pass.binding("out_final"), out_final.view(), vk::ImageLayout::GENERAL, vk::Sampler::null());
+                set.write_image(pass.binding("out_airlight"), out_airlight.view(), vk::ImageLayout::GENERAL, vk::Sampler::null());
+                if let Some((dir, webs)) = &engine.profile_buffers {
+                    set.write_buffer(pass.binding("profile_dir"), dir.raw());
+                    set.write_buffer(pass.binding("profile_data"), webs.raw());
+                }
+                for (name, table) in &engine.method_tables {
+                    match table {
+                        crate::tables::Uploaded::Image(image) => {
+                            set.write_image(pass.binding(name), image.view(), vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler)
+                        }
+                        crate::tables::Uploaded::Buffer(buffer) => set.write_buffer(pass.binding(name), buffer.raw()),
+                    }
+                }
+                Some(ScatterTargets { out_final, out_airlight, set })
+            }
+        };
+        let layers = engine.variant.layers;
+        let readouts: Vec<Readout> = if engine.scatter.is_some() {
+            [(Readout::Final, true), (Readout::Airlight, layers.airlight), (Readout::Surface, layers.surface)]
+        } else {
+            [(Readout::Surface, true), (Readout::Depth, layers.depth), (Readout::Airlight, false)]
+        }
+        .into_iter()
+        .filter(|(_, on)| *on)
+        .map(|(r, _)| r)
+        .collect();
+        let mut readback = Vec::new();
+        for r in readouts {
+            let bytes = if r == Readout::Depth { pixels * 4 } else { pixels * 16 };
+            readback.push((r, Buffer::new(ctx, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?));
+        }
+        let timestamps = TimestampPool::new(ctx, 3)?;
+        let cb = ctx.allocate_command_buffer()?;
+        let slot = FrameSlot { frame_data, colour, depth, framebuffer, raster_set, scatter, cb, timestamps, readback, pending: None };
+        slot.record(engine)?;
+        Ok(slot)
+    }
+
+    /// Records the slot's frame once: raster, scatter, copies to the readback buffers.
+    fn record(&self, engine: &Engine) -> Result<()> {
+        let d = engine.ctx.device();
+        let cb = self.cb.raw();
+        unsafe { d.begin_command_buffer(cb, &vk::CommandBufferBeginInfo::default()) }?;
+        self.timestamps.reset(d, cb);
+        self.timestamps.write(d, cb, vk::PipelineStageFlags::TOP_OF_PIPE, TS_START);
+        engine.raster.record(d, cb, &self.framebuffer, &self.raster_set, engine.extent);
+        self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_RASTER);
+        let to_transfer = |image: &Image, from, src_access, src_stage| {
+            image.barrier(
+                d,
+                cb,
+                from,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                src_access,
+                vk::AccessFlags::TRANSFER_READ,
+                src_stage,
+                vk::PipelineStageFlags::TRANSFER,
+            )
+        };
+        if let (Some(pass), Some(s)) = (&engine.scatter, &self.scatter) {
+            for image in [&s.out_final, &s.out_airlight] {
+                image.discard_for_compute_writes(d, cb);
+            }
+            pass.dispatch(d, cb, &pass.scatter, &s.set, engine.extent);
+            for image in [&s.out_final, &s.out_airlight] {
+                to_transfer(image, vk::ImageLayout::GENERAL, vk::AccessFlags::SHADER_WRITE, vk::PipelineStageFlags::COMPUTE_SHADER);
+            }
+        }
+        self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_SCATTER);
+        let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS
+            | vk::PipelineStageFlags::COMPUTE_SHADER;
+        let attachment_writes = vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
+        for (readout, buffer) in &self.readback {
+            let image = match readout {
+                Readout::Final => &self.scatter.as_ref().expect("scatter variant").out_final,
+                Readout::Airlight => &self.scatter.as_ref().expect("scatter variant").out_airlight,
+                Readout::Surface => {
+                    to_transfer(&self.colour, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, attachment_writes, attachment_stages);
+                    &self.colour
+                }
+                Readout::Depth => {
+                    to_transfer(&self.depth, DEPTH_READ_LAYOUT, attachment_writes, attachment_stages);
+                    &self.depth
+                }
+            };
+            image.copy_to_buffer(d, cb, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw());
+        }
+        barrier_to_host(d, cb, vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_WRITE);
+        unsafe { d.end_command_buffer(cb) }?;
+        Ok(())
+    }
+}

@@ -1,0 +1,194 @@
+//! The data the shaders read, declared once in Rust: `#[repr(C)]` plain-old-data structs whose
+//! GLSL declarations are generated from the same field list ([`GlslStruct::glsl`]), so the two
+//! languages cannot drift apart. Every struct here follows std430 (the test at the bottom
+//! checks every offset against std430's rules), and integers travel as integers.
+
+use bytemuck::{Pod, Zeroable};
+
+/// One field of a struct shared with GLSL.
+#[derive(Clone, Copy, Debug)]
+pub struct GlslField {
+    pub name: &'static str,
+    /// GLSL type: `float`, `uint`, `int`, `vec2`, `vec3`, `vec4`, `uvec4` or `mat4`.
+    pub glsl: &'static str,
+    pub offset: usize,
+    pub size: usize,
+}
+
+/// A Rust struct with a GLSL twin.
+pub trait GlslStruct: Pod {
+    const NAME: &'static str;
+    fn fields() -> Vec<GlslField>;
+
+    /// `struct NAME { ... };`
+    fn glsl() -> String {
+        let body: String = Self::fields().iter().map(|f| format!("    {} {};\n", f.glsl, f.name)).collect();
+        format!("struct {} {{\n{body}}};\n", Self::NAME)
+    }
+
+    /// The fields alone, for a buffer block that starts with them.
+    fn glsl_members() -> String {
+        Self::fields().iter().map(|f| format!("    {} {};\n", f.glsl, f.name)).collect()
+    }
+}
+
+/// Declares a `#[repr(C)]` Pod struct and its GLSL twin from one list of `field: RustType =>
+/// "glsl type"`.
+macro_rules! gpu_struct {
+    ($(#[$meta:meta])* pub struct $name:ident { $($(#[$fmeta:meta])* $field:ident : $ty:ty => $glsl:literal),* $(,)? }) => {
+        $(#[$meta])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+        pub struct $name {
+            $($(#[$fmeta])* pub $field: $ty),*
+        }
+
+        impl GlslStruct for $name {
+            const NAME: &'static str = stringify!($name);
+            fn fields() -> Vec<GlslField> {
+                vec![$(GlslField {
+                    name: stringify!($field),
+                    glsl: $glsl,
+                    offset: std::mem::offset_of!($name, $field),
+                    size: std::mem::size_of::<$ty>(),
+                }),*]
+            }
+        }
+    };
+}
+
+gpu_struct! {
+    /// The per-frame header of `FrameData` (read by the raster and scatter passes), followed in
+    /// the buffer by `light_count` [`GpuLight`]s.
+    pub struct FrameHeader {
+        /// World to clip, column-major: infinite reversed-z (depth = near / view distance).
+        view_proj: [[f32; 4]; 4] => "mat4",
+        eye: [f32; 4] => "vec4",
+        /// Camera right times tan(horizontal half-fov).
+        right: [f32; 4] => "vec4",
+        /// Camera up times tan(vertical half-fov).
+        up: [f32; 4] => "vec4",
+        /// Unit view direction.
+        forward: [f32; 4] => "vec4",
+        sigma_t: [f32; 4] => "vec4",
+        sigma_s: [f32; 4] => "vec4",
+        width: u32 => "uint",
+        height: u32 => "uint",
+        /// Near plane, metres along the view axis.
+        near: f32 => "float",
+        light_count: u32 => "uint",
+        /// Phase model id and HG g (read only by the all-features variant), and the layer of
+        /// the medium's phase function in the table array.
+        phase_model: u32 => "uint",
+        phase_g: f32 => "float",
+        table_layer: u32 => "uint",
+        pad0: u32 => "uint",
+    }
+}
+
+/// `GpuLight::kind` values.
+pub const LIGHT_POINT: u32 = 0;
+pub const LIGHT_PROFILE: u32 = 1;
+
+gpu_struct! {
+    /// One light of a frame.
+    pub struct GpuLight {
+        /// Metres.
+        position: [f32; 3] => "vec3",
+        /// `LIGHT_POINT` or `LIGHT_PROFILE`.
+        kind: u32 => "uint",
+        /// Candela (point) or the scale on the profile's candela (profile).
+        intensity: [f32; 3] => "vec3",
+        /// Index into the profile directory (profile lights).
+        profile: u32 => "uint",
+        /// The photometric axis (unit; profile lights).
+        aim: [f32; 3] => "vec3",
+        pad0: f32 => "float",
+        /// Up, orthogonal to aim (unit; profile lights).
+        up: [f32; 3] => "vec3",
+        pad1: f32 => "float",
+    }
+}
+
+gpu_struct! {
+    /// Where profile `i`'s web lies in `profile_data` (see `profiles::pack_webs`).
+    pub struct ProfileEntry {
+        /// First value: `nh` horizontal (or C) angles, `nv` vertical (or γ) angles (radians,
+        /// ascending), then `nh * nv` candela, horizontal-major.
+        offset: u32 => "uint",
+        nh: u32 => "uint",
+        nv: u32 => "uint",
+        /// 0: type A, 1: type B, 2: type C (and EULUMDAT).
+        system: u32 => "uint",
+    }
+}
+
+gpu_struct! {
+    /// One ray of `brume probe`, its geometry computed in f64 on the host.
+    pub struct ProbeRayGpu {
+        /// tp, h, r0, d (INF for the sky).
+        geometry: [f32; 4] => "vec4",
+        /// s = d - tp, r1 (unused for the sky), unused, unused.
+        end: [f32; 4] => "vec4",
+        /// Intensity (cd), extinction, scattering, unused.
+        medium: [f32; 4] => "vec4",
+    }
+}
+
+/// All shared struct declarations, in dependency order (the generated `layout.glsl`).
+pub fn glsl_structs() -> String {
+    [GpuLight::glsl(), ProfileEntry::glsl(), ProbeRayGpu::glsl()].concat()
+}
+
+/// std430 alignment and size of a GLSL type.
+pub fn std430(glsl: &str) -> (usize, usize) {
+    match glsl {
+        "float" | "uint" | "int" => (4, 4),
+        "vec2" | "uvec2" | "ivec2" => (8, 8),
+        "vec3" | "uvec3" | "ivec3" => (16, 12),
+        "vec4" | "uvec4" | "ivec4" => (16, 16),
+        "mat4" => (16, 64),
+        other => panic!("std430: unknown GLSL type {other}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Lays out `fields` by std430's rules and checks that Rust put each at the same offset,
+    /// and that the struct's size is std430's (a multiple of its alignment, as in an array).
+    fn check<T: GlslStruct>() {
+        let mut offset: usize = 0;
+        let mut max_align = 1;
+        for f in T::fields() {
+            let (align, size) = std430(f.glsl);
+            offset = offset.next_multiple_of(align);
+            assert_eq!(f.offset, offset, "{}.{}: Rust offset {} is not std430's {offset}", T::NAME, f.name, f.offset);
+            assert_eq!(f.size, size, "{}.{}: Rust size {} is not std430's {size}", T::NAME, f.name, f.size);
+            offset += size;
+            max_align = max_align.max(align);
+        }
+        assert_eq!(std::mem::size_of::<T>(), offset.next_multiple_of(max_align), "{}: size", T::NAME);
+    }
+
+    #[test]
+    fn every_shared_struct_has_std430_offsets() {
+        check::<FrameHeader>();
+        check::<GpuLight>();
+        check::<ProfileEntry>();
+        check::<ProbeRayGpu>();
+    }
+
+    #[test]
+    fn glsl_declarations_list_every_field_in_order() {
+        let g = GpuLight::glsl();
+        let names: Vec<&str> = GpuLight::fields().iter().map(|f| f.name).collect();
+        let mut at = 0;
+        for n in names {
+            let k = g[at..].find(&format!(" {n};")).unwrap_or_else(|| panic!("{n} missing or out of order in\n{g}"));
+            at += k + 1;
+        }
+        assert!(g.starts_with("struct GpuLight {"));
+    }
+}

@@ -1,0 +1,206 @@
+//! Airlight methods, one module each, all evaluated by the same compute pass and chosen with
+//! `--method`. A method gives its name, the GLSL file that evaluates each light kind it has a
+//! form for, its macro definitions, and the tables it reads (which the renderer uploads and
+//! binds by name: a method never sees a binding number). Adding a method is one module here,
+//! its entry in [`FAMILIES`], and its shader (docs/architecture.md).
+//!
+//! - `table` (default): point lights by the exact tail R(a, T) tabulated ([`table`]);
+//!   `table:RES` on a grid of RES columns a decade. Profile lights walk the profile's web cell
+//!   by cell along each ray's great circle.
+//! - `paper-taylor:N`, `paper-fit:N` (N = 0..8): the seed paper's polynomial in θ ([`paper`]).
+//! - `march:N`: N uniform steps along the ray, as engines do ([`march`]).
+//! - `quad:N`: N-point Gauss–Legendre in the angle seen from the light ([`quad`]).
+//! - `dn`, `dn:K`: profile lights by the seed paper's great-circle tables `D_n(ψ)`, the arc cut
+//!   into K pieces ([`circles`]); point lights as `table`.
+
+pub mod circles;
+pub mod march;
+pub mod paper;
+pub mod quad;
+pub mod table;
+
+use crate::scene::{LightKind, ProfileRef};
+use crate::tables::TableSource;
+use brume_tables::Phase;
+use std::fmt;
+use std::sync::Arc;
+
+/// What a method's tables and definitions depend on.
+pub struct MethodInputs<'a> {
+    /// The phase functions compiled in (one, or all five for `--no-prune`), in layer order.
+    pub phases: &'a [Phase],
+    /// The profiles of the scene's profile lights.
+    pub profiles: &'a [ProfileRef],
+    /// The light kinds compiled in.
+    pub kinds: &'a [LightKind],
+}
+
+/// The data of a table a method reads.
+pub enum ResourceData {
+    /// Equally sized `width` × `height` f32 layers, bound as `sampler2DArray NAME`.
+    Layers { width: u32, height: u32, layers: Vec<Arc<Vec<f32>>> },
+    /// f32 values bound as `readonly buffer { float data[]; } NAME`.
+    Floats(Vec<f32>),
+}
+
+/// One table a method reads: its GLSL name, its data and where each part came from.
+pub struct MethodResource {
+    pub name: &'static str,
+    pub data: ResourceData,
+    /// (what, where it came from), for `--explain` and `brume bench`.
+    pub sources: Vec<(String, TableSource)>,
+}
+
+impl MethodResource {
+    pub fn bytes(&self) -> usize {
+        match &self.data {
+            ResourceData::Layers { layers, .. } => layers.iter().map(|l| l.len() * 4).sum(),
+            ResourceData::Floats(v) => v.len() * 4,
+        }
+    }
+}
+
+/// An airlight method.
+pub trait AirlightMethod: fmt::Debug + Send + Sync {
+    /// The name `--method` takes and reports print (`quad:16`).
+    fn name(&self) -> String;
+    /// The GLSL file defining `method_airlight` (point lights) or `method_profile_airlight`
+    /// (profile lights) for `kind`; `None` when the method has no form for that kind.
+    fn shader(&self, kind: LightKind) -> Option<&'static str>;
+    /// How it evaluates `kind`, one phrase for `--explain`.
+    fn describe(&self, kind: LightKind) -> String;
+    /// Macro definitions of its parameters.
+    fn defines(&self, _inputs: &MethodInputs) -> Vec<(String, String)> {
+        Vec::new()
+    }
+    /// The tables it reads, found or baked now.
+    fn resources(&self, _inputs: &MethodInputs) -> Vec<MethodResource> {
+        Vec::new()
+    }
+}
+
+/// A method, as `--method` names it. Cheap to clone; equal when the names are.
+#[derive(Clone)]
+pub struct Method(Arc<dyn AirlightMethod>);
+
+impl Method {
+    pub fn new(m: impl AirlightMethod + 'static) -> Method {
+        Method(Arc::new(m))
+    }
+
+    pub fn name(&self) -> String {
+        self.0.name()
+    }
+
+    pub fn has_form_for(&self, kind: LightKind) -> bool {
+        self.0.shader(kind).is_some()
+    }
+
+    pub fn imp(&self) -> &dyn AirlightMethod {
+        &*self.0
+    }
+}
+
+impl Default for Method {
+    fn default() -> Self {
+        Method::new(table::Table { res: None })
+    }
+}
+
+impl PartialEq for Method {
+    fn eq(&self, other: &Method) -> bool {
+        self.name() == other.name()
+    }
+}
+
+impl fmt::Debug for Method {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "Method({})", self.name())
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+/// A family of methods: the name before the colon, and how its argument is read.
+pub struct Family {
+    pub name: &'static str,
+    /// How the family is written, for the error listing them.
+    pub usage: &'static str,
+    pub parse: fn(Option<&str>) -> Result<Method, String>,
+}
+
+/// Every method `--method` accepts.
+pub const FAMILIES: &[Family] = &[
+    Family { name: "table", usage: "table, table:RES", parse: table::parse },
+    Family { name: "paper-taylor", usage: "paper-taylor:N", parse: paper::parse_taylor },
+    Family { name: "paper-fit", usage: "paper-fit:N", parse: paper::parse_fit },
+    Family { name: "march", usage: "march:N", parse: march::parse },
+    Family { name: "quad", usage: "quad:N", parse: quad::parse },
+    Family { name: "dn", usage: "dn, dn:K", parse: circles::parse },
+];
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Method, String> {
+        let (name, arg) = match s.split_once(':') {
+            Some((n, a)) => (n, Some(a)),
+            None => (s, None),
+        };
+        match FAMILIES.iter().find(|f| f.name == name) {
+            Some(f) => (f.parse)(arg),
+            None => Err(format!("unknown method {name:?}; use {}", FAMILIES.iter().map(|f| f.usage).collect::<Vec<_>>().join(", "))),
+        }
+    }
+}
+
+/// The whole number after `name:`, in `lo..=hi`.
+pub fn number_arg(name: &str, arg: Option<&str>, lo: usize, hi: usize) -> Result<usize, String> {
+    let a = arg.ok_or_else(|| format!("method {name:?} needs a number, as in {name}:{}", lo.max(4)))?;
+    let n: usize = a.parse().map_err(|_| format!("{a:?} is not a whole number (method {name})"))?;
+    if n < lo || n > hi {
+        return Err(format!("method {name}: {n} is out of range {lo}..={hi}"));
+    }
+    Ok(n)
+}
+
+/// Refuses an argument for a family that takes none.
+pub fn no_arg(name: &str, arg: Option<&str>, then: Method) -> Result<Method, String> {
+    match arg {
+        None => Ok(then),
+        Some(a) => Err(format!("method {name} takes no argument (got {name}:{a})")),
+    }
+}
+
+/// `float[N](x0, x1, ...)`, each value with enough digits to round to the same f32.
+pub fn glsl_float_array(values: &[f64]) -> String {
+    format!("float[{}]({})", values.len(), values.iter().map(|x| format!("{x:.9e}")).collect::<Vec<_>>().join(", "))
+}
+
+/// Gauss–Legendre nodes (ascending) and weights on [0, 1] as GLSL arrays `PREFIX_X`, `PREFIX_W`.
+pub fn gauss_legendre_unit(prefix: &str, n: usize) -> Vec<(String, String)> {
+    let (x, w) = brume_tables::paper::gauss_legendre(n);
+    let mut nodes: Vec<(f64, f64)> = x.into_iter().zip(w).map(|(x, w)| (0.5 * (x + 1.0), 0.5 * w)).collect();
+    nodes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (xs, ws): (Vec<f64>, Vec<f64>) = nodes.into_iter().unzip();
+    vec![(format!("{prefix}_X"), glsl_float_array(&xs)), (format!("{prefix}_W"), glsl_float_array(&ws))]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_family_parses_its_own_names_back() {
+        for name in ["table", "table:64", "paper-taylor:4", "paper-fit:8", "march:64", "quad:16", "dn", "dn:32"] {
+            let m: Method = name.parse().unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(m.name(), name);
+        }
+        for bad in ["tabel", "quad", "quad:0", "quad:x", "dn:1000", "table:7", "march:0"] {
+            assert!(bad.parse::<Method>().is_err(), "{bad} should be refused");
+        }
+    }
+}

@@ -1,0 +1,108 @@
+//! `table` (the default) and `table:RES`: point lights by the exact tail `R(a, T)` of the
+//! angular form, tabulated once per phase function (`brume_tables::tail`,
+//! `shaders/point_table.glsl`); profile lights by walking the profile's web cell by cell along
+//! each ray's great circle (`shaders/profile_cells.glsl`): no table of a profile follows a
+//! headlamp's 1° cut-off along every great circle (docs/method.md, "Profile lights").
+
+use super::{gauss_legendre_unit, glsl_float_array, number_arg, AirlightMethod, Method, MethodInputs, MethodResource, ResourceData};
+use crate::scene::LightKind;
+use crate::tables;
+use brume_tables::tail::TailLayout;
+use std::sync::Arc;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Table {
+    /// Columns a decade of the grid (`table:RES`); `None`: each phase function's own grid.
+    pub res: Option<usize>,
+}
+
+pub fn parse(arg: Option<&str>) -> Result<Method, String> {
+    let res = match arg {
+        None => None,
+        Some(_) => Some(number_arg("table", arg, 8, 512)?),
+    };
+    Ok(Method::new(Table { res }))
+}
+
+impl Table {
+    pub fn layout(&self, inputs: &MethodInputs) -> TailLayout {
+        match self.res {
+            None => TailLayout::covering(inputs.phases),
+            Some(r) => TailLayout::with_density(r, (r / 8).max(2), (r / 2).max(4)),
+        }
+    }
+}
+
+impl AirlightMethod for Table {
+    fn name(&self) -> String {
+        match self.res {
+            None => "table".into(),
+            Some(r) => format!("table:{r}"),
+        }
+    }
+
+    fn shader(&self, kind: LightKind) -> Option<&'static str> {
+        Some(match kind {
+            LightKind::Point => "point_table.glsl",
+            LightKind::Profile => "profile_cells.glsl",
+        })
+    }
+
+    fn describe(&self, kind: LightKind) -> String {
+        match kind {
+            LightKind::Point => "the exact tail R(a, T) from one baked table per phase function".into(),
+            LightKind::Profile => "the web walked cell by cell along each ray's arc (no table of a profile)".into(),
+        }
+    }
+
+    fn defines(&self, inputs: &MethodInputs) -> Vec<(String, String)> {
+        let mut d = tail_defines(&self.layout(inputs));
+        d.extend(gauss_legendre_unit("CELL_GL", 3));
+        d
+    }
+
+    fn resources(&self, inputs: &MethodInputs) -> Vec<MethodResource> {
+        // The tail table serves point lights only.
+        match inputs.kinds.contains(&LightKind::Point) {
+            true => vec![tail_resource(inputs, self.layout(inputs))],
+            false => Vec::new(),
+        }
+    }
+}
+
+/// The tail tables of the compiled phase functions on `layout`, one layer each, as
+/// `sampler2DArray tail_table` (point lights under `table`, `dn`).
+pub fn tail_resource(inputs: &MethodInputs, layout: TailLayout) -> MethodResource {
+    let tails: Vec<_> = inputs.phases.iter().map(|&p| (p, tables::tail_table(p, layout))).collect();
+    MethodResource {
+        name: "tail_table",
+        data: ResourceData::Layers {
+            width: layout.n_t as u32,
+            height: layout.n_a as u32,
+            layers: tails.iter().map(|(_, (t, _))| Arc::new(t.values.clone())).collect(),
+        },
+        sources: tails.into_iter().map(|(p, (_, s))| (format!("{} tail table", p.model_name()), s)).collect(),
+    }
+}
+
+/// The tail table's grid and the short-segment rule (`point_table.glsl`).
+pub fn tail_defines(layout: &TailLayout) -> Vec<(String, String)> {
+    let (x, w) = brume_tables::paper::gauss_legendre(16);
+    // The eight positive nodes of the 16-point rule, ascending, and their weights.
+    let mut half: Vec<(f64, f64)> = x.into_iter().zip(w).filter(|(x, _)| *x > 0.0).collect();
+    half.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (hx, hw): (Vec<f64>, Vec<f64>) = half.into_iter().unzip();
+    vec![
+        ("TAIL_NT".into(), layout.n_t.to_string()),
+        ("TAIL_NA".into(), layout.n_a.to_string()),
+        ("TAIL_LN_T_MIN".into(), format!("{:.9}", layout.ln_t_min)),
+        ("TAIL_LN_T_LO".into(), format!("{:.9}", layout.ln_t_inner_lo)),
+        ("TAIL_LN_T_HI".into(), format!("{:.9}", layout.ln_t_inner_hi)),
+        ("TAIL_RHO_IN".into(), format!("{:.9}", layout.rho_inner)),
+        ("TAIL_RHO_OUT".into(), format!("{:.9}", layout.rho_outer)),
+        ("TAIL_LN_A_MIN".into(), format!("{:.9}", layout.ln_a_min)),
+        ("TAIL_LN_A_MAX".into(), format!("{:.9}", layout.ln_a_max)),
+        ("GL16_HALF_X".into(), glsl_float_array(&hx)),
+        ("GL16_HALF_W".into(), glsl_float_array(&hw)),
+    ]
+}
