@@ -5,6 +5,7 @@
 
 use anyhow::{Context as _, Result};
 use brume_reference::{compare, reference};
+use brume_render::methods::report_variants;
 use brume_render::{FrameState, Method, Renderer, RendererOptions, Scene};
 use brume_tables::paper::{self, Expansion};
 use brume_tables::Phase;
@@ -23,27 +24,12 @@ pub struct Group {
 
 impl Group {
     pub fn points() -> Group {
-        Group { stem: "error-vs-runtime", methods: variants(), paper_sections: true }
+        Group { stem: "error-vs-runtime", methods: report_variants(false), paper_sections: true }
     }
 
     pub fn profiles() -> Group {
-        let names = ["table", "quad:16", "quad:32", "quad:64", "quad:128", "dn:8", "dn", "dn:64", "march:64", "march:256", "march:1024"];
-        Group {
-            stem: "error-vs-runtime-profiles",
-            methods: names.iter().map(|m| m.parse().expect("valid method names")).collect(),
-            paper_sections: false,
-        }
+        Group { stem: "error-vs-runtime-profiles", methods: report_variants(true), paper_sections: false }
     }
-}
-
-/// Every method and variant the point-light report measures.
-pub fn variants() -> Vec<Method> {
-    let mut v = vec!["table", "table:16", "table:32", "table:128"];
-    v.extend(["paper-taylor:0", "paper-taylor:2", "paper-taylor:4", "paper-taylor:6", "paper-taylor:8"]);
-    v.extend(["paper-fit:0", "paper-fit:2", "paper-fit:4", "paper-fit:6", "paper-fit:8"]);
-    v.extend(["march:16", "march:64", "march:256", "march:1024"]);
-    v.extend(["quad:4", "quad:8", "quad:16", "quad:32", "quad:64"]);
-    v.into_iter().map(|m| m.parse().expect("valid method names")).collect()
 }
 
 struct Measure {

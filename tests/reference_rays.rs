@@ -1,5 +1,5 @@
 //! The CPU integrator against six independently computed rays (40-digit mpmath integration of
-//! the angular form; tests/data/reference-rays.json is a copy of shared/data/reference-rays.json).
+//! the angular form; tests/data/reference-rays.json was computed outside brume, independently of it).
 
 use brume_tables::reference::point_airlight;
 use brume_tables::{Phase, RayLight};

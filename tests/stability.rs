@@ -1,10 +1,10 @@
-//! The default method (`table`) in every regime of shared/docs/airlight-math.md, through the
+//! The default method (`table`) in every regime of docs/airlight-math.md, through the
 //! probe on the GPU (f32, the renderer's shader code), against the f64 integrator.
 
 use brume_reference::probe::{relative_error, Probe, ProbeRay};
 use brume_reference::stability::{outcome, regimes};
 use brume_tables::Phase;
-use brume_vk::{ContextOptions, Validation};
+use brume_vk::ContextOptions;
 use proptest::prelude::*;
 use std::sync::{Mutex, OnceLock};
 
@@ -21,9 +21,7 @@ fn ray(direction: [f64; 3], distance: f64, extinction: f64, light: [f64; 3], int
 
 fn probe() -> &'static Mutex<Probe> {
     static PROBE: OnceLock<Mutex<Probe>> = OnceLock::new();
-    PROBE.get_or_init(|| {
-        Mutex::new(Probe::new(&ContextOptions { validation: Validation::Required, device: None, fail_after_objects: None }).expect("probe"))
-    })
+    PROBE.get_or_init(|| Mutex::new(Probe::new(&ContextOptions::validated()).expect("probe")))
 }
 
 fn check_regime(test: &str) {

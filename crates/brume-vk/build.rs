@@ -1,6 +1,7 @@
-//! Debian's `libshaderc_combined.a` does not contain glslang and SPIRV-Tools, so the
-//! static libraries Debian ships beside it are linked here, in dependency order
-//! (see shared/docs/lavapipe.md). Building shaderc from source would cost ~15 min of CI.
+//! Debian's `libshaderc_combined.a` does not contain glslang and SPIRV-Tools (and Debian's
+//! `libshaderc.so` lacks their symbols), so the static libraries Debian ships beside it are
+//! linked here, in dependency order, with the crate's `prefer-static-linking` feature. Building
+//! shaderc from source instead would cost about 15 minutes of 2 CI cores on every clean clone.
 fn main() {
     let dir = std::env::var("SHADERC_LIB_DIR").unwrap_or_else(|_| "/usr/lib/x86_64-linux-gnu".into());
     println!("cargo:rustc-link-search=native={dir}");

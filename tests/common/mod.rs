@@ -4,7 +4,7 @@
 use brume_reference::compare::{self, Comparison};
 use brume_reference::reference;
 use brume_render::{FrameImages, FrameState, Renderer, RendererOptions, Scene};
-use brume_vk::{ContextOptions, Validation};
+use brume_vk::ContextOptions;
 use std::path::{Path, PathBuf};
 
 pub fn root() -> PathBuf {
@@ -18,10 +18,7 @@ pub fn scene(name: &str) -> Scene {
 
 /// Renderer options for tests: validation layer required, default device.
 pub fn options() -> RendererOptions {
-    RendererOptions {
-        context: ContextOptions { validation: Validation::Required, device: None, fail_after_objects: None },
-        ..Default::default()
-    }
+    RendererOptions { context: ContextOptions::validated(), ..Default::default() }
 }
 
 /// Renders `state` on the GPU (failing on any validation error) and on the CPU, and compares.

@@ -1,4 +1,4 @@
-//! The regimes that break naive airlight code (`shared/docs/airlight-math.md`, last section),
+//! The regimes that break naive airlight code (`docs/airlight-math.md`, last section),
 //! each as a log-scale sweep of probe rays, and the report `brume stability` writes.
 
 use crate::probe::{relative_error, Probe, ProbeRay};
@@ -174,7 +174,7 @@ pub fn report(probe: &Probe, date: &str) -> Result<String> {
     let mut md = String::new();
     md.push_str("# Stability of the airlight methods\n\n");
     md.push_str("Written by `brume stability -o docs/stability.md`; do not edit by hand. Each regime of\n");
-    md.push_str("`shared/docs/airlight-math.md` is swept on log scales (`crates/brume-render/src/stability.rs`);\n");
+    md.push_str("`docs/airlight-math.md` is swept on log scales (`crates/brume-reference/src/stability.rs`);\n");
     md.push_str("every ray is evaluated on the GPU by the probe (f32, the renderer's shader code) and by the f64\n");
     md.push_str("integrator. Worst relative error; a reference below 1e-30 cd/m² counts as exact when the GPU also\n");
     md.push_str("gives below 1e-30. Failures are NaN or infinite results, and negative ones.\n\n");

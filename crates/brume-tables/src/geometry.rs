@@ -1,4 +1,4 @@
-//! One ray and one light: the quantities of `shared/docs/airlight-math.md`.
+//! One ray and one light: the quantities of `docs/airlight-math.md`.
 //!
 //! `tp = Δ·v` (along the ray to the foot of the perpendicular), `h` (light to the ray's line),
 //! `r0 = |Δ|`, `r1` (light to the end point). In the angular variable the tail table uses

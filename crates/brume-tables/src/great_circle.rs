@@ -1,5 +1,5 @@
 //! Great-circle running integrals of a luminous intensity distribution (the seed paper's
-//! `D_n(ψ)`, `shared/docs/airlight-math.md`).
+//! `D_n(ψ)`, `docs/airlight-math.md`).
 //!
 //! Along one ray the direction of the light's travel, seen from the light, runs over half a
 //! great circle of the direction sphere. A circle is fixed by its unit normal `n`; `n` and `-n`

@@ -7,7 +7,8 @@
 //! - [`great_circle`]: running integrals `D_n(ψ)` of an intensity distribution over great circles.
 //! - [`tail`]: the exact tail `R(a, T)` of the angular form and its baked 2-D table.
 //!
-//! The maths is in `docs/method.md`; `shared/docs/airlight-math.md` gives the equations.
+//! The equations are in the project's `docs/airlight-math.md`, what brume does with them in
+//! `docs/method.md`.
 
 pub mod geometry;
 pub mod great_circle;

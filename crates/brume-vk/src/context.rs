@@ -29,9 +29,18 @@ pub struct ContextOptions {
     /// Fault injection for tests: every Vulkan object after this many fails to be created, so
     /// that a test can check that a build failing at any point leaks nothing.
     pub fail_after_objects: Option<usize>,
+    /// Where validation messages go; by default a log of the context's own. A test passes its
+    /// own to read it after the device is gone (the layer reports objects never destroyed when
+    /// the device is), also when building failed half-way.
+    pub validation_log: Option<Arc<ValidationLog>>,
 }
 
 impl ContextOptions {
+    /// The validation layer required (an error if missing), the default device: what tests use.
+    pub fn validated() -> ContextOptions {
+        ContextOptions { validation: Validation::Required, device: None, fail_after_objects: None, validation_log: None }
+    }
+
     /// Validation from `BRUME_VALIDATION` (`1`: required, `0`: off), else on in debug builds when
     /// installed; device from `BRUME_DEVICE`. Any other value of `BRUME_VALIDATION` is an error.
     pub fn from_env() -> Result<ContextOptions> {
@@ -55,7 +64,7 @@ impl ContextOptions {
             }
         };
         let device = std::env::var("BRUME_DEVICE").ok().filter(|s| !s.is_empty());
-        Ok(ContextOptions { validation, device, fail_after_objects: None })
+        Ok(ContextOptions { validation, device, fail_after_objects: None, validation_log: None })
     }
 }
 
@@ -67,6 +76,7 @@ impl Default for ContextOptions {
             validation: if cfg!(debug_assertions) { Validation::IfAvailable } else { Validation::Off },
             device: std::env::var("BRUME_DEVICE").ok().filter(|s| !s.is_empty()),
             fail_after_objects: None,
+            validation_log: None,
         })
     }
 }
@@ -101,7 +111,7 @@ impl Context {
                 true
             }
         };
-        let validation_log = Arc::new(ValidationLog::default());
+        let validation_log = options.validation_log.clone().unwrap_or_default();
         let InstanceBundle { instance, debug } = instance::create_instance(&entry, validate, Arc::as_ptr(&validation_log))?;
         // Until the Device owns them, the instance and messenger are destroyed here on failure.
         let fail = |e: Error| {

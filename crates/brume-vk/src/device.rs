@@ -98,6 +98,7 @@ impl Drop for Device {
             // The allocator frees its memory blocks: it must go before the device.
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);
+            self.validation_log.mark_device_destroyed();
             if let Some((loader, messenger)) = &self.debug {
                 loader.destroy_debug_utils_messenger(*messenger, None);
             }

@@ -29,11 +29,28 @@ pub fn validation_layer_available(entry: &ash::Entry) -> bool {
 pub struct ValidationLog {
     errors: AtomicUsize,
     messages: Mutex<Vec<String>>,
+    /// Set when the device logging here was destroyed (after which the layer has reported
+    /// every object left behind).
+    device_destroyed: std::sync::atomic::AtomicBool,
+}
+
+impl std::fmt::Debug for ValidationLog {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "ValidationLog({} errors)", self.error_count())
+    }
 }
 
 impl ValidationLog {
     pub fn error_count(&self) -> usize {
         self.errors.load(Ordering::SeqCst)
+    }
+
+    pub fn device_destroyed(&self) -> bool {
+        self.device_destroyed.load(Ordering::SeqCst)
+    }
+
+    pub(crate) fn mark_device_destroyed(&self) {
+        self.device_destroyed.store(true, Ordering::SeqCst)
     }
 
     /// The text of every error reported so far.

@@ -35,6 +35,18 @@ pub fn compile(
     defines: &[(String, String)],
     generated: &[(String, String)],
 ) -> Result<Vec<u32>> {
+    // Compiled once per process for the same inputs (renderers built again, tests).
+    static COMPILED: std::sync::Mutex<Vec<(u64, Vec<u32>)>> = std::sync::Mutex::new(Vec::new());
+    let key = {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        (name, stage as u32, defines, generated).hash(&mut h);
+        sources.files.hash(&mut h);
+        h.finish()
+    };
+    if let Some((_, spirv)) = COMPILED.lock().unwrap_or_else(|p| p.into_inner()).iter().find(|(k, _)| *k == key) {
+        return Ok(spirv.clone());
+    }
     let err = |message: String| Error::Shader { name: name.to_string(), message };
     let find = |file: &str| -> Option<String> {
         generated.iter().find(|(n, _)| n == file).map(|(_, s)| s.clone()).or_else(|| sources.get(file).map(str::to_string))
@@ -58,7 +70,9 @@ pub fn compile(
         Stage::Compute => shaderc::ShaderKind::Compute,
     };
     let artifact = compiler.compile_into_spirv(&source, kind, name, "main", Some(&options)).map_err(|e| err(e.to_string()))?;
-    Ok(artifact.as_binary().to_vec())
+    let spirv = artifact.as_binary().to_vec();
+    COMPILED.lock().unwrap_or_else(|p| p.into_inner()).push((key, spirv.clone()));
+    Ok(spirv)
 }
 
 /// A shader module, destroyed on drop (pipelines do not need it once they are made).

@@ -125,23 +125,67 @@ impl fmt::Display for Method {
     }
 }
 
-/// A family of methods: the name before the colon, and how its argument is read.
+/// A family of methods: the name before the colon, how its argument is read, and the
+/// variants `brume report` measures.
 pub struct Family {
     pub name: &'static str,
     /// How the family is written, for the error listing them.
     pub usage: &'static str,
     pub parse: fn(Option<&str>) -> Result<Method, String>,
+    /// Variants in the point-light report (`docs/error-vs-runtime.md`).
+    pub report_points: &'static [&'static str],
+    /// Variants in the profile-light report (`docs/error-vs-runtime-profiles.md`).
+    pub report_profiles: &'static [&'static str],
 }
 
-/// Every method `--method` accepts.
+/// Every method `--method` accepts, in the order reports list them.
 pub const FAMILIES: &[Family] = &[
-    Family { name: "table", usage: "table, table:RES", parse: table::parse },
-    Family { name: "paper-taylor", usage: "paper-taylor:N", parse: paper::parse_taylor },
-    Family { name: "paper-fit", usage: "paper-fit:N", parse: paper::parse_fit },
-    Family { name: "march", usage: "march:N", parse: march::parse },
-    Family { name: "quad", usage: "quad:N", parse: quad::parse },
-    Family { name: "dn", usage: "dn, dn:K", parse: circles::parse },
+    Family {
+        name: "table",
+        usage: "table, table:RES",
+        parse: table::parse,
+        report_points: &["table", "table:16", "table:32", "table:128"],
+        report_profiles: &["table"],
+    },
+    Family {
+        name: "paper-taylor",
+        usage: "paper-taylor:N",
+        parse: paper::parse_taylor,
+        report_points: &["paper-taylor:0", "paper-taylor:2", "paper-taylor:4", "paper-taylor:6", "paper-taylor:8"],
+        report_profiles: &[],
+    },
+    Family {
+        name: "paper-fit",
+        usage: "paper-fit:N",
+        parse: paper::parse_fit,
+        report_points: &["paper-fit:0", "paper-fit:2", "paper-fit:4", "paper-fit:6", "paper-fit:8"],
+        report_profiles: &[],
+    },
+    Family {
+        name: "march",
+        usage: "march:N",
+        parse: march::parse,
+        report_points: &["march:16", "march:64", "march:256", "march:1024"],
+        report_profiles: &["march:64", "march:256", "march:1024"],
+    },
+    Family {
+        name: "quad",
+        usage: "quad:N",
+        parse: quad::parse,
+        report_points: &["quad:4", "quad:8", "quad:16", "quad:32", "quad:64"],
+        report_profiles: &["quad:16", "quad:32", "quad:64", "quad:128"],
+    },
+    Family { name: "dn", usage: "dn, dn:K", parse: circles::parse, report_points: &[], report_profiles: &["dn:8", "dn", "dn:64"] },
 ];
+
+/// The variants a report measures, from every family.
+pub fn report_variants(profiles: bool) -> Vec<Method> {
+    FAMILIES
+        .iter()
+        .flat_map(|f| if profiles { f.report_profiles } else { f.report_points })
+        .map(|name| name.parse().expect("report variants are valid method names"))
+        .collect()
+}
 
 impl std::str::FromStr for Method {
     type Err = String;
