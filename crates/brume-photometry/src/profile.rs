@@ -178,11 +178,50 @@ impl Profile {
     /// crossings `I` is smooth; at them it has kinks (steep ones at a cut-off) and, at the web's
     /// edge, steps. Sorted ascending.
     pub fn arc_crossings(&self, v: [f64; 3], h_hat: [f64; 3], theta0: f64, theta1: f64) -> Vec<f64> {
+        let (planes, cones) = match self.system {
+            System::A | System::C => (&self.h, &self.v),
+            System::B => (&self.v, &self.h),
+        };
+        self.crossings_of(planes, cones, v, h_hat, theta0, theta1)
+    }
+
+    /// The web's outer edges, where `I` may step to 0: the planes and cones (degrees, as in
+    /// [`Profile::arc_crossings`]) that bound the measured angles. A full turn of H (types A, B)
+    /// or C (type C) has no plane edge, and a pole (V = ±90°, γ = 0° or 180°) is no edge.
+    pub fn edge_lines(&self) -> (Vec<f64>, Vec<f64>) {
+        let ends = |g: &[f64]| (g[0], *g.last().expect("a web has angles"));
+        let (h0, h1) = ends(&self.h);
+        let (v0, v1) = ends(&self.v);
+        let (planes, cones): ((f64, f64), (f64, f64)) = match self.system {
+            System::A | System::C => ((h0, h1), (v0, v1)),
+            System::B => ((v0, v1), (h0, h1)),
+        };
+        let full_turn = match self.system {
+            System::C => h1 - h0 >= 360.0,
+            _ => planes.1 - planes.0 >= 360.0,
+        };
+        let plane_edges = if full_turn { Vec::new() } else { vec![planes.0, planes.1] };
+        let pole = |x: f64| match self.system {
+            System::C => x <= 0.0 || x >= 180.0,
+            _ => x.abs() >= 90.0,
+        };
+        let cone_edges = [cones.0, cones.1].into_iter().filter(|&x| !pole(x)).collect();
+        (plane_edges, cone_edges)
+    }
+
+    /// The θ in `(theta0, theta1)` where the arc crosses an outer edge of the web (see
+    /// [`Profile::edge_lines`]); between two of them the arc is wholly inside or wholly outside.
+    pub fn edge_crossings(&self, v: [f64; 3], h_hat: [f64; 3], theta0: f64, theta1: f64) -> Vec<f64> {
+        let (planes, cones) = self.edge_lines();
+        self.crossings_of(&planes, &cones, v, h_hat, theta0, theta1)
+    }
+
+    fn crossings_of(&self, planes: &[f64], cones: &[f64], v: [f64; 3], h_hat: [f64; 3], theta0: f64, theta1: f64) -> Vec<f64> {
         use std::f64::consts::PI;
-        let (axis, planes, cones): ([f64; 3], &[f64], &[f64]) = match self.system {
-            System::A => ([0.0, 1.0, 0.0], &self.h, &self.v),
-            System::B => ([1.0, 0.0, 0.0], &self.v, &self.h),
-            System::C => ([0.0, 0.0, 1.0], &self.h, &self.v),
+        let axis = match self.system {
+            System::A => [0.0, 1.0, 0.0],
+            System::B => [1.0, 0.0, 0.0],
+            System::C => [0.0, 0.0, 1.0],
         };
         let mut out = Vec::new();
         // Roots of A sin θ - B cos θ = c in (theta0, theta1).
@@ -220,6 +259,39 @@ impl Profile {
         out.sort_by(f64::total_cmp);
         out.dedup();
         out
+    }
+
+    /// Whether a direction of the light's frame lies within the measured angles.
+    pub fn is_inside(&self, local: [f64; 3]) -> bool {
+        let (h, v) = self.angles_of(local);
+        let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
+        h >= self.h[0] && h <= *self.h.last().unwrap() && v >= self.v[0] && v <= *self.v.last().unwrap()
+    }
+
+    /// The web continued beyond its measured angles without a step: outside, the value at the
+    /// nearest edge, faded linearly to 0 over `fade_deg` of each angle (never past a pole).
+    /// Inside it is [`Profile::at_angles`]. Tables of smooth functions are built from it; the
+    /// step at the edge is put back by cutting rays at [`Profile::edge_crossings`].
+    pub fn extended_at_direction(&self, local: [f64; 3], fade_deg: f64) -> f64 {
+        let (h, v) = self.angles_of(local);
+        let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
+        let (h0, h1) = (self.h[0], *self.h.last().unwrap());
+        let (v0, v1) = (self.v[0], *self.v.last().unwrap());
+        let fade = |x: f64, lo: f64, hi: f64| {
+            let out = if x < lo {
+                lo - x
+            } else if x > hi {
+                x - hi
+            } else {
+                0.0
+            };
+            (1.0 - out / fade_deg).max(0.0)
+        };
+        let f = fade(h, h0, h1) * fade(v, v0, v1);
+        if f == 0.0 {
+            return 0.0;
+        }
+        self.at_angles(h.clamp(h0, h1), v.clamp(v0, v1)) * f
     }
 
     pub fn max_candela(&self) -> f64 {

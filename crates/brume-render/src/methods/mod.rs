@@ -17,6 +17,7 @@ pub mod circles;
 pub mod march;
 pub mod paper;
 pub mod quad;
+pub mod slices;
 pub mod table;
 
 use crate::scene::{LightKind, ProfileRef};

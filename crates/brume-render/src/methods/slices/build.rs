@@ -1,0 +1,468 @@
+//! The epipolar slice tables of one profile light for one eye position, built in f64 on the
+//! CPU (docs/method.md, "Profile lights: epipolar slices").
+//!
+//! Every view ray passes through the eye, so every plane holding the lamp and a view ray holds
+//! the line from the lamp to the eye: the great circles a frame needs are the half-circles
+//! `ω(ψ) = cos ψ e + sin ψ f(φ)`, `ψ ∈ [0, π]`, from `e` (lamp to eye) turned by `φ` about `e`.
+//! A ray at angle `γ` from the lamp's direction (seen from the eye) runs along its slice from
+//! `ψ = 0` (the eye) to `ψ = π - γ` (infinitely far), and
+//!
+//!   A = σs/h e^{-σt r0} ∫_0^{ψ1} w(ψ; γ) I(φ, ψ) dψ,   w = e^{-a (T(γ+ψ) - T(γ))} p(γ + ψ),
+//!
+//! with `h = r0 sin γ`, `a = σt h`, `T(α) = tan(α/2)` (the angular form in `ψ = θ - θ0`).
+//! `I` is sharp (cut-offs) and depends on `(φ, ψ)` only; `w` is smooth and depends on
+//! `(γ, ψ)` only. So, per slice, `I` is integrated exactly against a quadratic basis on each of
+//! `M` panels of `ψ` (its Legendre moments), per `γ` the kernel is projected on the same basis,
+//! and their products summed over panels give the running integral
+//!
+//!   N(φ_j, γ_k, ψ_m) = Σ_{m' < m} Σ_l c_l(γ_k, m') μ_l(φ_j, m'),
+//!
+//! which the shader interpolates bilinearly in `(φ, γ)`. Within a panel the same sum runs over
+//! the fine running moments of `I`. Near the ray's far end, where `w` has a boundary layer
+//! whose place moves with `γ`, the shader integrates cell by cell instead, with the kernel's
+//! running integrals from the end (`end` below) and the fine moments of `I`.
+//!
+//! The web's outer edges, where `I` steps to 0, would make the tables jump between slices; the
+//! tables hold the web continued without a step (`Profile::extended_at_direction`) and the
+//! shader cuts each ray at its own edge crossings.
+
+use brume_photometry::{LightFrame, Profile};
+use brume_tables::paper::gauss_legendre;
+use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, Vec3};
+use brume_tables::Phase;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// The web is continued this many degrees beyond its edges (faded to 0).
+pub const FADE_DEG: f64 = 10.0;
+/// Legendre moments per panel (degree 2).
+pub const MOMENTS: usize = 3;
+/// Values per fine node: the panel-local running moments l = 0, 1, 2 and `I` itself.
+pub const FINE_VALUES: usize = 4;
+/// Values per node of the end table: `∫_0^s w`, `w(s)`, `∫_0^s w s'`, `∫_0^s w s'²`.
+pub const END_VALUES: usize = 4;
+/// The exponent of the γ grading of the tables: rows are uniform in (e^{λx} - 1)/(e^λ - 1).
+pub const GAMMA_GRADING: f64 = 2.0;
+
+/// The resolution of one lamp's tables.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SliceLayout {
+    /// Base slices φ over a full turn; each base cell between two is cut into 2^level equal
+    /// parts where the intensity along neighbouring slices does not interpolate.
+    pub base_slices: usize,
+    /// The deepest refinement of a base cell.
+    pub max_level: u32,
+    /// A midpoint slice whose moments differ from its neighbours' mean by more than this
+    /// (relative to the panel's) refines its cell.
+    pub refine_tolerance: f64,
+    /// Samples of γ over the range the image needs.
+    pub gammas: usize,
+    /// Panels of ψ over [0, π].
+    pub panels: usize,
+    /// Fine cells per panel.
+    pub fine: usize,
+    /// Nodes of the end table over s ∈ [0, end_span].
+    pub end_nodes: usize,
+    /// Samples of γ of the end table, graded towards the range's low end (where the ray
+    /// passes the lamp and the kernel's end layer changes fastest with γ).
+    pub end_gammas: usize,
+}
+
+impl SliceLayout {
+    pub const DEFAULT: SliceLayout = SliceLayout {
+        base_slices: 256,
+        max_level: 4,
+        refine_tolerance: 5e-4,
+        gammas: 32,
+        panels: 64,
+        fine: 8,
+        end_nodes: 128,
+        end_gammas: 128,
+    };
+
+    pub fn panel_width(&self) -> f64 {
+        PI / self.panels as f64
+    }
+}
+
+/// The frame of a lamp's slices, and the γ range of its tables.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SliceFrame {
+    /// Lamp to eye, unit.
+    pub e: Vec3,
+    /// φ = 0 and φ = π/2, orthogonal to `e`.
+    pub b1: Vec3,
+    pub b2: Vec3,
+    /// Eye to lamp, metres.
+    pub r0: f64,
+    pub gamma_lo: f64,
+    pub gamma_hi: f64,
+    /// s ∈ [0, end_span] of the end table.
+    pub end_span: f64,
+}
+
+impl SliceFrame {
+    /// For a lamp at `lamp` seen from `eye` by rays whose angles from the lamp's direction lie
+    /// in `[gamma_lo, gamma_hi]`.
+    pub fn new(eye: Vec3, lamp: Vec3, gamma_lo: f64, gamma_hi: f64, end_span: f64) -> SliceFrame {
+        let d = [eye[0] - lamp[0], eye[1] - lamp[1], eye[2] - lamp[2]];
+        let r0 = norm(d);
+        let e = scale(d, 1.0 / r0);
+        let b1 = normalize(cross(e, if e[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }));
+        let b2 = cross(e, b1);
+        SliceFrame { e, b1, b2, r0, gamma_lo, gamma_hi, end_span }
+    }
+
+    pub fn slice_direction(&self, phi: f64) -> Vec3 {
+        add(scale(self.b1, phi.cos()), scale(self.b2, phi.sin()))
+    }
+
+    /// γ of table row k, graded like the end table's (fine where the ray passes the lamp).
+    pub fn gamma_at(&self, layout: &SliceLayout, k: usize) -> f64 {
+        self.graded(k as f64 / (layout.gammas - 1) as f64)
+    }
+
+    /// The continuous table row of γ.
+    pub fn gamma_row(&self, layout: &SliceLayout, gamma: f64) -> f64 {
+        self.ungraded(gamma) * (layout.gammas - 1) as f64
+    }
+
+    fn graded(&self, x: f64) -> f64 {
+        self.gamma_lo + (self.gamma_hi - self.gamma_lo) * (GAMMA_GRADING * x).exp_m1() / GAMMA_GRADING.exp_m1()
+    }
+
+    fn ungraded(&self, gamma: f64) -> f64 {
+        let f = ((gamma - self.gamma_lo) / (self.gamma_hi - self.gamma_lo)).clamp(0.0, 1.0);
+        (f * GAMMA_GRADING.exp_m1()).ln_1p() / GAMMA_GRADING
+    }
+
+    /// γ of end-table row i.
+    pub fn end_gamma(&self, layout: &SliceLayout, i: usize) -> f64 {
+        self.graded(i as f64 / (layout.end_gammas - 1) as f64)
+    }
+
+    /// The continuous end-table row of γ.
+    pub fn end_row(&self, layout: &SliceLayout, gamma: f64) -> f64 {
+        self.ungraded(gamma) * (layout.end_gammas - 1) as f64
+    }
+
+    /// s of end-table node i: graded quadratically towards the end (s = 0).
+    pub fn end_s(&self, layout: &SliceLayout, i: usize) -> f64 {
+        let f = i as f64 / (layout.end_nodes - 1) as f64;
+        self.end_span * f * f
+    }
+}
+
+/// Legendre polynomials P_0..P_2.
+pub fn legendre(l: usize, x: f64) -> f64 {
+    match l {
+        0 => 1.0,
+        1 => x,
+        _ => 1.5 * x * x - 0.5,
+    }
+}
+
+/// The kernel `w(ψ; γ)` for `c = σt r0`; 0 beyond the ray's end (γ + ψ ≥ π).
+pub fn kernel(phase: &Phase, c: f64, gamma: f64, psi: f64) -> f64 {
+    let alpha = gamma + psi;
+    if alpha >= PI {
+        return 0.0;
+    }
+    // T(γ + ψ) - T(γ) without cancellation.
+    let dt = (0.5 * psi).sin() / ((0.5 * alpha).cos() * (0.5 * gamma).cos());
+    (-(c * gamma.sin()) * dt).exp() * phase.eval(alpha.cos())
+}
+
+/// The tables of the intensity alone (independent of the medium and of γ), per slice.
+pub struct IntensityTables {
+    /// φ of each slice, ascending; base cell c holds slices offset[c] .. offset[c] + 2^level[c].
+    pub phi: Vec<f64>,
+    pub cell_offset: Vec<u32>,
+    pub cell_level: Vec<u32>,
+    /// `[j][m][l]`: Legendre moments of `I` over each panel.
+    pub mu: Vec<f64>,
+    /// `[j][m][i][v]`, i = 0..=fine: the panel-local running moments and `I` at fine nodes.
+    pub fine: Vec<f64>,
+}
+
+/// The kernel's tables for one extinction (one per channel of a coloured medium).
+pub struct KernelTables {
+    /// `[k][m][l]`: Legendre coefficients of `w(·; γ_k)` on each panel.
+    pub coef: Vec<f64>,
+    /// `[r][i][v]`: `∫_0^s w`, `w(s)`, `∫_0^s w s`, `∫_0^s w s²` from the end, at `end_s(i)`,
+    /// for γ = `end_gamma(r)`.
+    pub end: Vec<f64>,
+}
+
+/// One slice's moments (`[m][l]`, `[m][i][v]`), and where each fine cell lies (`[m][i]`):
+/// 0 outside the measured web, 1 inside, 2 across its edge.
+pub type SliceData = (Vec<f64>, Vec<f64>, Vec<u8>);
+
+/// The moments of the web (continued past its edges) along the slice at φ.
+pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame, layout: &SliceLayout, phi: f64) -> SliceData {
+    let (m_count, fine) = (layout.panels, layout.fine);
+    let dpsi = layout.panel_width();
+    let (gx, gw) = gauss_legendre(6);
+    let f = frame.slice_direction(phi);
+    let local = |psi: f64| light.to_local(add(scale(frame.e, psi.cos()), scale(f, psi.sin())));
+    let intensity = |psi: f64| profile.extended_at_direction(local(psi), FADE_DEG);
+    // ω(ψ) = cos ψ e + sin ψ f is the arc of `arc_crossings` with v = -e, ĥ = -f, θ = ψ - π/2.
+    let breaks: Vec<f64> = profile
+        .arc_crossings(light.to_local(scale(frame.e, -1.0)), light.to_local(scale(f, -1.0)), -0.5 * PI, 0.5 * PI)
+        .into_iter()
+        .map(|t| t + 0.5 * PI)
+        .collect();
+    let mut mu = vec![0.0; m_count * MOMENTS];
+    let mut fine_values = vec![0.0; m_count * (fine + 1) * FINE_VALUES];
+    let mut inside = vec![0u8; m_count * fine];
+    let mut next_break = 0;
+    for m in 0..m_count {
+        let start = m as f64 * dpsi;
+        let mut running = [0.0; MOMENTS];
+        let node = |i: usize| start + dpsi * i as f64 / fine as f64;
+        let store = |fv: &mut Vec<f64>, i: usize, running: &[f64; MOMENTS], value: f64| {
+            let at = (m * (fine + 1) + i) * FINE_VALUES;
+            fv[at..at + MOMENTS].copy_from_slice(running);
+            fv[at + MOMENTS] = value;
+        };
+        store(&mut fine_values, 0, &running, intensity(start));
+        for i in 0..fine {
+            let (lo, hi) = (node(i), node(i + 1));
+            while next_break < breaks.len() && breaks[next_break] <= lo {
+                next_break += 1;
+            }
+            let mut edges = vec![lo];
+            let mut b = next_break;
+            while b < breaks.len() && breaks[b] < hi {
+                edges.push(breaks[b]);
+                b += 1;
+            }
+            edges.push(hi);
+            let (i_lo, i_mid, i_hi) = (intensity(lo), intensity(0.5 * (lo + hi)), intensity(hi));
+            if i_lo == 0.0 && i_mid == 0.0 && i_hi == 0.0 && edges.len() == 2 {
+                // Beyond the continued web: nothing to integrate (inside 0.35° no fade zone ends
+                // and starts again without a web line between).
+                store(&mut fine_values, i + 1, &running, 0.0);
+                continue;
+            }
+            let ends = [lo, 0.5 * (lo + hi), hi].map(|x| profile.is_inside(local(x)));
+            inside[m * fine + i] = match ends {
+                [true, true, true] => 1,
+                [false, false, false] => 0,
+                _ => 2,
+            };
+            // Between crossings the web is bilinear: 6-point Gauss–Legendre is exact to its
+            // curvature.
+            for w in edges.windows(2) {
+                let (u0, u1) = (w[0], w[1]);
+                for q in 0..gx.len() {
+                    let psi = 0.5 * (u0 + u1) + 0.5 * (u1 - u0) * gx[q];
+                    let weight = 0.5 * (u1 - u0) * gw[q] * intensity(psi);
+                    let x = 2.0 * (psi - start) / dpsi - 1.0;
+                    for (l, r) in running.iter_mut().enumerate() {
+                        *r += weight * legendre(l, x);
+                    }
+                }
+            }
+            store(&mut fine_values, i + 1, &running, intensity(hi));
+        }
+        mu[m * MOMENTS..(m + 1) * MOMENTS].copy_from_slice(&running);
+    }
+    (mu, fine_values, inside)
+}
+
+/// How far a slice's moments are from the mean of its two neighbours': the largest difference
+/// of the integral of I over a fine cell (and of I itself, times a fine step) inside the
+/// measured web, relative to its panel's integral (or to a thousandth of the slice's brightest
+/// panel). Cells outside the web do not count: rays are cut at the web's edges, and what the
+/// tables hold outside cancels from every difference a ray takes.
+fn interpolation_error(mid: &SliceData, left: &SliceData, right: &SliceData, layout: &SliceLayout) -> f64 {
+    interpolation_error_at(mid, left, right, layout).0
+}
+
+/// The same, with where (panel, fine cell) it is largest.
+pub fn interpolation_error_at(mid: &SliceData, left: &SliceData, right: &SliceData, layout: &SliceLayout) -> (f64, usize, usize) {
+    let (m_count, fine) = (layout.panels, layout.fine);
+    let step = layout.panel_width() / fine as f64;
+    let brightest = [mid, left, right].iter().flat_map(|d| (0..m_count).map(move |m| d.0[m * MOMENTS].abs())).fold(0.0, f64::max);
+    if brightest == 0.0 {
+        return (0.0, 0, 0);
+    }
+    let mut worst = (0.0f64, 0, 0);
+    for m in 0..m_count {
+        let panel = [mid, left, right].iter().map(|d| d.0[m * MOMENTS].abs()).fold(1e-3 * brightest, f64::max);
+        for i in 0..fine {
+            let place = mid.2[m * fine + i];
+            if place == 0 {
+                continue;
+            }
+            let at = |d: &SliceData, k: usize| d.1[(m * (fine + 1) + k) * FINE_VALUES];
+            let value = |d: &SliceData, k: usize| d.1[(m * (fine + 1) + k) * FINE_VALUES + MOMENTS];
+            let cell = |d: &SliceData| at(d, i + 1) - at(d, i);
+            let d0 = (cell(mid) - 0.5 * (cell(left) + cell(right))).abs();
+            // I at the nodes (for the Hermite interpolation) where the cell is wholly inside: at
+            // the web's edge the continued web has a kink whose place moves with φ.
+            let iv = if place == 1 {
+                [i, i + 1].iter().map(|&k| (value(mid, k) - 0.5 * (value(left, k) + value(right, k))).abs()).fold(0.0, f64::max) * step
+            } else {
+                0.0
+            };
+            let e = d0.max(iv) / panel;
+            if e > worst.0 {
+                worst = (e, m, i);
+            }
+        }
+    }
+    worst
+}
+
+/// Intensity tables of a profile light for a slice frame: the base slices, and the cells
+/// between them refined where neighbouring slices do not interpolate.
+pub fn intensity_tables(profile: &Profile, light: &LightFrame, frame: &SliceFrame, layout: &SliceLayout) -> IntensityTables {
+    let j0 = layout.base_slices;
+    let base_phi = |c: usize| 2.0 * PI * c as f64 / j0 as f64;
+    let base: Vec<SliceData> = (0..j0).into_par_iter().map(|c| slice_intensity(profile, light, frame, layout, base_phi(c))).collect();
+    // Each base cell: its level and its interior slices (φ, data), in order.
+    let cells: Vec<(u32, Vec<(f64, SliceData)>)> = (0..j0)
+        .into_par_iter()
+        .map(|c| {
+            let (lo, hi) = (base_phi(c), base_phi(c) + 2.0 * PI / j0 as f64);
+            let mut level = 0;
+            // The slices of the cell at the current level, both ends included.
+            let mut current: Vec<(f64, SliceData)> = vec![(lo, base[c].clone()), (hi, base[(c + 1) % j0].clone())];
+            while level < layout.max_level {
+                let mids: Vec<(f64, SliceData)> = current
+                    .windows(2)
+                    .map(|w| {
+                        let phi = 0.5 * (w[0].0 + w[1].0);
+                        (phi, slice_intensity(profile, light, frame, layout, phi))
+                    })
+                    .collect();
+                let worst =
+                    current.windows(2).zip(&mids).map(|(w, mid)| interpolation_error(&mid.1, &w[0].1, &w[1].1, layout)).fold(0.0, f64::max);
+                if worst <= layout.refine_tolerance {
+                    break;
+                }
+                let mut next = Vec::with_capacity(2 * current.len() - 1);
+                for (k, mid) in mids.into_iter().enumerate() {
+                    next.push(std::mem::replace(&mut current[k], (0.0, (Vec::new(), Vec::new(), Vec::new()))));
+                    next.push(mid);
+                }
+                next.push(current.pop().expect("the cell's far end"));
+                current = next;
+                level += 1;
+            }
+            // Interior slices only: the ends are the base slices.
+            let inner: Vec<(f64, SliceData)> = current.into_iter().skip(1).collect::<Vec<_>>();
+            let inner = inner[..inner.len() - 1].to_vec();
+            (level, inner)
+        })
+        .collect();
+    let mut out = IntensityTables { phi: Vec::new(), cell_offset: Vec::new(), cell_level: Vec::new(), mu: Vec::new(), fine: Vec::new() };
+    for (c, (level, inner)) in cells.into_iter().enumerate() {
+        out.cell_offset.push(out.phi.len() as u32);
+        out.cell_level.push(level);
+        for (phi, (mu, fine, _)) in std::iter::once((base_phi(c), base[c].clone())).chain(inner) {
+            out.phi.push(phi);
+            out.mu.extend(mu);
+            out.fine.extend(fine);
+        }
+    }
+    out
+}
+
+impl IntensityTables {
+    pub fn slices(&self) -> usize {
+        self.phi.len()
+    }
+}
+
+/// Kernel tables for `c = σt r0` and the phase function.
+pub fn kernel_tables(phase: &Phase, c: f64, frame: &SliceFrame, layout: &SliceLayout) -> KernelTables {
+    let dpsi = layout.panel_width();
+    let (gx, gw) = gauss_legendre(16);
+    let mut coef = vec![0.0; layout.gammas * layout.panels * MOMENTS];
+    let mut end = vec![0.0; layout.end_gammas * layout.end_nodes * END_VALUES];
+    for k in 0..layout.gammas {
+        let gamma = frame.gamma_at(layout, k);
+        for m in 0..layout.panels {
+            let start = m as f64 * dpsi;
+            for q in 0..gx.len() {
+                let w = kernel(phase, c, gamma, start + 0.5 * dpsi * (gx[q] + 1.0));
+                for l in 0..MOMENTS {
+                    coef[(k * layout.panels + m) * MOMENTS + l] += (2 * l + 1) as f64 / 2.0 * gw[q] * w * legendre(l, gx[q]);
+                }
+            }
+        }
+    }
+    for r in 0..layout.end_gammas {
+        let gamma = frame.end_gamma(layout, r);
+        // From the end: s = π - γ - ψ.
+        let w_at = |s: f64| kernel(phase, c, gamma, PI - gamma - s);
+        let (mut acc0, mut acc1, mut acc2) = (0.0, 0.0, 0.0);
+        let mut prev = 0.0;
+        for i in 0..layout.end_nodes {
+            let s = frame.end_s(layout, i);
+            for q in 0..gx.len() {
+                let x = 0.5 * (prev + s) + 0.5 * (s - prev) * gx[q];
+                let wq = 0.5 * (s - prev) * gw[q] * w_at(x);
+                acc0 += wq;
+                acc1 += wq * x;
+                acc2 += wq * x * x;
+            }
+            let at = (r * layout.end_nodes + i) * END_VALUES;
+            end[at] = acc0;
+            end[at + 1] = w_at(s);
+            end[at + 2] = acc1;
+            end[at + 3] = acc2;
+            prev = s;
+        }
+    }
+    KernelTables { coef, end }
+}
+
+/// `N[j][k][m]`: the running integral at each panel's start, from the two kinds of table.
+pub fn running_table(intensity: &IntensityTables, kernel: &KernelTables, layout: &SliceLayout) -> Vec<f64> {
+    let (m_count, k_count) = (layout.panels, layout.gammas);
+    let mut n = vec![0.0; intensity.slices() * k_count * m_count];
+    n.par_chunks_mut(k_count * m_count).enumerate().for_each(|(j, out)| {
+        for k in 0..k_count {
+            let mut sum = 0.0;
+            for m in 0..m_count {
+                out[k * m_count + m] = sum;
+                for l in 0..MOMENTS {
+                    sum += kernel.coef[(k * m_count + m) * MOMENTS + l] * intensity.mu[(j * m_count + m) * MOMENTS + l];
+                }
+            }
+        }
+    });
+    n
+}
+
+/// `Ŵ[k][m]`: the same running integral for I = 1 (the kernel's own, as the tables see it).
+pub fn kernel_running(kernel: &KernelTables, layout: &SliceLayout) -> Vec<f64> {
+    let dpsi = layout.panel_width();
+    let mut out = vec![0.0; layout.gammas * layout.panels];
+    for k in 0..layout.gammas {
+        let mut sum = 0.0;
+        for m in 0..layout.panels {
+            out[k * layout.panels + m] = sum;
+            // ∫ P_0 = 2 (in x), ∫ P_1 = ∫ P_2 = 0: only the constant term integrates.
+            sum += kernel.coef[(k * layout.panels + m) * MOMENTS] * dpsi;
+        }
+    }
+    out
+}
+
+/// The angle γ of a ray from the lamp's direction, its slice angle φ and the slice's in-plane
+/// direction `f`, for a unit view direction `v`.
+pub fn ray_slice(frame: &SliceFrame, v: Vec3) -> (f64, f64, Vec3) {
+    let gamma = norm(cross(v, frame.e)).atan2(-dot(v, frame.e));
+    let along = add(v, scale(frame.e, gamma.cos()));
+    let f = if norm(along) > 0.0 { normalize(along) } else { frame.b1 };
+    let mut phi = dot(f, frame.b2).atan2(dot(f, frame.b1));
+    if phi < 0.0 {
+        phi += 2.0 * PI;
+    }
+    (gamma, phi, f)
+}

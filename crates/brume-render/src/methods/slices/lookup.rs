@@ -1,0 +1,378 @@
+//! The per-ray evaluation of the slice tables, in f64: the same steps as
+//! `shaders/profile_slices.glsl`, so that tests can tell the method's own error (this against
+//! the integrator) from the shader's (the GPU against this).
+
+use super::build::{kernel, legendre, ray_slice, SliceFrame, SliceLayout, END_VALUES, FINE_VALUES, MOMENTS};
+use brume_photometry::{LightFrame, Profile};
+use brume_tables::vec3::{add, cross, dot, norm, scale, sub, Vec3};
+use brume_tables::Phase;
+use std::f64::consts::PI;
+
+/// The body is used up to this many γ steps before the ray's end; the rest goes cell by cell.
+pub const MARGIN_STEPS: f64 = 8.0;
+/// ... and at least this far (radians).
+pub const MIN_MARGIN: f64 = 0.02;
+/// Intervals shorter than this many fine steps are walked through the web instead.
+pub const SHORT_STEPS: f64 = 3.0;
+/// Cells of the end region.
+pub const END_CELLS: usize = 4;
+
+/// One lamp's tables as the GPU holds them (f32), with what the lookup needs besides.
+pub struct LampSlices<'a> {
+    pub layout: SliceLayout,
+    pub frame: SliceFrame,
+    pub phase: Phase,
+    /// σt r0.
+    pub c: f64,
+    /// Per base cell: its first slice and its refinement level.
+    pub cell_offset: &'a [u32],
+    pub cell_level: &'a [u32],
+    /// `[j][k][m]`
+    pub n: &'a [f32],
+    /// `[k][m]`: the same for I = 1.
+    pub w_hat: &'a [f32],
+    /// `[k][m][l]`
+    pub coef: &'a [f32],
+    /// `[j][m][i][v]`
+    pub fine: &'a [f32],
+    /// `[k][i][v]`
+    pub end: &'a [f32],
+    pub profile: &'a Profile,
+    pub light: &'a LightFrame,
+    /// The error indicator of the last `airlight` (relative to the airlight's integral).
+    pub indicator: std::cell::Cell<f64>,
+}
+
+/// Where a ray falls in the tables.
+struct Place {
+    j0: usize,
+    j1: usize,
+    wj: f64,
+    k0: usize,
+    wk: f64,
+    gamma: f64,
+    /// The body is used for ψ ≤ psi_lim.
+    psi_lim: f64,
+    /// The end table's rows around γ.
+    r0: usize,
+    wr: f64,
+    /// The ray's own slice direction.
+    f: Vec3,
+}
+
+impl LampSlices<'_> {
+    fn place(&self, gamma: f64, phi: f64, f: Vec3) -> Place {
+        let l = &self.layout;
+        let fc = phi / (2.0 * PI) * l.base_slices as f64;
+        let cell = (fc.floor() as usize) % l.base_slices;
+        let parts = 1usize << self.cell_level[cell];
+        let fsub = (fc - fc.floor()) * parts as f64;
+        let sub = (fsub.floor() as usize).min(parts - 1);
+        let j0 = self.cell_offset[cell] as usize + sub;
+        let j1 = if sub + 1 < parts { j0 + 1 } else { self.cell_offset[(cell + 1) % l.base_slices] as usize };
+        let fk = self.frame.gamma_row(l, gamma).clamp(0.0, (l.gammas - 1) as f64);
+        let k0 = (fk.floor() as usize).min(l.gammas - 2);
+        let gamma_up = self.frame.gamma_at(l, k0 + 1);
+        let dg = gamma_up - self.frame.gamma_at(l, k0);
+        let psi_lim = (PI - gamma_up - (MARGIN_STEPS * dg).max(MIN_MARGIN)).max(0.0);
+        let fr = self.frame.end_row(l, gamma);
+        let r0 = (fr.floor() as usize).min(l.end_gammas - 2);
+        Place { j0, j1, wj: fsub - sub as f64, k0, wk: fk - k0 as f64, gamma, psi_lim, r0, wr: fr - r0 as f64, f }
+    }
+
+    fn fine_at(&self, j: usize, m: usize, i: usize, v: usize) -> f64 {
+        self.fine[((j * self.layout.panels + m) * (self.layout.fine + 1) + i) * FINE_VALUES + v] as f64
+    }
+
+    /// The panel-local running moments of I at ψ in panel m, on slice j (cubic Hermite in the
+    /// fine grid: the derivative of moment l is P_l(x) I).
+    fn moments_at(&self, j: usize, m: usize, psi: f64) -> [f64; MOMENTS] {
+        let l = &self.layout;
+        let dpsi = l.panel_width();
+        let u = ((psi / dpsi - m as f64) * l.fine as f64).clamp(0.0, l.fine as f64);
+        let i = (u.floor() as usize).min(l.fine - 1);
+        let t = u - i as f64;
+        let step = dpsi / l.fine as f64;
+        let x_of = |k: usize| 2.0 * k as f64 / l.fine as f64 - 1.0;
+        let (h00, h10, h01, h11) =
+            (2.0 * t * t * t - 3.0 * t * t + 1.0, t * t * t - 2.0 * t * t + t, -2.0 * t * t * t + 3.0 * t * t, t * t * t - t * t);
+        let (ia, ib) = (self.fine_at(j, m, i, MOMENTS), self.fine_at(j, m, i + 1, MOMENTS));
+        let mut out = [0.0; MOMENTS];
+        for (k, o) in out.iter_mut().enumerate() {
+            let (da, db) = (self.fine_at(j, m, i, k), self.fine_at(j, m, i + 1, k));
+            *o = h00 * da + h10 * step * legendre(k, x_of(i)) * ia + h01 * db + h11 * step * legendre(k, x_of(i + 1)) * ib;
+        }
+        out
+    }
+
+    fn moments_lerp(&self, p: &Place, m: usize, psi: f64) -> [f64; MOMENTS] {
+        let (a, b) = (self.moments_at(p.j0, m, psi), self.moments_at(p.j1, m, psi));
+        [0, 1, 2].map(|k| (1.0 - p.wj) * a[k] + p.wj * b[k])
+    }
+
+    fn coef(&self, p: &Place, m: usize, l: usize) -> f64 {
+        let at = |k: usize| self.coef[(k * self.layout.panels + m) * MOMENTS + l] as f64;
+        (1.0 - p.wk) * at(p.k0) + p.wk * at(p.k0 + 1)
+    }
+
+    /// (F, Ŵ) at ψ ≤ psi_lim: the running integral of w I (and of w) from the eye.
+    fn body(&self, p: &Place, psi: f64) -> (f64, f64) {
+        let l = &self.layout;
+        let dpsi = l.panel_width();
+        let m = ((psi / dpsi).floor() as usize).min(l.panels - 1);
+        let nv = |j: usize, k: usize| self.n[(j * l.gammas + k) * l.panels + m] as f64;
+        let table = (1.0 - p.wj) * ((1.0 - p.wk) * nv(p.j0, p.k0) + p.wk * nv(p.j0, p.k0 + 1))
+            + p.wj * ((1.0 - p.wk) * nv(p.j1, p.k0) + p.wk * nv(p.j1, p.k0 + 1));
+        let what = |k: usize| self.w_hat[k * l.panels + m] as f64;
+        let w_table = (1.0 - p.wk) * what(p.k0) + p.wk * what(p.k0 + 1);
+        let d = self.moments_lerp(p, m, psi);
+        let x = (2.0 * (psi / dpsi - m as f64) - 1.0).clamp(-1.0, 1.0);
+        // ∫_{-1}^{x} P_l (times dψ/dx) for I = 1.
+        let unit = [x + 1.0, 0.5 * (x * x - 1.0), 0.5 * (x * x * x - x)];
+        let (mut f, mut w) = (table, w_table);
+        for k in 0..MOMENTS {
+            let c = self.coef(p, m, k);
+            f += c * d[k];
+            w += c * unit[k] * 0.5 * dpsi;
+        }
+        (f, w)
+    }
+
+    /// ∫ I (ψ - centre)^k dψ over [lo, hi], k = 0, 1, 2, panel piece by panel piece.
+    fn intensity_over(&self, p: &Place, lo: f64, hi: f64) -> [f64; 3] {
+        let dpsi = self.layout.panel_width();
+        let hp = 0.5 * dpsi;
+        let centre = 0.5 * (lo + hi);
+        let mut out = [0.0; 3];
+        let mut m = ((lo / dpsi).floor() as usize).min(self.layout.panels - 1);
+        loop {
+            let start = m as f64 * dpsi;
+            let (a, b) = (lo.max(start), hi.min(start + dpsi));
+            let (da, db) = (self.moments_lerp(p, m, a), self.moments_lerp(p, m, b));
+            let d = [db[0] - da[0], db[1] - da[1], db[2] - da[2]];
+            // ψ - centre = dc + hp x, x² = (2 P2 + 1) / 3.
+            let dc = start + hp - centre;
+            let x2 = (2.0 * d[2] + d[0]) / 3.0;
+            out[0] += d[0];
+            out[1] += dc * d[0] + hp * d[1];
+            out[2] += dc * dc * d[0] + 2.0 * dc * hp * d[1] + hp * hp * x2;
+            if start + dpsi >= hi || m + 1 >= self.layout.panels {
+                break;
+            }
+            m += 1;
+        }
+        out
+    }
+
+    /// The end table at s: ∫_0^s w s'^k ds', k = 0, 1, 2 (Hermite in s: the derivative of
+    /// each is w s^k), linear in γ between its rows.
+    fn end_at(&self, p: &Place, s: f64) -> [f64; 3] {
+        let l = &self.layout;
+        let n = l.end_nodes;
+        let span = self.frame.end_span;
+        let u = ((s / span).max(0.0).sqrt() * (n - 1) as f64).min((n - 1) as f64);
+        let i = (u.floor() as usize).min(n - 2);
+        let (sa, sb) = (self.frame.end_s(l, i), self.frame.end_s(l, i + 1));
+        let t = ((s - sa) / (sb - sa)).clamp(0.0, 1.0);
+        let step = sb - sa;
+        let (h00, h10, h01, h11) =
+            (2.0 * t * t * t - 3.0 * t * t + 1.0, t * t * t - 2.0 * t * t + t, -2.0 * t * t * t + 3.0 * t * t, t * t * t - t * t);
+        let one = |r: usize| {
+            let v = |ii: usize, q: usize| self.end[(r * n + ii) * END_VALUES + q] as f64;
+            let column =
+                |q: usize, pa: f64, pb: f64| h00 * v(i, q) + h10 * step * v(i, 1) * pa + h01 * v(i + 1, q) + h11 * step * v(i + 1, 1) * pb;
+            [column(0, 1.0, 1.0), column(2, sa, sb), column(3, sa * sa, sb * sb)]
+        };
+        let (a, b) = (one(p.r0), one(p.r0 + 1));
+        [0, 1, 2].map(|k| (1.0 - p.wr) * a[k] + p.wr * b[k])
+    }
+
+    /// ∫_a^b w I dψ cell by cell (a ≥ psi_lim), the cells graded towards the ray's end: on each
+    /// cell I is fitted by its Legendre expansion to degree 2 (from its moments), which is
+    /// integrated exactly against w (from the kernel's moments). Returns the integral and the
+    /// sum of the quadratic terms' magnitudes (how far I is from linear: the error indicator).
+    fn cells(&self, p: &Place, a: f64, b: f64) -> (f64, f64) {
+        let end = PI - p.gamma;
+        let (sa, sb) = (end - a, (end - b).max(0.0));
+        let (mut total, mut quad) = (0.0, 0.0);
+        let mut prev = (sa, self.end_at(p, sa));
+        for c in 1..=END_CELLS {
+            let f = 1.0 - c as f64 / END_CELLS as f64;
+            let s = sb + (sa - sb) * f * f;
+            let here = (s, self.end_at(p, s));
+            let (s_hi, s_lo) = (prev.0, here.0);
+            let (lo, hi) = (end - s_hi, end - s_lo);
+            if hi > lo {
+                let dw = [0, 1, 2].map(|k| (prev.1)[k] - (here.1)[k]);
+                let ii = self.intensity_over(p, lo, hi);
+                let hl = 0.5 * (hi - lo);
+                let sc = 0.5 * (s_hi + s_lo);
+                // ψ - centre = sc - s.
+                let w0 = dw[0];
+                let w1 = sc * dw[0] - dw[1];
+                let w2 = sc * sc * dw[0] - 2.0 * sc * dw[1] + dw[2];
+                // I ≈ Σ b_l P_l(x), x = (ψ - centre)/hl, b_l = (2l+1)/(2 hl) ∫ I P_l dψ.
+                let b0 = ii[0] / (2.0 * hl);
+                let b1 = 3.0 * ii[1] / (2.0 * hl * hl);
+                let b2 = 5.0 / (2.0 * hl) * (1.5 * ii[2] / (hl * hl) - 0.5 * ii[0]);
+                let p2w = 1.5 * w2 / (hl * hl) - 0.5 * w0;
+                // A cell much shorter than the fine grid's step carries no shape of I: its higher
+                // moments are differences of f32 values that have lost their digits.
+                let fine_step = self.layout.panel_width() / self.layout.fine as f64;
+                let len = hi - lo;
+                total += b0 * w0;
+                if len > 0.25 * fine_step {
+                    total += b1 * w1 / hl;
+                }
+                if len > fine_step {
+                    total += b2 * p2w;
+                    quad += (b2 * p2w).abs();
+                }
+            }
+            prev = here;
+        }
+        (total, quad)
+    }
+
+    /// ∫_a^b w I dψ on the ray's own arc, walked cell by cell through the web (3-point
+    /// Gauss–Legendre on each piece): for pieces shorter than a fine step of the tables, whose
+    /// moments do not resolve them.
+    fn walk(&self, p: &Place, a: f64, b: f64) -> f64 {
+        let fr = &self.frame;
+        let dir = |psi: f64| self.light.to_local(add(scale(fr.e, psi.cos()), scale(p.f, psi.sin())));
+        let mut breaks = vec![a];
+        breaks.extend(
+            self.profile
+                .arc_crossings(self.light.to_local(scale(fr.e, -1.0)), self.light.to_local(scale(p.f, -1.0)), a - 0.5 * PI, b - 0.5 * PI)
+                .into_iter()
+                .map(|t| t + 0.5 * PI),
+        );
+        breaks.push(b);
+        let (x, w) = ([0.112701665379258, 0.5, 0.887298334620742], [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0]);
+        let mut sum = 0.0;
+        for piece in breaks.windows(2) {
+            let len = piece[1] - piece[0];
+            for q in 0..3 {
+                let psi = piece[0] + len * x[q];
+                sum += len * w[q] * kernel(&self.phase, self.c, p.gamma, psi) * self.profile.at_direction(dir(psi));
+            }
+        }
+        sum
+    }
+
+    /// ∫_a^b w I dψ along the ray, `exact_w(x)` giving ∫_0^x w exactly (the tail table).
+    fn interval(&self, p: &Place, a: f64, b: f64, exact_w: &dyn Fn(f64) -> f64) -> f64 {
+        let (body, cells) = self.interval_parts(p, a, b, exact_w);
+        body + cells
+    }
+
+    /// The body's and the cells' shares of `interval`.
+    fn interval_parts(&self, p: &Place, a: f64, b: f64, exact_w: &dyn Fn(f64) -> f64) -> (f64, f64) {
+        if b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64 {
+            return (0.0, self.walk(p, a, b));
+        }
+        let mut out = 0.0;
+        let b_body = b.min(p.psi_lim);
+        if b_body > a {
+            let (fb, wb) = self.body(p, b_body);
+            if a == 0.0 {
+                // From the eye: the weighted mean of I times the exact weight.
+                if wb > 0.0 {
+                    out += fb / wb * exact_w(b_body);
+                }
+            } else {
+                out += fb - self.body(p, a).0;
+            }
+        }
+        let a_cells = a.max(p.psi_lim);
+        let mut cells = 0.0;
+        if b > a_cells {
+            let (c, q) = self.cells(p, a_cells, b);
+            cells = c;
+            self.indicator.set(self.indicator.get() + q);
+        }
+        (out, cells)
+    }
+
+    /// Diagnostics: for each inside interval (a, b) of the ray, psi_lim and the body's and the
+    /// cells' shares (unscaled integrals of w I).
+    pub fn breakdown(&self, v: Vec3, d: f64, eye: Vec3, lamp: Vec3) -> Vec<(f64, f64, f64, f64, f64)> {
+        let fr = &self.frame;
+        let (gamma, phi, f) = ray_slice(fr, v);
+        let psi1 = if d.is_finite() {
+            let x = sub(add(eye, scale(v, d)), lamp);
+            norm(cross(fr.e, x)).atan2(dot(fr.e, x))
+        } else {
+            PI - gamma
+        };
+        let place = self.place(gamma, phi, f);
+        let dir = |psi: f64| self.light.to_local(add(scale(fr.e, psi.cos()), scale(f, psi.sin())));
+        let mut cuts = vec![0.0];
+        cuts.extend(
+            self.profile
+                .edge_crossings(self.light.to_local(scale(fr.e, -1.0)), self.light.to_local(scale(f, -1.0)), -0.5 * PI, psi1 - 0.5 * PI)
+                .into_iter()
+                .map(|t| t + 0.5 * PI),
+        );
+        cuts.push(psi1);
+        let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
+        cuts.windows(2)
+            .filter(|w| w[1] > w[0] && self.profile.is_inside(dir(0.5 * (w[0] + w[1]))))
+            .map(|w| {
+                let (b, c) = self.interval_parts(&place, w[0], w[1], &exact_w);
+                (w[0], w[1], place.psi_lim, b, c)
+            })
+            .collect()
+    }
+
+    /// Airlight per unit `σs · scale` of the lamp at `lamp` for the ray `eye + u v`, u ∈ [0, d]:
+    /// `1/h e^{-σt r0} ∫ w I dψ`.
+    pub fn airlight(&self, eye: Vec3, v: Vec3, d: f64, lamp: Vec3) -> f64 {
+        let fr = &self.frame;
+        let (gamma, phi, f) = ray_slice(fr, v);
+        let h = (fr.r0 * gamma.sin()).max(1e-12 * fr.r0);
+        let psi1 = if d.is_finite() {
+            let x = sub(add(eye, scale(v, d)), lamp);
+            norm(cross(fr.e, x)).atan2(dot(fr.e, x))
+        } else {
+            PI - gamma
+        };
+        let place = self.place(gamma, phi, f);
+        let dir = |psi: f64| self.light.to_local(add(scale(fr.e, psi.cos()), scale(f, psi.sin())));
+        let mut cuts = vec![0.0];
+        cuts.extend(
+            self.profile
+                .edge_crossings(self.light.to_local(scale(fr.e, -1.0)), self.light.to_local(scale(f, -1.0)), -0.5 * PI, psi1 - 0.5 * PI)
+                .into_iter()
+                .map(|t| t + 0.5 * PI),
+        );
+        cuts.push(psi1);
+        let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
+        let mut total = 0.0;
+        self.indicator.set(0.0);
+        for w in cuts.windows(2) {
+            if w[1] > w[0] && self.profile.is_inside(dir(0.5 * (w[0] + w[1]))) {
+                total += self.interval(&place, w[0], w[1], &exact_w);
+            }
+        }
+        if total > 0.0 {
+            self.indicator.set(self.indicator.get() / total);
+        }
+        total * (-self.c).exp() / h
+    }
+}
+
+/// ∫_a^b w(ψ; γ) dψ by 64 panels of 16-point Gauss–Legendre (the mirror's stand-in for the
+/// tail table the shader uses).
+pub fn kernel_integral(phase: &Phase, c: f64, gamma: f64, a: f64, b: f64) -> f64 {
+    let (gx, gw) = brume_tables::paper::gauss_legendre(16);
+    let n = 64;
+    let mut sum = 0.0;
+    for i in 0..n {
+        let (lo, hi) = (a + (b - a) * i as f64 / n as f64, a + (b - a) * (i + 1) as f64 / n as f64);
+        for q in 0..gx.len() {
+            sum += 0.5 * (hi - lo) * gw[q] * kernel(phase, c, gamma, 0.5 * (lo + hi) + 0.5 * (hi - lo) * gx[q]);
+        }
+    }
+    sum
+}
