@@ -45,6 +45,15 @@ float eye_T(float tp, float h, float r0) {
     return tp > 0.0 ? h / (r0 + tp) : (r0 - tp) / h;
 }
 
+#ifdef PROFILE_LIGHTS
+// The ray eye + u v (v unit), u in [0, d], against profile light i: tp, h, r0, s = d - tp, r1,
+// and v and h_hat (from the foot of the perpendicular towards the light) in the light's frame.
+struct ProfileRay {
+    float tp, h, r0, d, s, r1;
+    vec3 vl, hl;
+};
+#endif
+
 // The method's files for the light kinds compiled in (generated from its module in
 // brume-render/src/methods/).
 #include "method.glsl"
@@ -69,19 +78,32 @@ vec3 point_airlight(vec3 eye, vec3 v, float d, vec3 P, vec3 I, vec3 sigma_t, vec
 #endif
 
 #ifdef PROFILE_LIGHTS
-// Airlight of profile light i along the ray eye + u v (v unit), u in [0, d].
-vec3 profile_airlight(int i, vec3 eye, vec3 v, float d, vec3 sigma_t, vec3 sigma_s) {
+ProfileRay profile_ray(int i, vec3 eye, vec3 v, float d) {
+    ProfileRay g;
     vec3 delta = frame.lights[i].position - eye;
-    float tp = dot(delta, v);
+    g.tp = dot(delta, v);
     vec3 c = cross(delta, v);
     float h = length(c);
-    float r0 = length(delta);
-    float s = d - tp;
-    // h_hat, from the foot of the perpendicular towards the light: v x (delta x v) / h.
+    g.r0 = length(delta);
+    g.d = d;
+    g.s = d - g.tp;
+    // h_hat = v x (delta x v) / h.
     vec3 h_hat = h > 0.0 ? cross(v, c) / h : normalize(abs(v.x) < 0.9 ? cross(v, vec3(1.0, 0.0, 0.0)) : cross(v, vec3(0.0, 1.0, 0.0)));
-    float r1 = length(vec2(s, h));
-    h = max(h, max(1e-12 * r0, 1e-30));
-    return method_profile_airlight(tp, h, r0, d, s, r1, light_local(i, v), light_local(i, h_hat), int(frame.lights[i].profile),
+    g.r1 = length(vec2(g.s, h));
+    g.h = max(h, max(1e-12 * g.r0, 1e-30));
+    g.vl = light_local(i, v);
+    g.hl = light_local(i, h_hat);
+    return g;
+}
+
+// Airlight of profile light i along the ray eye + u v (v unit), u in [0, d].
+vec3 profile_airlight(int i, vec3 eye, vec3 v, float d, vec3 sigma_t, vec3 sigma_s) {
+    ProfileRay g = profile_ray(i, eye, v, d);
+#ifdef PROFILE_RAY_METHOD
+    return method_profile_ray(i, eye, v, g, sigma_t, sigma_s);
+#else
+    return method_profile_airlight(g.tp, g.h, g.r0, g.d, g.s, g.r1, g.vl, g.hl, int(frame.lights[i].profile),
                                    frame.lights[i].intensity, sigma_t, sigma_s);
+#endif
 }
 #endif

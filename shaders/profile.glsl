@@ -96,3 +96,16 @@ vec3 light_local(int i, vec3 w) {
     vec3 up = frame.lights[i].up;
     return vec3(dot(w, cross(aim, up)), dot(w, up), dot(w, aim));
 }
+
+// Whether a direction of the light's frame lies within profile `index`'s measured angles
+// (Profile::is_inside).
+bool profile_inside(int index, vec3 w) {
+    ProfileEntry e = profile_dir.data[index];
+    int base = int(e.offset);
+    int nh = int(e.nh);
+    int nv = int(e.nv);
+    vec2 hv = profile_angles(int(e.system), w);
+    int vbase = base + nh;
+    return hv.x >= profile_data.data[base] && hv.x <= profile_data.data[vbase - 1] && hv.y >= profile_data.data[vbase] &&
+           hv.y <= profile_data.data[vbase + nv - 1];
+}

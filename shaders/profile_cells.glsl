@@ -1,3 +1,5 @@
+#ifndef PROFILE_CELLS_GLSL
+#define PROFILE_CELLS_GLSL
 // The default (table) method for profile lights: the arc [theta0, theta1] walked cell by cell
 // through the profile's web, with 3-point Gauss-Legendre inside each piece.
 //
@@ -60,11 +62,9 @@ float cone_value(int system, float x) {
     return system == 2 ? cos(x) : sin(x);
 }
 
-vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, float r1, vec3 vl, vec3 hl, int profile,
-                             vec3 scale, vec3 sigma_t, vec3 sigma_s) {
-    float theta0 = safe_atan(-tp, h);
-    float theta1 = d < INF ? safe_atan(s, h) : 0.5 * PI;
-    float T0 = eye_T(tp, h, r0);
+// The integral of angular_integrand over [theta0, theta1] (relative to the eye's e^{-sigma_t r0}),
+// walking the web cell by cell.
+vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sigma_t, vec3 vl, vec3 hl, int profile) {
     // The medium's breaks, ascending after sorting.
     const float geometric[5] = float[5](0.0996686525, 0.785398163, 1.47112767, 1.56079666, 1.56979633);
     const float decay[4] = float[4](0.25, 1.0, 4.0, 16.0);
@@ -150,5 +150,16 @@ vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, floa
 #ifdef GREY_MEDIUM
     sum = vec3(sum[0]);
 #endif
-    return sigma_s * scale / h * exp(-sigma_t * r0) * sum;
+    return sum;
 }
+
+#ifndef PROFILE_RAY_METHOD
+vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, float r1, vec3 vl, vec3 hl, int profile,
+                             vec3 scale, vec3 sigma_t, vec3 sigma_s) {
+    float theta0 = safe_atan(-tp, h);
+    float theta1 = d < INF ? safe_atan(s, h) : 0.5 * PI;
+    float T0 = eye_T(tp, h, r0);
+    return sigma_s * scale / h * exp(-sigma_t * r0) * cell_walk(theta0, theta1, tp, h, T0, sigma_t, vl, hl, profile);
+}
+#endif
+#endif

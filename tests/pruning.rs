@@ -79,7 +79,8 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
     let plan = |name: &str| {
         let v = Variant::for_scene(&scene(name), true);
         let s = scene(name);
-        let inputs = MethodInputs { phases: &v.phases, profiles: &s.profiles, kinds: &v.light_kinds };
+        let profile_lights = s.lights.iter().filter(|l| l.kind() == LightKind::Profile).count();
+        let inputs = MethodInputs { phases: &v.phases, profiles: &s.profiles, kinds: &v.light_kinds, profile_lights };
         let resources = v.method.imp().resources(&inputs);
         let interface = ScatterPass::interface(v.has_kind(LightKind::Profile), &resources);
         let names: Vec<String> = interface.entries().iter().map(|e| e.name.clone()).collect();

@@ -178,7 +178,7 @@ impl Probe {
             no_scatter_reason: None,
             method: method.clone(),
         };
-        let inputs = MethodInputs { phases: &variant.phases, profiles: &[], kinds: &variant.light_kinds };
+        let inputs = MethodInputs { phases: &variant.phases, profiles: &[], kinds: &variant.light_kinds, profile_lights: 0 };
         let resources = method.imp().resources(&inputs);
         let c = vk::ShaderStageFlags::COMPUTE;
         let mut interface = Interface::new();

@@ -12,7 +12,7 @@ use crate::methods::{Method, MethodInputs};
 use crate::passes::raster::{RasterPass, RasterShaders};
 use crate::passes::scatter::{ScatterPass, ScatterShaders};
 use crate::profiles;
-use crate::scene::{LightKind, Medium, Scene};
+use crate::scene::{LightKind, Medium, ProfileRef, Scene};
 use crate::tables::{self, TableSource, Uploaded};
 use crate::variant::Variant;
 use brume_tables::Phase;
@@ -61,6 +61,9 @@ pub struct Engine {
     pub(crate) variant: Variant,
     /// Kind and profile of each light, which every frame must keep.
     pub(crate) light_keys: Vec<(LightKind, Option<usize>)>,
+    pub(crate) profiles: Vec<ProfileRef>,
+    /// The names and element types of the method's per-frame tables.
+    pub(crate) frame_buffers: Vec<crate::methods::FrameBinding>,
     pub(crate) sampler: Sampler,
     /// The profile directory and webs (profile lights only).
     pub(crate) profile_buffers: Option<(Buffer, Buffer)>,
@@ -75,7 +78,8 @@ pub struct Engine {
 }
 
 impl Engine {
-    pub fn new(scene: &Scene, options: &RendererOptions) -> Result<Engine> {
+    /// The engine, and the method's builder of per-frame tables (which the renderer owns).
+    pub fn new(scene: &Scene, options: &RendererOptions) -> Result<(Engine, Option<Box<dyn crate::methods::FrameTables>>)> {
         let mut variant = Variant::for_scene(scene, options.prune);
         variant.method = options.method.clone();
         let method = &variant.method;
@@ -96,13 +100,16 @@ impl Engine {
             )));
         }
         let phases: &[Phase] = &variant.phases;
-        let inputs = MethodInputs { phases, profiles: &scene.profiles, kinds: &variant.light_kinds };
+        let profile_lights = scene.lights.iter().filter(|l| l.kind() == LightKind::Profile).count();
+        let inputs = MethodInputs { phases, profiles: &scene.profiles, kinds: &variant.light_kinds, profile_lights };
         let resources = if variant.scatter { method.imp().resources(&inputs) } else { Vec::new() };
+        let frame_tables = if variant.scatter { method.imp().frame_tables(&inputs) } else { None };
+        let frame_buffers = frame_tables.as_ref().map(|t| t.buffers()).unwrap_or_default();
         let profiles = variant.has_kind(LightKind::Profile);
         let raster_interface = RasterPass::interface(profiles);
         let raster_shaders = RasterShaders::compile(&program::plain_program(&variant, &raster_interface))?;
         let scatter_parts = if variant.scatter {
-            let interface = ScatterPass::interface(profiles, &resources);
+            let interface = ScatterPass::interface(profiles, &resources, &frame_buffers);
             let shaders = ScatterShaders::compile(&program::scatter_program(&variant, &inputs, &interface))?;
             Some((interface, shaders))
         } else {
@@ -127,11 +134,13 @@ impl Engine {
             Some((interface, shaders)) => Some(ScatterPass::new(&ctx, interface, &shaders)?),
             None => None,
         };
-        Ok(Engine {
+        let engine = Engine {
             ctx,
             extent,
             medium: scene.medium.clone(),
             light_keys: scene.lights.iter().map(|l| l.emitter_key()).collect(),
+            profiles: scene.profiles.clone(),
+            frame_buffers,
             sampler,
             profile_buffers,
             method_tables,
@@ -140,7 +149,8 @@ impl Engine {
             table_bytes: resources.iter().map(|r| r.bytes()).sum(),
             table_sources: resources.into_iter().flat_map(|r| r.sources).collect(),
             variant,
-        })
+        };
+        Ok((engine, frame_tables))
     }
 
     pub fn context(&self) -> &Context {

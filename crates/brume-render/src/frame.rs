@@ -52,9 +52,11 @@ impl FrameImages {
     }
 }
 
-/// GPU times of one frame's passes, nanoseconds (timestamp queries).
+/// GPU times of one frame's passes, nanoseconds (timestamp queries), and the host time spent
+/// building the method's tables for it (profile lights' slice tables).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PassTimes {
     pub raster_ns: f64,
     pub scatter_ns: f64,
+    pub tables_ns: f64,
 }

@@ -37,6 +37,8 @@ pub struct Pending {
     pub timeline_value: u64,
     /// Its camera (depth becomes distance along the ray on the host without a scatter pass).
     pub camera: CameraBasis,
+    /// Host time spent building the method's tables for it, nanoseconds.
+    pub tables_ns: f64,
 }
 
 /// The scatter pass's per-slot part.
@@ -48,6 +50,9 @@ pub struct ScatterTargets {
 
 pub struct FrameSlot {
     pub frame_data: Buffer,
+    /// The method's per-frame tables: per binding of `Engine::frame_buffers`, its buffers (grown
+    /// as frames need).
+    pub frame_tables: Vec<Vec<Buffer>>,
     pub colour: Image,
     pub depth: Image,
     pub framebuffer: Framebuffer,
@@ -84,6 +89,14 @@ impl FrameSlot {
             MemoryLocation::CpuToGpu,
         )?;
         let framebuffer = engine.raster.framebuffer(ctx, &colour, &depth)?;
+        let mut frame_tables = Vec::new();
+        for b in &engine.frame_buffers {
+            let mut array = Vec::new();
+            for _ in 0..b.count {
+                array.push(Buffer::new(ctx, b.name, 256, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?);
+            }
+            frame_tables.push(array);
+        }
         let profiles = engine.profile_buffers.as_ref().map(|(d, w)| (d, w));
         let raster_set = engine.raster.set(ctx, &frame_data, profiles)?;
         let scatter = match &engine.scatter {
@@ -102,6 +115,11 @@ impl FrameSlot {
                 if let Some((dir, webs)) = &engine.profile_buffers {
                     set.write_buffer(pass.binding("profile_dir"), dir.raw());
                     set.write_buffer(pass.binding("profile_data"), webs.raw());
+                }
+                for (b, array) in engine.frame_buffers.iter().zip(&frame_tables) {
+                    for (k, buffer) in array.iter().enumerate() {
+                        set.write_buffer_at(pass.binding(b.name), k as u32, buffer.raw());
+                    }
                 }
                 for (name, table) in &engine.method_tables {
                     match table {
@@ -131,12 +149,57 @@ impl FrameSlot {
         }
         let timestamps = TimestampPool::new(ctx, 3)?;
         let cb = ctx.allocate_command_buffer()?;
-        let slot = FrameSlot { frame_data, colour, depth, framebuffer, raster_set, scatter, cb, timestamps, readback, pending: None };
+        let slot = FrameSlot {
+            frame_data,
+            frame_tables,
+            colour,
+            depth,
+            framebuffer,
+            raster_set,
+            scatter,
+            cb,
+            timestamps,
+            readback,
+            pending: None,
+        };
         slot.record(engine)?;
         Ok(slot)
     }
 
-    /// Records the slot's frame once: raster, scatter, copies to the readback buffers.
+    /// Writes the method's tables of one frame into the slot, growing (and rebinding) a buffer
+    /// that is too small; the slot's frame must not be in flight. Re-records the slot's command
+    /// buffer when a buffer was replaced (a bound descriptor changed).
+    pub fn write_frame_tables(&mut self, engine: &Engine, tables: &[crate::methods::FrameBuffer]) -> Result<()> {
+        let mut replaced = false;
+        let limit = engine.ctx.limits().max_storage_buffer_range;
+        for t in tables {
+            let k = engine.frame_buffers.iter().position(|b| b.name == t.name).expect("the method fills its own buffers");
+            if t.bytes.len() as u64 > limit {
+                return Err(crate::error::Error::Other(format!(
+                    "the {} table of a frame needs {} MiB, above this device's storage buffer limit of {} MiB (maxStorageBufferRange)",
+                    t.name,
+                    t.bytes.len() >> 20,
+                    limit >> 20
+                )));
+            }
+            let buffer = &mut self.frame_tables[k][t.index as usize];
+            if (buffer.size() as usize) < t.bytes.len() {
+                let size = (t.bytes.len() as u64 * 5 / 4).clamp(256, limit);
+                *buffer = Buffer::new(&engine.ctx, t.name, size, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
+                if let (Some(pass), Some(s)) = (&engine.scatter, &self.scatter) {
+                    s.set.write_buffer_at(pass.binding(t.name), t.index, buffer.raw());
+                }
+                replaced = true;
+            }
+            buffer.write(&t.bytes)?;
+        }
+        if replaced {
+            self.record(engine)?;
+        }
+        Ok(())
+    }
+
+    /// Records the slot's frame: raster, scatter, copies to the readback buffers.
     fn record(&self, engine: &Engine) -> Result<()> {
         let d = engine.ctx.device();
         let cb = self.cb.raw();

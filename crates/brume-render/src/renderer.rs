@@ -51,6 +51,8 @@ struct Floor {
 
 pub struct Renderer {
     engine: Engine,
+    /// The method's builder of per-frame tables, if it has them.
+    frame_tables: Option<Box<dyn crate::methods::FrameTables>>,
     slots: Vec<FrameSlot>,
     timeline: TimelineSemaphore,
     /// The last value submitted on the timeline.
@@ -64,7 +66,7 @@ impl Renderer {
         if !(1..=4).contains(&options.frames_in_flight) {
             return Err(Error::Other(format!("frames_in_flight = {} must be 1 to 4", options.frames_in_flight)));
         }
-        let engine = Engine::new(scene, options)?;
+        let (engine, frame_tables) = Engine::new(scene, options)?;
         let mut slots = Vec::with_capacity(options.frames_in_flight);
         for _ in 0..options.frames_in_flight {
             slots.push(FrameSlot::new(&engine, scene.lights.len())?);
@@ -87,7 +89,7 @@ impl Renderer {
             }
             _ => None,
         };
-        Ok(Renderer { engine, slots, timeline, timeline_value: 0, next_frame: 0, floor })
+        Ok(Renderer { engine, frame_tables, slots, timeline, timeline_value: 0, next_frame: 0, floor })
     }
 
     pub fn context(&self) -> &Context {
@@ -165,6 +167,14 @@ impl Renderer {
         }
         let e = &self.engine;
         let camera = CameraBasis::new(&state.camera, e.extent.width, e.extent.height);
+        let mut tables_ns = 0.0;
+        if let Some(t) = &mut self.frame_tables {
+            let start = std::time::Instant::now();
+            let inputs = crate::methods::FrameInputs { camera: &camera, lights: &state.lights, profiles: &e.profiles, medium: &e.medium };
+            let data = t.prepare(&inputs)?;
+            slot.write_frame_tables(e, &data)?;
+            tables_ns = start.elapsed().as_secs_f64() * 1e9;
+        }
         let header = frame_data::header(&camera, &e.medium, e.variant.phase_layer, state.lights.len());
         let lights: Vec<GpuLight> = state.lights.iter().map(frame_data::light).collect();
         slot.frame_data.write(std::slice::from_ref(&header))?;
@@ -172,7 +182,7 @@ impl Renderer {
         let value = self.timeline_value + 1;
         self.timeline.submit(&e.ctx, slot.cb.raw(), value)?;
         self.timeline_value = value;
-        slot.pending = Some(Pending { frame, timeline_value: value, camera });
+        slot.pending = Some(Pending { frame, timeline_value: value, camera, tables_ns });
         self.next_frame += 1;
         Ok(FrameTicket(frame))
     }
@@ -201,6 +211,7 @@ impl Renderer {
         let times = PassTimes {
             raster_ns: ts[TS_RASTER as usize] - ts[TS_START as usize],
             scatter_ns: ts[TS_SCATTER as usize] - ts[TS_RASTER as usize],
+            tables_ns: p.tables_ns,
         };
         let extent = self.engine.extent;
         let n = (extent.width * extent.height) as usize;

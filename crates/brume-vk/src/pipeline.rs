@@ -14,6 +14,8 @@ pub struct Binding {
     pub binding: u32,
     pub ty: vk::DescriptorType,
     pub stages: vk::ShaderStageFlags,
+    /// Descriptors in the binding (an array in GLSL when above 1).
+    pub count: u32,
 }
 
 /// A descriptor set layout; sets and pipeline layouts keep it alive.
@@ -28,7 +30,11 @@ impl DescriptorLayout {
         let layout_bindings: Vec<_> = bindings
             .iter()
             .map(|b| {
-                vk::DescriptorSetLayoutBinding::default().binding(b.binding).descriptor_type(b.ty).descriptor_count(1).stage_flags(b.stages)
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b.binding)
+                    .descriptor_type(b.ty)
+                    .descriptor_count(b.count)
+                    .stage_flags(b.stages)
             })
             .collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings);
@@ -60,7 +66,7 @@ pub struct DescriptorSet {
 
 impl DescriptorSet {
     pub fn new(ctx: &Context, layout: &Arc<DescriptorLayout>) -> Result<DescriptorSet> {
-        let sizes: Vec<_> = layout.bindings.iter().map(|b| vk::DescriptorPoolSize { ty: b.ty, descriptor_count: 1 }).collect();
+        let sizes: Vec<_> = layout.bindings.iter().map(|b| vk::DescriptorPoolSize { ty: b.ty, descriptor_count: b.count }).collect();
         let pool_info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes);
         let pool = create(ctx.shared(), "descriptor pool", |d| unsafe { d.create_descriptor_pool(&pool_info, None) })?;
         let mut out = DescriptorSet { layout: layout.clone(), pool, set: vk::DescriptorSet::null() };
@@ -83,9 +89,18 @@ impl DescriptorSet {
     }
 
     pub fn write_buffer(&self, binding: u32, buffer: vk::Buffer) {
+        self.write_buffer_at(binding, 0, buffer)
+    }
+
+    /// Element `index` of an array binding.
+    pub fn write_buffer_at(&self, binding: u32, index: u32, buffer: vk::Buffer) {
         let info = [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }];
-        let write =
-            vk::WriteDescriptorSet::default().dst_set(self.set).dst_binding(binding).descriptor_type(self.ty(binding)).buffer_info(&info);
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(binding)
+            .dst_array_element(index)
+            .descriptor_type(self.ty(binding))
+            .buffer_info(&info);
         unsafe { self.layout.device.raw().update_descriptor_sets(&[write], &[]) };
     }
 

@@ -124,6 +124,36 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// One profile light's slice tables for a frame (`methods/slices`): the slice frame and
+    /// where each table starts in `slice_floats` / `slice_uints`.
+    pub struct SliceLampGpu {
+        /// Lamp to eye (unit) and the eye's distance.
+        e: [f32; 3] => "vec3",
+        r0: f32 => "float",
+        /// φ = 0 and φ = π/2 about `e`.
+        b1: [f32; 3] => "vec3",
+        gamma_lo: f32 => "float",
+        b2: [f32; 3] => "vec3",
+        gamma_hi: f32 => "float",
+        /// σt r0 per channel.
+        c: [f32; 3] => "vec3",
+        end_span: f32 => "float",
+        /// Per channel (x, y, z): the running table N, Ŵ, the kernel's Legendre coefficients
+        /// and its end table.
+        n_offset: [u32; 4] => "uvec4",
+        w_hat_offset: [u32; 4] => "uvec4",
+        coef_offset: [u32; 4] => "uvec4",
+        end_offset: [u32; 4] => "uvec4",
+        /// The fine moments of I; the base cells' first slices and levels (in slice_uints).
+        fine_offset: u32 => "uint",
+        cells_offset: u32 => "uint",
+        slices: u32 => "uint",
+        /// Which element of the slice_floats array holds this lamp's tables.
+        float_buffer: u32 => "uint",
+    }
+}
+
+gpu_struct! {
     /// One ray of `brume probe`, its geometry computed in f64 on the host.
     pub struct ProbeRayGpu {
         /// tp, h, r0, d (INF for the sky).
@@ -137,7 +167,7 @@ gpu_struct! {
 
 /// All shared struct declarations, in dependency order (the generated `layout.glsl`).
 pub fn glsl_structs() -> String {
-    [GpuLight::glsl(), ProfileEntry::glsl(), ProbeRayGpu::glsl()].concat()
+    [GpuLight::glsl(), ProfileEntry::glsl(), SliceLampGpu::glsl(), ProbeRayGpu::glsl()].concat()
 }
 
 /// std430 alignment and size of a GLSL type.
@@ -177,6 +207,7 @@ mod tests {
         check::<FrameHeader>();
         check::<GpuLight>();
         check::<ProfileEntry>();
+        check::<SliceLampGpu>();
         check::<ProbeRayGpu>();
     }
 

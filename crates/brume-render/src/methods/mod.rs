@@ -5,8 +5,10 @@
 //! its entry in [`FAMILIES`], and its shader (docs/architecture.md).
 //!
 //! - `table` (default): point lights by the exact tail R(a, T) tabulated ([`table`]);
-//!   `table:RES` on a grid of RES columns a decade. Profile lights walk the profile's web cell
-//!   by cell along each ray's great circle.
+//!   `table:RES` on a grid of RES columns a decade. Profile lights by epipolar slice tables
+//!   built for each frame ([`slices`]).
+//! - `cells`: point lights as `table`; profile lights walk the profile's web cell by cell along
+//!   each ray's great circle (exact, and slow: the baseline of `table`'s profile lights).
 //! - `paper-taylor:N`, `paper-fit:N` (N = 0..8): the seed paper's polynomial in θ ([`paper`]).
 //! - `march:N`: N uniform steps along the ray, as engines do ([`march`]).
 //! - `quad:N`: N-point Gauss–Legendre in the angle seen from the light ([`quad`]).
@@ -34,6 +36,8 @@ pub struct MethodInputs<'a> {
     pub profiles: &'a [ProfileRef],
     /// The light kinds compiled in.
     pub kinds: &'a [LightKind],
+    /// How many of the scene's lights are profile lights.
+    pub profile_lights: usize,
 }
 
 /// The data of a table a method reads.
@@ -61,6 +65,47 @@ impl MethodResource {
     }
 }
 
+/// What a method's per-frame tables are built from.
+pub struct FrameInputs<'a> {
+    pub camera: &'a crate::camera::CameraBasis,
+    pub lights: &'a [crate::scene::Light],
+    pub profiles: &'a [ProfileRef],
+    pub medium: &'a crate::scene::Medium,
+}
+
+/// The element type of a per-frame buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameElement {
+    Float,
+    Uint,
+    /// A struct of `gpu/layout.rs`, by its GLSL name.
+    Struct(&'static str),
+}
+
+/// One frame's contents of a per-frame buffer (element `index` of an array binding).
+pub struct FrameBuffer {
+    pub name: &'static str,
+    pub index: u32,
+    pub bytes: Vec<u8>,
+}
+
+/// A per-frame buffer binding: its GLSL name, element type, and how many buffers the array
+/// holds (1: a plain buffer).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameBinding {
+    pub name: &'static str,
+    pub element: FrameElement,
+    pub count: u32,
+}
+
+/// Builds a method's tables for each frame (a renderer owns one, so it may keep a cache).
+pub trait FrameTables: Send {
+    /// The buffers it fills, bound by these names in the scatter pass.
+    fn buffers(&self) -> Vec<FrameBinding>;
+    /// Their contents for one frame: one `FrameBuffer` per buffer of `buffers`.
+    fn prepare(&mut self, frame: &FrameInputs) -> crate::error::Result<Vec<FrameBuffer>>;
+}
+
 /// An airlight method.
 pub trait AirlightMethod: fmt::Debug + Send + Sync {
     /// The name `--method` takes and reports print (`quad:16`).
@@ -77,6 +122,10 @@ pub trait AirlightMethod: fmt::Debug + Send + Sync {
     /// The tables it reads, found or baked now.
     fn resources(&self, _inputs: &MethodInputs) -> Vec<MethodResource> {
         Vec::new()
+    }
+    /// Tables it builds for every frame (from the camera and the lights), if any.
+    fn frame_tables(&self, _inputs: &MethodInputs) -> Option<Box<dyn FrameTables>> {
+        None
     }
 }
 
@@ -104,7 +153,7 @@ impl Method {
 
 impl Default for Method {
     fn default() -> Self {
-        Method::new(table::Table { res: None })
+        Method::new(table::Table { res: None, walk: false })
     }
 }
 
@@ -148,6 +197,7 @@ pub const FAMILIES: &[Family] = &[
         report_points: &["table", "table:16", "table:32", "table:128"],
         report_profiles: &["table"],
     },
+    Family { name: "cells", usage: "cells", parse: table::parse_cells, report_points: &[], report_profiles: &["cells"] },
     Family {
         name: "paper-taylor",
         usage: "paper-taylor:N",
@@ -240,7 +290,7 @@ mod tests {
 
     #[test]
     fn every_family_parses_its_own_names_back() {
-        for name in ["table", "table:64", "paper-taylor:4", "paper-fit:8", "march:64", "quad:16", "dn", "dn:32"] {
+        for name in ["table", "table:64", "cells", "paper-taylor:4", "paper-fit:8", "march:64", "quad:16", "dn", "dn:32"] {
             let m: Method = name.parse().unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(m.name(), name);
         }

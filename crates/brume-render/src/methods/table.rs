@@ -1,8 +1,9 @@
 //! `table` (the default) and `table:RES`: point lights by the exact tail `R(a, T)` of the
 //! angular form, tabulated once per phase function (`brume_tables::tail`,
-//! `shaders/point_table.glsl`); profile lights by walking the profile's web cell by cell along
-//! each ray's great circle (`shaders/profile_cells.glsl`): no table of a profile follows a
-//! headlamp's 1° cut-off along every great circle (docs/method.md, "Profile lights").
+//! `shaders/point_table.glsl`); profile lights by the epipolar slice tables built for each
+//! frame (`methods/slices`, `shaders/profile_slices.glsl`). `cells`: point lights the same,
+//! profile lights by walking the profile's web cell by cell along each ray's great circle
+//! (`shaders/profile_cells.glsl`): exact, slow, the baseline (docs/method.md, "Profile lights").
 
 use super::{gauss_legendre_unit, glsl_float_array, number_arg, AirlightMethod, Method, MethodInputs, MethodResource, ResourceData};
 use crate::scene::LightKind;
@@ -14,6 +15,8 @@ use std::sync::Arc;
 pub struct Table {
     /// Columns a decade of the grid (`table:RES`); `None`: each phase function's own grid.
     pub res: Option<usize>,
+    /// Profile lights by the cell walk (`cells`) instead of the slice tables.
+    pub walk: bool,
 }
 
 pub fn parse(arg: Option<&str>) -> Result<Method, String> {
@@ -21,7 +24,11 @@ pub fn parse(arg: Option<&str>) -> Result<Method, String> {
         None => None,
         Some(_) => Some(number_arg("table", arg, 8, 512)?),
     };
-    Ok(Method::new(Table { res }))
+    Ok(Method::new(Table { res, walk: false }))
+}
+
+pub fn parse_cells(arg: Option<&str>) -> Result<Method, String> {
+    super::no_arg("cells", arg, Method::new(Table { res: None, walk: true }))
 }
 
 impl Table {
@@ -35,38 +42,51 @@ impl Table {
 
 impl AirlightMethod for Table {
     fn name(&self) -> String {
-        match self.res {
-            None => "table".into(),
-            Some(r) => format!("table:{r}"),
+        match (self.walk, self.res) {
+            (true, _) => "cells".into(),
+            (false, None) => "table".into(),
+            (false, Some(r)) => format!("table:{r}"),
         }
     }
 
     fn shader(&self, kind: LightKind) -> Option<&'static str> {
         Some(match kind {
             LightKind::Point => "point_table.glsl",
-            LightKind::Profile => "profile_cells.glsl",
+            LightKind::Profile if self.walk => "profile_cells.glsl",
+            // The slice shader walks short pieces with the cell walk's functions.
+            LightKind::Profile => "profile_slices.glsl",
         })
     }
 
     fn describe(&self, kind: LightKind) -> String {
         match kind {
             LightKind::Point => "the exact tail R(a, T) from one baked table per phase function".into(),
-            LightKind::Profile => "the web walked cell by cell along each ray's arc (no table of a profile)".into(),
+            LightKind::Profile if self.walk => "the web walked cell by cell along each ray's arc (no table of a profile)".into(),
+            LightKind::Profile => "epipolar slice tables of each lamp, built for each frame from the eye's position".into(),
         }
     }
 
     fn defines(&self, inputs: &MethodInputs) -> Vec<(String, String)> {
         let mut d = tail_defines(&self.layout(inputs));
         d.extend(gauss_legendre_unit("CELL_GL", 3));
+        if !self.walk && inputs.kinds.contains(&LightKind::Profile) {
+            d.extend(super::slices::defines());
+        }
         d
     }
 
     fn resources(&self, inputs: &MethodInputs) -> Vec<MethodResource> {
-        // The tail table serves point lights only.
-        match inputs.kinds.contains(&LightKind::Point) {
+        // The tail table serves point lights, and profile lights' slice tables (the exact
+        // weight of the medium along a ray).
+        let needed = inputs.kinds.contains(&LightKind::Point) || (!self.walk && inputs.kinds.contains(&LightKind::Profile));
+        match needed {
             true => vec![tail_resource(inputs, self.layout(inputs))],
             false => Vec::new(),
         }
+    }
+
+    fn frame_tables(&self, inputs: &MethodInputs) -> Option<Box<dyn super::FrameTables>> {
+        (!self.walk && inputs.kinds.contains(&LightKind::Profile)).then(|| super::slices::frame_tables(inputs))
     }
 }
 

@@ -5,7 +5,7 @@
 use crate::error::Result;
 use crate::gpu::interface::{Interface, Slot};
 use crate::gpu::program::{Program, GROUP_SIZE};
-use crate::methods::{MethodResource, ResourceData};
+use crate::methods::{FrameBinding, FrameElement, MethodResource, ResourceData};
 use brume_vk::pipeline::{DescriptorLayout, DescriptorSet, Pipeline};
 use brume_vk::shader::Stage;
 use brume_vk::{vk, Context};
@@ -35,8 +35,8 @@ pub struct ScatterPass {
 
 impl ScatterPass {
     /// What the scatter shader reads and writes; `floor.comp` uses `frame`, `depth_image` and
-    /// `out_airlight` of the same set.
-    pub fn interface(profiles: bool, resources: &[MethodResource]) -> Interface {
+    /// `out_airlight` of the same set. `frame_buffers` are the method's per-frame tables.
+    pub fn interface(profiles: bool, resources: &[MethodResource], frame_buffers: &[FrameBinding]) -> Interface {
         let c = vk::ShaderStageFlags::COMPUTE;
         let mut i = Interface::new();
         i.add("frame", Slot::FrameData, c)
@@ -57,6 +57,15 @@ impl ScatterPass {
                 ResourceData::Floats(_) => Slot::ReadBuffer { element: "float" },
             };
             i.add(r.name, slot, c);
+        }
+        for b in frame_buffers {
+            let element = match b.element {
+                FrameElement::Float => "float",
+                FrameElement::Uint => "uint",
+                FrameElement::Struct(s) => s,
+            };
+            let slot = if b.count > 1 { Slot::ReadBufferArray { element, count: b.count } } else { Slot::ReadBuffer { element } };
+            i.add(b.name, slot, c);
         }
         i
     }

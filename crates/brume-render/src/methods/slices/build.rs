@@ -33,6 +33,8 @@ use brume_tables::Phase;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
+/// Panels dimmer than this fraction of a slice's brightest do not drive its refinement.
+pub const DIM_PANEL: f64 = 1e-2;
 /// The web is continued this many degrees beyond its edges (faded to 0).
 pub const FADE_DEG: f64 = 10.0;
 /// Legendre moments per panel (degree 2).
@@ -103,12 +105,19 @@ pub struct SliceFrame {
 
 impl SliceFrame {
     /// For a lamp at `lamp` seen from `eye` by rays whose angles from the lamp's direction lie
-    /// in `[gamma_lo, gamma_hi]`.
-    pub fn new(eye: Vec3, lamp: Vec3, gamma_lo: f64, gamma_hi: f64, end_span: f64) -> SliceFrame {
+    /// in `[gamma_lo, gamma_hi]`; φ = 0 is at right angles to `reference` (the camera's up),
+    /// or to a perpendicular of it where `e` is along it.
+    pub fn new(eye: Vec3, lamp: Vec3, reference: Vec3, gamma_lo: f64, gamma_hi: f64, end_span: f64) -> SliceFrame {
         let d = [eye[0] - lamp[0], eye[1] - lamp[1], eye[2] - lamp[2]];
         let r0 = norm(d);
         let e = scale(d, 1.0 / r0);
-        let b1 = normalize(cross(e, if e[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }));
+        let r = normalize(reference);
+        let mut b = cross(e, r);
+        if norm(b) < 1e-3 {
+            let other = if r[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+            b = cross(e, cross(r, other));
+        }
+        let b1 = normalize(b);
         let b2 = cross(e, b1);
         SliceFrame { e, b1, b2, r0, gamma_lo, gamma_hi, end_span }
     }
@@ -290,7 +299,7 @@ pub fn interpolation_error_at(mid: &SliceData, left: &SliceData, right: &SliceDa
     }
     let mut worst = (0.0f64, 0, 0);
     for m in 0..m_count {
-        let panel = [mid, left, right].iter().map(|d| d.0[m * MOMENTS].abs()).fold(1e-3 * brightest, f64::max);
+        let panel = [mid, left, right].iter().map(|d| d.0[m * MOMENTS].abs()).fold(DIM_PANEL * brightest, f64::max);
         for i in 0..fine {
             let place = mid.2[m * fine + i];
             if place == 0 {

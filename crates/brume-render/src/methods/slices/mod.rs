@@ -6,25 +6,59 @@ pub mod build;
 pub mod lookup;
 
 use crate::camera::CameraBasis;
+use crate::gpu::layout::SliceLampGpu;
+use crate::methods::{FrameBinding, FrameBuffer, FrameElement, FrameInputs, FrameTables, MethodInputs};
+use crate::scene::{Emitter, Light};
 use brume_photometry::{LightFrame, Profile};
-use brume_tables::vec3::{dot, normalize};
+use brume_tables::vec3::{dot, normalize, sub, Vec3};
 use brume_tables::Phase;
 use build::{SliceFrame, SliceLayout};
 use std::f64::consts::PI;
 
-/// One lamp's tables, as f32, ready to upload.
-pub struct LampTables {
-    pub layout: SliceLayout,
-    pub frame: SliceFrame,
+/// The kernel's tables for one extinction.
+pub struct KernelSet {
     /// σt r0.
     pub c: f64,
-    pub cell_offset: Vec<u32>,
-    pub cell_level: Vec<u32>,
     pub n: Vec<f32>,
     pub w_hat: Vec<f32>,
     pub coef: Vec<f32>,
-    pub fine: Vec<f32>,
     pub end: Vec<f32>,
+}
+
+/// One lamp's tables, as f32, ready to upload: the intensity's, and the kernel's for each
+/// distinct extinction of the medium's channels.
+pub struct LampTables {
+    pub layout: SliceLayout,
+    pub frame: SliceFrame,
+    pub cell_offset: Vec<u32>,
+    pub cell_level: Vec<u32>,
+    pub fine: Vec<f32>,
+    pub kernels: Vec<KernelSet>,
+    /// Which kernel set each channel uses.
+    pub channel_kernel: [usize; 3],
+}
+
+/// The macro definitions of `shaders/profile_slices.glsl`.
+pub fn defines() -> Vec<(String, String)> {
+    let l = SliceLayout::DEFAULT;
+    let f = |x: f64| format!("{x:.9e}");
+    vec![
+        ("PROFILE_RAY_METHOD".into(), "1".into()),
+        ("SLICE_BASE".into(), l.base_slices.to_string()),
+        ("SLICE_K".into(), l.gammas.to_string()),
+        ("SLICE_M".into(), l.panels.to_string()),
+        ("SLICE_F".into(), l.fine.to_string()),
+        ("SLICE_END_NODES".into(), l.end_nodes.to_string()),
+        ("SLICE_END_GAMMAS".into(), l.end_gammas.to_string()),
+        ("SLICE_GRADING".into(), f(build::GAMMA_GRADING)),
+        ("SLICE_MARGIN_STEPS".into(), f(lookup::MARGIN_STEPS)),
+        ("SLICE_MIN_MARGIN".into(), f(lookup::MIN_MARGIN)),
+        ("SLICE_SHORT_STEPS".into(), f(lookup::SHORT_STEPS)),
+        ("SLICE_END_CELLS".into(), lookup::END_CELLS.to_string()),
+        ("SLICE_MOMENTS".into(), build::MOMENTS.to_string()),
+        ("SLICE_FINE_VALUES".into(), build::FINE_VALUES.to_string()),
+        ("SLICE_END_VALUES".into(), build::END_VALUES.to_string()),
+    ]
 }
 
 /// The range of γ (angle from the lamp's direction, seen from the eye) over the image's
@@ -58,56 +92,68 @@ pub fn gamma_range(camera: &CameraBasis, eye_to_lamp: [f64; 3]) -> (f64, f64) {
     ((lo - pad).max(0.0), (hi + pad).min(PI))
 }
 
-/// Builds every table of one lamp for one eye position.
+/// Builds every table of one lamp for one eye position; `reference` (the camera's up) fixes
+/// φ = 0, so that a lamp riding with the camera gets the same tables in every frame.
+#[allow(clippy::too_many_arguments)]
 pub fn build_lamp(
     profile: &Profile,
     light: &LightFrame,
     phase: &Phase,
-    sigma_t: f64,
-    eye: [f64; 3],
-    lamp: [f64; 3],
+    sigma_t: [f64; 3],
+    eye: Vec3,
+    lamp: Vec3,
+    reference: Vec3,
     gammas: (f64, f64),
     layout: SliceLayout,
 ) -> LampTables {
-    let mut frame = SliceFrame::new(eye, lamp, gammas.0, gammas.1, 0.0);
+    let mut frame = SliceFrame::new(eye, lamp, reference, gammas.0, gammas.1, 0.0);
     // The cells reach back to the margin before the ray's end, plus a step of γ (the widest
     // step is the last).
     let dg = frame.gamma_at(&layout, layout.gammas - 1) - frame.gamma_at(&layout, layout.gammas - 2);
     frame.end_span = ((lookup::MARGIN_STEPS + 2.0) * dg + lookup::MIN_MARGIN).min(PI);
-    let c = sigma_t * frame.r0;
     let intensity = build::intensity_tables(profile, light, &frame, &layout);
-    let kernel = build::kernel_tables(phase, c, &frame, &layout);
-    let n = build::running_table(&intensity, &kernel, &layout);
-    let w_hat = build::kernel_running(&kernel, &layout);
     let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    let mut kernels: Vec<KernelSet> = Vec::new();
+    let mut channel_kernel = [0; 3];
+    for (ch, &st) in sigma_t.iter().enumerate() {
+        let c = st * frame.r0;
+        if let Some(k) = kernels.iter().position(|k| k.c == c) {
+            channel_kernel[ch] = k;
+            continue;
+        }
+        let kernel = build::kernel_tables(phase, c, &frame, &layout);
+        let n = build::running_table(&intensity, &kernel, &layout);
+        let w_hat = build::kernel_running(&kernel, &layout);
+        kernels.push(KernelSet { c, n: f32s(&n), w_hat: f32s(&w_hat), coef: f32s(&kernel.coef), end: f32s(&kernel.end) });
+        channel_kernel[ch] = kernels.len() - 1;
+    }
     LampTables {
         layout,
         frame,
-        c,
         cell_offset: intensity.cell_offset.clone(),
         cell_level: intensity.cell_level.clone(),
-        n: f32s(&n),
-        w_hat: f32s(&w_hat),
-        coef: f32s(&kernel.coef),
         fine: f32s(&intensity.fine),
-        end: f32s(&kernel.end),
+        kernels,
+        channel_kernel,
     }
 }
 
 impl LampTables {
-    pub fn lookup<'a>(&'a self, profile: &'a Profile, light: &'a LightFrame, phase: Phase) -> lookup::LampSlices<'a> {
+    /// The f64 lookup of one channel.
+    pub fn lookup<'a>(&'a self, channel: usize, profile: &'a Profile, light: &'a LightFrame, phase: Phase) -> lookup::LampSlices<'a> {
+        let k = &self.kernels[self.channel_kernel[channel]];
         lookup::LampSlices {
             layout: self.layout,
             frame: self.frame,
             phase,
-            c: self.c,
+            c: k.c,
             cell_offset: &self.cell_offset,
             cell_level: &self.cell_level,
-            n: &self.n,
-            w_hat: &self.w_hat,
-            coef: &self.coef,
+            n: &k.n,
+            w_hat: &k.w_hat,
+            coef: &k.coef,
             fine: &self.fine,
-            end: &self.end,
+            end: &k.end,
             profile,
             light,
             indicator: std::cell::Cell::new(0.0),
@@ -121,10 +167,163 @@ impl LampTables {
     pub fn bytes(&self) -> usize {
         4 * (self.cell_offset.len()
             + self.cell_level.len()
-            + self.n.len()
-            + self.w_hat.len()
-            + self.coef.len()
             + self.fine.len()
-            + self.end.len())
+            + self.kernels.iter().map(|k| k.n.len() + k.w_hat.len() + k.coef.len() + k.end.len()).sum::<usize>())
+    }
+}
+
+/// A lamp's pose and medium as the tables see them: its position and frame in the camera's
+/// basis (relative to the eye), the extinction and the image's rays. Equal keys, equal tables.
+#[derive(Clone, Debug, PartialEq)]
+struct PoseKey {
+    values: Vec<f64>,
+}
+
+impl PoseKey {
+    fn new(camera: &CameraBasis, light: &Light, sigma_t: [f64; 3]) -> PoseKey {
+        let basis = [camera.right, camera.up, camera.forward];
+        let rel = |v: Vec3| basis.map(|b| dot(v, b));
+        let mut values = rel(sub(light.position, camera.eye)).to_vec();
+        if let Emitter::Profile { frame, .. } = &light.emitter {
+            values.extend(rel(frame.aim));
+            values.extend(rel(frame.up));
+        }
+        values.extend(sigma_t);
+        values.extend([camera.tan_half_h, camera.tan_half_v, camera.width as f64, camera.height as f64]);
+        PoseKey { values }
+    }
+
+    /// Equal up to rounding: a lamp moved with the camera by the host's f64 (or f32) maths.
+    fn matches(&self, other: &PoseKey) -> bool {
+        self.values.len() == other.values.len()
+            && self.values.iter().zip(&other.values).all(|(a, b)| (a - b).abs() <= 1e-7 * (1.0 + a.abs().max(b.abs())))
+    }
+}
+
+/// The per-frame slice tables of a renderer's profile lights, with the last frame's tables of
+/// each light kept: a lamp fixed to the camera (the ego car's headlamps) is built once.
+pub struct SliceTables {
+    phase: Phase,
+    /// The profile lights' count: each has its own float buffer (a storage buffer may hold only
+    /// maxStorageBufferRange bytes, 128 MiB on lavapipe).
+    lamps: u32,
+    cache: Vec<Option<(PoseKey, std::sync::Arc<LampTables>)>>,
+    /// Lamps built in the last `prepare`, and how long it took.
+    pub last_built: usize,
+    pub last_build_seconds: f64,
+}
+
+pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
+    Box::new(SliceTables {
+        phase: inputs.phases[0],
+        lamps: inputs.profile_lights.max(1) as u32,
+        cache: Vec::new(),
+        last_built: 0,
+        last_build_seconds: 0.0,
+    })
+}
+
+impl FrameTables for SliceTables {
+    fn buffers(&self) -> Vec<FrameBinding> {
+        vec![
+            FrameBinding { name: "slice_lamps", element: FrameElement::Struct("SliceLampGpu"), count: 1 },
+            FrameBinding { name: "slice_floats", element: FrameElement::Float, count: self.lamps },
+            FrameBinding { name: "slice_uints", element: FrameElement::Uint, count: 1 },
+        ]
+    }
+
+    fn prepare(&mut self, frame: &FrameInputs) -> crate::error::Result<Vec<FrameBuffer>> {
+        let start = std::time::Instant::now();
+        let camera = frame.camera;
+        let sigma_t = frame.medium.extinction;
+        self.cache.resize_with(frame.lights.len(), || None);
+        let mut built = 0;
+        let mut tables: Vec<Option<std::sync::Arc<LampTables>>> = Vec::with_capacity(frame.lights.len());
+        for (i, light) in frame.lights.iter().enumerate() {
+            let Emitter::Profile { profile, frame: light_frame } = &light.emitter else {
+                tables.push(None);
+                continue;
+            };
+            let key = PoseKey::new(camera, light, sigma_t);
+            if let Some((k, t)) = &self.cache[i] {
+                if k.matches(&key) {
+                    tables.push(Some(t.clone()));
+                    continue;
+                }
+            }
+            let gammas = gamma_range(camera, sub(light.position, camera.eye));
+            let t = std::sync::Arc::new(build_lamp(
+                &frame.profiles[*profile].profile,
+                light_frame,
+                &self.phase,
+                sigma_t,
+                camera.eye,
+                light.position,
+                camera.up,
+                gammas,
+                SliceLayout::DEFAULT,
+            ));
+            built += 1;
+            self.cache[i] = Some((key, t.clone()));
+            tables.push(Some(t));
+        }
+        let mut lamps = vec![SliceLampGpu::default(); frame.lights.len().max(1)];
+        let mut float_buffers: Vec<Vec<f32>> = Vec::new();
+        let mut uints: Vec<u32> = Vec::new();
+        for (i, t) in tables.iter().enumerate() {
+            let Some(t) = t else { continue };
+            let mut floats: Vec<f32> = Vec::new();
+            let light = &frame.lights[i];
+            // The frame in world space: the tables' own, turned with the camera.
+            let fr = SliceFrame::new(camera.eye, light.position, camera.up, t.frame.gamma_lo, t.frame.gamma_hi, t.frame.end_span);
+            let f3 = |v: Vec3| v.map(|x| x as f32);
+            let g = &mut lamps[i];
+            g.e = f3(fr.e);
+            g.b1 = f3(fr.b1);
+            g.b2 = f3(fr.b2);
+            g.r0 = fr.r0 as f32;
+            g.gamma_lo = t.frame.gamma_lo as f32;
+            g.gamma_hi = t.frame.gamma_hi as f32;
+            g.end_span = t.frame.end_span as f32;
+            g.slices = t.slices() as u32;
+            let mut at_kernel = Vec::new();
+            for k in &t.kernels {
+                let mut put = |v: &[f32]| {
+                    let at = floats.len() as u32;
+                    floats.extend(v);
+                    at
+                };
+                at_kernel.push((put(&k.n), put(&k.w_hat), put(&k.coef), put(&k.end)));
+            }
+            for ch in 0..3 {
+                let (n, w, c, e) = at_kernel[t.channel_kernel[ch]];
+                g.n_offset[ch] = n;
+                g.w_hat_offset[ch] = w;
+                g.coef_offset[ch] = c;
+                g.end_offset[ch] = e;
+                g.c[ch] = (sigma_t[ch] * fr.r0) as f32;
+            }
+            g.fine_offset = floats.len() as u32;
+            floats.extend(&t.fine);
+            g.cells_offset = uints.len() as u32;
+            uints.extend(&t.cell_offset);
+            uints.extend(&t.cell_level);
+            g.float_buffer = float_buffers.len() as u32;
+            float_buffers.push(floats);
+        }
+        float_buffers.resize(self.lamps as usize, vec![0.0]);
+        if uints.is_empty() {
+            uints.push(0);
+        }
+        self.last_built = built;
+        self.last_build_seconds = start.elapsed().as_secs_f64();
+        let mut out = vec![
+            FrameBuffer { name: "slice_lamps", index: 0, bytes: bytemuck::cast_slice(&lamps).to_vec() },
+            FrameBuffer { name: "slice_uints", index: 0, bytes: bytemuck::cast_slice(&uints).to_vec() },
+        ];
+        for (k, f) in float_buffers.into_iter().enumerate() {
+            out.push(FrameBuffer { name: "slice_floats", index: k as u32, bytes: bytemuck::cast_slice(&f).to_vec() });
+        }
+        Ok(out)
     }
 }

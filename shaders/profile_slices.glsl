@@ -1,0 +1,320 @@
+// Profile lights by epipolar slice tables (the default method's profile lights), built for each
+// frame on the host (crates/brume-render/src/methods/slices/build.rs; docs/method.md,
+// "Profile lights: epipolar slices"). This file follows methods/slices/lookup.rs step by step.
+//
+// Seen from the lamp, the view ray at angle gamma from the lamp's direction runs along the
+// half-circle omega(psi) = cos(psi) e + sin(psi) f of its slice (e: lamp to eye), psi from 0 (the
+// eye) to pi - gamma (infinity), and
+//   A = sigma_s scale / h e^{-sigma_t r0} int_0^psi1 w(psi; gamma) I(phi, psi) dpsi.
+// The ray is cut at its crossings of the web's outer edges; on each piece inside the web:
+// - a piece shorter than SLICE_SHORT_STEPS fine steps is walked through the web (cell_walk);
+// - up to psi_lim (short of the ray's end by a margin), the running integral N of the tables,
+//   bilinear in (phi, gamma), plus the partial panel (the kernel's Legendre coefficients times
+//   the fine moments of I); from the eye, the weighted mean of I times the exact weight of the
+//   medium (tail.glsl);
+// - from psi_lim on, SLICE_END_CELLS cells graded towards the ray's end: on each, I's Legendre
+//   expansion to degree 2 (from its moments) against the kernel's moments (the end table).
+// slice_lamps, slice_floats and slice_uints are declared in the generated interface.glsl.
+#include "tail.glsl"
+#include "profile_cells.glsl"
+
+const int SLICE_MAX_CUTS = 10;
+
+// Appends to cuts (from index n, at most cap entries) every theta - origin in (theta_a, theta_b)
+// where the arc sin(theta) vl - cos(theta) hl crosses an outer edge of profile `index`'s web
+// (Profile::edge_crossings), then sorts cuts[1 .. n).
+void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float theta_b, float origin,
+                            inout float cuts[SLICE_MAX_CUTS], inout int n, int cap) {
+    ProfileEntry e = profile_dir.data[index];
+    int base = int(e.offset);
+    int nh = int(e.nh);
+    int nv = int(e.nv);
+    int system = int(e.system);
+    vec3 axis;
+    int plane_list;
+    web_geometry(system, axis, plane_list);
+    vec2 hs = vec2(profile_data.data[base], profile_data.data[base + nh - 1]);
+    vec2 vs = vec2(profile_data.data[base + nh], profile_data.data[base + nh + nv - 1]);
+    vec2 planes = plane_list == 0 ? hs : vs;
+    vec2 cones = plane_list == 0 ? vs : hs;
+    bool full_turn = planes.y - planes.x >= 2.0 * PI - 1e-5;
+    float A_axis = dot(vl, axis), B_axis = dot(hl, axis);
+    float R_axis = length(vec2(A_axis, B_axis));
+    float phi_axis = safe_atan(B_axis, A_axis);
+    for (int k = 0; k < 4; ++k) {
+        bool is_plane = k < 2;
+        float x = is_plane ? planes[k] : cones[k - 2];
+        if (is_plane && full_turn) continue;
+        bool pole = system == 2 ? (x <= 0.0 || x >= PI - 1e-6) : abs(x) >= 0.5 * PI - 1e-6;
+        if (!is_plane && pole) continue;
+        float after = theta_a;
+        for (int r = 0; r < 2; ++r) {
+            float root = is_plane ? next_plane_root(plane_normal(system, x), vl, hl, after) : next_root(R_axis, phi_axis, cone_value(system, x), after);
+            if (!(root < theta_b) || n >= cap) break;
+            cuts[n++] = root - origin;
+            after = root;
+        }
+    }
+    for (int i = 2; i < n; ++i) {
+        float v = cuts[i];
+        int j = i - 1;
+        while (j >= 1 && cuts[j] > v) { cuts[j + 1] = cuts[j]; --j; }
+        cuts[j + 1] = v;
+    }
+}
+
+// Where a ray falls in one lamp's tables.
+struct SlicePlace {
+    int j0, j1;     // the slices around phi
+    float wj;
+    int k0;         // the gamma rows around gamma
+    float wk;
+    int r0;         // the end table's rows
+    float wr;
+    float gamma;
+    float psi_lim;  // the body serves psi <= psi_lim
+};
+
+// The lamp's own float buffer (SliceLampGpu::float_buffer; the index is the same for every
+// invocation of a light loop, so dynamically uniform).
+uint slice_buffer;
+
+float slice_f(uint at) {
+    return slice_floats[slice_buffer].data[at];
+}
+
+// e^x - 1 and ln(1 + x) without cancellation for small x.
+float slice_expm1(float x) {
+    return abs(x) < 1e-2 ? x * (1.0 + x * (0.5 + x / 6.0)) : exp(x) - 1.0;
+}
+
+float slice_log1p(float x) {
+    return abs(x) < 1e-2 ? x * (1.0 - x * (0.5 - x / 3.0)) : log(1.0 + x);
+}
+
+// gamma of a graded row coordinate x in [0, 1], and back (SliceFrame::gamma_at, gamma_row).
+float slice_graded(SliceLampGpu L, float x) {
+    return L.gamma_lo + (L.gamma_hi - L.gamma_lo) * slice_expm1(SLICE_GRADING * x) / slice_expm1(SLICE_GRADING);
+}
+
+float slice_ungraded(SliceLampGpu L, float gamma) {
+    float f = clamp((gamma - L.gamma_lo) / (L.gamma_hi - L.gamma_lo), 0.0, 1.0);
+    return slice_log1p(f * slice_expm1(SLICE_GRADING)) / SLICE_GRADING;
+}
+
+SlicePlace slice_place(SliceLampGpu L, float gamma, float phi) {
+    SlicePlace p;
+    float fc = phi / (2.0 * PI) * float(SLICE_BASE);
+    int cell = int(floor(fc)) % SLICE_BASE;
+    int parts = 1 << int(slice_uints.data[L.cells_offset + uint(SLICE_BASE + cell)]);
+    float fsub = (fc - floor(fc)) * float(parts);
+    int sub = min(int(floor(fsub)), parts - 1);
+    p.j0 = int(slice_uints.data[L.cells_offset + uint(cell)]) + sub;
+    p.j1 = sub + 1 < parts ? p.j0 + 1 : int(slice_uints.data[L.cells_offset + uint((cell + 1) % SLICE_BASE)]);
+    p.wj = fsub - float(sub);
+    float fk = clamp(slice_ungraded(L, gamma) * float(SLICE_K - 1), 0.0, float(SLICE_K - 1));
+    p.k0 = min(int(floor(fk)), SLICE_K - 2);
+    p.wk = fk - float(p.k0);
+    float gamma_up = slice_graded(L, float(p.k0 + 1) / float(SLICE_K - 1));
+    float dg = gamma_up - slice_graded(L, float(p.k0) / float(SLICE_K - 1));
+    p.psi_lim = max(PI - gamma_up - max(SLICE_MARGIN_STEPS * dg, SLICE_MIN_MARGIN), 0.0);
+    float fr = slice_ungraded(L, gamma) * float(SLICE_END_GAMMAS - 1);
+    p.r0 = min(int(floor(fr)), SLICE_END_GAMMAS - 2);
+    p.wr = fr - float(p.r0);
+    p.gamma = gamma;
+    return p;
+}
+
+float slice_legendre(int l, float x) {
+    return l == 0 ? 1.0 : (l == 1 ? x : 1.5 * x * x - 0.5);
+}
+
+// The panel-local running moments of I at psi in panel m of slice j (cubic Hermite in the fine
+// grid: the derivative of moment l is P_l(x) I).
+vec3 slice_moments_at(SliceLampGpu L, int j, int m, float psi) {
+    float dpsi = PI / float(SLICE_M);
+    float u = clamp((psi / dpsi - float(m)) * float(SLICE_F), 0.0, float(SLICE_F));
+    int i = min(int(floor(u)), SLICE_F - 1);
+    float t = u - float(i);
+    float step = dpsi / float(SLICE_F);
+    float h00 = (2.0 * t - 3.0) * t * t + 1.0, h10 = ((t - 2.0) * t + 1.0) * t, h01 = (3.0 - 2.0 * t) * t * t, h11 = (t - 1.0) * t * t;
+    uint a = L.fine_offset + uint(((j * SLICE_M + m) * (SLICE_F + 1) + i) * SLICE_FINE_VALUES);
+    uint b = a + uint(SLICE_FINE_VALUES);
+    float xa = 2.0 * float(i) / float(SLICE_F) - 1.0, xb = 2.0 * float(i + 1) / float(SLICE_F) - 1.0;
+    float ia = slice_f(a + 3u), ib = slice_f(b + 3u);
+    vec3 out_m;
+    for (int l = 0; l < 3; ++l) {
+        out_m[l] = h00 * slice_f(a + uint(l)) + h10 * step * slice_legendre(l, xa) * ia + h01 * slice_f(b + uint(l))
+                   + h11 * step * slice_legendre(l, xb) * ib;
+    }
+    return out_m;
+}
+
+vec3 slice_moments(SliceLampGpu L, SlicePlace p, int m, float psi) {
+    return mix(slice_moments_at(L, p.j0, m, psi), slice_moments_at(L, p.j1, m, psi), p.wj);
+}
+
+// (F, W-hat) at psi <= psi_lim: the running integrals of w I and of w from the eye, channel ch.
+vec2 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
+    float dpsi = PI / float(SLICE_M);
+    int m = min(int(floor(psi / dpsi)), SLICE_M - 1);
+    uint nb = L.n_offset[ch];
+    float n00 = slice_f(nb + uint((p.j0 * SLICE_K + p.k0) * SLICE_M + m));
+    float n01 = slice_f(nb + uint((p.j0 * SLICE_K + p.k0 + 1) * SLICE_M + m));
+    float n10 = slice_f(nb + uint((p.j1 * SLICE_K + p.k0) * SLICE_M + m));
+    float n11 = slice_f(nb + uint((p.j1 * SLICE_K + p.k0 + 1) * SLICE_M + m));
+    float f = mix(mix(n00, n01, p.wk), mix(n10, n11, p.wk), p.wj);
+    uint wb = L.w_hat_offset[ch];
+    float w = mix(slice_f(wb + uint(p.k0 * SLICE_M + m)), slice_f(wb + uint((p.k0 + 1) * SLICE_M + m)), p.wk);
+    vec3 d = slice_moments(L, p, m, psi);
+    float x = clamp(2.0 * (psi / dpsi - float(m)) - 1.0, -1.0, 1.0);
+    vec3 unit = vec3(x + 1.0, 0.5 * (x * x - 1.0), 0.5 * (x * x * x - x)) * (0.5 * dpsi);
+    uint cb = L.coef_offset[ch];
+    for (int l = 0; l < 3; ++l) {
+        float c = mix(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l)), p.wk);
+        f += c * d[l];
+        w += c * unit[l];
+    }
+    return vec2(f, w);
+}
+
+// int I (psi - centre)^k dpsi over [lo, hi], k = 0, 1, 2, panel piece by panel piece.
+vec3 slice_intensity_over(SliceLampGpu L, SlicePlace p, float lo, float hi) {
+    float dpsi = PI / float(SLICE_M);
+    float hp = 0.5 * dpsi;
+    float centre = 0.5 * (lo + hi);
+    vec3 out_m = vec3(0.0);
+    for (int m = min(int(floor(lo / dpsi)), SLICE_M - 1); m < SLICE_M; ++m) {
+        float start = float(m) * dpsi;
+        vec3 d = slice_moments(L, p, m, min(hi, start + dpsi)) - slice_moments(L, p, m, max(lo, start));
+        // psi - centre = dc + hp x, x^2 = (2 P2 + 1) / 3.
+        float dc = start + hp - centre;
+        out_m += vec3(d[0], dc * d[0] + hp * d[1], dc * dc * d[0] + 2.0 * dc * hp * d[1] + hp * hp * (2.0 * d[2] + d[0]) / 3.0);
+        if (start + dpsi >= hi) break;
+    }
+    return out_m;
+}
+
+// The end table at s: int_0^s w s'^k ds', k = 0, 1, 2 (Hermite in s), linear in gamma.
+vec3 slice_end_at(SliceLampGpu L, SlicePlace p, int ch, float s) {
+    const int n = SLICE_END_NODES;
+    float span = L.end_span;
+    float u = min(sqrt(max(s / span, 0.0)) * float(n - 1), float(n - 1));
+    int i = min(int(floor(u)), n - 2);
+    float fa = float(i) / float(n - 1), fb = float(i + 1) / float(n - 1);
+    float sa = span * fa * fa, sb = span * fb * fb;
+    float t = clamp((s - sa) / (sb - sa), 0.0, 1.0);
+    float step = sb - sa;
+    float h00 = (2.0 * t - 3.0) * t * t + 1.0, h10 = ((t - 2.0) * t + 1.0) * t, h01 = (3.0 - 2.0 * t) * t * t, h11 = (t - 1.0) * t * t;
+    vec3 rows[2];
+    for (int r = 0; r < 2; ++r) {
+        uint a = L.end_offset[ch] + uint(((p.r0 + r) * n + i) * SLICE_END_VALUES);
+        uint b = a + uint(SLICE_END_VALUES);
+        float wa = slice_f(a + 1u) * step, wb = slice_f(b + 1u) * step;
+        rows[r] = vec3(h00 * slice_f(a) + h10 * wa + h01 * slice_f(b) + h11 * wb,
+                       h00 * slice_f(a + 2u) + h10 * wa * sa + h01 * slice_f(b + 2u) + h11 * wb * sb,
+                       h00 * slice_f(a + 3u) + h10 * wa * sa * sa + h01 * slice_f(b + 3u) + h11 * wb * sb * sb);
+    }
+    return mix(rows[0], rows[1], p.wr);
+}
+
+// int_a^b w I dpsi cell by cell (a >= psi_lim), graded towards the ray's end.
+float slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
+    float end = PI - p.gamma;
+    float sa = end - a, sb = max(end - b, 0.0);
+    float fine_step = PI / float(SLICE_M * SLICE_F);
+    float total = 0.0;
+    float s_prev = sa;
+    vec3 w_prev = slice_end_at(L, p, ch, sa);
+    for (int c = 1; c <= SLICE_END_CELLS; ++c) {
+        float f = 1.0 - float(c) / float(SLICE_END_CELLS);
+        float s = sb + (sa - sb) * f * f;
+        vec3 w_here = slice_end_at(L, p, ch, s);
+        float lo = end - s_prev, hi = end - s;
+        if (hi > lo) {
+            vec3 dw = w_prev - w_here;
+            vec3 ii = slice_intensity_over(L, p, lo, hi);
+            float hl = 0.5 * (hi - lo);
+            float sc = 0.5 * (s_prev + s);
+            // psi - centre = sc - s.
+            float w0 = dw[0];
+            float w1 = sc * dw[0] - dw[1];
+            float w2 = sc * sc * dw[0] - 2.0 * sc * dw[1] + dw[2];
+            float b0 = ii[0] / (2.0 * hl);
+            total += b0 * w0;
+            // A cell much shorter than the fine grid's step carries no shape of I.
+            if (hi - lo > 0.25 * fine_step) total += 1.5 * ii[1] / (hl * hl) * w1 / hl;
+            if (hi - lo > fine_step) total += 5.0 / (2.0 * hl) * (1.5 * ii[2] / (hl * hl) - 0.5 * ii[0]) * (1.5 * w2 / (hl * hl) - 0.5 * w0);
+        }
+        s_prev = s;
+        w_prev = w_here;
+    }
+    return total;
+}
+
+// int_0^x w dpsi exactly (the tail table), relative to e^{-sigma_t r0}: a = sigma_t h, T from
+// the eye's T0 to T(x) = tan((gamma + x) / 2).
+float slice_weight_to(float a, float T0, float Tx) {
+    float first = tail_R(a, T0);
+    if (!(Tx < INF)) return first;
+    float second = exp(-a * (Tx - T0)) * tail_R(a, Tx);
+    return second > 0.5 * first ? segment_integral(a, T0, Tx - T0) : first - second;
+}
+
+// The airlight of profile light i (see airlight.glsl for g).
+vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
+    SliceLampGpu L = slice_lamps.data[i];
+    slice_buffer = L.float_buffer;
+    float gamma = safe_atan(length(cross(v, L.e)), -dot(v, L.e));
+    vec3 along = v + cos(gamma) * L.e;
+    vec3 f = length(along) > 0.0 ? normalize(along) : L.b1;
+    float phi = safe_atan(dot(f, L.b2), dot(f, L.b1));
+    if (phi < 0.0) phi += 2.0 * PI;
+    vec3 x1 = eye + g.d * v - frame.lights[i].position;
+    float psi1 = g.d < INF ? safe_atan(length(cross(L.e, x1)), dot(L.e, x1)) : PI - gamma;
+    SlicePlace p = slice_place(L, gamma, phi);
+    int profile = int(frame.lights[i].profile);
+    // The ray's crossings of the web's outer edges (theta = psi + theta0).
+    float theta0 = safe_atan(-g.tp, g.h);
+    float cuts[SLICE_MAX_CUTS];
+    int n_cuts = 0;
+    cuts[n_cuts++] = 0.0;
+    profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, cuts, n_cuts, SLICE_MAX_CUTS - 1);
+    cuts[n_cuts++] = psi1;
+    float T0 = eye_T(g.tp, g.h, g.r0);
+    float fine_step = PI / float(SLICE_M * SLICE_F);
+    vec3 total = vec3(0.0);
+    for (int k = 0; k + 1 < n_cuts; ++k) {
+        float a = cuts[k], b = cuts[k + 1];
+        if (!(b > a)) continue;
+        float mid = theta0 + 0.5 * (a + b);
+        if (!profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
+        if (b - a < SLICE_SHORT_STEPS * fine_step) {
+            total += cell_walk(theta0 + a, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
+            continue;
+        }
+        for (int ch = 0; ch < channels; ++ch) {
+            float part = 0.0;
+            float b_body = min(b, p.psi_lim);
+            if (b_body > a) {
+                vec2 fw = slice_body(L, p, ch, b_body);
+                if (a == 0.0) {
+                    // From the eye: the weighted mean of I times the exact weight.
+                    float ah = sigma_t[ch] * g.h;
+                    float alpha = gamma + b_body;
+                    float Tb = alpha < PI ? tan(0.5 * alpha) : INF;
+                    if (fw.y > 0.0) part += fw.x / fw.y * slice_weight_to(ah, T0, Tb);
+                } else {
+                    part += fw.x - slice_body(L, p, ch, a).x;
+                }
+            }
+            float a_cells = max(a, p.psi_lim);
+            if (b > a_cells) part += slice_cells(L, p, ch, a_cells, b);
+            total[ch] += part;
+        }
+    }
+#ifdef GREY_MEDIUM
+    total = vec3(total[0]);
+#endif
+    return sigma_s * frame.lights[i].intensity / g.h * exp(-sigma_t * g.r0) * total;
+}
