@@ -82,7 +82,8 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
         let profile_lights = s.lights.iter().filter(|l| l.kind() == LightKind::Profile).count();
         let inputs = MethodInputs { phases: &v.phases, profiles: &s.profiles, kinds: &v.light_kinds, profile_lights };
         let resources = v.method.imp().resources(&inputs);
-        let interface = ScatterPass::interface(v.has_kind(LightKind::Profile), &resources);
+        let frame_buffers = v.method.imp().frame_tables(&inputs).map(|t| t.buffers()).unwrap_or_default();
+        let interface = ScatterPass::interface(v.has_kind(LightKind::Profile), &resources, &frame_buffers);
         let names: Vec<String> = interface.entries().iter().map(|e| e.name.clone()).collect();
         (program::scatter_program(&v, &inputs, &interface), names)
     };

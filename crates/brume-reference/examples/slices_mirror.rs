@@ -81,8 +81,40 @@ fn main() {
                 let k = (jj * scene.width + ii) as usize;
                 let v = normalize(camera.ray(ii, jj));
                 for ch in 0..3 {
-                    let a = tables.lookup(ch, prof, frame, scene.medium.phase).airlight(camera.eye, v, cpu.depth[k] as f64, light.position);
+                    let lk = tables.lookup(ch, prof, frame, scene.medium.phase);
+                    let a = lk.airlight(camera.eye, v, cpu.depth[k] as f64, light.position);
                     air[k][ch] += light.intensity[ch] * ss[ch] * a;
+                }
+                if std::env::var("PIX").map(|p| p == format!("{ii},{jj}")).unwrap_or(false) {
+                    let lk = tables.lookup(0, prof, frame, scene.medium.phase);
+                    let (gamma, phi, f) = slices::build::ray_slice(&tables.frame, v);
+                    let fr = &tables.frame;
+                    let exact = |a: f64, b: f64| {
+                        let n = 20000;
+                        let mut acc = 0.0;
+                        for q in 0..n {
+                            let psi = a + (b - a) * (q as f64 + 0.5) / n as f64;
+                            let dir = add(scale(fr.e, psi.cos()), scale(f, psi.sin()));
+                            acc += slices::build::kernel(&scene.medium.phase, tables.kernels[0].c, gamma, psi)
+                                * prof.at_direction(frame.to_local(dir))
+                                * (b - a)
+                                / n as f64;
+                        }
+                        acc
+                    };
+                    let cell = (phi / (2.0 * std::f64::consts::PI) * layout.base_slices as f64) as usize;
+                    eprintln!(
+                        "lamp {:?}: gamma {gamma:.4} phi {phi:.4}, base cell {cell} at level {}",
+                        light.position, tables.cell_level[cell]
+                    );
+                    for (a, b, lim, body, cells) in lk.breakdown(v, cpu.depth[k] as f64, camera.eye, light.position) {
+                        let (bb, aa) = (b.min(lim), a.max(lim));
+                        eprintln!(
+                            "  [{a:.4}, {b:.4}] lim {lim:.4}: body {body:.6e} (exact {:.6e}), cells {cells:.6e} (exact {:.6e})",
+                            if bb > a { exact(a, bb) } else { 0.0 },
+                            if b > aa { exact(aa, b) } else { 0.0 }
+                        );
+                    }
                 }
             }
         }

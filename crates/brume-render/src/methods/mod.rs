@@ -89,12 +89,13 @@ pub struct FrameBuffer {
     pub bytes: Vec<u8>,
 }
 
-/// A per-frame buffer binding: its GLSL name, element type, and how many buffers the array
-/// holds (1: a plain buffer).
+/// A per-frame buffer binding: its GLSL name, element type, and whether it is an array of
+/// `count` buffers (`NAME[count]` in GLSL) or one buffer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FrameBinding {
     pub name: &'static str,
     pub element: FrameElement,
+    pub array: bool,
     pub count: u32,
 }
 

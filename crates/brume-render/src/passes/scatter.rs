@@ -64,7 +64,7 @@ impl ScatterPass {
                 FrameElement::Uint => "uint",
                 FrameElement::Struct(s) => s,
             };
-            let slot = if b.count > 1 { Slot::ReadBufferArray { element, count: b.count } } else { Slot::ReadBuffer { element } };
+            let slot = if b.array { Slot::ReadBufferArray { element, count: b.count } } else { Slot::ReadBuffer { element } };
             i.add(b.name, slot, c);
         }
         i

@@ -15,7 +15,7 @@ pub const MIN_MARGIN: f64 = 0.02;
 /// Intervals shorter than this many fine steps are walked through the web instead.
 pub const SHORT_STEPS: f64 = 3.0;
 /// Cells of the end region.
-pub const END_CELLS: usize = 4;
+pub const END_CELLS: usize = 8;
 
 /// One lamp's tables as the GPU holds them (f32), with what the lookup needs besides.
 pub struct LampSlices<'a> {
@@ -39,8 +39,6 @@ pub struct LampSlices<'a> {
     pub end: &'a [f32],
     pub profile: &'a Profile,
     pub light: &'a LightFrame,
-    /// The error indicator of the last `airlight` (relative to the airlight's integral).
-    pub indicator: std::cell::Cell<f64>,
 }
 
 /// Where a ray falls in the tables.
@@ -189,12 +187,11 @@ impl LampSlices<'_> {
 
     /// ∫_a^b w I dψ cell by cell (a ≥ psi_lim), the cells graded towards the ray's end: on each
     /// cell I is fitted by its Legendre expansion to degree 2 (from its moments), which is
-    /// integrated exactly against w (from the kernel's moments). Returns the integral and the
-    /// sum of the quadratic terms' magnitudes (how far I is from linear: the error indicator).
-    fn cells(&self, p: &Place, a: f64, b: f64) -> (f64, f64) {
+    /// integrated exactly against w (from the kernel's moments).
+    fn cells(&self, p: &Place, a: f64, b: f64) -> f64 {
         let end = PI - p.gamma;
         let (sa, sb) = (end - a, (end - b).max(0.0));
-        let (mut total, mut quad) = (0.0, 0.0);
+        let mut total = 0.0;
         let mut prev = (sa, self.end_at(p, sa));
         for c in 1..=END_CELLS {
             let f = 1.0 - c as f64 / END_CELLS as f64;
@@ -226,12 +223,11 @@ impl LampSlices<'_> {
                 }
                 if len > fine_step {
                     total += b2 * p2w;
-                    quad += (b2 * p2w).abs();
                 }
             }
             prev = here;
         }
-        (total, quad)
+        total
     }
 
     /// ∫_a^b w I dψ on the ray's own arc, walked cell by cell through the web (3-point
@@ -287,9 +283,7 @@ impl LampSlices<'_> {
         let a_cells = a.max(p.psi_lim);
         let mut cells = 0.0;
         if b > a_cells {
-            let (c, q) = self.cells(p, a_cells, b);
-            cells = c;
-            self.indicator.set(self.indicator.get() + q);
+            cells = self.cells(p, a_cells, b);
         }
         (out, cells)
     }
@@ -349,14 +343,10 @@ impl LampSlices<'_> {
         cuts.push(psi1);
         let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
         let mut total = 0.0;
-        self.indicator.set(0.0);
         for w in cuts.windows(2) {
             if w[1] > w[0] && self.profile.is_inside(dir(0.5 * (w[0] + w[1]))) {
                 total += self.interval(&place, w[0], w[1], &exact_w);
             }
-        }
-        if total > 0.0 {
-            self.indicator.set(self.indicator.get() / total);
         }
         total * (-self.c).exp() / h
     }

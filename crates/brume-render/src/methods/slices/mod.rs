@@ -156,7 +156,6 @@ impl LampTables {
             end: &k.end,
             profile,
             light,
-            indicator: std::cell::Cell::new(0.0),
         }
     }
 
@@ -226,9 +225,9 @@ pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
 impl FrameTables for SliceTables {
     fn buffers(&self) -> Vec<FrameBinding> {
         vec![
-            FrameBinding { name: "slice_lamps", element: FrameElement::Struct("SliceLampGpu"), count: 1 },
-            FrameBinding { name: "slice_floats", element: FrameElement::Float, count: self.lamps },
-            FrameBinding { name: "slice_uints", element: FrameElement::Uint, count: 1 },
+            FrameBinding { name: "slice_lamps", element: FrameElement::Struct("SliceLampGpu"), array: false, count: 1 },
+            FrameBinding { name: "slice_floats", element: FrameElement::Float, array: true, count: self.lamps },
+            FrameBinding { name: "slice_uints", element: FrameElement::Uint, array: false, count: 1 },
         ]
     }
 
