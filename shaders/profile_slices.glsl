@@ -178,20 +178,32 @@ vec2 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
     return vec2(f, w);
 }
 
-// int I (psi - centre)^k dpsi over [lo, hi], k = 0, 1, 2, panel piece by panel piece.
-vec3 slice_intensity_over(SliceLampGpu L, SlicePlace p, float lo, float hi) {
-    float dpsi = PI / float(SLICE_M);
-    float hp = 0.5 * dpsi;
-    float centre = 0.5 * (lo + hi);
-    vec3 out_m = vec3(0.0);
-    for (int m = min(int(floor(lo / dpsi)), SLICE_M - 1); m < SLICE_M; ++m) {
-        float start = float(m) * dpsi;
-        vec3 d = slice_moments(L, p, m, min(hi, start + dpsi)) - slice_moments(L, p, m, max(lo, start));
-        // psi - centre = dc + hp x, x^2 = (2 P2 + 1) / 3.
-        float dc = start + hp - centre;
-        out_m += vec3(d[0], dc * d[0] + hp * d[1], dc * dc * d[0] + 2.0 * dc * hp * d[1] + hp * hp * (2.0 * d[2] + d[0]) / 3.0);
-        if (start + dpsi >= hi) break;
+// The panel totals of I's moments on the ray's slices (the last fine node of panel m).
+vec3 slice_panel_total(SliceLampGpu L, SlicePlace p, int m) {
+    vec3 t[2];
+    int js[2] = int[2](p.j0, p.j1);
+    for (int k = 0; k < 2; ++k) {
+        uint a = L.fine_offset + uint(((js[k] * SLICE_M + m) * (SLICE_F + 1) + SLICE_F) * SLICE_FINE_VALUES);
+        t[k] = vec3(slice_f(a), slice_f(a + 1u), slice_f(a + 2u));
     }
+    return mix(t[0], t[1], p.wj);
+}
+
+// Raw moments int I (psi - centre)^k dpsi, k = 0, 1, 2, of a piece of panel m whose
+// panel-local Legendre moments are d: psi - centre = dc + hp x, x^2 = (2 P2 + 1) / 3.
+vec3 slice_raw(vec3 d, int m, float centre) {
+    float hp = 0.5 * PI / float(SLICE_M);
+    float dc = (float(m) + 0.5) * (PI / float(SLICE_M)) - centre;
+    return vec3(d[0], dc * d[0] + hp * d[1], dc * dc * d[0] + 2.0 * dc * hp * d[1] + hp * hp * (2.0 * d[2] + d[0]) / 3.0);
+}
+
+// int I (psi - centre)^k dpsi over [lo, hi], from the moments at lo (ga, in panel ma) and at hi
+// (gb, in panel mb), panel piece by panel piece.
+vec3 slice_intensity_over(SliceLampGpu L, SlicePlace p, float lo, int ma, vec3 ga, float hi, int mb, vec3 gb) {
+    float centre = 0.5 * (lo + hi);
+    if (ma == mb) return slice_raw(gb - ga, ma, centre);
+    vec3 out_m = slice_raw(slice_panel_total(L, p, ma) - ga, ma, centre) + slice_raw(gb, mb, centre);
+    for (int m = ma + 1; m < mb; ++m) out_m += slice_raw(slice_panel_total(L, p, m), m, centre);
     return out_m;
 }
 
@@ -218,36 +230,43 @@ vec3 slice_end_at(SliceLampGpu L, SlicePlace p, int ch, float s) {
     return mix(rows[0], rows[1], p.wr);
 }
 
-// int_a^b w I dpsi cell by cell (a >= psi_lim), graded towards the ray's end.
+// int_a^b w I dpsi cell by cell (a >= psi_lim), graded towards the ray's end. The kernel's
+// moments and I's moments are taken once at each cell edge.
 float slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
     float end = PI - p.gamma;
     float sa = end - a, sb = max(end - b, 0.0);
-    float fine_step = PI / float(SLICE_M * SLICE_F);
+    float dpsi = PI / float(SLICE_M);
+    float fine_step = dpsi / float(SLICE_F);
     float total = 0.0;
     float s_prev = sa;
     vec3 w_prev = slice_end_at(L, p, ch, sa);
+    int m_prev = min(int(floor(a / dpsi)), SLICE_M - 1);
+    vec3 g_prev = slice_moments(L, p, m_prev, a);
     for (int c = 1; c <= SLICE_END_CELLS; ++c) {
         float f = 1.0 - float(c) / float(SLICE_END_CELLS);
         float s = sb + (sa - sb) * f * f;
+        float hi = end - s, lo = end - s_prev;
         vec3 w_here = slice_end_at(L, p, ch, s);
-        float lo = end - s_prev, hi = end - s;
+        int m_here = min(int(floor(hi / dpsi)), SLICE_M - 1);
+        vec3 g_here = slice_moments(L, p, m_here, hi);
         if (hi > lo) {
             vec3 dw = w_prev - w_here;
-            vec3 ii = slice_intensity_over(L, p, lo, hi);
+            vec3 ii = slice_intensity_over(L, p, lo, m_prev, g_prev, hi, m_here, g_here);
             float hl = 0.5 * (hi - lo);
             float sc = 0.5 * (s_prev + s);
             // psi - centre = sc - s.
             float w0 = dw[0];
             float w1 = sc * dw[0] - dw[1];
             float w2 = sc * sc * dw[0] - 2.0 * sc * dw[1] + dw[2];
-            float b0 = ii[0] / (2.0 * hl);
-            total += b0 * w0;
+            total += ii[0] / (2.0 * hl) * w0;
             // A cell much shorter than the fine grid's step carries no shape of I.
             if (hi - lo > 0.25 * fine_step) total += 1.5 * ii[1] / (hl * hl) * w1 / hl;
             if (hi - lo > fine_step) total += 5.0 / (2.0 * hl) * (1.5 * ii[2] / (hl * hl) - 0.5 * ii[0]) * (1.5 * w2 / (hl * hl) - 0.5 * w0);
         }
         s_prev = s;
         w_prev = w_here;
+        m_prev = m_here;
+        g_prev = g_here;
     }
     return total;
 }

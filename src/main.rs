@@ -218,14 +218,19 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
     let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method.clone()))?;
     let startup = start.elapsed().as_secs_f64();
     let state = FrameState::of_scene(&scene);
-    for _ in 0..warmup {
+    // The first frame builds every lamp's slice tables (as any frame does for lamps the camera
+    // moved against); later frames of this still scene keep them.
+    let (_, first) = renderer.render(&state)?;
+    let first_stats = renderer.frame_table_stats();
+    for _ in 1..warmup {
         renderer.render(&state)?;
     }
-    let (mut raster, mut scatter, mut floor) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut raster, mut scatter, mut floor, mut kept_build) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for _ in 0..frames {
         let (_, t) = renderer.render(&state)?;
         raster.push(t.raster_ns);
         scatter.push(t.scatter_ns);
+        kept_build.push(t.tables_ns);
         if let Some(f) = renderer.floor_pass_ns()? {
             floor.push(f);
         }
@@ -245,6 +250,16 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
         if sources.is_empty() { "none".into() } else { sources.join("; ") }
     );
     println!("tables     {} KiB; scatter SPIR-V {} bytes", renderer.table_bytes() / 1024, renderer.scatter_spirv_bytes());
+    if let Some(s) = first_stats {
+        println!(
+            "slices     {} lamp(s), {} slices, {} KiB; host build per frame (f64): {:.3} s when the camera moves (first frame), {:.3} s kept (still camera, or lamps fixed to it)",
+            s.built + s.kept,
+            s.slices,
+            s.bytes / 1024,
+            first.tables_ns / 1e9,
+            median(kept_build.clone()) / 1e9
+        );
+    }
     println!("median GPU time over {frames} frames (timestamp queries):");
     println!("  raster   {:>9.3} ms", median(raster) / 1e6);
     if renderer.has_scatter_pass() {

@@ -99,10 +99,37 @@ fn one_renderer_follows_moving_and_turning_headlamps() {
         state.camera.look_at[2] -= 3.0 * step as f64;
         let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, &format!("frame {step}"));
         assert_within_1e_3(&c, &format!("frame {step}"));
+        // Turned lamps see the eye from another side: both are rebuilt.
+        assert_eq!(renderer.frame_table_stats().expect("slice tables").built, 2, "frame {step}");
     }
     // A frame may move lights, not change their kind.
     let mut state = FrameState::of_scene(&scene);
     state.lights[1].emitter = Emitter::Point;
     let err = renderer.render(&state).expect_err("a profile light turned into a point light").to_string();
     assert!(err.contains("light[1]") && err.contains("not change their kind"), "{err}");
+}
+
+/// The ego car's headlamps move with the camera: their slice tables are built on the first frame
+/// and kept after it, and the kept tables still give the integrator's image.
+#[test]
+fn camera_fixed_headlamps_keep_their_slice_tables() {
+    let scene = scene("headlamps.toml");
+    let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
+    for step in 0..3 {
+        let mut state = FrameState::of_scene(&scene);
+        for light in &mut state.lights {
+            light.position[2] -= 2.5 * step as f64;
+        }
+        state.camera.position[2] -= 2.5 * step as f64;
+        state.camera.look_at[2] -= 2.5 * step as f64;
+        if step < 2 {
+            renderer.render(&state).expect("frame");
+        } else {
+            let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, "kept tables");
+            assert_within_1e_3(&c, "kept tables");
+        }
+        let stats = renderer.frame_table_stats().expect("profile lights have per-frame tables");
+        let (built, kept) = if step == 0 { (2, 0) } else { (0, 2) };
+        assert_eq!((stats.built, stats.kept), (built, kept), "frame {step}: {stats:?}");
+    }
 }

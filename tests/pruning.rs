@@ -76,8 +76,9 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
     use brume_render::methods::MethodInputs;
     use brume_render::passes::scatter::ScatterPass;
     use brume_render::LightKind;
-    let plan = |name: &str| {
-        let v = Variant::for_scene(&scene(name), true);
+    let plan = |name: &str, method: &str| {
+        let mut v = Variant::for_scene(&scene(name), true);
+        v.method = method.parse().unwrap();
         let s = scene(name);
         let profile_lights = s.lights.iter().filter(|l| l.kind() == LightKind::Profile).count();
         let inputs = MethodInputs { phases: &v.phases, profiles: &s.profiles, kinds: &v.light_kinds, profile_lights };
@@ -89,17 +90,30 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
     };
     let has = |p: &program::Program, name: &str| p.defines.iter().any(|(k, _)| k == name);
     let method_file = |p: &program::Program| p.generated.iter().find(|(n, _)| n == "method.glsl").unwrap().1.clone();
-    let (point, bindings) = plan("light-ahead.toml");
+    let (point, bindings) = plan("light-ahead.toml", "table");
     assert!(has(&point, "POINT_LIGHTS") && !has(&point, "PROFILE_LIGHTS"));
     assert!(bindings.contains(&"tail_table".to_string()) && !bindings.iter().any(|b| b.starts_with("profile")), "{bindings:?}");
+    assert!(!bindings.iter().any(|b| b.starts_with("slice")), "{bindings:?}");
     assert_eq!(method_file(&point), "#include \"point_table.glsl\"\n");
-    let (profile, bindings) = plan("headlamps.toml");
+    // Under `cells` a profile-only scene needs no table at all.
+    let (profile, bindings) = plan("headlamps.toml", "cells");
     assert!(has(&profile, "PROFILE_LIGHTS") && !has(&profile, "POINT_LIGHTS"));
     assert!(!bindings.contains(&"tail_table".to_string()) && !bindings.contains(&"circle_data".to_string()), "{bindings:?}");
     assert!(bindings.contains(&"profile_dir".to_string()), "{bindings:?}");
     assert_eq!(method_file(&profile), "#include \"profile_cells.glsl\"\n");
+    let cells = Renderer::new(&scene("headlamps.toml"), &RendererOptions { method: "cells".parse().unwrap(), ..options() }).unwrap();
+    assert!(cells.table_sources().is_empty(), "a profile-only scene needs no table under cells");
+    // Under `table` (slices) it needs the slice buffers and the tail table of its phase
+    // function only (the slices' kernel weight), and no point-light code.
+    let (profile, bindings) = plan("headlamps.toml", "table");
+    assert!(has(&profile, "PROFILE_LIGHTS") && !has(&profile, "POINT_LIGHTS"));
+    for b in ["slice_lamps", "slice_floats", "slice_uints", "tail_table", "profile_dir"] {
+        assert!(bindings.contains(&b.to_string()), "{b}: {bindings:?}");
+    }
+    assert!(method_file(&profile).contains("profile_slices.glsl"), "{}", method_file(&profile));
     let renderer = Renderer::new(&scene("headlamps.toml"), &options()).unwrap();
-    assert!(renderer.table_sources().is_empty(), "a profile-only scene needs no table under the default method");
+    let sources: Vec<&str> = renderer.table_sources().iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(sources, ["hg tail table"], "only the phase function's tail table");
     let points = Renderer::new(&scene("light-ahead.toml"), &options()).unwrap();
     // The profile sampling adds SPIR-V only where it is compiled in.
     assert!(renderer.scatter_spirv_bytes() > points.scatter_spirv_bytes());

@@ -13,6 +13,10 @@ cut-off is, and 1° elsewhere; H is 1° apart.
 highbeam.ies (LM-63-2002, type A, H -60..60°, V -30..20°, 1° grid): 60 000 cd on the axis
 (Gaussian, 5° by 2.5°) on a 3 000 cd spread (20° by 6°).
 
+spot.ies (LM-63-2002, type C, rotationally symmetric, γ 0..90°, 1° apart and 0.5° at the edge):
+a sharp-edged spot, 20 000 cd out to γ = 10° and falling linearly to 0 at γ = 10.5° (the hardest
+edge the epipolar slice tables are tested on, tests/scenes/sharp-spot.toml).
+
 streetlight.ies (LM-63-2002, type C, quadrant symmetric, C 0..90° by 15°, γ 0..90° by 2.5°):
 a full cut-off road luminaire aimed at nadir: I(C, γ) = k (1 + 2.2 sin⁴γ (0.6 + 0.4 cos²C))
 cos^0.3 γ for γ < 80°, fading to 0 at γ = 90°; wider along the road (C = 0/180) than across.
@@ -100,6 +104,10 @@ G = frange(0, 90, 2.5)
 k = 6000 / flux(street_shape)
 write_ies("streetlight.ies", ["[TEST] synthetic", "[LUMINAIRE] full cut-off road luminaire, 6000 lm"], 1,
           G, C, [[k * street_shape(c, g) for g in G] for c in C])
+
+SPOT_G = sorted(set(frange(0, 10, 1) + [10.5] + frange(11, 90, 1)))
+write_ies("spot.ies", ["[TEST] synthetic", "[LUMINAIRE] sharp-edged spot, 0.5° edge"], 1,
+          SPOT_G, [0.0], [[20000.0 if g <= 10 else max(0.0, 20000.0 * (10.5 - g) / 0.5) for g in SPOT_G]])
 
 def write_ldt(name, luminaire, isym, c_all, gamma, stored, flux_lm):
     """EULUMDAT: candela per 1000 lm of the one lamp set, one value a line."""

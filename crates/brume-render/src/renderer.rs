@@ -114,9 +114,14 @@ impl Renderer {
         self.engine.scatter_spirv_bytes()
     }
 
-    /// Bytes of the method's tables on the device.
+    /// Bytes of the method's tables on the device (built once).
     pub fn table_bytes(&self) -> usize {
         self.engine.table_bytes
+    }
+
+    /// What the method's last per-frame table build made (profile lights' slice tables).
+    pub fn frame_table_stats(&self) -> Option<crate::methods::FrameTableStats> {
+        self.frame_tables.as_ref().map(|t| t.stats())
     }
 
     /// Each table the method uses and where it came from.

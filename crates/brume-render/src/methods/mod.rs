@@ -105,6 +105,19 @@ pub trait FrameTables: Send {
     fn buffers(&self) -> Vec<FrameBinding>;
     /// Their contents for one frame: one `FrameBuffer` per buffer of `buffers`.
     fn prepare(&mut self, frame: &FrameInputs) -> crate::error::Result<Vec<FrameBuffer>>;
+    /// What the last `prepare` built, for `brume bench` and `--explain`.
+    fn stats(&self) -> FrameTableStats;
+}
+
+/// What a method's last per-frame build made.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameTableStats {
+    /// Lamps whose tables were built (the others were kept from the frame before).
+    pub built: usize,
+    pub kept: usize,
+    /// Slices over all lamps, and the bytes of all tables.
+    pub slices: usize,
+    pub bytes: usize,
 }
 
 /// An airlight method.

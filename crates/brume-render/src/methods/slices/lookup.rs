@@ -14,7 +14,7 @@ pub const MARGIN_STEPS: f64 = 8.0;
 pub const MIN_MARGIN: f64 = 0.02;
 /// Intervals shorter than this many fine steps are walked through the web instead.
 pub const SHORT_STEPS: f64 = 3.0;
-/// Cells of the end region.
+/// Cells of the end region (each no longer than about 1/8 of the margin).
 pub const END_CELLS: usize = 8;
 
 /// One lamp's tables as the GPU holds them (f32), with what the lookup needs besides.

@@ -207,9 +207,7 @@ pub struct SliceTables {
     /// maxStorageBufferRange bytes, 128 MiB on lavapipe).
     lamps: u32,
     cache: Vec<Option<(PoseKey, std::sync::Arc<LampTables>)>>,
-    /// Lamps built in the last `prepare`, and how long it took.
-    pub last_built: usize,
-    pub last_build_seconds: f64,
+    stats: crate::methods::FrameTableStats,
 }
 
 pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
@@ -217,8 +215,7 @@ pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
         phase: inputs.phases[0],
         lamps: inputs.profile_lights.max(1) as u32,
         cache: Vec::new(),
-        last_built: 0,
-        last_build_seconds: 0.0,
+        stats: Default::default(),
     })
 }
 
@@ -232,7 +229,6 @@ impl FrameTables for SliceTables {
     }
 
     fn prepare(&mut self, frame: &FrameInputs) -> crate::error::Result<Vec<FrameBuffer>> {
-        let start = std::time::Instant::now();
         let camera = frame.camera;
         let sigma_t = frame.medium.extinction;
         self.cache.resize_with(frame.lights.len(), || None);
@@ -314,8 +310,13 @@ impl FrameTables for SliceTables {
         if uints.is_empty() {
             uints.push(0);
         }
-        self.last_built = built;
-        self.last_build_seconds = start.elapsed().as_secs_f64();
+        let present: Vec<&LampTables> = tables.iter().flatten().map(|t| t.as_ref()).collect();
+        self.stats = crate::methods::FrameTableStats {
+            built,
+            kept: present.len() - built,
+            slices: present.iter().map(|t| t.slices()).sum(),
+            bytes: present.iter().map(|t| t.bytes()).sum(),
+        };
         let mut out = vec![
             FrameBuffer { name: "slice_lamps", index: 0, bytes: bytemuck::cast_slice(&lamps).to_vec() },
             FrameBuffer { name: "slice_uints", index: 0, bytes: bytemuck::cast_slice(&uints).to_vec() },
@@ -324,5 +325,9 @@ impl FrameTables for SliceTables {
             out.push(FrameBuffer { name: "slice_floats", index: k as u32, bytes: bytemuck::cast_slice(&f).to_vec() });
         }
         Ok(out)
+    }
+
+    fn stats(&self) -> crate::methods::FrameTableStats {
+        self.stats
     }
 }
