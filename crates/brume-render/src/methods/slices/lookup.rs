@@ -288,9 +288,8 @@ impl LampSlices<'_> {
         (out, cells)
     }
 
-    /// Diagnostics: for each inside interval (a, b) of the ray, psi_lim and the body's and the
-    /// cells' shares (unscaled integrals of w I).
-    pub fn breakdown(&self, v: Vec3, d: f64, eye: Vec3, lamp: Vec3) -> Vec<(f64, f64, f64, f64, f64)> {
+    /// The ray's place in the slices, γ, and its pieces (a, b) in ψ inside the web.
+    fn inside_pieces(&self, v: Vec3, d: f64, eye: Vec3, lamp: Vec3) -> (Place, f64, Vec<(f64, f64)>) {
         let fr = &self.frame;
         let (gamma, phi, f) = ray_slice(fr, v);
         let psi1 = if d.is_finite() {
@@ -309,12 +308,21 @@ impl LampSlices<'_> {
                 .map(|t| t + 0.5 * PI),
         );
         cuts.push(psi1);
+        let pieces =
+            cuts.windows(2).filter(|w| w[1] > w[0] && self.profile.is_inside(dir(0.5 * (w[0] + w[1])))).map(|w| (w[0], w[1])).collect();
+        (place, gamma, pieces)
+    }
+
+    /// Diagnostics: for each inside piece (a, b) of the ray, psi_lim and the body's and the
+    /// cells' shares (unscaled integrals of w I).
+    pub fn breakdown(&self, v: Vec3, d: f64, eye: Vec3, lamp: Vec3) -> Vec<(f64, f64, f64, f64, f64)> {
+        let (place, gamma, pieces) = self.inside_pieces(v, d, eye, lamp);
         let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
-        cuts.windows(2)
-            .filter(|w| w[1] > w[0] && self.profile.is_inside(dir(0.5 * (w[0] + w[1]))))
-            .map(|w| {
-                let (b, c) = self.interval_parts(&place, w[0], w[1], &exact_w);
-                (w[0], w[1], place.psi_lim, b, c)
+        pieces
+            .into_iter()
+            .map(|(a, b)| {
+                let (body, cells) = self.interval_parts(&place, a, b, &exact_w);
+                (a, b, place.psi_lim, body, cells)
             })
             .collect()
     }
@@ -322,32 +330,10 @@ impl LampSlices<'_> {
     /// Airlight per unit `σs · scale` of the lamp at `lamp` for the ray `eye + u v`, u ∈ [0, d]:
     /// `1/h e^{-σt r0} ∫ w I dψ`.
     pub fn airlight(&self, eye: Vec3, v: Vec3, d: f64, lamp: Vec3) -> f64 {
-        let fr = &self.frame;
-        let (gamma, phi, f) = ray_slice(fr, v);
-        let h = (fr.r0 * gamma.sin()).max(1e-12 * fr.r0);
-        let psi1 = if d.is_finite() {
-            let x = sub(add(eye, scale(v, d)), lamp);
-            norm(cross(fr.e, x)).atan2(dot(fr.e, x))
-        } else {
-            PI - gamma
-        };
-        let place = self.place(gamma, phi, f);
-        let dir = |psi: f64| self.light.to_local(add(scale(fr.e, psi.cos()), scale(f, psi.sin())));
-        let mut cuts = vec![0.0];
-        cuts.extend(
-            self.profile
-                .edge_crossings(self.light.to_local(scale(fr.e, -1.0)), self.light.to_local(scale(f, -1.0)), -0.5 * PI, psi1 - 0.5 * PI)
-                .into_iter()
-                .map(|t| t + 0.5 * PI),
-        );
-        cuts.push(psi1);
+        let (place, gamma, pieces) = self.inside_pieces(v, d, eye, lamp);
+        let h = (self.frame.r0 * gamma.sin()).max(1e-12 * self.frame.r0);
         let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
-        let mut total = 0.0;
-        for w in cuts.windows(2) {
-            if w[1] > w[0] && self.profile.is_inside(dir(0.5 * (w[0] + w[1]))) {
-                total += self.interval(&place, w[0], w[1], &exact_w);
-            }
-        }
+        let total: f64 = pieces.into_iter().map(|(a, b)| self.interval(&place, a, b, &exact_w)).sum();
         total * (-self.c).exp() / h
     }
 }
