@@ -56,6 +56,17 @@ fn the_demo_scene_matches_the_integrator() {
     assert_within_1e_3(&c, "night road in fog");
 }
 
+/// A sharp-edged spot beside the eye whose cone edge the view rays run along.
+/// Known failure (issue 10): the slice tables are 6.2 off at worst (their f64 mirror 46 at one
+/// road pixel, so the tables, not f32), and `cells` 2.3e-3. Kept as the reproduction; run with
+/// `cargo test --release --test profiles -- --ignored`.
+#[test]
+#[ignore = "known failure, issue 10: slice tables wrong on the sharp spot"]
+fn sharp_edged_spot_matches_the_integrator() {
+    let c = with_method("sharp-spot.toml", "table");
+    assert_within_1e_3(&c, "sharp spot");
+}
+
 /// Stiff cases with profiles: a low beam 3 cm beside the view rays and aimed along them, a
 /// high beam 2 km behind the camera in 50 m fog, a street light 2 cm above the eye, HG 0.9, sky.
 #[test]

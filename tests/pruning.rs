@@ -39,6 +39,7 @@ const EXPECTED: &[Expected] = &[
     ("tests/scenes/night-road-fog-small.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/constant-profile.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/profile-extreme.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
+    ("tests/scenes/sharp-spot.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/constant-point.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
 ];
 
