@@ -61,6 +61,13 @@ float profile_bilinear(int base, int nh, int nv, ivec2 cell, vec2 hv) {
     return mix(lo, hi, fh);
 }
 
+// Whether the angles hv lie within the web at base (nh by nv angles): its measured range.
+bool profile_covers(int base, int nh, int nv, vec2 hv) {
+    int vbase = base + nh;
+    return hv.x >= profile_data.data[base] && hv.x <= profile_data.data[vbase - 1] && hv.y >= profile_data.data[vbase] &&
+           hv.y <= profile_data.data[vbase + nv - 1];
+}
+
 // Candela of profile `index` towards the direction `w` of the light's frame (any length).
 float profile_at(int index, vec3 w) {
     ProfileEntry e = profile_dir.data[index];
@@ -68,11 +75,9 @@ float profile_at(int index, vec3 w) {
     int nh = int(e.nh);
     int nv = int(e.nv);
     vec2 hv = profile_angles(int(e.system), w);
-    int vbase = base + nh;
-    if (!(hv.x >= profile_data.data[base] && hv.x <= profile_data.data[vbase - 1] &&
-          hv.y >= profile_data.data[vbase] && hv.y <= profile_data.data[vbase + nv - 1])) return 0.0;
+    if (!profile_covers(base, nh, nv, hv)) return 0.0;
     float f;
-    ivec2 cell = ivec2(profile_cell(base, nh, hv.x, f), profile_cell(vbase, nv, hv.y, f));
+    ivec2 cell = ivec2(profile_cell(base, nh, hv.x, f), profile_cell(base + nh, nv, hv.y, f));
     return profile_bilinear(base, nh, nv, cell, hv);
 }
 
@@ -101,11 +106,5 @@ vec3 light_local(int i, vec3 w) {
 // (Profile::is_inside).
 bool profile_inside(int index, vec3 w) {
     ProfileEntry e = profile_dir.data[index];
-    int base = int(e.offset);
-    int nh = int(e.nh);
-    int nv = int(e.nv);
-    vec2 hv = profile_angles(int(e.system), w);
-    int vbase = base + nh;
-    return hv.x >= profile_data.data[base] && hv.x <= profile_data.data[vbase - 1] && hv.y >= profile_data.data[vbase] &&
-           hv.y <= profile_data.data[vbase + nv - 1];
+    return profile_covers(int(e.offset), int(e.nh), int(e.nv), profile_angles(int(e.system), w));
 }
