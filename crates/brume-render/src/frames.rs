@@ -53,6 +53,8 @@ pub struct FrameSlot {
     /// The method's per-frame tables: per binding of `Engine::frame_buffers`, its buffers (grown
     /// as frames need).
     pub frame_tables: Vec<Vec<Buffer>>,
+    /// What each of `frame_tables` was last written with.
+    frame_table_contents: Vec<Vec<Option<std::sync::Arc<Vec<u8>>>>>,
     pub colour: Image,
     pub depth: Image,
     pub framebuffer: Framebuffer,
@@ -151,6 +153,7 @@ impl FrameSlot {
         let cb = ctx.allocate_command_buffer()?;
         let slot = FrameSlot {
             frame_data,
+            frame_table_contents: frame_tables.iter().map(|a| vec![None; a.len()]).collect(),
             frame_tables,
             colour,
             depth,
@@ -183,6 +186,10 @@ impl FrameSlot {
                 )));
             }
             let buffer = &mut self.frame_tables[k][t.index as usize];
+            let contents = &mut self.frame_table_contents[k][t.index as usize];
+            if contents.as_ref().is_some_and(|c| std::sync::Arc::ptr_eq(c, &t.bytes)) {
+                continue;
+            }
             if (buffer.size() as usize) < t.bytes.len() {
                 let size = (t.bytes.len() as u64 * 5 / 4).clamp(256, limit);
                 *buffer = Buffer::new(&engine.ctx, t.name, size, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
@@ -191,7 +198,8 @@ impl FrameSlot {
                 }
                 replaced = true;
             }
-            buffer.write(&t.bytes)?;
+            buffer.write(t.bytes.as_slice())?;
+            *contents = Some(t.bytes.clone());
         }
         if replaced {
             self.record(engine)?;

@@ -82,11 +82,12 @@ pub enum FrameElement {
     Struct(&'static str),
 }
 
-/// One frame's contents of a per-frame buffer (element `index` of an array binding).
+/// One frame's contents of a per-frame buffer (element `index` of an array binding). Shared, so
+/// that contents kept from an earlier frame (the same `Arc`) are not written to a slot again.
 pub struct FrameBuffer {
     pub name: &'static str,
     pub index: u32,
-    pub bytes: Vec<u8>,
+    pub bytes: std::sync::Arc<Vec<u8>>,
 }
 
 /// A per-frame buffer binding: its GLSL name, element type, and whether it is an array of

@@ -199,6 +199,29 @@ impl PoseKey {
     }
 }
 
+/// A lamp's float tables packed into its storage buffer once, when built: the offsets of each
+/// kernel set's (nodes, ŵ, coefficients, end table) and of the fine values.
+#[derive(Clone)]
+struct PackedFloats {
+    bytes: std::sync::Arc<Vec<u8>>,
+    kernels: Vec<(u32, u32, u32, u32)>,
+    fine: u32,
+}
+
+impl PackedFloats {
+    fn new(t: &LampTables) -> PackedFloats {
+        let mut floats: Vec<f32> = Vec::new();
+        let mut put = |v: &[f32]| {
+            let at = floats.len() as u32;
+            floats.extend(v);
+            at
+        };
+        let kernels = t.kernels.iter().map(|k| (put(&k.n), put(&k.w_hat), put(&k.coef), put(&k.end))).collect();
+        let fine = put(&t.fine);
+        PackedFloats { bytes: std::sync::Arc::new(bytemuck::cast_slice(&floats).to_vec()), kernels, fine }
+    }
+}
+
 /// The per-frame slice tables of a renderer's profile lights, with the last frame's tables of
 /// each light kept: a lamp fixed to the camera (the ego car's headlamps) is built once.
 pub struct SliceTables {
@@ -206,7 +229,7 @@ pub struct SliceTables {
     /// The profile lights' count: each has its own float buffer (a storage buffer may hold only
     /// maxStorageBufferRange bytes, 128 MiB on lavapipe).
     lamps: u32,
-    cache: Vec<Option<(PoseKey, std::sync::Arc<LampTables>)>>,
+    cache: Vec<Option<(PoseKey, std::sync::Arc<LampTables>, PackedFloats)>>,
     stats: crate::methods::FrameTableStats,
 }
 
@@ -233,16 +256,16 @@ impl FrameTables for SliceTables {
         let sigma_t = frame.medium.extinction;
         self.cache.resize_with(frame.lights.len(), || None);
         let mut built = 0;
-        let mut tables: Vec<Option<std::sync::Arc<LampTables>>> = Vec::with_capacity(frame.lights.len());
+        let mut tables: Vec<Option<(std::sync::Arc<LampTables>, PackedFloats)>> = Vec::with_capacity(frame.lights.len());
         for (i, light) in frame.lights.iter().enumerate() {
             let Emitter::Profile { profile, frame: light_frame } = &light.emitter else {
                 tables.push(None);
                 continue;
             };
             let key = PoseKey::new(camera, light, sigma_t);
-            if let Some((k, t)) = &self.cache[i] {
+            if let Some((k, t, packed)) = &self.cache[i] {
                 if k.matches(&key) {
-                    tables.push(Some(t.clone()));
+                    tables.push(Some((t.clone(), packed.clone())));
                     continue;
                 }
             }
@@ -259,15 +282,15 @@ impl FrameTables for SliceTables {
                 SliceLayout::DEFAULT,
             ));
             built += 1;
-            self.cache[i] = Some((key, t.clone()));
-            tables.push(Some(t));
+            let packed = PackedFloats::new(&t);
+            self.cache[i] = Some((key, t.clone(), packed.clone()));
+            tables.push(Some((t, packed)));
         }
         let mut lamps = vec![SliceLampGpu::default(); frame.lights.len().max(1)];
-        let mut float_buffers: Vec<Vec<f32>> = Vec::new();
+        let mut float_buffers: Vec<std::sync::Arc<Vec<u8>>> = Vec::new();
         let mut uints: Vec<u32> = Vec::new();
-        for (i, t) in tables.iter().enumerate() {
-            let Some(t) = t else { continue };
-            let mut floats: Vec<f32> = Vec::new();
+        for (i, entry) in tables.iter().enumerate() {
+            let Some((t, packed)) = entry else { continue };
             let light = &frame.lights[i];
             // The frame in world space: the tables' own, turned with the camera.
             let fr = SliceFrame::new(camera.eye, light.position, camera.up, t.frame.gamma_lo, t.frame.gamma_hi, t.frame.end_span);
@@ -281,36 +304,27 @@ impl FrameTables for SliceTables {
             g.gamma_hi = t.frame.gamma_hi as f32;
             g.end_span = t.frame.end_span as f32;
             g.slices = t.slices() as u32;
-            let mut at_kernel = Vec::new();
-            for k in &t.kernels {
-                let mut put = |v: &[f32]| {
-                    let at = floats.len() as u32;
-                    floats.extend(v);
-                    at
-                };
-                at_kernel.push((put(&k.n), put(&k.w_hat), put(&k.coef), put(&k.end)));
-            }
             for ch in 0..3 {
-                let (n, w, c, e) = at_kernel[t.channel_kernel[ch]];
+                let (n, w, c, e) = packed.kernels[t.channel_kernel[ch]];
                 g.n_offset[ch] = n;
                 g.w_hat_offset[ch] = w;
                 g.coef_offset[ch] = c;
                 g.end_offset[ch] = e;
                 g.c[ch] = (sigma_t[ch] * fr.r0) as f32;
             }
-            g.fine_offset = floats.len() as u32;
-            floats.extend(&t.fine);
+            g.fine_offset = packed.fine;
             g.cells_offset = uints.len() as u32;
             uints.extend(&t.cell_offset);
             uints.extend(&t.cell_level);
             g.float_buffer = float_buffers.len() as u32;
-            float_buffers.push(floats);
+            float_buffers.push(packed.bytes.clone());
         }
-        float_buffers.resize(self.lamps as usize, vec![0.0]);
+        let unused = std::sync::Arc::new(vec![0u8; 4]);
+        float_buffers.resize(self.lamps as usize, unused);
         if uints.is_empty() {
             uints.push(0);
         }
-        let present: Vec<&LampTables> = tables.iter().flatten().map(|t| t.as_ref()).collect();
+        let present: Vec<&LampTables> = tables.iter().flatten().map(|(t, _)| t.as_ref()).collect();
         self.stats = crate::methods::FrameTableStats {
             built,
             kept: present.len() - built,
@@ -318,11 +332,11 @@ impl FrameTables for SliceTables {
             bytes: present.iter().map(|t| t.bytes()).sum(),
         };
         let mut out = vec![
-            FrameBuffer { name: "slice_lamps", index: 0, bytes: bytemuck::cast_slice(&lamps).to_vec() },
-            FrameBuffer { name: "slice_uints", index: 0, bytes: bytemuck::cast_slice(&uints).to_vec() },
+            FrameBuffer { name: "slice_lamps", index: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&lamps).to_vec()) },
+            FrameBuffer { name: "slice_uints", index: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&uints).to_vec()) },
         ];
-        for (k, f) in float_buffers.into_iter().enumerate() {
-            out.push(FrameBuffer { name: "slice_floats", index: k as u32, bytes: bytemuck::cast_slice(&f).to_vec() });
+        for (k, bytes) in float_buffers.into_iter().enumerate() {
+            out.push(FrameBuffer { name: "slice_floats", index: k as u32, bytes });
         }
         Ok(out)
     }
