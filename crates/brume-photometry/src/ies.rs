@@ -104,13 +104,19 @@ pub fn parse(text: &str) -> Result<IesFile, IesError> {
         .flat_map(|(i, l)| l.split(|c: char| c.is_whitespace() || c == ',').filter(|t| !t.is_empty()).map(move |t| (i + 1, t)))
         .collect();
     let mut t = Tokens { items, next: 0, last_line: lines.len().max(1) };
-    let _lamps = t.number("the number of lamps")?;
-    let _lumens = t.number("the lumens per lamp")?;
+    let lamps_line = t.line();
+    let lamps = t.number("the number of lamps")?;
+    if lamps <= 0.0 {
+        return err(lamps_line, format!("the number of lamps {lamps} must be positive"));
+    }
+    let lumens_line = t.line();
+    let lumens = t.number("the lumens per lamp")?;
+    if lumens != -1.0 && lumens <= 0.0 {
+        return err(lumens_line, format!("the lumens per lamp {lumens} must be positive, or -1 for absolute photometry"));
+    }
     let multiplier_line = t.line();
     let multiplier = t.number("the candela multiplier")?;
-    if multiplier < 0.0 {
-        return err(multiplier_line, format!("the candela multiplier {multiplier} is negative"));
-    }
+    crate::check_factor(multiplier_line, "the candela multiplier", multiplier).map_err(|(line, message)| IesError { line, message })?;
     let n_v = t.count("the number of vertical angles", 100_000)?;
     let n_h = t.count("the number of horizontal angles", 100_000)?;
     let type_line = t.line();
@@ -123,11 +129,19 @@ pub fn parse(text: &str) -> Result<IesFile, IesError> {
     for what in ["the units type", "the width", "the length", "the height"] {
         t.number(what)?;
     }
+    let ballast_line = t.line();
     let ballast = t.number("the ballast factor")?;
+    crate::check_factor(ballast_line, "the ballast factor", ballast).map_err(|(line, message)| IesError { line, message })?;
+    let ballast_lamp_line = t.line();
     let ballast_lamp = t.number("the ballast-lamp photometric factor (or future use)")?;
     t.number("the input watts")?;
     // LM-63-2002 and later call the second factor "future use" and set it to 1.
-    let factor = multiplier * ballast * if version.as_deref().map(|v| v.contains("1995")).unwrap_or(true) { ballast_lamp } else { 1.0 };
+    let uses_ballast_lamp = version.as_deref().map(|v| v.contains("1995")).unwrap_or(true);
+    if uses_ballast_lamp {
+        crate::check_factor(ballast_lamp_line, "the ballast-lamp photometric factor", ballast_lamp)
+            .map_err(|(line, message)| IesError { line, message })?;
+    }
+    let factor = multiplier * ballast * if uses_ballast_lamp { ballast_lamp } else { 1.0 };
     let mut angles = |n: usize, what: &str| -> Result<Vec<f64>, IesError> {
         let line = t.line();
         let v: Vec<f64> = (0..n).map(|i| t.number(&format!("{what} angle {}", i + 1))).collect::<Result<_, _>>()?;
@@ -150,6 +164,7 @@ pub fn parse(text: &str) -> Result<IesFile, IesError> {
             if c < 0.0 {
                 return err(line, format!("candela value {c} is negative"));
             }
+            crate::check_candela(line, c * factor).map_err(|(line, message)| IesError { line, message })?;
             row.push(c * factor);
         }
         candela.push(row);
@@ -164,7 +179,8 @@ pub fn parse(text: &str) -> Result<IesFile, IesError> {
 impl IesFile {
     /// Intensity (cd) at horizontal angle `h` and vertical angle `v` (degrees), bilinear in the
     /// grid, completed by the file's symmetry: one horizontal angle is rotational symmetry;
-    /// type C horizontals ending at 90° or 180° mirror into the full circle; type A/B
+    /// type C horizontals ending at 90° or 180° mirror into the full circle, and 90…270° mirror
+    /// about the C90–C270 plane; type A/B
     /// horizontals (or verticals) starting at 0 mirror into negative angles.
     pub fn intensity(&self, h: f64, v: f64) -> f64 {
         let h = self.fold_horizontal(h);
@@ -189,7 +205,14 @@ impl IesFile {
         match self.photometric_type {
             PhotometricType::C => {
                 let h = h.rem_euclid(360.0);
-                if last <= 90.0 {
+                if self.horizontal[0] >= 90.0 && last <= 270.0 {
+                    // Lateral symmetry about the plane C90–C270: C ↦ 180 - C, into [90, 270].
+                    if (90.0..=270.0).contains(&h) {
+                        h
+                    } else {
+                        (540.0 - h).rem_euclid(360.0)
+                    }
+                } else if last <= 90.0 {
                     // Quadrant symmetry: fold into [0, 90].
                     let h = if h > 180.0 { 360.0 - h } else { h };
                     if h > 90.0 {

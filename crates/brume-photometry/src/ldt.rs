@@ -99,16 +99,14 @@ pub fn parse(text: &str) -> Result<LdtFile, LdtError> {
     }
     let factor_line = 24;
     let factor = number(factor_line, header(23, "the conversion factor")?, "the conversion factor")?;
-    if factor < 0.0 {
-        return err(factor_line, format!("the conversion factor {factor} is negative"));
-    }
+    crate::check_factor(factor_line, "the conversion factor", factor).map_err(|(line, message)| LdtError { line, message })?;
     let sets = count(26, header(25, "the number of lamp sets")?, "the number of lamp sets n", 1, 20)?;
     // n lines each of: lamp count, lamp type, flux, colour temperature, colour rendering, watts.
     let set_line = |field: usize, set: usize| 26 + field * sets + set;
     let flux_line = set_line(2, 0);
     let flux = number(flux_line + 1, header(flux_line, "the first lamp set's flux")?, "the first lamp set's luminous flux (lm)")?;
-    if flux < 0.0 {
-        return err(flux_line + 1, format!("the luminous flux {flux} lm is negative"));
+    if !(flux > 0.0) {
+        return err(flux_line + 1, format!("the luminous flux {flux} lm must be positive (candela are given per 1000 lm of it)"));
     }
     header(set_line(5, sets - 1), "the lamp data (counts, types, fluxes, colour temperatures, colour rendering, watts)")?;
     for set in 0..sets {
@@ -174,6 +172,7 @@ pub fn parse(text: &str) -> Result<LdtFile, LdtError> {
             if v < 0.0 {
                 return err(line, format!("intensity {v} cd/klm is negative"));
             }
+            crate::check_candela(line, v * scale).map_err(|(line, message)| LdtError { line, message })?;
             row.push(v * scale);
         }
         candela.push(row);

@@ -30,3 +30,26 @@ pub(crate) fn locate(grid: &[f64], x: f64) -> (usize, f64) {
     let i = grid.partition_point(|&g| g <= x) - 1;
     (i, (x - grid[i]) / (grid[i + 1] - grid[i]))
 }
+
+/// The largest candela value accepted after every factor is applied. The GPU works in f32;
+/// 1e12 cd (ten million times a headlamp's peak) leaves room for the 1/d² and σs factors.
+pub const MAX_CANDELA: f64 = 1e12;
+/// The range of a photometric factor (multiplier, ballast, conversion factor).
+pub const FACTOR_RANGE: (f64, f64) = (1e-6, 1e6);
+
+/// A photometric factor must be positive and of ordinary size: an error `(line, message)` if not.
+pub(crate) fn check_factor(line: usize, what: &str, v: f64) -> Result<(), (usize, String)> {
+    let (lo, hi) = FACTOR_RANGE;
+    if !(v >= lo && v <= hi) {
+        return Err((line, format!("{what} {v} is out of range; give a positive factor from {lo:e} to {hi:e}")));
+    }
+    Ok(())
+}
+
+/// A candela value (factors applied) must be at most [`MAX_CANDELA`].
+pub(crate) fn check_candela(line: usize, cd: f64) -> Result<(), (usize, String)> {
+    if !(cd <= MAX_CANDELA) {
+        return Err((line, format!("the intensity {cd:e} cd (factors applied) is above brume's limit of {MAX_CANDELA:e} cd")));
+    }
+    Ok(())
+}

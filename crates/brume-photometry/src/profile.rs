@@ -105,6 +105,8 @@ impl Profile {
                 let last = *hs.last().expect("at least one angle");
                 let h = if hs.len() == 1 {
                     vec![0.0, 360.0]
+                } else if hs[0] >= 90.0 && last <= 270.0 {
+                    grid(&[hs.clone(), mirror(hs, 180.0, -1.0), mirror(hs, 540.0, -1.0), vec![0.0, 360.0]], 0.0, 360.0)
                 } else if last <= 90.0 {
                     grid(
                         &[hs.clone(), mirror(hs, 180.0, -1.0), mirror(hs, 180.0, 1.0), mirror(hs, 360.0, -1.0), vec![0.0, 360.0]],

@@ -115,6 +115,24 @@ fn every_malformed_case_names_its_line() {
     fails(&TYPE_C_QUADRANT.replace("100 80 10", "100 80 inf"), 9, "finite");
 }
 
+/// Every photometric factor is checked as the candela values are (issue 15, item 6), and the
+/// scaled candela must stay within brume's range (item 9).
+#[test]
+fn every_photometric_factor_is_validated() {
+    let header = "1 1000 2.0 3 2 1 2 0.1 0.1 0.0\n0.5 1.0 50";
+    let with = |h: &str| TYPE_C_QUADRANT.replace(header, h);
+    fails(&with("1 1000 2.0 3 2 1 2 0.1 0.1 0.0\n-1 1.0 50"), 6, "ballast factor");
+    fails(&with("1 1000 2.0 3 2 1 2 0.1 0.1 0.0\n0 1.0 50"), 6, "ballast factor");
+    fails(&with("1 1000 1e300 3 2 1 2 0.1 0.1 0.0\n0.5 1.0 50"), 5, "multiplier");
+    fails(&with("1 1000 0 3 2 1 2 0.1 0.1 0.0\n0.5 1.0 50"), 5, "multiplier");
+    fails(&with("1 -5 2.0 3 2 1 2 0.1 0.1 0.0\n0.5 1.0 50"), 5, "lumens");
+    fails(&with("0 1000 2.0 3 2 1 2 0.1 0.1 0.0\n0.5 1.0 50"), 5, "lamps");
+    fails(&TYPE_C_QUADRANT.replace("200 160 20", "200 1e39 20"), 10, "limit");
+    // LM-63-1995 uses the ballast-lamp factor; 2002 calls it "future use" and ignores it.
+    fails(&TYPE_A.replace("1 0.5 55", "1 -0.5 55"), 4, "ballast-lamp");
+    assert!(ies::parse(&with("1 1000 2.0 3 2 1 2 0.1 0.1 0.0\n0.5 -1.0 50")).is_ok());
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
 

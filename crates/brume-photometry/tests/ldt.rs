@@ -105,10 +105,11 @@ fn every_malformed_case_names_its_line() {
     fails(&with(3, "7"), 3, "symmetry indicator");
     fails(&with(4, "0"), 4, "number of C planes");
     fails(&with(6, "2.5"), 6, "γ angles");
-    fails(&with(24, "-1"), 24, "negative");
+    fails(&with(24, "-1"), 24, "conversion factor -1 is out of range");
+    fails(&with(24, "1e300"), 24, "out of range");
     fails(&with(24, "x"), 24, "not a finite number");
     fails(&with(26, "0"), 26, "lamp sets");
-    fails(&with(29, "-5"), 29, "negative");
+    fails(&with(29, "-5"), 29, "must be positive");
     fails(&with(44, "NaN"), 44, "not a finite number");
     // Lines 43 (the C angle), 44-45 (γ), 46-47 (intensities).
     fails(&with(45, "0"), 45, "not strictly increasing");

@@ -152,3 +152,64 @@ fn arc_crossings_separate_the_cells_the_arc_passes_through() {
         }
     }
 }
+
+/// An IES file (LM-63-2002, absolute photometry) with candela `f(h, v)` on the given angles.
+fn ies_text(kind: u32, vertical: &[f64], horizontal: &[f64], f: &dyn Fn(f64, f64) -> f64) -> String {
+    let list = |a: &[f64]| a.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(" ");
+    let mut s = format!(
+        "IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 {} {} {kind} 2 0 0 0\n1 1 10\n{}\n{}\n",
+        vertical.len(),
+        horizontal.len(),
+        list(vertical),
+        list(horizontal)
+    );
+    for &h in horizontal {
+        s += &list(&vertical.iter().map(|&v| f(h, v)).collect::<Vec<_>>());
+        s += "\n";
+    }
+    s
+}
+
+fn steps(lo: f64, hi: f64, step: f64) -> Vec<f64> {
+    (0..=((hi - lo) / step).round() as usize).map(|i| lo + i as f64 * step).collect()
+}
+
+/// Every symmetry that LM-63 allows gives the same light as the full web of that light
+/// (issue 15, item 7: 90…270 was clamped instead of mirrored).
+#[test]
+fn every_lm63_symmetry_equals_the_full_web() {
+    let deg = |a: f64| a.to_radians();
+    let gamma = steps(0.0, 180.0, 30.0);
+    let base = |v: f64| 100.0 + 50.0 * deg(v).cos();
+    // Type C: each case with a distribution that has exactly its symmetry.
+    let type_c: [(&str, Vec<f64>, Box<dyn Fn(f64, f64) -> f64>); 5] = [
+        ("one plane", vec![0.0], Box::new(move |_, v| base(v))),
+        ("0-90", steps(0.0, 90.0, 15.0), Box::new(move |c, v| base(v) * (2.0 + deg(2.0 * c).cos()))),
+        ("0-180", steps(0.0, 180.0, 15.0), Box::new(move |c, v| base(v) * (2.0 + deg(c).cos() + 0.3 * deg(2.0 * c).cos()))),
+        ("90-270", steps(90.0, 270.0, 15.0), Box::new(move |c, v| base(v) * (2.0 + deg(c).sin() + 0.3 * deg(2.0 * c).cos()))),
+        ("0-360", steps(0.0, 345.0, 15.0), Box::new(move |c, v| base(v) * (2.0 + deg(c).sin() + 0.5 * deg(c).cos()))),
+    ];
+    let full_c = steps(0.0, 345.0, 15.0);
+    for (name, reduced, f) in &type_c {
+        let part = Profile::from_ies(&ies::parse(&ies_text(1, &gamma, reduced, f)).unwrap());
+        let full = Profile::from_ies(&ies::parse(&ies_text(1, &gamma, &full_c, f)).unwrap());
+        for (c, g) in angle_pairs().filter(|&(_, g)| (0.0..=180.0).contains(&g)) {
+            let (a, b) = (part.at_angles(c, g), full.at_angles(c, g));
+            assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "type C {name}: C {c} γ {g}: {a} against the full web's {b}");
+        }
+    }
+    // Types A and B: horizontals 0..90 mirror into -90..0, and so do verticals 0..90.
+    for kind in [2, 3] {
+        let f = move |h: f64, v: f64| (2.0 + deg(h).cos() + 0.2 * deg(2.0 * h).cos()) * (3.0 + deg(v).cos());
+        let half = steps(0.0, 90.0, 15.0);
+        let whole = steps(-90.0, 90.0, 15.0);
+        for (name, vertical, horizontal) in [("H 0-90", &whole, &half), ("V 0-90", &half, &whole), ("both 0-90", &half, &half)] {
+            let part = Profile::from_ies(&ies::parse(&ies_text(kind, vertical, horizontal, &f)).unwrap());
+            let full = Profile::from_ies(&ies::parse(&ies_text(kind, &whole, &whole, &f)).unwrap());
+            for (h, v) in angle_pairs().filter(|&(h, v)| h.abs() <= 90.0 && v.abs() <= 90.0) {
+                let (a, b) = (part.at_angles(h, v), full.at_angles(h, v));
+                assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "type {kind} {name}: H {h} V {v}: {a} against {b}");
+            }
+        }
+    }
+}
