@@ -16,7 +16,13 @@
 // Pieces outside the measured web (I = 0) cost nothing. No table of the profile is used: none
 // follows a 1 degree cut-off along every great circle (see docs/method.md, "Profile lights").
 
-const int CELL_MAX_PIECES = 1024;
+// CELL_MAX_PIECES (defined by methods/table.rs for the scene's finest web) bounds the loop; a
+// working walk never reaches it.
+#ifndef CELL_MAX_PIECES
+#error "CELL_MAX_PIECES must be defined for the scene's webs (methods/table.rs, cell_max_pieces)"
+#endif
+// Set when a walk ended before theta1 (its cap, or lavapipe's loop budget: scatter.comp).
+bool cell_walk_cut_short = false;
 const float CELL_X[3] = CELL_GL_X;  // 3-point Gauss-Legendre on [0, 1] (methods/table.rs)
 const float CELL_W[3] = CELL_GL_W;
 
@@ -147,6 +153,7 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
         }
         a = b;
     }
+    if (a < theta1) cell_walk_cut_short = true;
 #ifdef GREY_MEDIUM
     sum = vec3(sum[0]);
 #endif

@@ -26,7 +26,8 @@ void main() {
     vec3 air = vec3(0.0);
     int count = int(frame.light_count);
     // Only the light kinds the scene has are compiled (POINT_LIGHTS, PROFILE_LIGHTS).
-    for (int i = 0; i < count; ++i) {
+    int i = 0;
+    for (; i < count; ++i) {
 #ifdef PROFILE_LIGHTS
 #ifdef POINT_LIGHTS
         if (frame.lights[i].kind == LIGHT_PROFILE)
@@ -40,6 +41,22 @@ void main() {
         air += point_airlight(frame.eye.xyz, v, d, frame.lights[i].position,
                               frame.lights[i].intensity, frame.sigma_t.rgb, frame.sigma_s.rgb);
 #endif
+    }
+    // lavapipe (llvmpipe) ends every loop of an invocation silently once all its loops together
+    // have run 65535 iterations (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop). A loop
+    // whose trip count the compiler cannot know, run after all the work, comes up short exactly
+    // when that budget ran out; so does a cell walk cut short by its own cap. Such a pixel is
+    // marked -INF, which the host turns into an error instead of a wrong image
+    // (renderer.rs, LOOP_BUDGET_MARK).
+    int sentinel = 0;
+    for (int k = 0; k < count + 2; ++k) ++sentinel;
+    bool complete = i == count && sentinel == count + 2;
+#ifdef CELL_MAX_PIECES
+    complete = complete && !cell_walk_cut_short;
+#endif
+    if (!complete) {
+        surface = vec3(-INF);
+        air = vec3(-INF);
     }
     imageStore(out_final, ivec2(px), vec4(surface + air, d));
     imageStore(out_airlight, ivec2(px), vec4(air, 0.0));

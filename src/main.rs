@@ -2,9 +2,11 @@
 
 mod report;
 
+use brume::{check_validation, explain, pass_names, render_gpu, render_reference};
+
 use anyhow::{bail, Result};
-use brume_reference::{compare, probe, reference, stability};
-use brume_render::{exr_io, FrameState, Method, Renderer, RendererOptions, Scene};
+use brume_reference::{compare, probe, stability};
+use brume_render::{exr_io, output, FrameState, Method, Renderer, RendererOptions, Scene};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -103,36 +105,14 @@ enum Command {
     },
 }
 
-fn options(cli: &Cli, no_prune: bool, method: Method) -> RendererOptions {
-    let mut options = RendererOptions { prune: !no_prune, method, ..Default::default() };
+fn options(cli: &Cli, no_prune: bool, method: Method) -> Result<RendererOptions> {
+    // From the environment, with BRUME_VALIDATION checked: a value it does not understand is an
+    // error, not "off".
+    let mut options = RendererOptions { prune: !no_prune, method, context: brume_vk::ContextOptions::from_env()?, ..Default::default() };
     if let Some(d) = &cli.device {
         options.context.device = Some(d.clone());
     }
-    options
-}
-
-fn pass_names(renderer: &Renderer) -> String {
-    renderer.passes().iter().map(|p| p.name()).collect::<Vec<_>>().join(", ")
-}
-
-/// Fails when the validation layer reported errors during the run.
-fn check_validation(renderer: &Renderer) -> Result<()> {
-    let n = renderer.context().validation_errors();
-    if n > 0 {
-        bail!("the Vulkan validation layer reported {n} error(s):\n{}", renderer.context().validation_messages().join("\n"));
-    }
-    Ok(())
-}
-
-/// Prints the variant and where each table came from.
-fn explain(renderer: &Renderer) {
-    for line in renderer.variant().explain() {
-        println!("{line}");
-    }
-    for (table, source) in renderer.table_sources() {
-        println!("table: {table}, {source}");
-    }
-    println!("passes: {}", pass_names(renderer));
+    Ok(options)
 }
 
 fn render(
@@ -145,41 +125,34 @@ fn render(
     method: Method,
 ) -> Result<()> {
     let scene = Scene::load(scene_path)?;
-    if let Some(parent) = output.parent().filter(|p| !p.as_os_str().is_empty()) {
-        if !parent.is_dir() {
-            bail!("{}: the output folder {} does not exist", output.display(), parent.display());
-        }
-    }
-    let state = FrameState::of_scene(&scene);
+    // Before any work: the output may be written and replaces no input.
+    let target = output::check(output, &scene.inputs)?;
     let frame = if use_reference {
         let bar = indicatif::ProgressBar::new(scene.height as u64).with_message("rows (CPU reference)");
         bar.set_style(
             indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} [{elapsed_precise}, eta {eta}]").expect("template"),
         );
-        let mut frame = reference::render(&scene, &state, &|| bar.inc(1));
+        let frame = render_reference(&scene, &|| bar.inc(1))?;
         bar.finish_and_clear();
-        frame.keep_layers(&scene.layers);
         frame
     } else {
         // One frame: one slot is enough.
-        let mut renderer = Renderer::new(&scene, &RendererOptions { frames_in_flight: 1, ..options(cli, no_prune, method) })?;
-        if show {
-            explain(&renderer);
-        }
-        let (frame, times) = renderer.render(&state)?;
-        check_validation(&renderer)?;
-        tracing::info!("raster {:.3} ms, scatter {:.3} ms (GPU)", times.raster_ns / 1e6, times.scatter_ns / 1e6);
-        frame
+        let options = RendererOptions { frames_in_flight: 1, ..options(cli, no_prune, method)? };
+        render_gpu(&scene, &options, &|r| {
+            if show {
+                explain(r)
+            }
+        })?
     };
-    if !frame.all_finite() {
-        bail!("the rendered image has non-finite values; nothing was written (this is a bug: please report the scene)");
-    }
-    exr_io::write(output, &frame)?;
+    exr_io::write(&target, &frame)?;
     println!("wrote {} ({}x{})", output.display(), frame.width, frame.height);
     Ok(())
 }
 
 fn compare_cmd(a: &PathBuf, b: &PathBuf, max_rel: Option<f64>) -> Result<bool> {
+    if let Some(limit) = max_rel.filter(|l| !(l.is_finite() && *l >= 0.0)) {
+        bail!("--max-rel {limit}: give a finite relative error of at least 0, e.g. 1e-3");
+    }
     let x = exr_io::read(a)?;
     let y = exr_io::read(b)?;
     let c = compare::compare(&x, &y)?;
@@ -194,7 +167,20 @@ fn compare_cmd(a: &PathBuf, b: &PathBuf, max_rel: Option<f64>) -> Result<bool> {
         compare::EDGE_DEPTH_TOLERANCE,
         c.ambiguous_pixels
     );
-    let worst = c.layer("RGB").map(|l| l.max).unwrap_or(0.0);
+    // A comparison that compared nothing, or met a non-finite value, proves nothing: it fails.
+    for (file, name) in [(&x, a), (&y, b)] {
+        let bad = file.radiance.iter().flatten().filter(|v| !v.is_finite()).count();
+        if bad > 0 {
+            eprintln!("error: {} has {bad} non-finite R, G, B value(s) (NaN or infinite); nothing to compare them with", name.display());
+            return Ok(false);
+        }
+    }
+    let rgb = c.layer("RGB");
+    if rgb.map(|l| l.samples).unwrap_or(0) == 0 {
+        eprintln!("error: no R, G, B sample was compared (every pixel is black in both, or left out); the comparison proves nothing");
+        return Ok(false);
+    }
+    let worst = rgb.map(|l| l.max).unwrap_or(f64::NAN);
     Ok(match max_rel {
         Some(limit) if !(worst <= limit) => {
             eprintln!("error: max relative error of R, G, B is {worst:.3e}, above --max-rel {limit:e}");
@@ -215,7 +201,7 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
     }
     let scene = Scene::load(scene_path)?;
     let start = std::time::Instant::now();
-    let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method.clone()))?;
+    let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method.clone())?)?;
     let startup = start.elapsed().as_secs_f64();
     let state = FrameState::of_scene(&scene);
     // The first frame builds every lamp's slice tables (as any frame does for lamps the camera
@@ -275,13 +261,14 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
     Ok(())
 }
 
-fn device_options(cli: &Cli) -> brume_vk::ContextOptions {
-    options(cli, false, Method::default()).context
+fn device_options(cli: &Cli) -> Result<brume_vk::ContextOptions> {
+    Ok(options(cli, false, Method::default())?.context)
 }
 
 fn probe_cmd(cli: &Cli, rays_path: &PathBuf, output: &PathBuf, method: &Method) -> Result<()> {
     let rays = probe::load_rays(rays_path)?;
-    let p = probe::Probe::new(&device_options(cli))?;
+    let target = output::check(output, std::slice::from_ref(rays_path))?;
+    let p = probe::Probe::new(&device_options(cli)?)?;
     let gpu = p.evaluate_with(&rays, method)?;
     if p.context().validation_errors() > 0 {
         bail!("the Vulkan validation layer reported errors:\n{}", p.context().validation_messages().join("\n"));
@@ -298,20 +285,9 @@ fn probe_cmd(cli: &Cli, rays_path: &PathBuf, output: &PathBuf, method: &Method) 
     let info = p.context().info();
     let doc = serde_json::json!({ "method": method.to_string(), "device": info.name, "results": results });
     let text = serde_json::to_string_pretty(&doc)? + "\n";
-    write_atomically(output, text.as_bytes())?;
+    output::write_atomically(&target, text.as_bytes())?;
     println!("wrote {} ({} rays)", output.display(), rays.len());
     Ok(())
-}
-
-/// Writes under a temporary name in the same folder, then renames into place.
-fn write_atomically(path: &PathBuf, bytes: &[u8]) -> Result<()> {
-    let name = path.file_name().ok_or_else(|| anyhow::anyhow!("{}: no file name", path.display()))?;
-    let tmp = path.with_file_name(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        anyhow::anyhow!("{}: cannot move into place: {e}", path.display())
-    })
 }
 
 fn today() -> String {
@@ -324,15 +300,10 @@ fn today() -> String {
 }
 
 fn stability_cmd(cli: &Cli, output: &PathBuf) -> Result<()> {
-    let p = probe::Probe::new(&device_options(cli))?;
-    let date = std::process::Command::new("date")
-        .arg("+%Y-%m-%d")
-        .output()
-        .ok()
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_default();
-    let md = stability::report(&p, &date)?;
-    write_atomically(output, md.as_bytes())?;
+    let target = output::check(output, &[])?;
+    let p = probe::Probe::new(&device_options(cli)?)?;
+    let md = stability::report(&p, &today())?;
+    output::write_atomically(&target, md.as_bytes())?;
     print!("{md}");
     Ok(())
 }
@@ -376,7 +347,26 @@ fn run(cli: &Cli) -> Result<bool> {
     }
 }
 
+/// On SIGINT, SIGTERM or SIGHUP: remove the temporary files of outputs being written, then exit
+/// as a process killed by that signal would (130 for Ctrl-C).
+fn remove_temporary_files_on_signals() {
+    let handler = || {
+        output::remove_temporary_files();
+        eprintln!("brume: interrupted; no output was written");
+        std::process::exit(130);
+    };
+    if let Err(e) = ctrlc::set_handler(handler) {
+        tracing::warn!("cannot install the signal handler (temporary files may stay behind on Ctrl-C): {e}");
+    }
+}
+
 fn main() -> ExitCode {
+    // Printing to a closed pipe (`brume compare … | head`) ends the process quietly, as
+    // command-line tools do, instead of panicking in println!.
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let level = match cli.verbose {
         0 => "warn",
@@ -387,6 +377,7 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .with_env_filter(tracing_subscriber::EnvFilter::try_from_env("BRUME_LOG").unwrap_or_else(|_| level.into()))
         .init();
+    remove_temporary_files_on_signals();
     match run(&cli) {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),

@@ -331,9 +331,12 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 impl LightFrame {
     /// `None` when `aim` is zero or `up` is (nearly) parallel to it.
     pub fn new(aim: [f64; 3], up: [f64; 3]) -> Option<LightFrame> {
+        // Scaled by the largest component first: any finite magnitude works (1e300 included).
         let unit = |v: [f64; 3]| {
+            let m = v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+            let v = v.map(|c| c / m);
             let n = dot(v, v).sqrt();
-            (n > 0.0 && n.is_finite()).then(|| v.map(|c| c / n))
+            (m > 0.0 && m.is_finite() && n > 0.0).then(|| v.map(|c| c / n))
         };
         let aim = unit(aim)?;
         let u = unit(up)?;

@@ -11,7 +11,7 @@ use brume_render::scene::LightKind;
 use brume_render::tables::{self, Uploaded};
 use brume_render::variant::{Layers, Variant};
 use brume_tables::reference::point_airlight;
-use brume_tables::vec3::{norm, Vec3};
+use brume_tables::vec3::{unit, Vec3};
 use brume_tables::{Phase, RayLight};
 use brume_vk::buffer::barrier_to_host;
 use brume_vk::pipeline::{DescriptorSet, Pipeline, Sampler};
@@ -75,13 +75,35 @@ pub fn parse_rays(text: &str) -> Result<Vec<ProbeRay>> {
     rays.iter().enumerate().map(|(i, r)| parse_ray(r, i)).collect()
 }
 
+/// Keys a ray may have besides its inputs: a label and the known answer, which the probe ignores
+/// (as in `tests/data/reference-rays.json`).
+const RAY_ANNOTATIONS: [&str; 3] = ["name", "airlight", "relative_uncertainty"];
+
+/// An error naming the first key of `v` (an object) that is not in `allowed`; a misspelt key
+/// must not fall back to a default silently.
+fn check_keys(v: &Value, i: usize, what: &str, allowed: &[&str]) -> Result<()> {
+    let Some(map) = v.as_object() else { return Err(ray_error(i, format!("{what} must be an object {{...}}"))) };
+    if let Some(k) = map.keys().find(|k| !allowed.contains(&k.as_str())) {
+        let prefix = if what == "the ray" { String::new() } else { format!("{what}.") };
+        return Err(ray_error(i, format!("unknown key {prefix}{k:?} in {what}; the keys are {}", allowed.join(", "))));
+    }
+    Ok(())
+}
+
 fn parse_ray(r: &Value, i: usize) -> Result<ProbeRay> {
+    let inputs = ["origin", "direction", "distance", "extinction", "albedo", "phase", "light"];
+    check_keys(r, i, "the ray", &[&inputs[..], &RAY_ANNOTATIONS[..]].concat())?;
+    if let Some(p) = r.get("phase") {
+        check_keys(p, i, "phase", &["model", "g"])?;
+    }
+    if let Some(l) = r.get("light") {
+        check_keys(l, i, "light", &["kind", "position", "intensity_cd"])?;
+    }
     let get = |k: &str| r.get(k).ok_or_else(|| ray_error(i, format!("{k} is missing")));
     let origin = vec3_of(get("origin")?, i, "origin")?;
-    let direction = vec3_of(get("direction")?, i, "direction")?;
-    if norm(direction) == 0.0 || !norm(direction).is_finite() {
-        return Err(ray_error(i, "direction is zero; give a non-zero vector".into()));
-    }
+    // Any finite magnitude: normalised in f64 (scaled first, so 1e300 works).
+    let direction = unit(vec3_of(get("direction")?, i, "direction")?)
+        .ok_or_else(|| ray_error(i, "direction is zero; give a non-zero vector".into()))?;
     let distance = match get("distance")? {
         Value::String(s) if s == "inf" => f64::INFINITY,
         v => number_of(v, i, "distance (a number or \"inf\")")?,
@@ -116,11 +138,27 @@ fn parse_ray(r: &Value, i: usize) -> Result<ProbeRay> {
     if intensity < 0.0 {
         return Err(ray_error(i, format!("light.intensity_cd = {intensity} is negative")));
     }
+    // The scene's limits: the GPU works in f32.
+    use brume_render::scene::{MAX_CANDELA, MAX_COORDINATE, MAX_EXTINCTION};
+    for (key, p) in [("origin", origin), ("light.position", light_position)] {
+        if p.iter().any(|c| c.abs() > MAX_COORDINATE) {
+            return Err(ray_error(i, format!("{key} = {p:?} is out of range; coordinates must be within ±{MAX_COORDINATE:e} m")));
+        }
+    }
+    if distance.is_finite() && distance > 2.0 * MAX_COORDINATE {
+        return Err(ray_error(i, format!("distance = {distance} is out of range; give at most {:e} m, or \"inf\"", 2.0 * MAX_COORDINATE)));
+    }
+    if extinction > MAX_EXTINCTION {
+        return Err(ray_error(i, format!("extinction = {extinction} is above brume's limit of {MAX_EXTINCTION:e} per metre")));
+    }
+    if intensity > MAX_CANDELA {
+        return Err(ray_error(i, format!("light.intensity_cd = {intensity} is above brume's limit of {MAX_CANDELA:e} cd")));
+    }
     Ok(ProbeRay { origin, direction, distance, extinction, albedo, phase, light_position, intensity })
 }
 
 pub fn load_rays(path: &Path) -> Result<Vec<ProbeRay>> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|cause| Error::Read { path: path.to_path_buf(), cause })?;
     parse_rays(&text).map_err(|e| Error::Other(format!("{}: {e}", path.display())))
 }
 

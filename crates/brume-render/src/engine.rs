@@ -118,8 +118,9 @@ impl Engine {
 
         let ctx = Context::new(&options.context)?;
         let extent = vk::Extent2D { width: scene.width, height: scene.height };
-        let profile_buffers = if profiles {
-            let (dir, data) = profiles::pack_webs(&scene.profiles);
+        let webs = profiles.then(|| profiles::pack_webs(&scene.profiles));
+        check_device_limits(scene, &ctx, options.frames_in_flight.max(1), webs.as_ref().map(|(_, d)| d.len() * 4).unwrap_or(0))?;
+        let profile_buffers = if let Some((dir, data)) = webs {
             Some((Buffer::storage_with(&ctx, "profile directory", &dir)?, Buffer::storage_with(&ctx, "profile webs", &data)?))
         } else {
             None
@@ -175,4 +176,73 @@ impl Engine {
     pub fn scatter_spirv_bytes(&self) -> usize {
         self.scatter.as_ref().map(|s| s.scatter.spirv_bytes).unwrap_or(0)
     }
+}
+
+/// Bytes per pixel of one frame slot on the device: surface colour and the two scatter outputs
+/// (RGBA32F), depth (f32), and up to three RGBA32F readback buffers (`frames.rs`).
+const SLOT_BYTES_PER_PIXEL: u64 = 16 + 4 + 16 + 16 + 3 * 16;
+/// The largest single allocation per pixel: one RGBA32F image or readback buffer.
+const LARGEST_BYTES_PER_PIXEL: u64 = 16;
+
+/// Every device limit a scene can exceed, checked before anything is built, with the key to
+/// change and the largest value that fits (issue 15, item 5: past maxStorageBufferRange the
+/// webs rendered garbage when validation was off; 16384² failed with "out of memory").
+fn check_device_limits(scene: &Scene, ctx: &Context, slots: usize, web_bytes: usize) -> Result<()> {
+    let limits = ctx.limits();
+    let at = |message: String| Error::Scene { path: scene.path.clone(), line: None, message };
+    let side = limits.max_image_dimension_2d;
+    for (key, n) in [("output.width", scene.width), ("output.height", scene.height)] {
+        if n > side {
+            return Err(at(format!("{key} = {n} is above this device's largest image side, {side} (maxImageDimension2D)")));
+        }
+    }
+    let pixels = scene.width as u64 * scene.height as u64;
+    // The largest size with the scene's aspect ratio whose `per_pixel` bytes fit in `budget`.
+    let fitting = |budget: u64, per_pixel: u64| {
+        let k = ((budget / per_pixel) as f64 / pixels as f64).sqrt().min(1.0);
+        format!("{}×{}", (scene.width as f64 * k).floor() as u64, (scene.height as f64 * k).floor() as u64)
+    };
+    let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+    let largest = pixels * LARGEST_BYTES_PER_PIXEL;
+    if largest > limits.max_allocation_bytes {
+        return Err(at(format!(
+            "output.width × output.height = {}×{} needs images of {:.0} MiB, above this device's largest allocation of {:.0} MiB \
+             (maxMemoryAllocationSize); the largest image of this shape that fits is {}",
+            scene.width,
+            scene.height,
+            mib(largest),
+            mib(limits.max_allocation_bytes),
+            fitting(limits.max_allocation_bytes, LARGEST_BYTES_PER_PIXEL)
+        )));
+    }
+    let total = pixels * SLOT_BYTES_PER_PIXEL * slots as u64;
+    if total > limits.max_heap_bytes {
+        return Err(at(format!(
+            "output.width × output.height = {}×{} needs {:.0} MiB for {slots} frame(s) in flight, above this device's memory of \
+             {:.0} MiB; the largest image of this shape that fits is {}",
+            scene.width,
+            scene.height,
+            mib(total),
+            mib(limits.max_heap_bytes),
+            fitting(limits.max_heap_bytes, SLOT_BYTES_PER_PIXEL * slots as u64)
+        )));
+    }
+    let web_limit = limits.max_storage_buffer_range.min(limits.max_allocation_bytes);
+    if web_bytes as u64 > web_limit {
+        let files: Vec<String> = scene
+            .profiles
+            .iter()
+            .map(|p| {
+                format!("{} ({:.1} MiB)", p.path.display(), mib(4 * (p.profile.cd.len() + p.profile.h.len() + p.profile.v.len()) as u64))
+            })
+            .collect();
+        return Err(at(format!(
+            "the profile webs need {:.1} MiB together, above this device's storage buffer limit of {:.0} MiB (maxStorageBufferRange): \
+             {}; resample the finest web to fewer angles",
+            mib(web_bytes as u64),
+            mib(web_limit),
+            files.join(", ")
+        )));
+    }
+    Ok(())
 }

@@ -3,8 +3,10 @@ use thiserror::Error;
 
 #[derive(Debug, Error)]
 pub enum Error {
-    #[error("{path}: cannot read: {source}")]
-    Read { path: PathBuf, source: std::io::Error },
+    /// The io error is in the message and deliberately not a `source`, so that `{:#}` does not
+    /// print it twice.
+    #[error("{path}: cannot read: {cause}")]
+    Read { path: PathBuf, cause: std::io::Error },
     /// A problem in a scene file, with the line where it is and what to do.
     #[error("{path}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
     Scene { path: PathBuf, line: Option<usize>, message: String },
@@ -15,6 +17,9 @@ pub enum Error {
     Profile(String),
     #[error("{path}: {message}")]
     Image { path: PathBuf, message: String },
+    /// An output that may not be written, or could not be.
+    #[error("{path}: {message}")]
+    Output { path: PathBuf, message: String },
     #[error(transparent)]
     Vulkan(#[from] brume_vk::Error),
     #[error("{0}")]

@@ -39,16 +39,9 @@ pub fn write(path: &Path, frame: &FrameImages) -> Result<()> {
         AnyChannels::sort(channels.into()),
     );
     let image = Image::from_layer(layer);
-    let file_name = path.file_name().ok_or_else(|| image_error(path, "output path has no file name".into()))?;
-    let tmp = path.with_file_name(format!(".{}.tmp-{}", file_name.to_string_lossy(), std::process::id()));
-    if let Err(e) = image.write().to_file(&tmp) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(image_error(path, format!("cannot write EXR: {e}")));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        image_error(path, format!("cannot move the finished EXR into place: {e}"))
-    })
+    let tmp = crate::output::TemporaryFile::create(path)?;
+    image.write().to_file(tmp.path()).map_err(|e| image_error(path, format!("cannot write EXR: {e}")))?;
+    tmp.persist()
 }
 
 /// Reads the layers brume writes; a layer absent from the file is left empty.

@@ -12,7 +12,8 @@
 //! - the GPU side: [`gpu`] (data layout shared with GLSL, pass interfaces, programs),
 //!   [`passes`] (raster, scatter), [`engine`] (built once), [`frames`] (one frame in flight),
 //!   [`renderer`] (the ring and its API), [`tables`] and [`table_cache`];
-//! - output: [`frame`] (the layers in host memory), [`exr_io`].
+//! - output: [`frame`] (the layers in host memory), [`exr_io`], [`output`] (which paths may be
+//!   written, and writing them whole or not at all).
 
 pub mod camera;
 pub mod engine;
@@ -23,6 +24,7 @@ pub mod frames;
 pub mod gpu;
 pub mod mesh;
 pub mod methods;
+pub mod output;
 pub mod passes;
 pub mod profiles;
 pub mod renderer;

@@ -26,6 +26,9 @@ use brume_vk::query::TimestampPool;
 use brume_vk::sync::TimelineSemaphore;
 use brume_vk::{vk, CommandBuffer, Context};
 
+/// The value `scatter.comp` stores in a pixel whose loops were cut short.
+pub const LOOP_BUDGET_MARK: f32 = f32::NEG_INFINITY;
+
 /// What changes from frame to frame.
 #[derive(Clone, Debug)]
 pub struct FrameState {
@@ -206,7 +209,8 @@ impl Renderer {
             .ok_or_else(|| Error::Other(format!("frame {} is not in flight: it was read already, or never submitted", ticket.0)))
     }
 
-    /// Waits for a submitted frame and reads back the layers the scene asks for.
+    /// Waits for a submitted frame and reads back the layers the scene asks for. An error if the
+    /// scatter pass marked a pixel it could not finish (`scatter.comp`).
     pub fn read(&mut self, ticket: FrameTicket) -> Result<(FrameImages, PassTimes)> {
         let p = self.pending(ticket)?;
         self.timeline.wait(p.timeline_value)?;
@@ -252,6 +256,15 @@ impl Renderer {
                             .collect();
                 }
             }
+        }
+        let marked = frame.radiance.iter().filter(|p| p[0] == LOOP_BUDGET_MARK).count();
+        if marked > 0 {
+            return Err(Error::Other(format!(
+                "{marked} pixel(s) could not be finished: their shader ran out of loop iterations (lavapipe ends every loop of \
+                 an invocation after 65535 iterations in all, LP_MAX_TGSI_LOOP_ITERATIONS) or a cell walk reached its cap; \
+                 no image was made rather than a wrong one. Use --method table (the default) for profile lights, a coarser \
+                 profile web, fewer lights, or a GPU"
+            )));
         }
         if self.engine.scatter.is_none() {
             // No scattering: the fogged surface is the whole image and the airlight is zero.

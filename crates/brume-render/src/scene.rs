@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::mesh::{self, Triangle};
 use crate::variant::Layers;
 use brume_photometry::{LightFrame, Profile};
-use brume_tables::vec3::{cross, norm, sub};
+use brume_tables::vec3::{cross, norm, sub, unit};
 use brume_tables::Phase;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -17,6 +17,16 @@ use toml::Spanned;
 
 /// The largest accepted image side, in pixels.
 pub const MAX_RESOLUTION: u32 = 16384;
+/// The largest accepted coordinate (camera, look-at, lights, mesh vertices), metres. The GPU
+/// works in f32: beyond this a squared distance could overflow, and a metre is lost in rounding
+/// long before.
+pub const MAX_COORDINATE: f64 = 1e7;
+/// The largest accepted candela value of a point light, or of a profile's peak × scale.
+pub const MAX_CANDELA: f64 = brume_photometry::MAX_CANDELA;
+/// The largest accepted extinction σt, 1/m (a meteorological optical range of 3 mm).
+pub const MAX_EXTINCTION: f64 = 1e3;
+/// A light closer than this to the camera is refused: every view ray would pass through it.
+pub const MIN_LIGHT_DISTANCE: f64 = 1e-3;
 /// `σt = -ln(0.05) / V` for a meteorological optical range `V` (WMO/CIE, 5 % contrast).
 pub const MOR_CONTRAST_LN: f64 = 2.995_732_273_553_991;
 
@@ -76,9 +86,9 @@ struct RawOutput {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCamera {
-    position: Spanned<[f64; 3]>,
-    look_at: Spanned<[f64; 3]>,
-    up: Option<Spanned<[f64; 3]>>,
+    position: Spanned<Vec<f64>>,
+    look_at: Spanned<Vec<f64>>,
+    up: Option<Spanned<Vec<f64>>>,
     vfov_deg: Spanned<f64>,
 }
 
@@ -102,11 +112,11 @@ struct RawPhase {
 #[serde(deny_unknown_fields)]
 struct RawLight {
     kind: Spanned<String>,
-    position: Spanned<[f64; 3]>,
+    position: Spanned<Vec<f64>>,
     intensity_cd: Option<Spanned<Rgb>>,
     profile: Option<Spanned<String>>,
-    aim: Option<Spanned<[f64; 3]>>,
-    up: Option<Spanned<[f64; 3]>>,
+    aim: Option<Spanned<Vec<f64>>>,
+    up: Option<Spanned<Vec<f64>>>,
     scale: Option<Spanned<Rgb>>,
 }
 
@@ -249,6 +259,9 @@ pub struct ProfileRef {
 #[derive(Clone, Debug)]
 pub struct Scene {
     pub path: PathBuf,
+    /// Every file the scene was read from: itself, its OBJs and MTLs, its profiles. An output
+    /// must be none of them.
+    pub inputs: Vec<PathBuf>,
     pub width: u32,
     pub height: u32,
     pub camera: CameraDesc,
@@ -273,19 +286,49 @@ impl Checker<'_> {
     fn err<T>(&self, span: std::ops::Range<usize>, message: String) -> Result<T> {
         Err(Error::Scene { path: self.path.to_path_buf(), line: Some(self.line_of(span.start)), message })
     }
-    fn finite3(&self, key: &str, v: &Spanned<[f64; 3]>) -> Result<[f64; 3]> {
-        if v.get_ref().iter().any(|x| !x.is_finite()) {
-            return self.err(v.span(), format!("{key} = {:?} is not finite; give three ordinary numbers", v.get_ref()));
+    /// Three finite numbers, exactly.
+    fn finite3(&self, key: &str, v: &Spanned<Vec<f64>>) -> Result<[f64; 3]> {
+        let x = v.get_ref();
+        if x.len() != 3 {
+            return self.err(v.span(), format!("{key} has {} number(s); give exactly three, [x, y, z]", x.len()));
         }
-        Ok(*v.get_ref())
+        if x.iter().any(|x| !x.is_finite()) {
+            return self.err(v.span(), format!("{key} = {x:?} is not finite; give three ordinary numbers"));
+        }
+        Ok([x[0], x[1], x[2]])
+    }
+    /// A point in metres, within ±[`MAX_COORDINATE`].
+    fn position3(&self, key: &str, v: &Spanned<Vec<f64>>) -> Result<[f64; 3]> {
+        let x = self.finite3(key, v)?;
+        if x.iter().any(|c| c.abs() > MAX_COORDINATE) {
+            return self.err(
+                v.span(),
+                format!("{key} = {x:?} is out of range; brume takes coordinates within ±{MAX_COORDINATE:e} m (the GPU works in f32)"),
+            );
+        }
+        Ok(x)
+    }
+    /// A direction: any finite, non-zero magnitude, returned as a unit vector (normalised in f64).
+    fn direction3(&self, key: &str, v: &Spanned<Vec<f64>>) -> Result<[f64; 3]> {
+        let x = self.finite3(key, v)?;
+        match unit(x) {
+            Some(u) => Ok(u),
+            None => self.err(v.span(), format!("{key} = {x:?} is zero; give a direction")),
+        }
     }
     /// The path of a file named relative to the scene file; an error naming `key` if it is not there.
     fn existing_file(&self, key: &str, name: &Spanned<String>) -> Result<PathBuf> {
         let file = self.path.parent().unwrap_or(Path::new(".")).join(name.get_ref());
-        if !file.is_file() {
-            return self.err(name.span(), format!("{key}: no such file {} (paths are relative to the scene file)", file.display()));
-        }
-        Ok(file)
+        let problem = match std::fs::metadata(&file) {
+            Ok(m) if m.is_file() => return Ok(file),
+            Ok(m) if m.is_dir() => "is a folder, not a file".to_string(),
+            Ok(_) => "is not a regular file (a FIFO, socket or device)".to_string(),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => "no such file".to_string(),
+            Err(e) => format!("cannot be opened: {e}"),
+        };
+        let problem =
+            if problem == "no such file" { format!("no such file {}", file.display()) } else { format!("{} {problem}", file.display()) };
+        self.err(name.span(), format!("{key}: {problem} (paths are relative to the scene file)"))
     }
     fn non_negative(&self, key: &str, v: &Spanned<Rgb>, what: &str) -> Result<[f64; 3]> {
         let x = v.get_ref().0;
@@ -297,12 +340,20 @@ impl Checker<'_> {
         }
         Ok(x)
     }
+    /// A non-negative value per channel, at most `max`.
+    fn bounded(&self, key: &str, v: &Spanned<Rgb>, what: &str, max: f64, unit: &str) -> Result<[f64; 3]> {
+        let x = self.non_negative(key, v, what)?;
+        if x.iter().any(|&c| c > max) {
+            return self.err(v.span(), format!("{key} = {x:?} is above brume's limit of {max:e}{unit}"));
+        }
+        Ok(x)
+    }
 }
 
 impl Scene {
     /// Reads, checks and resolves a scene file (meshes included).
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::Read { path: path.to_path_buf(), cause })?;
         Scene::parse(path, &text)
     }
 
@@ -345,10 +396,10 @@ impl Scene {
         };
 
         let cam = &raw.camera;
-        let position = c.finite3("camera.position", &cam.position)?;
-        let look_at = c.finite3("camera.look_at", &cam.look_at)?;
+        let position = c.position3("camera.position", &cam.position)?;
+        let look_at = c.position3("camera.look_at", &cam.look_at)?;
         let up = match &cam.up {
-            Some(u) => c.finite3("camera.up", u)?,
+            Some(u) => c.direction3("camera.up", u)?,
             None => [0.0, 1.0, 0.0],
         };
         let vfov = *cam.vfov_deg.get_ref();
@@ -360,9 +411,8 @@ impl Scene {
         if fl == 0.0 {
             return c.err(cam.look_at.span(), "camera.look_at equals camera.position; the camera needs a direction to look in".into());
         }
-        let ul = norm(up);
-        let sin = norm(cross(forward, up)) / (fl * ul.max(f64::MIN_POSITIVE));
-        if ul == 0.0 || sin < 1e-6 {
+        let sin = norm(cross(forward, up)) / fl;
+        if sin < 1e-6 {
             let span = cam.up.as_ref().map(|u| u.span()).unwrap_or(cam.look_at.span());
             return c.err(
                 span,
@@ -380,15 +430,32 @@ impl Scene {
                     (Some(_), Some(v)) => {
                         return c.err(v.span(), "give either medium.extinction or medium.visibility_m, not both".into());
                     }
-                    (Some(e), None) => c.non_negative("medium.extinction", e, "extinction σt is in 1/m and must be ≥ 0")?,
+                    (Some(e), None) => {
+                        c.bounded("medium.extinction", e, "extinction σt is in 1/m and must be ≥ 0", MAX_EXTINCTION, " per metre")?
+                    }
                     (None, Some(v)) => {
                         let vis = *v.get_ref();
-                        if !(vis.is_finite() && vis > 0.0) {
-                            return c.err(v.span(), format!("medium.visibility_m = {vis} must be a positive number of metres"));
+                        let least = MOR_CONTRAST_LN / MAX_EXTINCTION;
+                        if !(vis.is_finite() && vis >= least) {
+                            return c.err(
+                                v.span(),
+                                format!(
+                                    "medium.visibility_m = {vis} must be a number of metres of at least {least:.1e} \
+                                     (σt ≤ {MAX_EXTINCTION:e} per metre)"
+                                ),
+                            );
                         }
                         [MOR_CONTRAST_LN / vis; 3]
                     }
-                    (None, None) => [0.0; 3],
+                    (None, None) => {
+                        let span = m.albedo.as_ref().map(|a| a.span()).or(m.phase.as_ref().map(|p| p.span())).unwrap_or(0..0);
+                        return c.err(
+                            span,
+                            "[medium] sets albedo or phase but no extinction: give medium.extinction (1/m) or medium.visibility_m \
+                             (extinction = 0 for clear air)"
+                                .into(),
+                        );
+                    }
                 };
                 let albedo = match &m.albedo {
                     Some(a) => {
@@ -411,7 +478,16 @@ impl Scene {
         let mut lights = Vec::new();
         let mut profiles: Vec<ProfileRef> = Vec::new();
         for (i, l) in raw.light.iter().enumerate() {
-            let position = c.finite3(&format!("light[{i}].position"), &l.position)?;
+            let position = c.position3(&format!("light[{i}].position"), &l.position)?;
+            if norm(sub(position, camera.position)) < MIN_LIGHT_DISTANCE {
+                return c.err(
+                    l.position.span(),
+                    format!(
+                        "light[{i}].position is within {MIN_LIGHT_DISTANCE} m of camera.position: every view ray would pass through \
+                         the light and its airlight would be infinite; move the light away from the eye"
+                    ),
+                );
+            }
             lights.push(match l.kind.get_ref().as_str() {
                 "point" => point_light(&c, i, l, position)?,
                 "profile" => profile_light(&c, i, l, position, &mut profiles)?,
@@ -422,11 +498,17 @@ impl Scene {
         }
 
         let mut triangles = Vec::new();
+        let mut inputs = vec![path.to_path_buf()];
         for (i, m) in raw.mesh.iter().enumerate() {
-            triangles.extend(mesh::load_obj(&c.existing_file(&format!("mesh[{i}].obj"), &m.obj)?)?);
+            let obj = c.existing_file(&format!("mesh[{i}].obj"), &m.obj)?;
+            let loaded = mesh::load_obj(&obj)?;
+            triangles.extend(loaded.triangles);
+            inputs.push(obj);
+            inputs.extend(loaded.mtl_files);
         }
+        inputs.extend(profiles.iter().map(|p| p.path.clone()));
 
-        Ok(Scene { path: path.to_path_buf(), width: size[0], height: size[1], camera, medium, lights, profiles, triangles, layers })
+        Ok(Scene { path: path.to_path_buf(), inputs, width: size[0], height: size[1], camera, medium, lights, profiles, triangles, layers })
     }
 }
 
@@ -446,7 +528,7 @@ fn point_light(c: &Checker, i: usize, l: &RawLight, position: [f64; 3]) -> Resul
     let Some(cd) = &l.intensity_cd else {
         return c.err(l.kind.span(), format!("light[{i}] (kind = \"point\") needs intensity_cd = candela, a number or [r, g, b]"));
     };
-    let intensity = c.non_negative(&format!("light[{i}].intensity_cd"), cd, "intensity is in candela and must be ≥ 0")?;
+    let intensity = c.bounded(&format!("light[{i}].intensity_cd"), cd, "intensity is in candela and must be ≥ 0", MAX_CANDELA, " cd")?;
     Ok(Light { position, intensity, emitter: Emitter::Point })
 }
 
@@ -463,10 +545,10 @@ fn profile_light(c: &Checker, i: usize, l: &RawLight, position: [f64; 3], profil
         return c
             .err(l.kind.span(), format!("light[{i}] (kind = \"profile\") needs aim = [x, y, z], the direction of the photometric axis"));
     };
-    let aim_v = c.finite3(&format!("light[{i}].aim"), aim)?;
+    let aim_v = c.direction3(&format!("light[{i}].aim"), aim)?;
     // Default up: the world's, or -z (along the road) for a light aimed straight up or down.
     let up = match &l.up {
-        Some(u) => c.finite3(&format!("light[{i}].up"), u)?,
+        Some(u) => c.direction3(&format!("light[{i}].up"), u)?,
         None if LightFrame::new(aim_v, [0.0, 1.0, 0.0]).is_none() => [0.0, 0.0, -1.0],
         None => [0.0, 1.0, 0.0],
     };
@@ -489,6 +571,14 @@ fn profile_light(c: &Checker, i: usize, l: &RawLight, position: [f64; 3], profil
             profiles.len() - 1
         }
     };
+    let peak = profiles[index].profile.cd.iter().fold(0.0f64, |m, &c| m.max(c));
+    if intensity.iter().any(|&s| s * peak > MAX_CANDELA) {
+        let span = l.scale.as_ref().map(|s| s.span()).unwrap_or(l.kind.span());
+        return c.err(
+            span,
+            format!("light[{i}].scale = {intensity:?} times the profile's peak {peak:e} cd is above brume's limit of {MAX_CANDELA:e} cd"),
+        );
+    }
     Ok(Light { position, intensity, emitter: Emitter::Profile { profile: index, frame } })
 }
 

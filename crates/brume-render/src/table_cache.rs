@@ -28,7 +28,7 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 /// Where cached tables live, or `None` when caching is off.
 pub fn cache_dir() -> Option<PathBuf> {
     match std::env::var_os("BRUME_CACHE_DIR") {
-        Some(v) if v == "off" => None,
+        Some(v) if v.eq_ignore_ascii_case("off") => None,
         Some(v) if !v.is_empty() => Some(PathBuf::from(v)),
         _ => std::env::var_os("XDG_CACHE_HOME")
             .filter(|v| !v.is_empty())
@@ -98,7 +98,12 @@ fn decode(bytes: &[u8], phase: &Phase, layout: &TailLayout) -> Result<TailTable,
         return Err(Rejected::Corrupt("made for other inputs or another version"));
     }
     let data = &body[8 + key.len()..];
-    let values = data.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    let values: Vec<f32> = data.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    // The checksum catches accidents, not forgery: a file whose checksum was recomputed is
+    // trusted (README, "Limits"), but never with values no bake can produce.
+    if values.iter().any(|v| !v.is_finite()) {
+        return Err(Rejected::Corrupt("non-finite values"));
+    }
     Ok(TailTable { phase: *phase, layout: *layout, values })
 }
 
@@ -109,12 +114,9 @@ pub fn load(path: &Path, phase: &Phase, layout: &TailLayout) -> Result<TailTable
 
 /// Writes atomically (temporary file, then rename); a failure only costs a rebake next time.
 pub fn store(path: &Path, table: &TailTable) {
-    let result = (|| {
-        std::fs::create_dir_all(path.parent().expect("cache files are in a folder"))?;
-        let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-        std::fs::write(&tmp, encode(table))?;
-        std::fs::rename(&tmp, path)
-    })();
+    let result = std::fs::create_dir_all(path.parent().expect("cache files are in a folder"))
+        .map_err(|e| e.to_string())
+        .and_then(|_| crate::output::write_atomically(path, &encode(table)).map_err(|e| e.to_string()));
     if let Err(e) = result {
         tracing::warn!("cannot write the table cache {}: {e}", path.display());
     }

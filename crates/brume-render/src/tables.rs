@@ -32,6 +32,24 @@ impl std::fmt::Display for TableSource {
     }
 }
 
+/// Bakes a tail table; a progress bar appears on stderr once the bake has taken a second.
+fn bake_showing_progress(phase: Phase, layout: TailLayout) -> TailTable {
+    let start = std::time::Instant::now();
+    let bar = indicatif::ProgressBar::hidden();
+    bar.set_length(layout.n_a as u64);
+    bar.set_message(format!("baking the {} tail table (once; then cached)", phase.model_name()));
+    bar.set_style(indicatif::ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} rows [{elapsed}, eta {eta}]").expect("template"));
+    let shown = std::sync::Once::new();
+    let table = TailTable::bake_with_progress(phase, layout, &|| {
+        if start.elapsed().as_secs_f64() > 1.0 {
+            shown.call_once(|| bar.set_draw_target(indicatif::ProgressDrawTarget::stderr()));
+        }
+        bar.inc(1);
+    });
+    bar.finish_and_clear();
+    table
+}
+
 /// The tail table for `phase` on `layout`.
 pub fn tail_table(phase: Phase, layout: TailLayout) -> (Arc<TailTable>, TableSource) {
     let mut memory = IN_MEMORY.lock().expect("table lock");
@@ -52,7 +70,7 @@ pub fn tail_table(phase: Phase, layout: TailLayout) -> (Arc<TailTable>, TableSou
         },
     };
     let start = std::time::Instant::now();
-    let table = Arc::new(TailTable::bake(phase, layout));
+    let table = Arc::new(bake_showing_progress(phase, layout));
     let seconds = start.elapsed().as_secs_f64();
     if let Some(path) = &file {
         table_cache::store(path, &table);

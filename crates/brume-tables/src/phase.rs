@@ -38,9 +38,12 @@ impl Phase {
         Ok(match model {
             "isotropic" => Phase::Isotropic,
             "hg" => {
-                let g = g.ok_or("model \"hg\" needs g, the asymmetry, in (-1, 1)")?;
-                if !(g > -1.0 && g < 1.0) {
-                    return Err(format!("g = {g} must be in (-1, 1)"));
+                let g = g.ok_or(format!("model \"hg\" needs g, the asymmetry, from -{HG_G_MAX} to {HG_G_MAX}"))?;
+                if !(g.abs() <= HG_G_MAX) {
+                    return Err(format!(
+                        "g = {g} is out of range; brume takes HG asymmetries from -{HG_G_MAX} to {HG_G_MAX} (beyond, the tail \
+                         table misses 1e-3 or takes minutes to bake: README, \"Limits\")"
+                    ));
                 }
                 Phase::HenyeyGreenstein { g }
             }
@@ -81,6 +84,11 @@ impl Phase {
         }
     }
 }
+
+/// The largest |g| of Henyey–Greenstein that brume takes. Measured (lavapipe, a 32×24 sky
+/// scene against the integrator): g = -0.99 is 9.5e-4 off, -0.995 is 1.02e-3 off (past the
+/// 1e-3 bound); g = 0.999 takes 127 s to bake where 0.995 takes 6 s.
+pub const HG_G_MAX: f64 = 0.99;
 
 #[cfg(test)]
 mod tests {

@@ -197,9 +197,15 @@ pub struct TailTable {
 
 impl TailTable {
     pub fn bake(phase: Phase, layout: TailLayout) -> TailTable {
+        TailTable::bake_with_progress(phase, layout, &|| {})
+    }
+
+    /// [`TailTable::bake`], calling `row_done` after each of the `layout.n_a` rows (from any thread).
+    pub fn bake_with_progress(phase: Phase, layout: TailLayout, row_done: &(dyn Fn() + Sync)) -> TailTable {
         let values: Vec<f32> = (0..layout.n_a)
             .into_par_iter()
             .flat_map_iter(|row| {
+                row_done();
                 (0..layout.n_t).map(move |col| {
                     let t = layout.t_at(col);
                     let a = layout.a_at(row, t);

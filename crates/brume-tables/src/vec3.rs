@@ -23,3 +23,15 @@ pub fn norm(a: Vec3) -> f64 {
 pub fn normalize(a: Vec3) -> Vec3 {
     scale(a, 1.0 / norm(a))
 }
+
+/// The unit vector along `a` for any finite magnitude (1e300 or 1e-300 alike): scaled by its
+/// largest component first, so that squaring cannot overflow or underflow. `None` when `a` is
+/// zero or not finite.
+pub fn unit(a: Vec3) -> Option<Vec3> {
+    let m = a.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    if !(m > 0.0 && m.is_finite()) {
+        return None;
+    }
+    let s = scale(a, 1.0 / m);
+    Some(scale(s, 1.0 / norm(s)))
+}

@@ -41,12 +41,14 @@ impl ContextOptions {
         ContextOptions { validation: Validation::Required, device: None, fail_after_objects: None, validation_log: None }
     }
 
-    /// Validation from `BRUME_VALIDATION` (`1`: required, `0`: off), else on in debug builds when
+    /// Validation from `BRUME_VALIDATION` (`1`, `yes`, `true`, `on`: required; `0`, `no`, `false`,
+    /// `off`: off), else on in debug builds when
     /// installed; device from `BRUME_DEVICE`. Any other value of `BRUME_VALIDATION` is an error.
     pub fn from_env() -> Result<ContextOptions> {
-        let validation = match std::env::var("BRUME_VALIDATION").as_deref() {
-            Ok("1") => Validation::Required,
-            Ok("0") => Validation::Off,
+        let value = std::env::var("BRUME_VALIDATION").map(|v| v.to_ascii_lowercase());
+        let validation = match value.as_deref() {
+            Ok("1" | "yes" | "true" | "on") => Validation::Required,
+            Ok("0" | "no" | "false" | "off") => Validation::Off,
             Ok("") | Err(std::env::VarError::NotPresent) => {
                 if cfg!(debug_assertions) {
                     Validation::IfAvailable
@@ -56,7 +58,7 @@ impl ContextOptions {
             }
             Ok(other) => {
                 return Err(Error::Other(format!(
-                    "BRUME_VALIDATION={other:?} is not understood; use 1 (validation layer required) or 0 (off)"
+                    "BRUME_VALIDATION={other:?} is not understood; use 1 (validation layer required) or 0 (off); yes/no, true/false and on/off also work"
                 )))
             }
             Err(std::env::VarError::NotUnicode(v)) => {

@@ -69,6 +69,9 @@ impl AirlightMethod for Table {
     fn defines(&self, inputs: &MethodInputs) -> Vec<(String, String)> {
         let mut d = tail_defines(&self.layout(inputs));
         d.extend(gauss_legendre_unit("CELL_GL", 3));
+        if inputs.kinds.contains(&LightKind::Profile) {
+            d.push(("CELL_MAX_PIECES".into(), cell_max_pieces(inputs.profiles).to_string()));
+        }
         if !self.walk && inputs.kinds.contains(&LightKind::Profile) {
             d.extend(super::slices::defines());
         }
@@ -88,6 +91,16 @@ impl AirlightMethod for Table {
     fn frame_tables(&self, inputs: &MethodInputs) -> Option<Box<dyn super::FrameTables>> {
         (!self.walk && inputs.kinds.contains(&LightKind::Profile)).then(|| super::slices::frame_tables(inputs))
     }
+}
+
+/// The cell walk's cap on pieces, for the scene's finest web: never reached by a walk that is
+/// working. An arc shorter than π crosses a plane through the web's axis at most once (the
+/// plane's two half-planes are two angles of the list) and a cone at most twice, and the
+/// medium adds 14 breaks; the rest is slack for the second look at a piece's cell. (The cap
+/// was a fixed 1024, which ended the walk silently on webs finer than about 0.25°: issue 15,
+/// item 4.)
+pub fn cell_max_pieces(profiles: &[crate::scene::ProfileRef]) -> usize {
+    profiles.iter().map(|p| 2 * (p.profile.h.len() + p.profile.v.len()) + 64).max().unwrap_or(0).max(1024)
 }
 
 /// The tail tables of the compiled phase functions on `layout`, one layer each, as
