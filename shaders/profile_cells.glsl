@@ -23,6 +23,7 @@
 #endif
 // Set when a walk ended before theta1 (its cap, or lavapipe's loop budget: scatter.comp).
 bool cell_walk_cut_short = false;
+const float CELL_MAX_STEP = 0.1;  // radians
 const float CELL_X[3] = CELL_GL_X;  // 3-point Gauss-Legendre on [0, 1] (methods/table.rs)
 const float CELL_W[3] = CELL_GL_W;
 
@@ -111,6 +112,19 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
     for (int piece = 0; piece < CELL_MAX_PIECES && a < theta1; ++piece) {
         while (next_break < 14 && brk[next_break] <= a + eps) ++next_break;
         float b = next_break < 14 ? min(theta1, brk[next_break]) : theta1;
+        // No piece spans more than one attenuation length 1/sigma_t along the ray (up to 32 of
+        // them): 3-point Gauss-Legendre cannot follow e^{-sigma_t u} over more, and in dense fog a
+        // coarse web's cell is many lengths long (0.42 off at sigma_t = 1: issue 15).
+        // Nor more than CELL_MAX_STEP in theta: a coarse web's cell (45 degree planes, one cone)
+        // is one long piece on which the profile's angles are far from linear in theta (2.4e-3
+        // off: issue 15).
+        b = min(b, a + CELL_MAX_STEP);
+        if (st_min > 0.0) {
+            float ua = tp + h * tan(a);
+            // (+0.01: a piece that starts at a break, up to f32 rounding, goes on to the next.)
+            float k = floor(st_min * max(ua, 0.0) + 0.01) + 1.0;
+            if (k <= 32.0) b = min(b, safe_atan(k / st_min - tp, h));
+        }
         // The piece ends at the first edge of the cell just after a; the cell is found again at
         // the piece's midpoint, in case f32 rounding put the first probe back in the cell left.
         bool inside = true;

@@ -308,7 +308,11 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
         if (!(b > a)) continue;
         float mid = theta0 + 0.5 * (a + b);
         if (!profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
-        if (b - a < SLICE_SHORT_STEPS * fine_step) {
+        // A short piece, or any piece of a ray wholly in the end region (no body at all), is walked through
+        // the web on the ray's own arc: the fitted end cells, interpolated between slices, missed
+        // by up to 8 % where the whole arc is short and I turns fast along it (a lamp behind the
+        // eye, looked away from: issue 15's property test).
+        if (b - a < SLICE_SHORT_STEPS * fine_step || p.psi_lim <= 0.0) {
             total += cell_walk(theta0 + a, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
             continue;
         }

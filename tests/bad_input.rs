@@ -1,31 +1,17 @@
 //! Every bad input is a clear error naming the file, line or key and the fix, exit status 1,
 //! no panic, and no output file.
 
+#[macro_use]
 mod common;
 use common::*;
 use std::path::Path;
 
-const GOOD: &str = r#"[output]
-width = 32
-height = 24
-
-[camera]
-position = [0.0, 1.2, 0.0]
-look_at = [0.0, 1.0, -50.0]
-up = [0.0, 1.0, 0.0]
-vfov_deg = 45.0
-
-[medium]
-extinction = 0.03
-
-[[light]]
-kind = "point"
-position = [3.0, 5.0, -30.0]
-intensity_cd = 5000.0
-
-[[mesh]]
+const GOOD: &str = concat!(
+    base_scene!(),
+    r#"[[mesh]]
 obj = "m.obj"
-"#;
+"#
+);
 
 const OBJ: &str = "v -1 0 -1\nv 1 0 -1\nv 0 0 -3\nf 1 2 3\n";
 

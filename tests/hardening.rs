@@ -1,30 +1,15 @@
 //! Issue 15: no input destroyed, no wrong image with exit 0, no hang or panic on legal input.
 //! Each test names the item of the issue it covers; each failed before its fix.
 
+#[macro_use]
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-const SCENE: &str = r#"[output]
-width = 32
-height = 24
-
-[camera]
-position = [0.0, 1.2, 0.0]
-look_at = [0.0, 1.0, -50.0]
-up = [0.0, 1.0, 0.0]
-vfov_deg = 45.0
-
-[medium]
-extinction = 0.03
-
-[[light]]
-kind = "point"
-position = [3.0, 5.0, -30.0]
-intensity_cd = 5000.0
-
-[[light]]
+const SCENE: &str = concat!(
+    base_scene!(),
+    r#"[[light]]
 kind = "profile"
 profile = "p.ies"
 position = [-2.0, 4.0, -20.0]
@@ -32,7 +17,8 @@ aim = [0.0, -1.0, 0.0]
 
 [[mesh]]
 obj = "m.obj"
-"#;
+"#
+);
 
 const OBJ: &str = "mtllib m.mtl\nusemtl grey\nv -20 0 -1\nv 20 0 -1\nv 0 0 -80\nf 1 2 3\n";
 const MTL: &str = "newmtl grey\nKd 0.4 0.4 0.4\n";
@@ -551,4 +537,46 @@ aim = [1.0, 0.2, 0.0]
         .output()
         .unwrap();
     assert!(o.status.success() || (o.status.code() == Some(1) && !out.exists()), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Scenes the property test (`tests/render_property.rs`) found, each against the integrator
+/// with the methods that meet the bound there. Before their fixes: the slice tables 7.8e-2 off
+/// on `behind-eye` (a lamp behind the eye, looked away from: the whole arc in the end region,
+/// now walked), the cell walk 0.42 off on `dense-coarse` (σt = 1: pieces now at most one
+/// attenuation length) and 2.4e-3 on `quadrant-coarse` (45° planes, one cone: pieces now at most
+/// 0.1 rad).
+#[test]
+fn scenes_the_property_test_found_match_the_integrator() {
+    for (name, methods) in [
+        ("found/behind-eye.toml", &["table", "cells"][..]),
+        ("found/dense-coarse.toml", &["cells"][..]),
+        ("found/quadrant-coarse.toml", &["table", "cells"][..]),
+        ("found/slices-seam.toml", &["cells"][..]),
+    ] {
+        let scene = scene(name);
+        let state = brume_render::FrameState::of_scene(&scene);
+        let cpu = brume_reference::reference::render(&scene, &state, &|| {});
+        for method in methods {
+            let options = brume_render::RendererOptions { method: method.parse().unwrap(), ..options() };
+            let mut renderer = brume_render::Renderer::new(&scene, &options).unwrap();
+            let (_, c) = gpu_against_image(&mut renderer, &state, &cpu, &format!("{name}, {method}"));
+            let l = c.layer("RGB").unwrap();
+            assert!(l.max < 1e-3, "{name}, {method}: max relative error {:.3e}", l.max);
+        }
+    }
+}
+
+/// Known failures of the slice tables (issue 10), found by the property test: `dense-coarse`
+/// (0.16 off at σt = 1) and `slices-seam` (2.5e-3, along a line of pixels where neighbouring
+/// slices disagree). The cell walk meets the bound on both (above).
+#[test]
+#[ignore = "known failure, issue 10: slice tables off on dense-coarse and slices-seam"]
+fn slice_tables_on_the_found_scenes() {
+    for name in ["found/dense-coarse.toml", "found/slices-seam.toml"] {
+        let scene = scene(name);
+        let state = brume_render::FrameState::of_scene(&scene);
+        let mut renderer = brume_render::Renderer::new(&scene, &options()).unwrap();
+        let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, name);
+        assert!(c.layer("RGB").unwrap().max < 1e-3, "{name}");
+    }
 }

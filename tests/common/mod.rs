@@ -75,3 +75,30 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     std::fs::write(&p, text).expect("write");
     p
 }
+
+/// The start of the test scenes (output, camera, medium, one point light), shared so that the
+/// line numbers that tests expect in errors stay the same: `concat!(base_scene!(), ...)`.
+#[macro_export]
+macro_rules! base_scene {
+    () => {
+        r#"[output]
+width = 32
+height = 24
+
+[camera]
+position = [0.0, 1.2, 0.0]
+look_at = [0.0, 1.0, -50.0]
+up = [0.0, 1.0, 0.0]
+vfov_deg = 45.0
+
+[medium]
+extinction = 0.03
+
+[[light]]
+kind = "point"
+position = [3.0, 5.0, -30.0]
+intensity_cd = 5000.0
+
+"#
+    };
+}

@@ -119,7 +119,7 @@ impl Engine {
         let ctx = Context::new(&options.context)?;
         let extent = vk::Extent2D { width: scene.width, height: scene.height };
         let webs = profiles.then(|| profiles::pack_webs(&scene.profiles));
-        check_device_limits(scene, &ctx, options.frames_in_flight.max(1), webs.as_ref().map(|(_, d)| d.len() * 4).unwrap_or(0))?;
+        check_device_limits(scene, ctx.limits(), options.frames_in_flight.max(1), webs.as_ref().map(|(_, d)| d.len() * 4).unwrap_or(0))?;
         let profile_buffers = if let Some((dir, data)) = webs {
             Some((Buffer::storage_with(&ctx, "profile directory", &dir)?, Buffer::storage_with(&ctx, "profile webs", &data)?))
         } else {
@@ -187,8 +187,7 @@ const LARGEST_BYTES_PER_PIXEL: u64 = 16;
 /// Every device limit a scene can exceed, checked before anything is built, with the key to
 /// change and the largest value that fits (issue 15, item 5: past maxStorageBufferRange the
 /// webs rendered garbage when validation was off; 16384² failed with "out of memory").
-fn check_device_limits(scene: &Scene, ctx: &Context, slots: usize, web_bytes: usize) -> Result<()> {
-    let limits = ctx.limits();
+fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slots: usize, web_bytes: usize) -> Result<()> {
     let at = |message: String| Error::Scene { path: scene.path.clone(), line: None, message };
     let side = limits.max_image_dimension_2d;
     for (key, n) in [("output.width", scene.width), ("output.height", scene.height)] {
@@ -245,4 +244,42 @@ fn check_device_limits(scene: &Scene, ctx: &Context, slots: usize, web_bytes: us
         )));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(width: u32, height: u32) -> Scene {
+        let text =
+            format!("[output]\nwidth = {width}\nheight = {height}\n[camera]\nposition = [0, 1, 0]\nlook_at = [0, 1, -10]\nvfov_deg = 45\n");
+        Scene::parse(std::path::Path::new("limits.toml"), &text).unwrap()
+    }
+
+    fn lavapipe() -> brume_vk::DeviceLimits {
+        brume_vk::DeviceLimits {
+            max_storage_buffer_range: 128 << 20,
+            max_image_dimension_2d: 16384,
+            max_image_array_layers: 2048,
+            max_allocation_bytes: 2 << 30,
+            max_heap_bytes: 24 << 30,
+            max_compute_work_group_count: [65535; 3],
+        }
+    }
+
+    /// Issue 15, item 5: every limit a scene can exceed is an error naming it, with what fits.
+    #[test]
+    fn device_limits_are_checked_with_the_key_and_what_fits() {
+        assert!(check_device_limits(&scene(1280, 720), &lavapipe(), 2, 1 << 20).is_ok());
+        let webs = check_device_limits(&scene(64, 64), &lavapipe(), 2, (128 << 20) + 4).unwrap_err().to_string();
+        assert!(webs.contains("maxStorageBufferRange") && webs.contains("128 MiB"), "{webs}");
+        let big = check_device_limits(&scene(16384, 16384), &lavapipe(), 1, 0).unwrap_err().to_string();
+        assert!(big.contains("maxMemoryAllocationSize") && big.contains("11585×11585"), "{big}");
+        let small_side = brume_vk::DeviceLimits { max_image_dimension_2d: 4096, ..lavapipe() };
+        let side = check_device_limits(&scene(8000, 100), &small_side, 1, 0).unwrap_err().to_string();
+        assert!(side.contains("output.width = 8000") && side.contains("maxImageDimension2D"), "{side}");
+        let small_heap = brume_vk::DeviceLimits { max_heap_bytes: 1 << 30, ..lavapipe() };
+        let heap = check_device_limits(&scene(4096, 4096), &small_heap, 3, 0).unwrap_err().to_string();
+        assert!(heap.contains("3 frame(s) in flight") && heap.contains("largest image of this shape"), "{heap}");
+    }
 }

@@ -23,8 +23,10 @@ pub const MAX_RESOLUTION: u32 = 16384;
 pub const MAX_COORDINATE: f64 = 1e7;
 /// The largest accepted candela value of a point light, or of a profile's peak × scale.
 pub const MAX_CANDELA: f64 = brume_photometry::MAX_CANDELA;
-/// The largest accepted extinction σt, 1/m (a meteorological optical range of 3 mm).
-pub const MAX_EXTINCTION: f64 = 1e3;
+/// The largest accepted extinction σt, 1/m (a meteorological optical range of 3 m, fog far
+/// denser than any road sees). Measured against the integrator: the cell walk is 6e-4 off at
+/// σt = 1 and 1.2e-3 at 3; at 1e3 the slice tables gave non-finite values (issue 15).
+pub const MAX_EXTINCTION: f64 = 1.0;
 /// A light closer than this to the camera is refused: every view ray would pass through it.
 pub const MIN_LIGHT_DISTANCE: f64 = 1e-3;
 /// `σt = -ln(0.05) / V` for a meteorological optical range `V` (WMO/CIE, 5 % contrast).

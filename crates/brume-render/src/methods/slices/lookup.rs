@@ -264,7 +264,8 @@ impl LampSlices<'_> {
 
     /// The body's and the cells' shares of `interval`.
     fn interval_parts(&self, p: &Place, a: f64, b: f64, exact_w: &dyn Fn(f64) -> f64) -> (f64, f64) {
-        if b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64 {
+        // Short, or a ray wholly in the end region: walked (as the shader does).
+        if b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64 || p.psi_lim <= 0.0 {
             return (0.0, self.walk(p, a, b));
         }
         let mut out = 0.0;
