@@ -580,3 +580,27 @@ fn slice_tables_on_the_found_scenes() {
         assert!(c.layer("RGB").unwrap().max < 1e-3, "{name}");
     }
 }
+
+/// lavapipe's shared loop budget (65535 iterations per invocation, all loops together) is
+/// detected for any method, not only the cell walk: 80 point lights marched in 1024 steps each
+/// run past it. Before, such pixels came out wrong with exit 0.
+#[test]
+fn running_out_of_lavapipes_loop_budget_is_an_error() {
+    let dir = temp_dir("loop-budget");
+    let mut text = String::from(
+        "[output]\nwidth = 16\nheight = 8\n[camera]\nposition = [0.0, 1.2, 0.0]\nlook_at = [0.0, 1.0, -50.0]\nvfov_deg = 45.0\n[medium]\nextinction = 0.03\n",
+    );
+    for k in 0..80 {
+        text += &format!("[[light]]\nkind = \"point\"\nposition = [{}, 5.0, {}]\nintensity_cd = 1000.0\n", k % 5 - 2, -5 - 3 * k);
+    }
+    let scene = brume_render::Scene::load(&write(&dir, "many.toml", &text)).unwrap();
+    let options = brume_render::RendererOptions { method: "march:1024".parse().unwrap(), ..options() };
+    let mut renderer = brume_render::Renderer::new(&scene, &options).unwrap();
+    let result = renderer.render(&brume_render::FrameState::of_scene(&scene));
+    if renderer.context().info().name.contains("llvmpipe") {
+        let e = result.err().expect("lavapipe cannot finish these pixels").to_string();
+        assert!(e.contains("128 pixel(s)") && e.contains("65535"), "{e}");
+    } else {
+        assert!(result.is_ok(), "a GPU has no loop budget");
+    }
+}
