@@ -72,7 +72,11 @@ fn ies() -> impl Strategy<Value = String> {
                 list(&h)
             );
             for i in 0..h.len() {
-                s += &list(&(0..v.len()).map(|j| cd[(i * 7 + j) % cd.len()].round()).collect::<Vec<_>>());
+                // Type C poles (γ = 0°, 180°) have one value in every plane, as a direction has
+                // one intensity (a web that is not single-valued there is warned about: README).
+                let value =
+                    |j: usize| if kind == 1 && (j == 0 || j + 1 == v.len()) { cd[j % cd.len()] } else { cd[(i * 7 + j) % cd.len()] };
+                s += &list(&(0..v.len()).map(|j| value(j).round()).collect::<Vec<_>>());
                 s += "\n";
             }
             s
@@ -231,13 +235,23 @@ fn render_path(scene_path: &Path, out: &Path) -> anyhow::Result<(brume_render::S
     Ok((scene, frame))
 }
 
+/// A runner with a fixed seed, so that CI runs the same cases every time (`BRUME_PROPERTY_SEED`
+/// picks other ones; each seed tried is in the note).
+fn seeded_runner(cases: u32) -> TestRunner {
+    let seed: u64 = std::env::var("BRUME_PROPERTY_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(15);
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    let rng = proptest::test_runner::TestRng::from_seed(proptest::test_runner::RngAlgorithm::ChaCha, &bytes);
+    TestRunner::new_with_rng(Config { cases, failure_persistence: None, ..Config::default() }, rng)
+}
+
 #[test]
 fn generated_scenes_give_a_clean_error_or_an_image_within_the_bound() {
     let dir = temp_dir("property");
     let out_dir = temp_dir("property-out");
     let out = out_dir.join("out.exr");
     let cases: u32 = std::env::var("BRUME_PROPERTY_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(2000);
-    let mut runner = TestRunner::new(Config { cases, failure_persistence: None, ..Config::default() });
+    let mut runner = seeded_runner(cases);
     let counts = std::cell::RefCell::new((0u32, 0u32, 0u32));
     let result = runner.run(&case(), |c| {
         let scene_path = write_case(&dir, &c);
@@ -306,7 +320,7 @@ fn the_binary_exits_0_or_1_on_generated_scenes() {
     let dir = temp_dir("property-cli");
     let out_dir = temp_dir("property-cli-out");
     let out = out_dir.join("out.exr");
-    let mut runner = TestRunner::new(Config { cases: 40, failure_persistence: None, ..Config::default() });
+    let mut runner = seeded_runner(40);
     runner
         .run(&case(), |c| {
             let scene_path = write_case(&dir, &c);

@@ -84,7 +84,35 @@ impl Profile {
         if profile.cd.iter().all(|&c| c == 0.0) {
             return Err(fail(None, "every intensity is 0 cd; the light would emit nothing".into()));
         }
+        if let Some(warning) = profile.pole_warning() {
+            tracing::warn!("{}: {warning}", path.display());
+        }
         Ok(profile)
+    }
+
+    /// For type C webs: a warning when the intensity at a pole (γ = 0° or 180°) differs between
+    /// C planes. A direction has one intensity; such a web is not single-valued there, every
+    /// plane's own value is interpolated up to the pole, and every method (the integrator
+    /// included) meets its bound only far from that direction (issue 15's property test).
+    pub fn pole_warning(&self) -> Option<String> {
+        if self.system != System::C {
+            return None;
+        }
+        let nv = self.v.len();
+        for (iv, pole) in [(0, 0.0), (nv - 1, 180.0)] {
+            if self.v[iv] != pole {
+                continue;
+            }
+            let values: Vec<f64> = (0..self.h.len()).map(|ih| self.cd[ih * nv + iv]).collect();
+            let (lo, hi) = values.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &c| (lo.min(c), hi.max(c)));
+            if hi - lo > 1e-6 * hi {
+                return Some(format!(
+                    "the intensity at γ = {pole}° differs between C planes ({lo} to {hi} cd); a direction has one \
+                     intensity, so the web is not single-valued there and the airlight near that direction is less exact"
+                ));
+            }
+        }
+        None
     }
 
     /// The same intensity `cd` in every direction (type C, one plane).
