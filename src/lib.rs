@@ -2,6 +2,9 @@
 //! writing its EXR, so that the tests drive exactly that path in process (the property test of
 //! `tests/render_property.rs` runs thousands of scenes through it).
 
+pub mod capture;
+pub mod trajectory;
+
 use anyhow::{bail, Result};
 use brume_reference::reference;
 use brume_render::{FrameImages, FrameState, Renderer, RendererOptions, Scene};

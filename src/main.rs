@@ -52,6 +52,28 @@ enum Command {
         #[arg(long, default_value = "table")]
         method: Method,
     },
+    /// Renders a recorded drive (CSV trajectory) to an EXR sequence with one renderer; resumable.
+    Capture {
+        scene: PathBuf,
+        /// CSV with a header row: time_s, cam_x/y/z, look_x/y/z, and optional columns (README).
+        #[arg(long)]
+        trajectory: PathBuf,
+        /// Output pattern: #### (any run of #) or %05d is the frame number.
+        #[arg(short, long)]
+        output: String,
+        /// Frames at time_s[0] + n / F (interpolated); without it, one frame per row.
+        #[arg(long)]
+        fps: Option<f64>,
+        /// Airlight method (as for render).
+        #[arg(long, default_value = "table")]
+        method: Method,
+        /// Render every frame again, even those already complete.
+        #[arg(long)]
+        overwrite: bool,
+        /// EXR compression: none, zip (default) or piz.
+        #[arg(long, default_value = "zip")]
+        compression: String,
+    },
     /// Relative error of A against B (the reference), per layer.
     Compare {
         a: PathBuf,
@@ -327,6 +349,45 @@ fn run(cli: &Cli) -> Result<bool> {
             render(cli, scene, output, *reference, *explain, *no_prune, method.clone()).map(|_| true)
         }
         Command::Compare { a, b, max_rel } => compare_cmd(a, b, *max_rel),
+        Command::Capture { scene, trajectory, output, fps, method, overwrite, compression } => {
+            let compression = match compression.as_str() {
+                "none" => exr_io::Compression::Uncompressed,
+                "zip" => exr_io::Compression::ZIP16,
+                "piz" => exr_io::Compression::PIZ,
+                other => bail!("--compression {other:?}: use none, zip or piz"),
+            };
+            let bar = indicatif::ProgressBar::new(0);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames [{elapsed_precise}, {per_sec}, eta {eta}]")
+                    .expect("template"),
+            );
+            let progress = |done: usize, total: usize| {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+            };
+            let args = brume::capture::CaptureArgs {
+                scene,
+                trajectory,
+                pattern: output,
+                fps: *fps,
+                options: options(cli, false, method.clone())?,
+                overwrite: *overwrite,
+                compression,
+                progress: &progress,
+            };
+            let report = brume::capture::capture(&args);
+            bar.finish_and_clear();
+            let report = report?;
+            println!(
+                "captured {} frame(s) of {}: {} written, {} kept from an earlier run, in {:.1} s",
+                report.written + report.skipped,
+                report.frames,
+                report.written,
+                report.skipped,
+                report.seconds
+            );
+            Ok(true)
+        }
         Command::Probe { rays, output, method } => probe_cmd(cli, rays, output, method).map(|_| true),
         Command::Stability { output } => stability_cmd(cli, output).map(|_| true),
         Command::Report { scenes, profile_scenes, only, output, frames } => {
@@ -352,7 +413,7 @@ fn run(cli: &Cli) -> Result<bool> {
 fn remove_temporary_files_on_signals() {
     let handler = || {
         output::remove_temporary_files();
-        eprintln!("brume: interrupted; no output was written");
+        eprintln!("brume: interrupted; temporary files removed (a capture keeps its complete frames: run it again to go on)");
         std::process::exit(130);
     };
     if let Err(e) = ctrlc::set_handler(handler) {

@@ -219,7 +219,8 @@ fn every_lm63_symmetry_equals_the_full_web() {
 /// with every method). The committed profiles are single-valued.
 #[test]
 fn a_web_that_is_not_single_valued_at_a_pole_is_warned_about() {
-    let two_valued = "IESNA:LM-63-2002\nTILT=NONE\n1 -1 0.5 2 3 1 2 0 0 0\n0.5 1 10\n0.0 180.0\n90.0 180.0 270.0\n0.0 0.0\n0.0 0.0\n0.0 2108.0\n";
+    let two_valued =
+        "IESNA:LM-63-2002\nTILT=NONE\n1 -1 0.5 2 3 1 2 0 0 0\n0.5 1 10\n0.0 180.0\n90.0 180.0 270.0\n0.0 0.0\n0.0 0.0\n0.0 2108.0\n";
     let p = Profile::from_ies(&ies::parse(two_valued).unwrap());
     let w = p.pole_warning().expect("a warning");
     assert!(w.contains("γ = 180°") && w.contains("0 to 527 cd"), "{w}");

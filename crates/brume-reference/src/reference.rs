@@ -83,7 +83,7 @@ struct Sample {
 /// Renders `state` of `scene` on the CPU. `progress` is called once per finished row.
 pub fn render(scene: &Scene, state: &FrameState, progress: &(dyn Fn() + Sync)) -> FrameImages {
     let camera = CameraBasis::new(&state.camera, scene.width, scene.height);
-    let medium = &scene.medium;
+    let medium = &state.medium;
     let sigma_t = medium.extinction;
     let sigma_s = medium.scattering();
     let rows: Vec<Vec<Sample>> = (0..scene.height)

@@ -4,6 +4,8 @@
 
 use crate::error::{Error, Result};
 use crate::frame::FrameImages;
+pub use exr::meta::attribute::AttributeValue;
+pub use exr::prelude::Compression;
 use exr::prelude::*;
 use std::path::Path;
 
@@ -11,7 +13,21 @@ fn image_error(path: &Path, message: String) -> Error {
     Error::Image { path: path.to_path_buf(), message }
 }
 
+/// How an EXR is written besides its layers: compression and extra header attributes.
+#[derive(Clone, Debug, Default)]
+pub struct WriteOptions {
+    /// `None`: brume's default for `render` (fast lossless RLE).
+    pub compression: Option<Compression>,
+    /// Attributes of the header, by name (`worldToCamera`, `brume.frame`, …).
+    pub attributes: Vec<(String, AttributeValue)>,
+}
+
 pub fn write(path: &Path, frame: &FrameImages) -> Result<()> {
+    write_with(path, frame, &WriteOptions::default())
+}
+
+/// [`write`] with a compression and header attributes.
+pub fn write_with(path: &Path, frame: &FrameImages, options: &WriteOptions) -> Result<()> {
     let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
     let mut rgb = |prefix: &str, data: &[[f32; 3]]| {
         if data.is_empty() {
@@ -32,12 +48,23 @@ pub fn write(path: &Path, frame: &FrameImages) -> Result<()> {
         let samples = mask.iter().map(|&e| if e { 1.0 } else { 0.0 }).collect();
         channels.push(AnyChannel::new("reference.ambiguous", FlatSamples::F32(samples)));
     }
-    let layer = Layer::new(
-        (frame.width as usize, frame.height as usize),
-        LayerAttributes::named(""),
-        Encoding::FAST_LOSSLESS,
-        AnyChannels::sort(channels.into()),
-    );
+    let encoding = match options.compression {
+        None => Encoding::FAST_LOSSLESS,
+        Some(c) => Encoding { compression: c, ..Encoding::FAST_LOSSLESS },
+    };
+    let mut attributes = LayerAttributes::named("");
+    for (name, value) in &options.attributes {
+        // The standard attributes have their own fields in the exr crate.
+        match (name.as_str(), value) {
+            ("worldToCamera", AttributeValue::Matrix4x4(m)) => attributes.world_to_camera = Some(*m),
+            ("worldToNDC", AttributeValue::Matrix4x4(m)) => attributes.world_to_normalized_device = Some(*m),
+            ("framesPerSecond", AttributeValue::Rational(r)) => attributes.frames_per_second = Some(*r),
+            _ => {
+                attributes.other.insert(Text::from(name.as_str()), value.clone());
+            }
+        }
+    }
+    let layer = Layer::new((frame.width as usize, frame.height as usize), attributes, encoding, AnyChannels::sort(channels.into()));
     let image = Image::from_layer(layer);
     let tmp = crate::output::TemporaryFile::create(path)?;
     image.write().to_file(tmp.path()).map_err(|e| image_error(path, format!("cannot write EXR: {e}")))?;

@@ -18,7 +18,7 @@ use crate::frame::{FrameImages, PassTimes};
 use crate::frames::{FrameSlot, Pending, Readout, TS_RASTER, TS_SCATTER, TS_START};
 use crate::gpu::frame_data;
 use crate::gpu::layout::GpuLight;
-use crate::scene::{CameraDesc, Light, Scene};
+use crate::scene::{CameraDesc, Light, Medium, Scene};
 use crate::tables::TableSource;
 use crate::variant::Variant;
 use brume_tables::vec3::norm;
@@ -34,11 +34,14 @@ pub const LOOP_BUDGET_MARK: f32 = f32::NEG_INFINITY;
 pub struct FrameState {
     pub camera: CameraDesc,
     pub lights: Vec<Light>,
+    /// The medium of this frame: its extinction and albedo may change from frame to frame
+    /// (fog thickening); its phase function, and whether it is grey, may not.
+    pub medium: Medium,
 }
 
 impl FrameState {
     pub fn of_scene(scene: &Scene) -> FrameState {
-        FrameState { camera: scene.camera.clone(), lights: scene.lights.clone() }
+        FrameState { camera: scene.camera.clone(), lights: scene.lights.clone(), medium: scene.medium.clone() }
     }
 }
 
@@ -155,6 +158,33 @@ impl Renderer {
                 keys[i].1
             )));
         }
+        let (built, m) = (&self.engine.medium, &state.medium);
+        if m.phase != built.phase {
+            return Err(Error::Other("a frame's medium has another phase function than the renderer was built for".into()));
+        }
+        let grey = |e: [f64; 3]| e[0] == e[1] && e[1] == e[2];
+        if self.engine.variant.grey && !grey(m.extinction) {
+            return Err(Error::Other("a frame's extinction differs between channels, but the renderer was built for a grey medium".into()));
+        }
+        let fog = |m: &Medium| m.scattering().iter().any(|&s| s > 0.0);
+        if !self.engine.scatter.is_some() && fog(m) {
+            return Err(Error::Other(
+                "a frame has a scattering medium, but the renderer was built for clear air (no scatter pass); give the scene \
+                 some fog to start from"
+                    .into(),
+            ));
+        }
+        if m.extinction.iter().chain(&m.albedo).any(|v| !v.is_finite() || *v < 0.0)
+            || m.extinction.iter().any(|&e| e > crate::scene::MAX_EXTINCTION)
+            || m.albedo.iter().any(|&a| a > 1.0)
+        {
+            return Err(Error::Other(format!(
+                "a frame's medium is out of range: extinction {:?} must be 0 to {} per metre, albedo {:?} 0 to 1",
+                m.extinction,
+                crate::scene::MAX_EXTINCTION,
+                m.albedo
+            )));
+        }
         Ok(())
     }
 
@@ -178,12 +208,13 @@ impl Renderer {
         let mut tables_ns = 0.0;
         if let Some(t) = &mut self.frame_tables {
             let start = std::time::Instant::now();
-            let inputs = crate::methods::FrameInputs { camera: &camera, lights: &state.lights, profiles: &e.profiles, medium: &e.medium };
+            let inputs =
+                crate::methods::FrameInputs { camera: &camera, lights: &state.lights, profiles: &e.profiles, medium: &state.medium };
             let data = t.prepare(&inputs)?;
             slot.write_frame_tables(e, &data)?;
             tables_ns = start.elapsed().as_secs_f64() * 1e9;
         }
-        let header = frame_data::header(&camera, &e.medium, e.variant.phase_layer, state.lights.len());
+        let header = frame_data::header(&camera, &state.medium, e.variant.phase_layer, state.lights.len());
         let lights: Vec<GpuLight> = state.lights.iter().map(frame_data::light).collect();
         slot.frame_data.write(std::slice::from_ref(&header))?;
         slot.frame_data.write_at(std::mem::size_of_val(&header), &lights)?;
