@@ -17,6 +17,8 @@ pub struct CaptureArgs<'a> {
     pub fps: Option<f64>,
     pub options: RendererOptions,
     pub overwrite: bool,
+    /// Render with the f64 CPU integrator instead of the device (slow).
+    pub reference: bool,
     pub compression: Compression,
     /// Called after each frame is written (progress).
     pub progress: &'a (dyn Fn(usize, usize) + Sync),
@@ -128,13 +130,13 @@ pub fn capture(args: &CaptureArgs) -> Result<CaptureReport> {
         }
         todo.push((f, target));
     }
-    let method = args.options.method.to_string();
+    let method = if args.reference { "reference".to_string() } else { args.options.method.to_string() };
     let total = todo.len();
     if total == 0 {
         return Ok(CaptureReport { frames: frames.len(), written: 0, skipped, seconds: start.elapsed().as_secs_f64() });
     }
-    let mut renderer = Renderer::new(&scene, &args.options)?;
-    let in_flight = renderer.frames_in_flight();
+    let mut renderer = if args.reference { None } else { Some(Renderer::new(&scene, &args.options)?) };
+    let in_flight = renderer.as_ref().map(|r| r.frames_in_flight()).unwrap_or(1);
     // Writers: encoding and writing run on other threads while the device renders.
     let (send, receive) = std::sync::mpsc::sync_channel::<(FrameImages, PathBuf, WriteOptions)>(in_flight);
     // A writer that fails drops the receiver, so that the render loop's next send fails too
@@ -162,16 +164,27 @@ pub fn capture(args: &CaptureArgs) -> Result<CaptureReport> {
             })
             .collect();
         let render = (|| -> Result<()> {
+            let Some(renderer) = renderer.as_mut() else {
+                // The CPU integrator, frame after frame.
+                for (f, target) in &todo {
+                    let mut image = brume_reference::reference::render(&scene, &f.state, &|| {});
+                    image.keep_layers(&scene.layers);
+                    send_image(image, f, target.clone(), &scene, args, &method, &send)?;
+                }
+                return Ok(());
+            };
             let mut pending = std::collections::VecDeque::new();
             for (f, target) in &todo {
                 if pending.len() == in_flight {
                     let (ticket, f, target): (_, &Frame, PathBuf) = pending.pop_front().expect("non-empty");
-                    send_frame(&mut renderer, ticket, f, target, &scene, args, &method, &send)?;
+                    let (image, _) = renderer.read(ticket)?;
+                    send_image(image, f, target, &scene, args, &method, &send)?;
                 }
                 pending.push_back((renderer.submit(&f.state)?, *f, target.clone()));
             }
             while let Some((ticket, f, target)) = pending.pop_front() {
-                send_frame(&mut renderer, ticket, f, target, &scene, args, &method, &send)?;
+                let (image, _) = renderer.read(ticket)?;
+                send_image(image, f, target, &scene, args, &method, &send)?;
             }
             Ok(())
         })();
@@ -192,17 +205,18 @@ pub fn capture(args: &CaptureArgs) -> Result<CaptureReport> {
     if let Err(e) = result {
         bail!("{e:#}\n{written} frame(s) written, {skipped} kept from before; run the same command again to go on");
     }
-    let n = renderer.context().validation_errors();
-    if n > 0 {
-        bail!("the Vulkan validation layer reported {n} error(s):\n{}", renderer.context().validation_messages().join("\n"));
+    if let Some(renderer) = &renderer {
+        let n = renderer.context().validation_errors();
+        if n > 0 {
+            bail!("the Vulkan validation layer reported {n} error(s):\n{}", renderer.context().validation_messages().join("\n"));
+        }
     }
     Ok(CaptureReport { frames: frames.len(), written, skipped, seconds: start.elapsed().as_secs_f64() })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn send_frame(
-    renderer: &mut Renderer,
-    ticket: brume_render::FrameTicket,
+/// Hands a finished frame to the writers.
+fn send_image(
+    image: FrameImages,
     f: &Frame,
     target: PathBuf,
     scene: &Scene,
@@ -210,7 +224,6 @@ fn send_frame(
     method: &str,
     send: &std::sync::mpsc::SyncSender<(FrameImages, PathBuf, WriteOptions)>,
 ) -> Result<()> {
-    let (image, _) = renderer.read(ticket)?;
     if !image.all_finite() {
         bail!("frame {}: the rendered image has non-finite values; it was not written (this is a bug: please report the scene)", f.number);
     }

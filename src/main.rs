@@ -70,6 +70,9 @@ enum Command {
         /// Render every frame again, even those already complete.
         #[arg(long)]
         overwrite: bool,
+        /// Render with the f64 CPU integrator instead of the GPU (slow).
+        #[arg(long)]
+        reference: bool,
         /// EXR compression: none, zip (default) or piz.
         #[arg(long, default_value = "zip")]
         compression: String,
@@ -349,7 +352,7 @@ fn run(cli: &Cli) -> Result<bool> {
             render(cli, scene, output, *reference, *explain, *no_prune, method.clone()).map(|_| true)
         }
         Command::Compare { a, b, max_rel } => compare_cmd(a, b, *max_rel),
-        Command::Capture { scene, trajectory, output, fps, method, overwrite, compression } => {
+        Command::Capture { scene, trajectory, output, fps, method, overwrite, reference, compression } => {
             let compression = match compression.as_str() {
                 "none" => exr_io::Compression::Uncompressed,
                 "zip" => exr_io::Compression::ZIP16,
@@ -372,6 +375,7 @@ fn run(cli: &Cli) -> Result<bool> {
                 fps: *fps,
                 options: options(cli, false, method.clone())?,
                 overwrite: *overwrite,
+                reference: *reference,
                 compression,
                 progress: &progress,
             };

@@ -298,3 +298,29 @@ fn an_interrupted_capture_resumes() {
     let o = brume().args(args(&["--overwrite"])).output().unwrap();
     assert!(String::from_utf8_lossy(&o.stdout).contains("9 written, 0 kept"), "{}", String::from_utf8_lossy(&o.stdout));
 }
+
+/// `--reference` captures the drive with the f64 CPU integrator; the device's capture is
+/// within 1e-3 of it on every frame.
+#[test]
+fn a_reference_capture_matches_the_device_capture() {
+    let dir = setup("capture-reference");
+    let (scene, drive) = (dir.join("scene.toml"), dir.join("drive.csv"));
+    let run = |pattern: &Path, extra: &[&str]| {
+        let mut a = vec!["capture", s(&scene), "--trajectory", s(&drive), "-o", s(pattern)];
+        a.extend(extra);
+        let o = brume().args(&a).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&dir.join("gpu/f_##.exr"), &[]);
+    run(&dir.join("cpu/f_##.exr"), &["--reference"]);
+    for k in 0..3 {
+        let gpu = brume_render::exr_io::read(&dir.join(format!("gpu/f_{k:02}.exr"))).unwrap();
+        let cpu = brume_render::exr_io::read(&dir.join(format!("cpu/f_{k:02}.exr"))).unwrap();
+        let c = brume_reference::compare::compare(&gpu, &cpu).unwrap();
+        let l = c.layer("RGB").unwrap();
+        assert!(l.samples > 0 && l.max < 1e-3, "frame {k}: {:.3e}", l.max);
+    }
+    let meta = exr::meta::MetaData::read_from_file(dir.join("cpu/f_01.exr"), false).unwrap();
+    let method = meta.headers[0].own_attributes.other.get(&exr::prelude::Text::from("brume.method")).cloned();
+    assert_eq!(method, Some(exr::meta::attribute::AttributeValue::Text("reference".into())));
+}
