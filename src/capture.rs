@@ -9,6 +9,10 @@ use brume_render::exr_io::{self, AttributeValue, Compression, WriteOptions};
 use brume_render::{FrameImages, Renderer, RendererOptions, Scene};
 use std::path::{Path, PathBuf};
 
+/// Frames written by the capture running in this process, and how many it has to write: what
+/// the Ctrl-C handler prints (`main.rs`).
+pub static PROGRESS: [std::sync::atomic::AtomicUsize; 2] = [std::sync::atomic::AtomicUsize::new(0), std::sync::atomic::AtomicUsize::new(0)];
+
 /// What `brume capture` was asked for.
 pub struct CaptureArgs<'a> {
     pub scene: &'a Path,
@@ -132,6 +136,8 @@ pub fn capture(args: &CaptureArgs) -> Result<CaptureReport> {
     }
     let method = if args.reference { "reference".to_string() } else { args.options.method.to_string() };
     let total = todo.len();
+    PROGRESS[0].store(skipped, std::sync::atomic::Ordering::SeqCst);
+    PROGRESS[1].store(frames.len(), std::sync::atomic::Ordering::SeqCst);
     if total == 0 {
         return Ok(CaptureReport { frames: frames.len(), written: 0, skipped, seconds: start.elapsed().as_secs_f64() });
     }
@@ -158,6 +164,7 @@ pub fn capture(args: &CaptureArgs) -> Result<CaptureReport> {
                             return Err(e.into());
                         }
                         let done = written.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+                        PROGRESS[0].store(done + skipped, std::sync::atomic::Ordering::SeqCst);
                         (args.progress)(done, total);
                     }
                 })

@@ -417,7 +417,14 @@ fn run(cli: &Cli) -> Result<bool> {
 fn remove_temporary_files_on_signals() {
     let handler = || {
         output::remove_temporary_files();
-        eprintln!("brume: interrupted; temporary files removed (a capture keeps its complete frames: run it again to go on)");
+        let [done, total] = &brume::capture::PROGRESS;
+        let total = total.load(std::sync::atomic::Ordering::SeqCst);
+        if total > 0 {
+            let done = done.load(std::sync::atomic::Ordering::SeqCst);
+            eprintln!("brume: interrupted; {done} of {total} frames are complete and kept; run the same command again to go on");
+        } else {
+            eprintln!("brume: interrupted; no output was written");
+        }
         std::process::exit(130);
     };
     if let Err(e) = ctrlc::set_handler(handler) {

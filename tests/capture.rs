@@ -324,3 +324,38 @@ fn a_reference_capture_matches_the_device_capture() {
     let method = meta.headers[0].own_attributes.other.get(&exr::prelude::Text::from("brume.method")).cloned();
     assert_eq!(method, Some(exr::meta::attribute::AttributeValue::Text("reference".into())));
 }
+
+/// Ctrl-C during a capture: the temporary files go, the complete frames stay, and brume says
+/// how far it got.
+#[test]
+fn ctrl_c_says_how_far_the_capture_got() {
+    let dir = setup("capture-ctrl-c");
+    let out = dir.join("seq");
+    let mut child = brume()
+        .args([
+            "capture",
+            s(&dir.join("scene.toml")),
+            "--trajectory",
+            s(&dir.join("drive.csv")),
+            "-o",
+            s(&out.join("f_####.exr")),
+            "--fps",
+            "8",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while !out.join("f_0000.exr").exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the capture ended before its first frame appeared");
+        assert!(start.elapsed().as_secs() < 300);
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let o = child.wait_with_output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{e}");
+    assert!(e.contains("of 9 frames are complete and kept"), "{e}");
+    let left: Vec<_> = std::fs::read_dir(&out).unwrap().flatten().filter(|f| f.file_name().to_string_lossy().contains(".tmp-")).collect();
+    assert!(left.is_empty(), "{left:?}");
+}
