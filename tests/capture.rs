@@ -100,6 +100,13 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// `brume capture` of the folder's scene and drive to `pattern`, with `extra` arguments.
+fn capture(dir: &Path, pattern: &Path, extra: &[&str]) -> std::process::Command {
+    let mut cmd = brume();
+    cmd.args(["capture", s(&dir.join("scene.toml")), "--trajectory", s(&dir.join("drive.csv")), "-o", s(pattern)]).args(extra);
+    cmd
+}
+
 /// Each captured frame equals `brume render` of the scene with that frame's camera, lights and
 /// fog written into it, within 1e-5.
 #[test]
@@ -131,21 +138,7 @@ fn a_capture_equals_rendering_each_frame_alone() {
 fn every_frame_header_holds_its_camera_and_time() {
     let dir = setup("capture-headers");
     let pattern = dir.join("f_%04d.exr");
-    let o = brume()
-        .args([
-            "capture",
-            s(&dir.join("scene.toml")),
-            "--trajectory",
-            s(&dir.join("drive.csv")),
-            "-o",
-            s(&pattern),
-            "--fps",
-            "4",
-            "--compression",
-            "piz",
-        ])
-        .output()
-        .unwrap();
+    let o = capture(&dir, &pattern, &["--fps", "4", "--compression", "piz"]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // 0 to 1 s at 4 fps: 5 frames.
     assert!(dir.join("f_0004.exr").is_file() && !dir.join("f_0005.exr").exists());
@@ -247,6 +240,16 @@ fn bad_drives_name_the_row_and_column() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("needs ####"));
 }
 
+/// Waits until a running capture has written `frame` (it must still be running then).
+fn wait_for(child: &mut std::process::Child, frame: &Path) {
+    let start = std::time::Instant::now();
+    while !frame.exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the capture ended before {} appeared", frame.display());
+        assert!(start.elapsed().as_secs() < 300, "{} did not appear", frame.display());
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
 /// A capture killed part-way leaves only complete frames; the rerun renders the rest and keeps
 /// the frames that were there (not rewritten).
 #[test]
@@ -260,12 +263,7 @@ fn an_interrupted_capture_resumes() {
         a
     };
     let mut child = brume().args(args(&[])).spawn().unwrap();
-    let start = std::time::Instant::now();
-    while !out.join("f_0001.exr").exists() {
-        assert!(child.try_wait().unwrap().is_none(), "the capture ended before its second frame appeared");
-        assert!(start.elapsed().as_secs() < 300);
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
+    wait_for(&mut child, &out.join("f_0001.exr"));
     unsafe { libc::kill(child.id() as i32, libc::SIGKILL) };
     child.wait().unwrap();
     let names = |d: &Path| -> Vec<String> {
@@ -331,26 +329,8 @@ fn a_reference_capture_matches_the_device_capture() {
 fn ctrl_c_says_how_far_the_capture_got() {
     let dir = setup("capture-ctrl-c");
     let out = dir.join("seq");
-    let mut child = brume()
-        .args([
-            "capture",
-            s(&dir.join("scene.toml")),
-            "--trajectory",
-            s(&dir.join("drive.csv")),
-            "-o",
-            s(&out.join("f_####.exr")),
-            "--fps",
-            "8",
-        ])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = std::time::Instant::now();
-    while !out.join("f_0000.exr").exists() {
-        assert!(child.try_wait().unwrap().is_none(), "the capture ended before its first frame appeared");
-        assert!(start.elapsed().as_secs() < 300);
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
+    let mut child = capture(&dir, &out.join("f_####.exr"), &["--fps", "8"]).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    wait_for(&mut child, &out.join("f_0000.exr"));
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
     let o = child.wait_with_output().unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
