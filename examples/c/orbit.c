@@ -72,6 +72,28 @@ int main(int argc, char **argv) {
         fprintf(stderr, "render after errors: %s\n", brume_last_error());
         return 1;
     }
+    /* Asynchronous: two frames in flight (frame 2's state, then frame 1's), read in order; each
+     * equals its synchronous render. */
+    float *sync1 = malloc(n * sizeof(float)), *async2 = malloc(n * sizeof(float)), *async1 = malloc(n * sizeof(float));
+    float eye1[3] = {0.0f, 1.2f, -2.0f}, look1[3] = {0.0f, 1.0f, -52.0f}, lamp1[3] = {3.0f, 5.0f, -26.0f};
+    uint64_t t2 = 0, t1 = 0;
+    if (brume_submit_render(r, &t2)) return fprintf(stderr, "submit: %s\n", brume_last_error()), 1;
+    brume_set_camera(r, eye1, look1, NULL, 45.0f);
+    brume_set_light(r, 0, lamp1, NULL, 2.0f);
+    brume_set_visibility(r, 80.0f);
+    if (brume_submit_render(r, &t1)) return fprintf(stderr, "submit: %s\n", brume_last_error()), 1;
+    bad += expect_error(brume_read(r, t2, async2, n - 1), "read into a buffer too small");
+    if (brume_read(r, t2, async2, n) || brume_read(r, t1, async1, n)) return fprintf(stderr, "read: %s\n", brume_last_error()), 1;
+    bad += expect_error(brume_read(r, t1, async1, n), "read a frame twice");
+    if (brume_render(r, sync1, n)) return fprintf(stderr, "render: %s\n", brume_last_error()), 1;
+    if (memcmp(sync1, async1, n * sizeof(float)) != 0 || memcmp(rgba, async2, n * sizeof(float)) != 0) {
+        fprintf(stderr, "asynchronous frames differ from synchronous ones\n");
+        return 1;
+    }
+    printf("asynchronous frames equal synchronous ones\n");
+    free(sync1);
+    free(async1);
+    free(async2);
     brume_close(r);
     brume_close(NULL);
     free(rgba);

@@ -43,6 +43,12 @@ int32_t brume_set_visibility(BrumeRenderer *r, float visibility_m);
 /* Standalone: brume's own raster pass. rgba: width*height*4 floats, top row first; R, G, B equal
  * to the R, G, B that `brume render` writes for the same state; A = 1. */
 int32_t brume_render(BrumeRenderer *r, float *rgba, size_t floats);
+/* Asynchronous: submit returns at once with a ticket; read waits for that frame and writes it as
+ * brume_render does. Up to 2 frames may be submitted before the oldest is read; frames are read
+ * in the order submitted. A bad buffer given to brume_read is refused before the frame is taken,
+ * so the same ticket can be read again with a good one. */
+int32_t brume_submit_render(BrumeRenderer *r, uint64_t *ticket);
+int32_t brume_read(BrumeRenderer *r, uint64_t ticket, float *rgba, size_t floats);
 
 #ifdef __cplusplus
 }

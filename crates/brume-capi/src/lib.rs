@@ -234,6 +234,66 @@ pub unsafe extern "C" fn brume_set_visibility(r: *mut BrumeRenderer, visibility_
     })
 }
 
+/// The host's buffer must be there and hold width × height × 4 floats.
+fn check_buffer(r: &BrumeRenderer, rgba: *mut f32, floats: usize, f: &str) -> Result<(), Fail> {
+    let need = r.scene.width as usize * r.scene.height as usize * 4;
+    if rgba.is_null() {
+        return Err(invalid(format!("{f}: rgba is NULL")));
+    }
+    if floats < need {
+        return Err(invalid(format!("{f}: the buffer holds {floats} floats; {need} are needed (width × height × 4)")));
+    }
+    Ok(())
+}
+
+/// Copies a frame's radiance into the host's buffer (A = 1; the buffer checked by the caller).
+fn copy_out(image: &brume_render::FrameImages, rgba: *mut f32, f: &str) -> Result<(), Fail> {
+    let need = image.width as usize * image.height as usize * 4;
+    if !image.all_finite() {
+        return Err(Fail(BRUME_FAILED, format!("{f}: the image has non-finite values (please report the scene)")));
+    }
+    let out = unsafe { std::slice::from_raw_parts_mut(rgba, need) };
+    for (px, c) in out.chunks_exact_mut(4).zip(&image.radiance) {
+        px.copy_from_slice(&[c[0], c[1], c[2], 1.0]);
+    }
+    Ok(())
+}
+
+/// Submits a frame of the current state and returns at once; `*ticket` names it for
+/// `brume_read`. At most as many frames as the renderer has in flight (2) may wait unread.
+///
+/// # Safety
+/// `r` valid; `ticket` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn brume_submit_render(r: *mut BrumeRenderer, ticket: *mut u64) -> i32 {
+    guard(|| {
+        let f = "brume_submit_render";
+        let r = renderer_mut(r, f)?;
+        if ticket.is_null() {
+            return Err(invalid(format!("{f}: ticket is NULL")));
+        }
+        let t = r.renderer.submit(&r.state).map_err(|e| Fail(BRUME_FAILED, format!("{f}: {e}")))?;
+        *ticket = t.0;
+        Ok(())
+    })
+}
+
+/// Waits for the submitted frame `ticket` and writes it into `rgba` as `brume_render` does.
+///
+/// # Safety
+/// `r` valid; `rgba` NULL or `floats` writable floats.
+#[no_mangle]
+pub unsafe extern "C" fn brume_read(r: *mut BrumeRenderer, ticket: u64, rgba: *mut f32, floats: usize) -> i32 {
+    guard(|| {
+        let f = "brume_read";
+        let r = renderer_mut(r, f)?;
+        // Checked before the frame is taken, so that a bad buffer does not lose the frame.
+        check_buffer(r, rgba, floats, f)?;
+        let (image, _) = r.renderer.read(brume_render::FrameTicket(ticket)).map_err(|e| Fail(BRUME_FAILED, format!("{f}: {e}")))?;
+        copy_out(&image, rgba, f)
+    })
+}
+
 /// Renders the current state with brume's own raster pass into `rgba` (width × height × 4
 /// floats, top row first, A = 1); R, G, B equal what `brume render` writes for that state.
 ///
@@ -244,21 +304,8 @@ pub unsafe extern "C" fn brume_render(r: *mut BrumeRenderer, rgba: *mut f32, flo
     guard(|| {
         let f = "brume_render";
         let r = renderer_mut(r, f)?;
-        let need = r.scene.width as usize * r.scene.height as usize * 4;
-        if rgba.is_null() {
-            return Err(invalid(format!("{f}: rgba is NULL")));
-        }
-        if floats < need {
-            return Err(invalid(format!("{f}: the buffer holds {floats} floats; {need} are needed (width × height × 4)")));
-        }
-        let (image, _) = r.renderer.render(&r.state).map_err(|e| Fail(BRUME_FAILED, e.to_string()))?;
-        if !image.all_finite() {
-            return Err(Fail(BRUME_FAILED, format!("{f}: the image has non-finite values (please report the scene)")));
-        }
-        let out = std::slice::from_raw_parts_mut(rgba, need);
-        for (px, c) in out.chunks_exact_mut(4).zip(&image.radiance) {
-            px.copy_from_slice(&[c[0], c[1], c[2], 1.0]);
-        }
-        Ok(())
+        check_buffer(r, rgba, floats, f)?;
+        let (image, _) = r.renderer.render(&r.state).map_err(|e| Fail(BRUME_FAILED, format!("{f}: {e}")))?;
+        copy_out(&image, rgba, f)
     })
 }

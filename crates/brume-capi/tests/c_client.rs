@@ -70,7 +70,8 @@ fn a_c_client_renders_what_brume_render_writes() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     println!("{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     assert!(out.status.success(), "the C client failed");
-    assert_eq!(stdout.matches("ok: ").count(), 14, "every bad call is an error with a message");
+    assert_eq!(stdout.matches("ok: ").count(), 16, "every bad call is an error with a message");
+    assert!(stdout.contains("asynchronous frames equal synchronous ones"));
     // Frame 2's state written into the scene (the C client's f32 values, as f64) and rendered as
     // `brume render` does gives the same R, G, B.
     let text = std::fs::read_to_string(&scene).unwrap();
