@@ -121,13 +121,18 @@ pub fn capture(args: &CaptureArgs) -> Result<CaptureReport> {
     // Every output checked before any work: folders made, no input overwritten.
     let mut todo = Vec::new();
     let mut skipped = 0;
+    // Each output folder once: made, and swept of what killed captures left there.
+    let mut folders = std::collections::HashSet::new();
     for f in &frames {
         let path = frame_path(args.pattern, f.number)?;
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot make the output folder", dir.display()))?;
+        let folder = path.parent().unwrap_or(Path::new("")).to_path_buf();
+        if folders.insert(folder.clone()) {
+            if !folder.as_os_str().is_empty() {
+                std::fs::create_dir_all(&folder).with_context(|| format!("{}: cannot make the output folder", folder.display()))?;
+            }
+            brume_render::output::remove_stale_temporary_files(&folder);
         }
         let target = brume_render::output::check(&path, &inputs)?;
-        brume_render::output::remove_stale_temporary_files(&target);
         if !args.overwrite && is_complete_frame(&target, f.number) {
             skipped += 1;
             continue;
@@ -174,8 +179,7 @@ pub fn capture(args: &CaptureArgs) -> Result<CaptureReport> {
             let Some(renderer) = renderer.as_mut() else {
                 // The CPU integrator, frame after frame.
                 for (f, target) in &todo {
-                    let mut image = brume_reference::reference::render(&scene, &f.state, &|| {});
-                    image.keep_layers(&scene.layers);
+                    let image = crate::reference_image(&scene, &f.state, &|| {});
                     send_image(image, f, target.clone(), &scene, args, &method, &send)?;
                 }
                 return Ok(());
@@ -221,7 +225,7 @@ pub fn capture(args: &CaptureArgs) -> Result<CaptureReport> {
     Ok(CaptureReport { frames: frames.len(), written, skipped, seconds: start.elapsed().as_secs_f64() })
 }
 
-/// Hands a finished frame to the writers.
+/// Hands a finished frame to the writers; the one finiteness check of a captured frame.
 fn send_image(
     image: FrameImages,
     f: &Frame,

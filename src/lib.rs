@@ -46,9 +46,14 @@ pub fn render_gpu(scene: &Scene, options: &RendererOptions, before: &dyn Fn(&Ren
 
 /// The same image from the f64 CPU integrator; `row_done` is called after each row.
 pub fn render_reference(scene: &Scene, row_done: &(dyn Fn() + Sync)) -> Result<FrameImages> {
-    let mut frame = reference::render(scene, &FrameState::of_scene(scene), row_done);
+    finite(reference_image(scene, &FrameState::of_scene(scene), row_done))
+}
+
+/// The integrator's image of `state`, with the layers the scene asks for (not yet checked).
+pub fn reference_image(scene: &Scene, state: &FrameState, row_done: &(dyn Fn() + Sync)) -> FrameImages {
+    let mut frame = reference::render(scene, state, row_done);
     frame.keep_layers(&scene.layers);
-    finite(frame)
+    frame
 }
 
 fn finite(frame: FrameImages) -> Result<FrameImages> {

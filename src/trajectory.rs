@@ -2,8 +2,7 @@
 //! frame states it gives a scene (README, "Capture").
 
 use anyhow::{bail, Result};
-use brume_photometry::LightFrame;
-use brume_render::scene::{Emitter, MAX_COORDINATE, MOR_CONTRAST_LN};
+use brume_render::scene::{extinction_of_visibility, view_problem, Emitter, ViewProblem, MAX_COORDINATE, MIN_VISIBILITY_M};
 use brume_render::{FrameState, Scene};
 use brume_tables::vec3::{norm, sub, unit};
 use std::collections::BTreeMap;
@@ -65,6 +64,8 @@ pub struct Trajectory {
     columns: Vec<Column>,
     /// `rows[r][c]`, row r of the data (file line r + 2).
     rows: Vec<Vec<f64>>,
+    /// Which column is `time_s`.
+    time_column: usize,
 }
 
 /// A frame to capture: its number, time, and state.
@@ -126,7 +127,8 @@ impl Trajectory {
                 bail!("{}:1: the column {n} is missing; time_s, cam_x/y/z and look_x/y/z are required", path.display());
             }
         }
-        let mut rows = Vec::new();
+        let time_column = columns.iter().position(|c| *c == Column::Time).expect("required");
+        let mut rows: Vec<Vec<f64>> = Vec::new();
         for (r, record) in reader.records().enumerate() {
             let line = r + 2;
             let record = record.map_err(|e| anyhow::anyhow!("{}:{line}: {e}", path.display()))?;
@@ -144,8 +146,9 @@ impl Trajectory {
                         (v.abs() > MAX_COORDINATE).then(|| format!("beyond ±{MAX_COORDINATE:e} m"))
                     }
                     Column::Vfov => (!(v > 0.0 && v < 180.0)).then(|| "must be between 0 and 180 degrees".to_string()),
-                    Column::Visibility => (v < MOR_CONTRAST_LN / brume_render::scene::MAX_EXTINCTION)
-                        .then(|| format!("must be at least {:.1} m", MOR_CONTRAST_LN / brume_render::scene::MAX_EXTINCTION)),
+                    Column::Visibility => {
+                        extinction_of_visibility(v).is_none().then(|| format!("must be at least {MIN_VISIBILITY_M:.1} m"))
+                    }
                     Column::LightScale(_) => (v < 0.0).then(|| "is negative; 0 turns the light off".to_string()),
                     _ => None,
                 };
@@ -154,8 +157,8 @@ impl Trajectory {
                 }
                 row.push(v);
             }
-            let t = row[columns.iter().position(|c| *c == Column::Time).expect("required")];
-            if let Some(prev) = rows.last().map(|p: &Vec<f64>| p[columns.iter().position(|c| *c == Column::Time).expect("required")]) {
+            let t = row[time_column];
+            if let Some(prev) = rows.last().map(|p| p[time_column]) {
                 if !(t > prev) {
                     return Err(at(line, "time_s", format!("{t} is not after the previous row's {prev}; times must increase")));
                 }
@@ -165,11 +168,11 @@ impl Trajectory {
         if rows.is_empty() {
             bail!("{}: no data rows after the header", path.display());
         }
-        Ok(Trajectory { path: path.to_path_buf(), columns, rows })
+        Ok(Trajectory { path: path.to_path_buf(), columns, rows, time_column })
     }
 
     fn time(&self, r: usize) -> f64 {
-        self.rows[r][self.columns.iter().position(|c| *c == Column::Time).expect("required")]
+        self.rows[r][self.time_column]
     }
 
     /// The frames: one per row, or with `fps`, at `t0 + n / fps` up to and including the last time,
@@ -219,16 +222,15 @@ impl Trajectory {
         if let Some(&v) = values.get(&Column::Vfov) {
             cam.vfov_deg = v;
         }
-        let forward = sub(cam.look_at, cam.position);
-        if norm(forward) == 0.0 {
-            return Err(err("look_at equals the camera position".into()));
-        }
-        if norm(brume_tables::vec3::cross(forward, cam.up)) < 1e-6 * norm(forward) {
-            return Err(err("up is parallel to the view direction".into()));
+        match view_problem(cam.position, cam.look_at, cam.up) {
+            Some(ViewProblem::NoDirection) => return Err(err("look_at equals the camera position".into())),
+            Some(ViewProblem::UpParallel) => return Err(err("up is parallel to the view direction".into())),
+            None => {}
         }
         let visibility_m = values.get(&Column::Visibility).copied();
         if let Some(v) = visibility_m {
-            state.medium.extinction = [MOR_CONTRAST_LN / v; 3];
+            // Checked when the file was read (and interpolation stays between two good values).
+            state.medium.extinction = [extinction_of_visibility(v).expect("a checked visibility"); 3];
         }
         for (k, light) in state.lights.iter_mut().enumerate() {
             light.position = get3(&|a| Column::LightPosition(k, a), light.position);
@@ -237,10 +239,8 @@ impl Trajectory {
             }
             if let Emitter::Profile { frame, .. } = &mut light.emitter {
                 if [0, 1, 2].iter().any(|&a| values.contains_key(&Column::LightAim(k, a))) {
-                    let aim = unit(get3(&|a| Column::LightAim(k, a), frame.aim)).ok_or_else(|| err(format!("light{k}'s aim is zero")))?;
-                    *frame = LightFrame::new(aim, frame.up)
-                        .or_else(|| LightFrame::new(aim, frame.right))
-                        .ok_or_else(|| err(format!("light{k}'s aim cannot be given a frame")))?;
+                    let aim = get3(&|a| Column::LightAim(k, a), frame.aim);
+                    *frame = frame.reaimed(aim).ok_or_else(|| err(format!("light{k}'s aim is zero")))?;
                 }
             }
             if norm(sub(light.position, state.camera.position)) < brume_render::scene::MIN_LIGHT_DISTANCE {

@@ -6,10 +6,9 @@
 //! `brume_last_error` returns, naming the bad argument. A failed call leaves the renderer as it
 //! was. Handles are opaque; one renderer per thread, or external synchronisation.
 
-use brume_photometry::LightFrame;
-use brume_render::scene::{Emitter, Light, MAX_COORDINATE, MAX_EXTINCTION, MOR_CONTRAST_LN};
+use brume_render::scene::{extinction_of_visibility, view_problem, Emitter, Light, ViewProblem, MAX_COORDINATE, MIN_VISIBILITY_M};
 use brume_render::{FrameState, Renderer, RendererOptions, Scene};
-use brume_tables::vec3::{cross, norm, sub, unit};
+use brume_tables::vec3::unit;
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
 
@@ -166,9 +165,10 @@ pub unsafe extern "C" fn brume_set_camera(
         if !(vfov_deg > 0.0 && vfov_deg < 180.0) {
             return Err(invalid(format!("{f}: vfov_deg = {vfov_deg} must be between 0 and 180 degrees")));
         }
-        let forward = sub(l, p);
-        if norm(forward) == 0.0 || norm(cross(forward, u)) < 1e-6 * norm(forward) {
-            return Err(invalid(format!("{f}: look_at equals position, or up is parallel to the view direction")));
+        match view_problem(p, l, u) {
+            Some(ViewProblem::NoDirection) => return Err(invalid(format!("{f}: look_at equals position"))),
+            Some(ViewProblem::UpParallel) => return Err(invalid(format!("{f}: up is parallel to the view direction"))),
+            None => {}
         }
         let c = &mut r.state.camera;
         (c.position, c.look_at, c.up, c.vfov_deg) = (p, l, u, vfov_deg as f64);
@@ -206,10 +206,7 @@ pub unsafe extern "C" fn brume_set_light(
         light.position = p;
         light.intensity = original.intensity.map(|c| c * intensity_scale as f64);
         if let (Emitter::Profile { frame, .. }, false) = (&mut light.emitter, aim.is_null()) {
-            let a = unit(vec3(aim, f, "aim")?).ok_or_else(|| invalid(format!("{f}: aim is zero")))?;
-            *frame = LightFrame::new(a, frame.up)
-                .or_else(|| LightFrame::new(a, frame.right))
-                .ok_or_else(|| invalid(format!("{f}: aim has no frame")))?;
+            *frame = frame.reaimed(vec3(aim, f, "aim")?).ok_or_else(|| invalid(format!("{f}: aim is zero")))?;
         }
         r.state.lights[i] = light;
         Ok(())
@@ -225,11 +222,10 @@ pub unsafe extern "C" fn brume_set_visibility(r: *mut BrumeRenderer, visibility_
     guard(|| {
         let f = "brume_set_visibility";
         let r = renderer_mut(r, f)?;
-        let least = MOR_CONTRAST_LN / MAX_EXTINCTION;
-        if !(visibility_m.is_finite() && visibility_m as f64 >= least) {
-            return Err(invalid(format!("{f}: visibility_m = {visibility_m} must be a number of metres of at least {least:.1}")));
-        }
-        r.state.medium.extinction = [MOR_CONTRAST_LN / visibility_m as f64; 3];
+        let sigma_t = extinction_of_visibility(visibility_m as f64).ok_or_else(|| {
+            invalid(format!("{f}: visibility_m = {visibility_m} must be a number of metres of at least {MIN_VISIBILITY_M:.1}"))
+        })?;
+        r.state.medium.extinction = [sigma_t; 3];
         Ok(())
     })
 }

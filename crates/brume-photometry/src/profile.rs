@@ -377,6 +377,13 @@ impl LightFrame {
         Some(LightFrame { right, up, aim })
     }
 
+    /// The frame re-aimed along `aim` (any finite, non-zero magnitude), keeping its roll: the new
+    /// up is the old one made orthogonal to `aim` (the old right where `aim` is along the old
+    /// up). `None` only for a zero or non-finite `aim`.
+    pub fn reaimed(&self, aim: [f64; 3]) -> Option<LightFrame> {
+        LightFrame::new(aim, self.up).or_else(|| LightFrame::new(aim, self.right))
+    }
+
     /// A world direction in the light's frame (x right, y up, z aim).
     pub fn to_local(&self, w: [f64; 3]) -> [f64; 3] {
         [dot(w, self.right), dot(w, self.up), dot(w, self.aim)]

@@ -138,16 +138,18 @@ pub fn remove_temporary_files() {
     }
 }
 
-/// Removes the temporary files of `target` left by brume processes that no longer run (killed
-/// with SIGKILL, or the machine stopped): `.NAME.tmp-PID` whose PID is gone.
-pub fn remove_stale_temporary_files(target: &Path) {
-    let (Some(folder), Some(name)) = (target.parent(), target.file_name()) else { return };
+/// Removes the temporary files in `folder` that brume processes which no longer run left there
+/// (killed with SIGKILL, or the machine stopped): files named as [`temporary_name`] names them,
+/// `.NAME.tmp-PID`, whose PID is gone. One pass over the folder.
+pub fn remove_stale_temporary_files(folder: &Path) {
     let folder = if folder.as_os_str().is_empty() { Path::new(".") } else { folder };
-    let prefix = format!(".{}.tmp-", name.to_string_lossy());
     let Ok(entries) = std::fs::read_dir(folder) else { return };
     for e in entries.flatten() {
         let file = e.file_name().to_string_lossy().into_owned();
-        let Some(pid) = file.strip_prefix(&prefix).and_then(|p| p.parse::<u32>().ok()) else { continue };
+        if !file.starts_with('.') {
+            continue;
+        }
+        let Some(pid) = file.rsplit_once(".tmp-").and_then(|(_, p)| p.parse::<u32>().ok()) else { continue };
         if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
             let _ = std::fs::remove_file(e.path());
         }

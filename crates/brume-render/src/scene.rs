@@ -29,6 +29,38 @@ pub const MAX_CANDELA: f64 = brume_photometry::MAX_CANDELA;
 pub const MAX_EXTINCTION: f64 = 1.0;
 /// A light closer than this to the camera is refused: every view ray would pass through it.
 pub const MIN_LIGHT_DISTANCE: f64 = 1e-3;
+
+/// Why a camera cannot look: the scene loader, `brume capture`'s drives and the C library all
+/// check cameras with [`view_problem`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViewProblem {
+    /// `look_at` equals `position`.
+    NoDirection,
+    /// `up` (unit) is parallel to the view direction.
+    UpParallel,
+}
+
+/// What is wrong with a camera at `position` looking at `look_at` with the unit `up`, if anything.
+pub fn view_problem(position: [f64; 3], look_at: [f64; 3], up: [f64; 3]) -> Option<ViewProblem> {
+    let forward = sub(look_at, position);
+    let fl = norm(forward);
+    if fl == 0.0 {
+        Some(ViewProblem::NoDirection)
+    } else if norm(cross(forward, up)) < 1e-6 * fl {
+        Some(ViewProblem::UpParallel)
+    } else {
+        None
+    }
+}
+
+/// The extinction σt of a meteorological optical range, or `None` for a visibility below
+/// [`MIN_VISIBILITY_M`] (or not a number).
+pub fn extinction_of_visibility(visibility_m: f64) -> Option<f64> {
+    (visibility_m.is_finite() && visibility_m >= MIN_VISIBILITY_M).then(|| MOR_CONTRAST_LN / visibility_m)
+}
+
+/// The smallest accepted visibility: that of [`MAX_EXTINCTION`].
+pub const MIN_VISIBILITY_M: f64 = MOR_CONTRAST_LN / MAX_EXTINCTION;
 /// `σt = -ln(0.05) / V` for a meteorological optical range `V` (WMO/CIE, 5 % contrast).
 pub const MOR_CONTRAST_LN: f64 = 2.995_732_273_553_991;
 
@@ -408,20 +440,20 @@ impl Scene {
         if !(vfov > 0.0 && vfov < 180.0) {
             return c.err(cam.vfov_deg.span(), format!("camera.vfov_deg = {vfov} must be between 0 and 180 degrees (exclusive)"));
         }
-        let forward = sub(look_at, position);
-        let fl = norm(forward);
-        if fl == 0.0 {
-            return c.err(cam.look_at.span(), "camera.look_at equals camera.position; the camera needs a direction to look in".into());
-        }
-        let sin = norm(cross(forward, up)) / fl;
-        if sin < 1e-6 {
-            let span = cam.up.as_ref().map(|u| u.span()).unwrap_or(cam.look_at.span());
-            return c.err(
-                span,
-                format!(
-                    "camera.up = {up:?} is parallel to the view direction (or zero); give an up vector at an angle to look_at - position"
-                ),
-            );
+        match view_problem(position, look_at, up) {
+            Some(ViewProblem::NoDirection) => {
+                return c.err(cam.look_at.span(), "camera.look_at equals camera.position; the camera needs a direction to look in".into());
+            }
+            Some(ViewProblem::UpParallel) => {
+                let span = cam.up.as_ref().map(|u| u.span()).unwrap_or(cam.look_at.span());
+                return c.err(
+                    span,
+                    format!(
+                        "camera.up = {up:?} is parallel to the view direction (or zero); give an up vector at an angle to look_at - position"
+                    ),
+                );
+            }
+            None => {}
         }
         let camera = CameraDesc { position, look_at, up, vfov_deg: vfov };
 
@@ -437,17 +469,16 @@ impl Scene {
                     }
                     (None, Some(v)) => {
                         let vis = *v.get_ref();
-                        let least = MOR_CONTRAST_LN / MAX_EXTINCTION;
-                        if !(vis.is_finite() && vis >= least) {
+                        let Some(sigma_t) = extinction_of_visibility(vis) else {
                             return c.err(
                                 v.span(),
                                 format!(
-                                    "medium.visibility_m = {vis} must be a number of metres of at least {least:.1e} \
+                                    "medium.visibility_m = {vis} must be a number of metres of at least {MIN_VISIBILITY_M:.1e} \
                                      (σt ≤ {MAX_EXTINCTION:e} per metre)"
                                 ),
                             );
-                        }
-                        [MOR_CONTRAST_LN / vis; 3]
+                        };
+                        [sigma_t; 3]
                     }
                     (None, None) => {
                         let span = m.albedo.as_ref().map(|a| a.span()).or(m.phase.as_ref().map(|p| p.span())).unwrap_or(0..0);
