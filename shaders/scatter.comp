@@ -1,7 +1,8 @@
 #version 450
 // Scatter pass: for each pixel, the distance d along its ray from the depth attachment
 // (infinite reversed-z: view distance = near / depth; d = INF where depth = 0, the sky), and the
-// airlight of every light added to the fogged colour.
+// airlight of every light added to the fogged colour. In compositor mode (COMPOSITOR) d and the
+// unattenuated surface radiance come from the host instead (docs/compositor.md).
 // Its bindings (frame data, depth_image, surface_image, out_final: rgb and a = d, out_airlight,
 // the profile webs and the method's tables) are declared in the generated interface.glsl.
 #include "interface.glsl"
@@ -20,9 +21,17 @@ void main() {
     vec3 dir = pixel_ray(px);
     float len = length(dir);
     vec3 v = dir / len;
+#ifdef COMPOSITOR
+    // Compositor mode: depth_image holds the host's distance along the ray (metres, INF for
+    // sky) and surface_image its radiance leaving the surface towards the eye, to be attenuated
+    // here. min() keeps a clear channel (sigma_t = 0) from 0 * INF: its sky stays visible.
+    float d = texelFetch(depth_image, ivec2(px), 0).r;
+    vec3 surface = texelFetch(surface_image, ivec2(px), 0).rgb * exp(-frame.sigma_t.rgb * min(d, FLT_MAX));
+#else
     float depth = texelFetch(depth_image, ivec2(px), 0).r;
     float d = depth > 0.0 ? frame.near / depth * len : INF;
     vec3 surface = texelFetch(surface_image, ivec2(px), 0).rgb;
+#endif
     vec3 air = vec3(0.0);
     int count = int(frame.light_count);
     // Only the light kinds the scene has are compiled (POINT_LIGHTS, PROFILE_LIGHTS).

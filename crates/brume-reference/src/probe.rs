@@ -215,6 +215,7 @@ impl Probe {
             layers: Layers::ALL,
             no_scatter_reason: None,
             method: method.clone(),
+            compositor: false,
         };
         let inputs = MethodInputs { phases: &variant.phases, profiles: &[], kinds: &variant.light_kinds, profile_lights: 0 };
         let resources = method.imp().resources(&inputs);

@@ -28,11 +28,20 @@ pub struct RendererOptions {
     /// Frames that may be on the GPU at once (1 to 4; 2 by default): frame n + 1 is recorded
     /// and submitted while frame n is still running.
     pub frames_in_flight: usize,
+    /// Compositor mode: the host gives each frame's surface radiance and distances
+    /// ([`crate::renderer::HostFrame`]) in place of brume's raster pass (`docs/compositor.md`).
+    pub compositor: bool,
 }
 
 impl Default for RendererOptions {
     fn default() -> Self {
-        RendererOptions { context: ContextOptions::default(), prune: true, method: Method::default(), frames_in_flight: 2 }
+        RendererOptions {
+            context: ContextOptions::default(),
+            prune: true,
+            method: Method::default(),
+            frames_in_flight: 2,
+            compositor: false,
+        }
     }
 }
 
@@ -40,6 +49,8 @@ impl Default for RendererOptions {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pass {
     Raster,
+    /// Compositor mode: the host's surface radiance and distances copied to the device.
+    Upload,
     Scatter,
     Readback,
 }
@@ -48,6 +59,7 @@ impl Pass {
     pub fn name(self) -> &'static str {
         match self {
             Pass::Raster => "raster",
+            Pass::Upload => "upload",
             Pass::Scatter => "scatter",
             Pass::Readback => "readback",
         }
@@ -82,6 +94,17 @@ impl Engine {
     pub fn new(scene: &Scene, options: &RendererOptions) -> Result<(Engine, Option<Box<dyn crate::methods::FrameTables>>)> {
         let mut variant = Variant::for_scene(scene, options.prune);
         variant.method = options.method.clone();
+        variant.compositor = options.compositor;
+        if let (true, Some(why)) = (options.compositor, &variant.no_scatter_reason) {
+            return Err(Error::Scene {
+                path: scene.path.clone(),
+                line: None,
+                message: format!(
+                    "compositor mode needs the scatter pass, which this scene leaves out because {why}; give the scene fog \
+                     (albedo above 0) and at least one light"
+                ),
+            });
+        }
         let method = &variant.method;
         if let Some((i, light)) = scene.lights.iter().enumerate().find(|(_, l)| !method.has_form_for(l.kind())) {
             let others: Vec<String> = crate::methods::FAMILIES
@@ -119,7 +142,13 @@ impl Engine {
         let ctx = Context::new(&options.context)?;
         let extent = vk::Extent2D { width: scene.width, height: scene.height };
         let webs = profiles.then(|| profiles::pack_webs(&scene.profiles));
-        check_device_limits(scene, ctx.limits(), options.frames_in_flight.max(1), webs.as_ref().map(|(_, d)| d.len() * 4).unwrap_or(0))?;
+        let slot_bytes = SLOT_BYTES_PER_PIXEL + if options.compositor { COMPOSITOR_BYTES_PER_PIXEL } else { 0 };
+        check_device_limits(
+            scene,
+            ctx.limits(),
+            slot_bytes * options.frames_in_flight.max(1) as u64,
+            webs.as_ref().map(|(_, d)| d.len() * 4).unwrap_or(0),
+        )?;
         let profile_buffers = if let Some((dir, data)) = webs {
             Some((Buffer::storage_with(&ctx, "profile directory", &dir)?, Buffer::storage_with(&ctx, "profile webs", &data)?))
         } else {
@@ -164,7 +193,7 @@ impl Engine {
 
     /// The passes a frame records, in order.
     pub fn passes(&self) -> Vec<Pass> {
-        let mut p = vec![Pass::Raster];
+        let mut p = vec![if self.variant.compositor { Pass::Upload } else { Pass::Raster }];
         if self.scatter.is_some() {
             p.push(Pass::Scatter);
         }
@@ -181,13 +210,17 @@ impl Engine {
 /// Bytes per pixel of one frame slot on the device: surface colour and the two scatter outputs
 /// (RGBA32F), depth (f32), and up to three RGBA32F readback buffers (`frames.rs`).
 const SLOT_BYTES_PER_PIXEL: u64 = 16 + 4 + 16 + 16 + 3 * 16;
+/// What compositor mode adds per pixel and slot: the host's surface and distances in upload
+/// buffers (RGBA32F, f32) and the distance image (f32).
+const COMPOSITOR_BYTES_PER_PIXEL: u64 = 16 + 4 + 4;
 /// The largest single allocation per pixel: one RGBA32F image or readback buffer.
 const LARGEST_BYTES_PER_PIXEL: u64 = 16;
 
 /// Every device limit a scene can exceed, checked before anything is built, with the key to
 /// change and the largest value that fits (issue 15, item 5: past maxStorageBufferRange the
 /// webs rendered garbage when validation was off; 16384² failed with "out of memory").
-fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slots: usize, web_bytes: usize) -> Result<()> {
+/// `slot_bytes`: bytes per pixel of all frame slots together.
+fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slot_bytes: u64, web_bytes: usize) -> Result<()> {
     let at = |message: String| Error::Scene { path: scene.path.clone(), line: None, message };
     let side = limits.max_image_dimension_2d;
     for (key, n) in [("output.width", scene.width), ("output.height", scene.height)] {
@@ -214,16 +247,16 @@ fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slots: us
             fitting(limits.max_allocation_bytes, LARGEST_BYTES_PER_PIXEL)
         )));
     }
-    let total = pixels * SLOT_BYTES_PER_PIXEL * slots as u64;
+    let total = pixels * slot_bytes;
     if total > limits.max_heap_bytes {
         return Err(at(format!(
-            "output.width × output.height = {}×{} needs {:.0} MiB for {slots} frame(s) in flight, above this device's memory of \
+            "output.width × output.height = {}×{} needs {:.0} MiB for its frames in flight, above this device's memory of \
              {:.0} MiB; the largest image of this shape that fits is {}",
             scene.width,
             scene.height,
             mib(total),
             mib(limits.max_heap_bytes),
-            fitting(limits.max_heap_bytes, SLOT_BYTES_PER_PIXEL * slots as u64)
+            fitting(limits.max_heap_bytes, slot_bytes)
         )));
     }
     let web_limit = limits.max_storage_buffer_range.min(limits.max_allocation_bytes);
@@ -270,16 +303,16 @@ mod tests {
     /// Issue 15, item 5: every limit a scene can exceed is an error naming it, with what fits.
     #[test]
     fn device_limits_are_checked_with_the_key_and_what_fits() {
-        assert!(check_device_limits(&scene(1280, 720), &lavapipe(), 2, 1 << 20).is_ok());
-        let webs = check_device_limits(&scene(64, 64), &lavapipe(), 2, (128 << 20) + 4).unwrap_err().to_string();
+        assert!(check_device_limits(&scene(1280, 720), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, 1 << 20).is_ok());
+        let webs = check_device_limits(&scene(64, 64), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, (128 << 20) + 4).unwrap_err().to_string();
         assert!(webs.contains("maxStorageBufferRange") && webs.contains("128 MiB"), "{webs}");
-        let big = check_device_limits(&scene(16384, 16384), &lavapipe(), 1, 0).unwrap_err().to_string();
+        let big = check_device_limits(&scene(16384, 16384), &lavapipe(), SLOT_BYTES_PER_PIXEL, 0).unwrap_err().to_string();
         assert!(big.contains("maxMemoryAllocationSize") && big.contains("11585×11585"), "{big}");
         let small_side = brume_vk::DeviceLimits { max_image_dimension_2d: 4096, ..lavapipe() };
-        let side = check_device_limits(&scene(8000, 100), &small_side, 1, 0).unwrap_err().to_string();
+        let side = check_device_limits(&scene(8000, 100), &small_side, SLOT_BYTES_PER_PIXEL, 0).unwrap_err().to_string();
         assert!(side.contains("output.width = 8000") && side.contains("maxImageDimension2D"), "{side}");
         let small_heap = brume_vk::DeviceLimits { max_heap_bytes: 1 << 30, ..lavapipe() };
-        let heap = check_device_limits(&scene(4096, 4096), &small_heap, 3, 0).unwrap_err().to_string();
-        assert!(heap.contains("3 frame(s) in flight") && heap.contains("largest image of this shape"), "{heap}");
+        let heap = check_device_limits(&scene(4096, 4096), &small_heap, 3 * SLOT_BYTES_PER_PIXEL, 0).unwrap_err().to_string();
+        assert!(heap.contains("frames in flight") && heap.contains("largest image of this shape"), "{heap}");
     }
 }

@@ -41,6 +41,16 @@ pub struct Pending {
     pub tables_ns: f64,
 }
 
+/// Compositor mode's per-slot part: the host's frame in upload buffers, copied each frame
+/// into the distance image and the surface colour image that the scatter pass reads.
+pub struct HostUpload {
+    /// RGBA32F surface radiance leaving each surface towards the eye, before attenuation.
+    pub surface: Buffer,
+    /// f32 distance along each pixel's ray, metres (+inf for sky).
+    pub distance: Buffer,
+    pub distance_image: Image,
+}
+
 /// The scatter pass's per-slot part.
 pub struct ScatterTargets {
     pub out_final: Image,
@@ -60,6 +70,7 @@ pub struct FrameSlot {
     pub framebuffer: Framebuffer,
     pub raster_set: DescriptorSet,
     pub scatter: Option<ScatterTargets>,
+    pub host: Option<HostUpload>,
     pub cb: CommandBuffer,
     pub timestamps: TimestampPool,
     pub readback: Vec<(Readout, Buffer)>,
@@ -73,11 +84,28 @@ impl FrameSlot {
         let pixels = (extent.width * extent.height) as u64;
         let attachment = |name, format, usage| Image::new_2d(ctx, name, extent, format, usage);
         let transfer = vk::ImageUsageFlags::TRANSFER_SRC;
+        let compositor = engine.variant.compositor;
+        // In compositor mode the host's surface radiance is copied into it.
+        let upload = if compositor { vk::ImageUsageFlags::TRANSFER_DST } else { vk::ImageUsageFlags::empty() };
         let colour = attachment(
             "surface colour",
             raster::COLOUR_FORMAT,
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED | transfer,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED | transfer | upload,
         )?;
+        let host = if compositor {
+            let staging = |name, bytes| Buffer::new(ctx, name, bytes, vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::CpuToGpu);
+            Some(HostUpload {
+                surface: staging("host surface", pixels * 16)?,
+                distance: staging("host distance", pixels * 4)?,
+                distance_image: attachment(
+                    "host distance",
+                    vk::Format::R32_SFLOAT,
+                    vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+                )?,
+            })
+        } else {
+            None
+        };
         let depth = attachment(
             "depth",
             raster::DEPTH_FORMAT,
@@ -110,7 +138,15 @@ impl FrameSlot {
                 let set = pass.new_set(ctx)?;
                 let sampler = engine.sampler.raw();
                 set.write_buffer(pass.binding("frame"), frame_data.raw());
-                set.write_image(pass.binding("depth_image"), depth.view(), DEPTH_READ_LAYOUT, sampler);
+                match &host {
+                    Some(h) => set.write_image(
+                        pass.binding("depth_image"),
+                        h.distance_image.view(),
+                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                        sampler,
+                    ),
+                    None => set.write_image(pass.binding("depth_image"), depth.view(), DEPTH_READ_LAYOUT, sampler),
+                }
                 set.write_image(pass.binding("surface_image"), colour.view(), vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler);
                 set.write_image(pass.binding("out_final"), out_final.view(), vk::ImageLayout::GENERAL, vk::Sampler::null());
                 set.write_image(pass.binding("out_airlight"), out_airlight.view(), vk::ImageLayout::GENERAL, vk::Sampler::null());
@@ -136,7 +172,8 @@ impl FrameSlot {
         };
         let layers = engine.variant.layers;
         let readouts: Vec<Readout> = if engine.scatter.is_some() {
-            [(Readout::Final, true), (Readout::Airlight, layers.airlight), (Readout::Surface, layers.surface)]
+            // The host's surface is its own: compositor mode reads no surface layer back.
+            [(Readout::Final, true), (Readout::Airlight, layers.airlight), (Readout::Surface, layers.surface && !compositor)]
         } else {
             [(Readout::Surface, true), (Readout::Depth, layers.depth), (Readout::Airlight, false)]
         }
@@ -160,6 +197,7 @@ impl FrameSlot {
             framebuffer,
             raster_set,
             scatter,
+            host,
             cb,
             timestamps,
             readback,
@@ -207,14 +245,38 @@ impl FrameSlot {
         Ok(())
     }
 
-    /// Records the slot's frame: raster, scatter, copies to the readback buffers.
+    /// Records the slot's frame: raster (or, in compositor mode, the host's upload), scatter,
+    /// copies to the readback buffers.
     fn record(&self, engine: &Engine) -> Result<()> {
         let d = engine.ctx.device();
         let cb = self.cb.raw();
         unsafe { d.begin_command_buffer(cb, &vk::CommandBufferBeginInfo::default()) }?;
         self.timestamps.reset(d, cb);
         self.timestamps.write(d, cb, vk::PipelineStageFlags::TOP_OF_PIPE, TS_START);
-        engine.raster.record(d, cb, &self.framebuffer, &self.raster_set, engine.extent);
+        match &self.host {
+            // The host's writes to the upload buffers are visible to the device at submission.
+            Some(h) => {
+                for (image, buffer) in [(&self.colour, &h.surface), (&h.distance_image, &h.distance)] {
+                    let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
+                    let (transfer, compute) = (vk::PipelineStageFlags::TRANSFER, vk::PipelineStageFlags::COMPUTE_SHADER);
+                    // The previous frame's scatter pass read it (and the readback copied from it).
+                    image.barrier(
+                        d,
+                        cb,
+                        vk::ImageLayout::UNDEFINED,
+                        dst,
+                        vk::AccessFlags::empty(),
+                        vk::AccessFlags::TRANSFER_WRITE,
+                        compute | transfer,
+                        transfer,
+                    );
+                    image.copy_from_buffer(d, cb, dst, buffer.raw());
+                    let read = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+                    image.barrier(d, cb, dst, read, vk::AccessFlags::TRANSFER_WRITE, vk::AccessFlags::SHADER_READ, transfer, compute);
+                }
+            }
+            None => engine.raster.record(d, cb, &self.framebuffer, &self.raster_set, engine.extent),
+        }
         self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_RASTER);
         let to_transfer = |image: &Image, from, src_access, src_stage| {
             image.barrier(

@@ -18,7 +18,7 @@ use crate::frame::{FrameImages, PassTimes};
 use crate::frames::{FrameSlot, Pending, Readout, TS_RASTER, TS_SCATTER, TS_START};
 use crate::gpu::frame_data;
 use crate::gpu::layout::GpuLight;
-use crate::scene::{CameraDesc, Light, Medium, Scene};
+use crate::scene::{CameraDesc, Light, Medium, Scene, MIN_LIGHT_DISTANCE};
 use crate::tables::TableSource;
 use crate::variant::Variant;
 use brume_tables::vec3::norm;
@@ -42,6 +42,47 @@ pub struct FrameState {
 impl FrameState {
     pub fn of_scene(scene: &Scene) -> FrameState {
         FrameState { camera: scene.camera.clone(), lights: scene.lights.clone(), medium: scene.medium.clone() }
+    }
+}
+
+/// The host's part of a compositor frame (`docs/compositor.md`), row-major, row 0 at the top.
+#[derive(Clone, Copy, Debug)]
+pub struct HostFrame<'a> {
+    /// Radiance leaving each surface towards the eye (linear, cd/m²; A ignored): the host's own
+    /// lighting, before any attenuation between the surface and the eye.
+    pub surface: &'a [[f32; 4]],
+    /// Distance along each pixel's ray from the eye, metres; +inf for sky.
+    pub distance: &'a [f32],
+}
+
+impl HostFrame<'_> {
+    /// Every pixel present, finite radiance ≥ 0 and distance ≥ 0 (or +inf); the error names
+    /// the first bad pixel.
+    pub fn check(&self, width: u32, height: u32) -> Result<()> {
+        let n = width as usize * height as usize;
+        let at = |k: usize| format!("pixel ({}, {})", k % width as usize, k / width as usize);
+        if self.surface.len() != n || self.distance.len() != n {
+            return Err(Error::Other(format!(
+                "the host frame has {} surface and {} distance pixels; the renderer's image is {width}×{height} = {n}",
+                self.surface.len(),
+                self.distance.len()
+            )));
+        }
+        if let Some(k) = self.surface.iter().position(|p| p[..3].iter().any(|c| !(c.is_finite() && *c >= 0.0))) {
+            return Err(Error::Other(format!(
+                "the host's surface radiance at {} is {:?}: R, G, B must be finite and ≥ 0",
+                at(k),
+                &self.surface[k][..3]
+            )));
+        }
+        if let Some(k) = self.distance.iter().position(|d| !(*d >= 0.0)) {
+            return Err(Error::Other(format!(
+                "the host's distance at {} is {}: it must be ≥ 0 metres (+inf for sky)",
+                at(k),
+                self.distance[k]
+            )));
+        }
+        Ok(())
     }
 }
 
@@ -78,6 +119,7 @@ impl Renderer {
             slots.push(FrameSlot::new(&engine, scene.lights.len())?);
         }
         let timeline = TimelineSemaphore::new(&engine.ctx)?;
+        // The floor pass reads slot 0's depth_image: in compositor mode, the distance image.
         let floor = match (&engine.scatter, &slots[0].scatter) {
             (Some(pass), Some(targets)) => {
                 let ctx = &engine.ctx;
@@ -162,6 +204,13 @@ impl Renderer {
         if m.phase != built.phase {
             return Err(Error::Other("a frame's medium has another phase function than the renderer was built for".into()));
         }
+        let eye = state.camera.position;
+        if let Some(i) = state.lights.iter().position(|l| norm(brume_tables::vec3::sub(l.position, eye)) < MIN_LIGHT_DISTANCE) {
+            return Err(Error::Other(format!(
+                "light[{i}] of the frame is within {MIN_LIGHT_DISTANCE} m of the camera: every view ray would pass through it \
+                 and its airlight would be infinite; move the light away from the eye"
+            )));
+        }
         let grey = |e: [f64; 3]| e[0] == e[1] && e[1] == e[2];
         if self.engine.variant.grey && !grey(m.extinction) {
             return Err(Error::Other("a frame's extinction differs between channels, but the renderer was built for a grey medium".into()));
@@ -188,10 +237,29 @@ impl Renderer {
         Ok(())
     }
 
-    /// Writes `state` into the next slot and submits its frame; returns at once. Fails when
-    /// that slot still holds a frame that was never read (read frames in order, at most
-    /// `frames_in_flight` ahead).
+    /// Writes `state` into the next slot and submits its frame (brume's own raster pass);
+    /// returns at once. Fails when that slot still holds a frame that was never read (read
+    /// frames in order, at most `frames_in_flight` ahead), and in compositor mode.
     pub fn submit(&mut self, state: &FrameState) -> Result<FrameTicket> {
+        if self.engine.variant.compositor {
+            return Err(Error::Other("this renderer is in compositor mode: submit the host's frame with submit_composite".into()));
+        }
+        self.submit_frame(state, None)
+    }
+
+    /// Compositor mode: submits a frame that attenuates the host's surfaces and adds the
+    /// airlight of every light at the host's distances; returns at once.
+    pub fn submit_composite(&mut self, state: &FrameState, host: &HostFrame) -> Result<FrameTicket> {
+        if !self.engine.variant.compositor {
+            return Err(Error::Other(
+                "this renderer draws its own surfaces: build it with RendererOptions::compositor to composite onto the host's".into(),
+            ));
+        }
+        host.check(self.engine.extent.width, self.engine.extent.height)?;
+        self.submit_frame(state, Some(host))
+    }
+
+    fn submit_frame(&mut self, state: &FrameState, host: Option<&HostFrame>) -> Result<FrameTicket> {
         self.check_state(state)?;
         let frame = self.next_frame;
         let n = self.slots.len();
@@ -213,6 +281,10 @@ impl Renderer {
             let data = t.prepare(&inputs)?;
             slot.write_frame_tables(e, &data)?;
             tables_ns = start.elapsed().as_secs_f64() * 1e9;
+        }
+        if let (Some(host), Some(upload)) = (host, &mut slot.host) {
+            upload.surface.write(host.surface)?;
+            upload.distance.write(host.distance)?;
         }
         let header = frame_data::header(&camera, &state.medium, e.variant.phase_layer, state.lights.len());
         let lights: Vec<GpuLight> = state.lights.iter().map(frame_data::light).collect();

@@ -52,6 +52,9 @@ pub struct Variant {
     pub no_scatter_reason: Option<String>,
     /// The airlight method compiled into the scatter pass.
     pub method: Method,
+    /// Compositor mode: the scatter pass reads the host's surface radiance and distances
+    /// (`COMPOSITOR`) and no raster pass runs.
+    pub compositor: bool,
 }
 
 impl Variant {
@@ -78,6 +81,7 @@ impl Variant {
                 layers,
                 no_scatter_reason: None,
                 method: Method::default(),
+                compositor: false,
             };
         }
         let no_scatter_reason = if !scatters {
@@ -99,6 +103,7 @@ impl Variant {
             layers,
             no_scatter_reason,
             method: Method::default(),
+            compositor: false,
         }
     }
 
@@ -114,6 +119,11 @@ impl Variant {
         }
         match &self.no_scatter_reason {
             Some(why) => lines.push(format!("left out: the scatter pass, its shader and every table, because {why}")),
+            None if self.compositor => lines.push(
+                "compiled in: the scatter pass, compositing onto the host's surface radiance and distances (compositor mode: \
+                 no raster pass)"
+                    .to_string(),
+            ),
             None => lines.push("compiled in: the scatter pass (compute, after the raster subpass)".to_string()),
         }
         if self.scatter {

@@ -68,6 +68,9 @@ pub fn variant_defines(variant: &Variant) -> Vec<(String, String)> {
     if variant.grey {
         d.push(("GREY_MEDIUM".into(), "1".into()));
     }
+    if variant.compositor {
+        d.push(("COMPOSITOR".into(), "1".into()));
+    }
     d.push(("GROUP_SIZE".into(), GROUP_SIZE.to_string()));
     d.push(("PROBE_GROUP_SIZE".into(), PROBE_GROUP_SIZE.to_string()));
     d
