@@ -27,14 +27,34 @@ extern "C" {
 
 typedef struct BrumeRenderer BrumeRenderer;
 
-/* Loads the scene and builds the device, tables and pipelines. *out is NULL on failure. */
+/* Versioned option structs: set struct_size to sizeof(the struct) of the header you compiled
+ * against. A library reads the fields it knows and refuses a struct smaller than its own. */
+
+#define BRUME_MODE_STANDALONE 0 /* brume's own raster pass from the scene's meshes */
+#define BRUME_MODE_COMPOSITOR 1 /* the host's surfaces and depth: the composite functions */
+
+typedef struct BrumeOpenOptions {
+    uint32_t struct_size;      /* sizeof(BrumeOpenOptions) */
+    uint32_t mode;             /* which pipeline to build at open; the other is built on its first frame */
+    uint32_t frames_in_flight; /* 1 to 4; 0 for the default, 2 */
+} BrumeOpenOptions;
+
+/* Loads the scene and builds the device, tables and pipelines (standalone mode). *out is NULL
+ * on failure. */
 int32_t brume_open(const char *scene_toml_path, BrumeRenderer **out);
+/* As brume_open, with options (NULL: the defaults). */
+int32_t brume_open_with(const char *scene_toml_path, const BrumeOpenOptions *options, BrumeRenderer **out);
 /* NULL is a no-op. */
 void brume_close(BrumeRenderer *r);
 const char *brume_last_error(void);
 int32_t brume_size(const BrumeRenderer *r, uint32_t *width, uint32_t *height);
 /* up: NULL for [0, 1, 0]; vfov_deg in (0, 180). */
 int32_t brume_set_camera(BrumeRenderer *r, const float position[3], const float look_at[3], const float up[3], float vfov_deg);
+/* The camera as the host's matrices, column-major (m[4*column + row]), right-handed, looking
+ * down -z, clip w = -z_view: what glm's lookAt and perspective make. The projection must be
+ * symmetric (on-axis) with the image's aspect ratio; its depth terms are not used here (see
+ * BrumeDepthProjection). Images stay top row first, whatever the sign of projection[5]. */
+int32_t brume_set_camera_matrices(BrumeRenderer *r, const float view[16], const float projection[16]);
 /* aim: NULL keeps it; ignored for point lights. intensity_scale multiplies the scene's
  * intensity; 0 = off. */
 int32_t brume_set_light(BrumeRenderer *r, uint32_t index, const float position[3], const float aim[3], float intensity_scale);
@@ -49,6 +69,36 @@ int32_t brume_render(BrumeRenderer *r, float *rgba, size_t floats);
  * so the same ticket can be read again with a good one. */
 int32_t brume_submit_render(BrumeRenderer *r, uint64_t *ticket);
 int32_t brume_read(BrumeRenderer *r, uint64_t ticket, float *rgba, size_t floats);
+
+/* Compositor: surface = host radiance leaving each surface towards the eye (RGBA, A ignored;
+ * linear, finite, >= 0): the host's own lighting before any attenuation between surface and
+ * eye. distance_m = distance along each pixel's ray (+inf for sky). Writes
+ * surface * transmittance(eye, surface) + airlight of every light. The first compositor frame
+ * of a renderer opened in standalone mode builds the compositor's pipeline (once). */
+int32_t brume_composite(BrumeRenderer *r, const float *surface_rgba, const float *distance_m, float *rgba, size_t floats);
+
+/* The host's depth buffer instead of distances: window depth values in [0, 1], the clear value
+ * (1, or 0 when reversed) taken as sky. */
+#define BRUME_DEPTH_ZERO_TO_ONE 0      /* Vulkan, Direct3D, glClipControl(GL_ZERO_TO_ONE) */
+#define BRUME_DEPTH_MINUS_ONE_TO_ONE 1 /* OpenGL's default clip range */
+
+typedef struct BrumeDepthProjection {
+    uint32_t struct_size; /* sizeof(BrumeDepthProjection) */
+    uint32_t range;       /* BRUME_DEPTH_ZERO_TO_ONE or BRUME_DEPTH_MINUS_ONE_TO_ONE */
+    uint32_t reversed;    /* 0: near -> 0, far -> 1; 1: near -> 1, far -> 0 */
+    float near_m;         /* near plane, metres along the view axis, > 0 */
+    float far_m;          /* far plane, > near_m; INFINITY for an infinite far plane */
+} BrumeDepthProjection;
+
+/* Fills *out from the host's projection matrix (column-major) in the given range. */
+int32_t brume_depth_projection_from_matrix(const float projection[16], uint32_t range, BrumeDepthProjection *out);
+int32_t brume_composite_depth(BrumeRenderer *r, const float *surface_rgba, const float *depth,
+                              const BrumeDepthProjection *projection, float *rgba, size_t floats);
+/* Asynchronous compositor frames, read with brume_read. The inputs are copied before these
+ * return: the host may reuse its buffers at once. */
+int32_t brume_submit_composite(BrumeRenderer *r, const float *surface_rgba, const float *distance_m, uint64_t *ticket);
+int32_t brume_submit_composite_depth(BrumeRenderer *r, const float *surface_rgba, const float *depth,
+                                     const BrumeDepthProjection *projection, uint64_t *ticket);
 
 #ifdef __cplusplus
 }

@@ -6,8 +6,10 @@
 //! `brume_last_error` returns, naming the bad argument. A failed call leaves the renderer as it
 //! was. Handles are opaque; one renderer per thread, or external synchronisation.
 
+use brume_render::camera::CameraBasis;
+use brume_render::host_view::{camera_from_matrices, DepthProjection, DepthRange};
 use brume_render::scene::{extinction_of_visibility, view_problem, Emitter, Light, ViewProblem, MAX_COORDINATE, MIN_VISIBILITY_M};
-use brume_render::{FrameState, Renderer, RendererOptions, Scene};
+use brume_render::{FrameImages, FrameState, FrameTicket, HostFrame, Renderer, RendererOptions, Scene};
 use brume_tables::vec3::unit;
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
@@ -55,11 +57,76 @@ fn guard(f: impl FnOnce() -> Result<(), Fail>) -> i32 {
     }
 }
 
-/// An opened renderer: the scene as loaded, the frame's state, and the device's renderer.
+/// `BrumeOpenOptions::mode`.
+pub const BRUME_MODE_STANDALONE: u32 = 0;
+pub const BRUME_MODE_COMPOSITOR: u32 = 1;
+/// `BrumeDepthProjection::range`.
+pub const BRUME_DEPTH_ZERO_TO_ONE: u32 = 0;
+pub const BRUME_DEPTH_MINUS_ONE_TO_ONE: u32 = 1;
+
+/// Options of `brume_open_with`, version 1 (its size).
+#[repr(C)]
+pub struct BrumeOpenOptions {
+    pub struct_size: u32,
+    pub mode: u32,
+    /// 1 to 4; 0 for the default, 2.
+    pub frames_in_flight: u32,
+}
+
+/// The host's depth-buffer convention, version 1 (its size).
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct BrumeDepthProjection {
+    pub struct_size: u32,
+    pub range: u32,
+    pub reversed: u32,
+    pub near_m: f32,
+    pub far_m: f32,
+}
+
+/// Which of a renderer's two pipelines a frame ran on: standalone (brume's raster pass) or
+/// compositor (the host's surfaces). Each is built when first needed.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Mode {
+    Standalone,
+    Compositor,
+}
+
+/// An opened renderer: the scene as loaded, the frame's state, and its device renderers.
 pub struct BrumeRenderer {
     scene: Scene,
     state: FrameState,
-    renderer: Renderer,
+    frames_in_flight: usize,
+    standalone: Option<Renderer>,
+    compositor: Option<Renderer>,
+}
+
+impl BrumeRenderer {
+    /// The renderer of `mode`, built now if this is its first frame.
+    fn renderer(&mut self, mode: Mode) -> Result<&mut Renderer, Fail> {
+        let slot = match mode {
+            Mode::Standalone => &mut self.standalone,
+            Mode::Compositor => &mut self.compositor,
+        };
+        if slot.is_none() {
+            let options = RendererOptions {
+                compositor: mode == Mode::Compositor,
+                frames_in_flight: self.frames_in_flight,
+                ..RendererOptions::default()
+            };
+            *slot = Some(Renderer::new(&self.scene, &options).map_err(|e| Fail(BRUME_FAILED, e.to_string()))?);
+        }
+        Ok(slot.as_mut().expect("built above"))
+    }
+}
+
+/// A ticket names its frame and, in its lowest bit, the pipeline it ran on.
+fn ticket_of(mode: Mode, t: FrameTicket) -> u64 {
+    t.0 * 2 + (mode == Mode::Compositor) as u64
+}
+
+fn frame_of(ticket: u64) -> (Mode, FrameTicket) {
+    (if ticket & 1 == 1 { Mode::Compositor } else { Mode::Standalone }, FrameTicket(ticket / 2))
 }
 
 fn renderer_mut<'a>(r: *mut BrumeRenderer, function: &str) -> Result<&'a mut BrumeRenderer, Fail> {
@@ -86,25 +153,69 @@ fn position(p: *const f32, function: &str, name: &str) -> Result<[f64; 3], Fail>
     Ok(v)
 }
 
-/// Opens `scene_toml_path`: loads the scene and builds the device, tables and pipelines.
+/// Opens `scene_toml_path` in standalone mode: loads the scene and builds the device, tables
+/// and pipelines.
 ///
 /// # Safety
 /// `scene_toml_path` is NULL or a NUL-terminated string; `out` is NULL or writable.
 #[no_mangle]
 pub unsafe extern "C" fn brume_open(scene_toml_path: *const c_char, out: *mut *mut BrumeRenderer) -> i32 {
+    brume_open_with(scene_toml_path, std::ptr::null(), out)
+}
+
+/// Opens a scene with options (NULL: the defaults of `brume_open`); builds the pipeline of the
+/// mode asked for now, the other one on its first frame.
+///
+/// # Safety
+/// As `brume_open`; `options` NULL or a `BrumeOpenOptions` of `struct_size` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn brume_open_with(
+    scene_toml_path: *const c_char,
+    options: *const BrumeOpenOptions,
+    out: *mut *mut BrumeRenderer,
+) -> i32 {
     guard(|| {
+        let f = "brume_open_with";
         if out.is_null() {
-            return Err(invalid("brume_open: out is NULL"));
+            return Err(invalid(format!("{f}: out is NULL")));
         }
         *out = std::ptr::null_mut();
         if scene_toml_path.is_null() {
-            return Err(invalid("brume_open: scene_toml_path is NULL"));
+            return Err(invalid(format!("{f}: scene_toml_path is NULL")));
         }
-        let path = CStr::from_ptr(scene_toml_path).to_str().map_err(|_| invalid("brume_open: scene_toml_path is not UTF-8"))?;
+        let (mode, frames_in_flight) = match options.as_ref() {
+            None => (Mode::Standalone, 2),
+            Some(o) => {
+                if (o.struct_size as usize) < std::mem::size_of::<BrumeOpenOptions>() {
+                    return Err(invalid(format!(
+                        "{f}: options->struct_size = {} is smaller than this library's BrumeOpenOptions ({} bytes): set it to \
+                         sizeof(BrumeOpenOptions)",
+                        o.struct_size,
+                        std::mem::size_of::<BrumeOpenOptions>()
+                    )));
+                }
+                let mode = match o.mode {
+                    BRUME_MODE_STANDALONE => Mode::Standalone,
+                    BRUME_MODE_COMPOSITOR => Mode::Compositor,
+                    m => {
+                        return Err(invalid(format!(
+                            "{f}: options->mode = {m} is not BRUME_MODE_STANDALONE (0) or BRUME_MODE_COMPOSITOR (1)"
+                        )))
+                    }
+                };
+                let n = if o.frames_in_flight == 0 { 2 } else { o.frames_in_flight as usize };
+                if n > 4 {
+                    return Err(invalid(format!("{f}: options->frames_in_flight = {n} must be 1 to 4 (0 for 2)")));
+                }
+                (mode, n)
+            }
+        };
+        let path = CStr::from_ptr(scene_toml_path).to_str().map_err(|_| invalid(format!("{f}: scene_toml_path is not UTF-8")))?;
         let scene = Scene::load(std::path::Path::new(path)).map_err(|e| Fail(BRUME_FAILED, e.to_string()))?;
-        let renderer = Renderer::new(&scene, &RendererOptions::default()).map_err(|e| Fail(BRUME_FAILED, e.to_string()))?;
         let state = FrameState::of_scene(&scene);
-        *out = Box::into_raw(Box::new(BrumeRenderer { scene, state, renderer }));
+        let mut r = BrumeRenderer { scene, state, frames_in_flight, standalone: None, compositor: None };
+        r.renderer(mode)?;
+        *out = Box::into_raw(Box::new(r));
         Ok(())
     })
 }
@@ -230,6 +341,87 @@ pub unsafe extern "C" fn brume_set_visibility(r: *mut BrumeRenderer, visibility_
     })
 }
 
+/// Sets the camera of the next frames from the host's view (world to view) and projection
+/// matrices, column-major (`m[4 * column + row]`), as glm's `lookAt` and `perspective` make them.
+///
+/// # Safety
+/// `r` valid; `view` and `projection` NULL or 16 floats.
+#[no_mangle]
+pub unsafe extern "C" fn brume_set_camera_matrices(r: *mut BrumeRenderer, view: *const f32, projection: *const f32) -> i32 {
+    guard(|| {
+        let f = "brume_set_camera_matrices";
+        let r = renderer_mut(r, f)?;
+        let (v, p) = (matrix(view, f, "view")?, matrix(projection, f, "projection")?);
+        let camera = camera_from_matrices(&v, &p, r.scene.width, r.scene.height).map_err(|e| invalid(format!("{f}: {e}")))?;
+        if camera.position.iter().any(|c| c.abs() > MAX_COORDINATE) {
+            return Err(invalid(format!("{f}: the view matrix puts the eye at {:?}, beyond ±{MAX_COORDINATE:e} m", camera.position)));
+        }
+        r.state.camera = camera;
+        Ok(())
+    })
+}
+
+/// Sixteen floats from `p` (not NULL), as f64.
+fn matrix(p: *const f32, function: &str, name: &str) -> Result<[f64; 16], Fail> {
+    if p.is_null() {
+        return Err(invalid(format!("{function}: {name} is NULL")));
+    }
+    let m = unsafe { std::slice::from_raw_parts(p, 16) };
+    Ok(std::array::from_fn(|k| m[k] as f64))
+}
+
+/// Fills `*out` with the depth convention of the host's projection matrix (column-major) in
+/// `range`.
+///
+/// # Safety
+/// `projection` NULL or 16 floats; `out` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn brume_depth_projection_from_matrix(projection: *const f32, range: u32, out: *mut BrumeDepthProjection) -> i32 {
+    guard(|| {
+        let f = "brume_depth_projection_from_matrix";
+        if out.is_null() {
+            return Err(invalid(format!("{f}: out is NULL")));
+        }
+        let m = matrix(projection, f, "projection")?;
+        let p = DepthProjection::from_matrix(&m, depth_range(range, f)?).map_err(|e| invalid(format!("{f}: {e}")))?;
+        *out = BrumeDepthProjection {
+            struct_size: std::mem::size_of::<BrumeDepthProjection>() as u32,
+            range,
+            reversed: p.reversed as u32,
+            near_m: p.near as f32,
+            far_m: p.far as f32,
+        };
+        Ok(())
+    })
+}
+
+fn depth_range(range: u32, f: &str) -> Result<DepthRange, Fail> {
+    match range {
+        BRUME_DEPTH_ZERO_TO_ONE => Ok(DepthRange::ZeroToOne),
+        BRUME_DEPTH_MINUS_ONE_TO_ONE => Ok(DepthRange::MinusOneToOne),
+        other => Err(invalid(format!(
+            "{f}: range = {other} is not BRUME_DEPTH_ZERO_TO_ONE (0: Vulkan, Direct3D) or BRUME_DEPTH_MINUS_ONE_TO_ONE (1: OpenGL)"
+        ))),
+    }
+}
+
+fn depth_projection(p: *const BrumeDepthProjection, f: &str) -> Result<DepthProjection, Fail> {
+    let p = unsafe { p.as_ref() }.ok_or_else(|| invalid(format!("{f}: projection is NULL")))?;
+    let size = std::mem::size_of::<BrumeDepthProjection>();
+    if (p.struct_size as usize) < size {
+        return Err(invalid(format!(
+            "{f}: projection->struct_size = {} is smaller than this library's BrumeDepthProjection ({size} bytes): set it to \
+             sizeof(BrumeDepthProjection)",
+            p.struct_size
+        )));
+    }
+    if p.reversed > 1 {
+        return Err(invalid(format!("{f}: projection->reversed = {} must be 0 or 1", p.reversed)));
+    }
+    DepthProjection::new(depth_range(p.range, f)?, p.reversed == 1, p.near_m as f64, p.far_m as f64)
+        .map_err(|e| invalid(format!("{f}: {e}")))
+}
+
 /// The host's buffer must be there and hold width × height × 4 floats.
 fn check_buffer(r: &BrumeRenderer, rgba: *mut f32, floats: usize, f: &str) -> Result<(), Fail> {
     let need = r.scene.width as usize * r.scene.height as usize * 4;
@@ -243,7 +435,7 @@ fn check_buffer(r: &BrumeRenderer, rgba: *mut f32, floats: usize, f: &str) -> Re
 }
 
 /// Copies a frame's radiance into the host's buffer (A = 1; the buffer checked by the caller).
-fn copy_out(image: &brume_render::FrameImages, rgba: *mut f32, f: &str) -> Result<(), Fail> {
+fn copy_out(image: &FrameImages, rgba: *mut f32, f: &str) -> Result<(), Fail> {
     let need = image.width as usize * image.height as usize * 4;
     if !image.all_finite() {
         return Err(Fail(BRUME_FAILED, format!("{f}: the image has non-finite values (please report the scene)")));
@@ -253,6 +445,64 @@ fn copy_out(image: &brume_render::FrameImages, rgba: *mut f32, f: &str) -> Resul
         px.copy_from_slice(&[c[0], c[1], c[2], 1.0]);
     }
     Ok(())
+}
+
+fn failed(f: &str) -> impl Fn(brume_render::Error) -> Fail + '_ {
+    move |e| Fail(BRUME_FAILED, format!("{f}: {e}"))
+}
+
+/// Submits a frame of the current state on `mode`'s renderer (built first if need be).
+fn submit(r: &mut BrumeRenderer, mode: Mode, host: Option<&HostFrame>, f: &str) -> Result<u64, Fail> {
+    if let Some(h) = host {
+        // The host frame's own errors (a NaN, a negative distance) are the caller's.
+        h.check(r.scene.width, r.scene.height).map_err(|e| invalid(format!("{f}: {e}")))?;
+    }
+    let state = r.state.clone();
+    let renderer = r.renderer(mode)?;
+    let t = match host {
+        None => renderer.submit(&state),
+        Some(h) => renderer.submit_composite(&state, h),
+    }
+    .map_err(failed(f))?;
+    Ok(ticket_of(mode, t))
+}
+
+/// Waits for a frame and writes it into the host's buffer (checked first, so that a bad
+/// buffer does not lose the frame).
+fn read(r: &mut BrumeRenderer, ticket: u64, rgba: *mut f32, floats: usize, f: &str) -> Result<(), Fail> {
+    check_buffer(r, rgba, floats, f)?;
+    let (mode, t) = frame_of(ticket);
+    let renderer = match mode {
+        Mode::Standalone => r.standalone.as_mut(),
+        Mode::Compositor => r.compositor.as_mut(),
+    }
+    .ok_or_else(|| invalid(format!("{f}: ticket {ticket} names no frame in flight")))?;
+    let (image, _) = renderer.read(t).map_err(failed(f))?;
+    copy_out(&image, rgba, f)
+}
+
+/// The host's surface radiance: width × height × 4 floats (not NULL).
+fn host_surface<'a>(r: &BrumeRenderer, surface: *const f32, f: &str) -> Result<&'a [[f32; 4]], Fail> {
+    if surface.is_null() {
+        return Err(invalid(format!("{f}: surface_rgba is NULL")));
+    }
+    let n = r.scene.width as usize * r.scene.height as usize;
+    Ok(unsafe { std::slice::from_raw_parts(surface as *const [f32; 4], n) })
+}
+
+fn host_floats<'a>(r: &BrumeRenderer, p: *const f32, f: &str, name: &str) -> Result<&'a [f32], Fail> {
+    if p.is_null() {
+        return Err(invalid(format!("{f}: {name} is NULL")));
+    }
+    Ok(unsafe { std::slice::from_raw_parts(p, r.scene.width as usize * r.scene.height as usize) })
+}
+
+/// Distances along the current camera's rays of the host's depth buffer.
+fn distances_of_depth(r: &BrumeRenderer, depth: *const f32, projection: *const BrumeDepthProjection, f: &str) -> Result<Vec<f32>, Fail> {
+    let p = depth_projection(projection, f)?;
+    let depth = host_floats(r, depth, f, "depth")?;
+    let camera = CameraBasis::new(&r.state.camera, r.scene.width, r.scene.height);
+    p.distances(&camera, depth).map_err(|e| invalid(format!("{f}: {e}")))
 }
 
 /// Submits a frame of the current state and returns at once; `*ticket` names it for
@@ -268,13 +518,63 @@ pub unsafe extern "C" fn brume_submit_render(r: *mut BrumeRenderer, ticket: *mut
         if ticket.is_null() {
             return Err(invalid(format!("{f}: ticket is NULL")));
         }
-        let t = r.renderer.submit(&r.state).map_err(|e| Fail(BRUME_FAILED, format!("{f}: {e}")))?;
-        *ticket = t.0;
+        *ticket = submit(r, Mode::Standalone, None, f)?;
         Ok(())
     })
 }
 
-/// Waits for the submitted frame `ticket` and writes it into `rgba` as `brume_render` does.
+/// Compositor: submits a frame onto the host's surfaces at the host's distances and returns at
+/// once (the inputs are copied; the host may reuse them).
+///
+/// # Safety
+/// `r` valid; `surface_rgba` width × height × 4 floats, `distance_m` width × height floats;
+/// `ticket` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn brume_submit_composite(
+    r: *mut BrumeRenderer,
+    surface_rgba: *const f32,
+    distance_m: *const f32,
+    ticket: *mut u64,
+) -> i32 {
+    guard(|| {
+        let f = "brume_submit_composite";
+        let r = renderer_mut(r, f)?;
+        if ticket.is_null() {
+            return Err(invalid(format!("{f}: ticket is NULL")));
+        }
+        let host = HostFrame { surface: host_surface(r, surface_rgba, f)?, distance: host_floats(r, distance_m, f, "distance_m")? };
+        *ticket = submit(r, Mode::Compositor, Some(&host), f)?;
+        Ok(())
+    })
+}
+
+/// As `brume_submit_composite`, with the host's depth buffer and its projection.
+///
+/// # Safety
+/// As `brume_submit_composite`; `depth` width × height floats; `projection` NULL or valid.
+#[no_mangle]
+pub unsafe extern "C" fn brume_submit_composite_depth(
+    r: *mut BrumeRenderer,
+    surface_rgba: *const f32,
+    depth: *const f32,
+    projection: *const BrumeDepthProjection,
+    ticket: *mut u64,
+) -> i32 {
+    guard(|| {
+        let f = "brume_submit_composite_depth";
+        let r = renderer_mut(r, f)?;
+        if ticket.is_null() {
+            return Err(invalid(format!("{f}: ticket is NULL")));
+        }
+        let distance = distances_of_depth(r, depth, projection, f)?;
+        let host = HostFrame { surface: host_surface(r, surface_rgba, f)?, distance: &distance };
+        *ticket = submit(r, Mode::Compositor, Some(&host), f)?;
+        Ok(())
+    })
+}
+
+/// Waits for the submitted frame `ticket` (of either mode) and writes it into `rgba` as
+/// `brume_render` does.
 ///
 /// # Safety
 /// `r` valid; `rgba` NULL or `floats` writable floats.
@@ -283,10 +583,7 @@ pub unsafe extern "C" fn brume_read(r: *mut BrumeRenderer, ticket: u64, rgba: *m
     guard(|| {
         let f = "brume_read";
         let r = renderer_mut(r, f)?;
-        // Checked before the frame is taken, so that a bad buffer does not lose the frame.
-        check_buffer(r, rgba, floats, f)?;
-        let (image, _) = r.renderer.read(brume_render::FrameTicket(ticket)).map_err(|e| Fail(BRUME_FAILED, format!("{f}: {e}")))?;
-        copy_out(&image, rgba, f)
+        read(r, ticket, rgba, floats, f)
     })
 }
 
@@ -301,7 +598,53 @@ pub unsafe extern "C" fn brume_render(r: *mut BrumeRenderer, rgba: *mut f32, flo
         let f = "brume_render";
         let r = renderer_mut(r, f)?;
         check_buffer(r, rgba, floats, f)?;
-        let (image, _) = r.renderer.render(&r.state).map_err(|e| Fail(BRUME_FAILED, format!("{f}: {e}")))?;
-        copy_out(&image, rgba, f)
+        let ticket = submit(r, Mode::Standalone, None, f)?;
+        read(r, ticket, rgba, floats, f)
+    })
+}
+
+/// Compositor: writes surface × transmittance(eye, surface) + airlight into `rgba`.
+///
+/// # Safety
+/// As `brume_submit_composite`; `rgba` NULL or `floats` writable floats.
+#[no_mangle]
+pub unsafe extern "C" fn brume_composite(
+    r: *mut BrumeRenderer,
+    surface_rgba: *const f32,
+    distance_m: *const f32,
+    rgba: *mut f32,
+    floats: usize,
+) -> i32 {
+    guard(|| {
+        let f = "brume_composite";
+        let r = renderer_mut(r, f)?;
+        check_buffer(r, rgba, floats, f)?;
+        let host = HostFrame { surface: host_surface(r, surface_rgba, f)?, distance: host_floats(r, distance_m, f, "distance_m")? };
+        let ticket = submit(r, Mode::Compositor, Some(&host), f)?;
+        read(r, ticket, rgba, floats, f)
+    })
+}
+
+/// As `brume_composite`, with the host's depth buffer and its projection.
+///
+/// # Safety
+/// As `brume_submit_composite_depth`; `rgba` NULL or `floats` writable floats.
+#[no_mangle]
+pub unsafe extern "C" fn brume_composite_depth(
+    r: *mut BrumeRenderer,
+    surface_rgba: *const f32,
+    depth: *const f32,
+    projection: *const BrumeDepthProjection,
+    rgba: *mut f32,
+    floats: usize,
+) -> i32 {
+    guard(|| {
+        let f = "brume_composite_depth";
+        let r = renderer_mut(r, f)?;
+        check_buffer(r, rgba, floats, f)?;
+        let distance = distances_of_depth(r, depth, projection, f)?;
+        let host = HostFrame { surface: host_surface(r, surface_rgba, f)?, distance: &distance };
+        let ticket = submit(r, Mode::Compositor, Some(&host), f)?;
+        read(r, ticket, rgba, floats, f)
     })
 }

@@ -45,25 +45,37 @@ fn library() -> PathBuf {
     target.join("release")
 }
 
-#[test]
-fn a_c_client_renders_what_brume_render_writes() {
-    let lib = library();
-    let dir = std::env::temp_dir().join(format!("brume-capi-{}", std::process::id()));
+/// A fresh folder for one test's files.
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("brume-capi-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let exe = dir.join("orbit");
+    dir
+}
+
+/// Compiles `examples/c/NAME.c` against the header and the library into `dir`.
+fn compile_example(name: &str, lib: &Path, dir: &Path) -> PathBuf {
+    let exe = dir.join(name);
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let status = Command::new(&cc)
-        .arg(root().join("examples/c/orbit.c"))
-        .arg("-I")
+        .arg(root().join(format!("examples/c/{name}.c")))
+        .args(["-std=c99", "-Wall", "-Werror", "-I"])
         .arg(root().join("crates/brume-capi/include"))
         .arg("-L")
-        .arg(&lib)
+        .arg(lib)
         .args(["-lbrume", "-lm", "-o"])
         .arg(&exe)
         .status()
         .expect("run the C compiler");
-    assert!(status.success(), "{cc} failed to compile examples/c/orbit.c");
+    assert!(status.success(), "{cc} failed to compile examples/c/{name}.c");
+    exe
+}
+
+#[test]
+fn a_c_client_renders_what_brume_render_writes() {
+    let lib = library();
+    let dir = fresh_dir("orbit");
+    let exe = compile_example("orbit", &lib, &dir);
     let scene = root().join("tests/scenes/light-ahead.toml");
     let out =
         Command::new(&exe).arg(&scene).arg(dir.join("frame")).env("LD_LIBRARY_PATH", &lib).env("BRUME_VALIDATION", "1").output().unwrap();
@@ -107,4 +119,94 @@ fn a_c_client_renders_what_brume_render_writes() {
         }
     }
     assert!(worst <= 1e-6, "the C client's frame 2 differs from `brume render` by {worst:e}");
+}
+
+fn write_f32(path: &Path, values: impl IntoIterator<Item = f32>) {
+    let bytes: Vec<u8> = values.into_iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(path, bytes).unwrap();
+}
+
+fn read_f32(path: &Path) -> Vec<f32> {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
+}
+
+/// Max relative difference of the R, G, B of an RGBA output from an image's radiance.
+fn max_relative(rgba: &[f32], expected: &[[f32; 3]]) -> f64 {
+    let mut worst = 0.0f64;
+    for (px, e) in rgba.chunks_exact(4).zip(expected) {
+        for c in 0..3 {
+            let (x, y) = (px[c] as f64, e[c] as f64);
+            if x != y {
+                worst = worst.max((x - y).abs() / x.abs().max(y.abs()));
+            }
+        }
+    }
+    worst
+}
+
+/// The C host of `examples/c/composite.c`, handed brume's own surfaces before their
+/// attenuation towards the eye and brume's distances (as metres and as depth buffers of every
+/// convention), composites what brume renders standalone.
+#[test]
+fn a_c_host_composites_what_brume_renders_standalone() {
+    use brume_render::host_view::{DepthProjection, DepthRange};
+    let lib = library();
+    let dir = fresh_dir("composite");
+    let exe = compile_example("composite", &lib, &dir);
+    let path = root().join("tests/scenes/light-ahead.toml");
+    let mut scene = brume_render::Scene::load(&path).unwrap();
+    scene.layers = brume_render::variant::Layers::ALL;
+    let options = brume_render::RendererOptions { context: brume_vk::ContextOptions::validated(), ..Default::default() };
+    let state = brume_render::FrameState::of_scene(&scene);
+    let (own, _) = brume_render::Renderer::new(&scene, &options).unwrap().render(&state).unwrap();
+    let sigma = state.medium.extinction;
+    let unattenuated = own.surface.iter().zip(&own.depth).flat_map(|(s, &d)| {
+        let mut px = [0.0f32, 0.0, 0.0, 1.0];
+        for c in 0..3 {
+            let t = (-sigma[c] * d as f64).exp();
+            px[c] = if t > 0.0 { (s[c] as f64 / t) as f32 } else { 0.0 };
+        }
+        px
+    });
+    write_f32(&dir.join("surface.f32"), unattenuated);
+    write_f32(&dir.join("distance.f32"), own.depth.iter().copied());
+    // The depth buffers of examples/c/composite.c's CONVENTIONS (near and far as its f32s).
+    let camera = brume_render::camera::CameraBasis::new(&state.camera, scene.width, scene.height);
+    let w = scene.width;
+    let view_depth = |k: usize, d: f32| d as f64 / brume_tables::vec3::norm(camera.ray(k as u32 % w, k as u32 / w));
+    let furthest = (0..own.depth.len()).map(|k| view_depth(k, own.depth[k])).filter(|z| z.is_finite()).fold(0.0, f64::max);
+    assert!(furthest < 400.0, "the scene reaches {furthest} m, beyond the finite far plane of the conventions");
+    let mut conventions = Vec::new();
+    for range in [DepthRange::ZeroToOne, DepthRange::MinusOneToOne] {
+        for reversed in [false, true] {
+            for far in [400.0f32, f32::INFINITY] {
+                conventions.push(DepthProjection::new(range, reversed, 0.05f32 as f64, far as f64).unwrap());
+            }
+        }
+    }
+    for (k, p) in conventions.iter().enumerate() {
+        let depth = (0..own.depth.len()).map(|i| p.window_depth(view_depth(i, own.depth[i])) as f32);
+        write_f32(&dir.join(format!("depth_{k}.f32")), depth);
+    }
+    let out = Command::new(&exe).arg(&path).arg(&dir).env("LD_LIBRARY_PATH", &lib).env("BRUME_VALIDATION", "1").output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "the C host failed");
+    assert_eq!(stdout.matches("ok: ").count(), 19, "every bad call is an error with a message");
+    assert!(stdout.contains("asynchronous composites equal synchronous ones") && stdout.contains("usable and unchanged"));
+    let metres = max_relative(&read_f32(&dir.join("composite.f32")), &own.radiance);
+    println!("composite from metres against standalone: {metres:.2e}");
+    assert!(metres <= 1e-5, "the composite from metres differs from the standalone render by {metres:e}");
+    let matrices = max_relative(&read_f32(&dir.join("composite_matrices.f32")), &own.radiance);
+    println!("composite with the camera as matrices against standalone: {matrices:.2e}");
+    assert!(matrices <= 1e-5, "the composite with the camera as matrices differs by {matrices:e}");
+    for (k, p) in conventions.iter().enumerate() {
+        let e = max_relative(&read_f32(&dir.join(format!("composite_depth_{k}.f32"))), &own.radiance);
+        // A reversed depth buffer keeps f32's relative precision at every distance; a standard
+        // one loses it far away (1 - u cancels), as the host's own depth test does.
+        let bound = if p.reversed { 1e-5 } else { 1e-4 };
+        println!("composite from depth {p:?}: {e:.2e} (bound {bound:e})");
+        assert!(e <= bound, "depth convention {p:?}: the composite differs from the standalone render by {e:e}");
+    }
 }
