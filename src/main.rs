@@ -1,5 +1,6 @@
 //! `brume`: renders point and profile lights (IES, EULUMDAT) in fog on Vulkan, or on the CPU for reference, to OpenEXR.
 
+mod frame_loop;
 mod report;
 
 use brume::{check_validation, explain, pass_names, render_gpu, render_reference};
@@ -127,6 +128,10 @@ enum Command {
         /// Airlight method: table, table:RES, paper-taylor:N, paper-fit:N, march:N, quad:N.
         #[arg(long, default_value = "table")]
         method: Method,
+        /// Also time a simulator's frame loop of N frames (camera moving): synchronous, ring of
+        /// frames in flight, and compositor mode.
+        #[arg(long, default_value_t = 0)]
+        frame_loop: usize,
     },
 }
 
@@ -220,7 +225,7 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune: bool, method: Method) -> Result<()> {
+fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune: bool, method: Method, frame_loop: usize) -> Result<()> {
     if frames == 0 {
         bail!("--frames must be at least 1");
     }
@@ -282,6 +287,10 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
         println!("  floor          n/a  (no scatter pass in this variant)");
     } else {
         println!("  floor    {:>9.3} ms  (reads depth, writes colour: no scatter pass can beat it)", median(floor) / 1e6);
+    }
+    if frame_loop > 0 {
+        drop(renderer);
+        frame_loop::bench_frame_loop(&scene, &options(cli, no_prune, method)?, frame_loop)?;
     }
     Ok(())
 }
@@ -406,8 +415,8 @@ fn run(cli: &Cli) -> Result<bool> {
                     .map(|_| true)
             }
         }
-        Command::Bench { scene, frames, warmup, no_prune, method } => {
-            bench(cli, scene, *frames, *warmup, *no_prune, method.clone()).map(|_| true)
+        Command::Bench { scene, frames, warmup, no_prune, method, frame_loop } => {
+            bench(cli, scene, *frames, *warmup, *no_prune, method.clone(), *frame_loop).map(|_| true)
         }
     }
 }

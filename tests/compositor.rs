@@ -148,3 +148,81 @@ fn compositor_mode_needs_fog_and_lights() {
     let err = Renderer::new(&scene, &compositor_options()).err().expect("refused").to_string();
     assert!(err.contains("compositor mode needs the scatter pass"), "{err}");
 }
+
+/// Zero-copy (issue 11, item 4): a host with its own Vulkan instance shares its surface,
+/// distances and output memory as file descriptors; brume's frames on that memory equal its
+/// frames on uploaded copies of the same data, bit for bit, and the output never passes
+/// through brume's host memory.
+#[test]
+fn frames_on_the_host_s_shared_memory_equal_uploaded_frames() {
+    use brume_render::shared_frame::HostMemory;
+    use brume_vk::external::ExternalBuffer;
+    use brume_vk::vk;
+    let scene = common::scene("light-ahead.toml");
+    let n = (scene.width * scene.height) as usize;
+    let host = brume_vk::Context::new(&brume_vk::ContextOptions::validated()).expect("the host's own Vulkan instance");
+    let mut r = Renderer::new(&scene, &compositor_options()).unwrap();
+    let usage = vk::BufferUsageFlags::TRANSFER_SRC | vk::BufferUsageFlags::TRANSFER_DST;
+    let mut frames = Vec::new();
+    for k in 0..2 {
+        let surface: Vec<[f32; 4]> = (0..n).map(|p| [(p % 13) as f32 * 0.05, 0.1 + k as f32, 0.02, 1.0]).collect();
+        let distance: Vec<f32> = (0..n).map(|p| if p % 17 == 0 { f32::INFINITY } else { 1.0 + (p % 151) as f32 * 0.7 }).collect();
+        let (s, s_fd) = ExternalBuffer::export_host_visible(&host, "surface", (n * 16) as u64, usage).unwrap();
+        let (d, d_fd) = ExternalBuffer::export_host_visible(&host, "distance", (n * 4) as u64, usage).unwrap();
+        let (o, o_fd) = ExternalBuffer::export_host_visible(&host, "output", (n * 16) as u64, usage).unwrap();
+        s.with_mapped(|b| b.copy_from_slice(bytemuck::cast_slice(&surface))).unwrap();
+        d.with_mapped(|b| b.copy_from_slice(bytemuck::cast_slice(&distance))).unwrap();
+        let info = host.info();
+        let memory =
+            HostMemory { device_uuid: info.device_uuid, driver_uuid: info.driver_uuid, surface: s_fd, distance: d_fd, output: o_fd };
+        let id = r.import_host_memory(&memory).expect("import");
+        frames.push((surface, distance, (s, d, o), id));
+    }
+    let mut state = FrameState::of_scene(&scene);
+    let states: Vec<FrameState> = (0..2)
+        .map(|k| {
+            state.camera.position[2] -= 1.0 * k as f64;
+            state.clone()
+        })
+        .collect();
+    // Both frames in flight on their own shared memory, then waited for.
+    let tickets: Vec<_> = frames.iter().zip(&states).map(|(f, s)| r.submit_composite_shared(s, f.3).unwrap()).collect();
+    for t in tickets {
+        r.wait(t).unwrap();
+    }
+    for ((surface, distance, (_, _, output), _), s) in frames.iter().zip(&states) {
+        let t = r.submit_composite(s, &HostFrame { surface, distance }).unwrap();
+        let (uploaded, _) = r.read(t).unwrap();
+        let shared: Vec<[f32; 4]> = output.with_mapped(|b| bytemuck::cast_slice::<u8, [f32; 4]>(b).to_vec()).unwrap();
+        let rgb: Vec<[f32; 3]> = shared.iter().map(|p| [p[0], p[1], p[2]]).collect();
+        assert_eq!(rgb, uploaded.radiance, "the frame on shared memory differs from the uploaded one");
+        assert!(shared.iter().zip(distance).all(|(p, d)| p[3] == *d), "the output's alpha is the distance used");
+    }
+    for ctx in [host.validation_messages(), r.context().validation_messages()] {
+        assert!(ctx.iter().all(|m| !m.contains("VUID")), "{ctx:#?}");
+    }
+    assert_eq!(r.context().validation_errors() + host.validation_errors(), 0);
+
+    // Refused: another device's memory, memory too small, a standalone renderer.
+    let export = |bytes: usize| ExternalBuffer::export_host_visible(&host, "m", bytes as u64, usage).unwrap();
+    let (_a, a) = export(n * 16);
+    let (_b, b) = export(n * 4);
+    let (_c, c) = export(n * 16);
+    let info = host.info();
+    let other = HostMemory { device_uuid: [7; 16], driver_uuid: info.driver_uuid, surface: a, distance: b, output: c };
+    let m = r.import_host_memory(&other).unwrap_err().to_string();
+    assert!(m.contains("another device or driver"), "{m}");
+    let (_a, a) = export(n * 16);
+    let (_b, b) = export(n * 2);
+    let (_c, c) = export(n * 16);
+    let small = HostMemory { device_uuid: info.device_uuid, driver_uuid: info.driver_uuid, surface: a, distance: b, output: c };
+    let m = r.import_host_memory(&small).unwrap_err().to_string();
+    assert!(m.contains("shared distances") && m.contains("are needed"), "{m}");
+    assert!(r.submit_composite_shared(&states[0], brume_render::renderer::SharedId(9)).is_err());
+    let (_a, a) = export(n * 16);
+    let (_b, b) = export(n * 4);
+    let (_c, c) = export(n * 16);
+    let fine = HostMemory { device_uuid: info.device_uuid, driver_uuid: info.driver_uuid, surface: a, distance: b, output: c };
+    let mut own = Renderer::new(&scene, &common::options()).unwrap();
+    assert!(own.import_host_memory(&fine).unwrap_err().to_string().contains("compositor"));
+}

@@ -100,6 +100,35 @@ int32_t brume_submit_composite(BrumeRenderer *r, const float *surface_rgba, cons
 int32_t brume_submit_composite_depth(BrumeRenderer *r, const float *surface_rgba, const float *depth,
                                      const BrumeDepthProjection *projection, uint64_t *ticket);
 
+/* Zero-copy compositor frames on the host's own Vulkan memory. The host allocates three
+ * buffers' memory on its device with VkExportMemoryAllocateInfo (handle type
+ * VK_EXTERNAL_MEMORY_HANDLE_TYPE_OPAQUE_FD_BIT), exports each with vkGetMemoryFdKHR and hands
+ * them over; brume imports them on its own device, which must be the same physical device and
+ * driver (VkPhysicalDeviceIDProperties). brume owns the descriptors from the import call on,
+ * whatever its result. Import one set per frame in flight. */
+typedef struct BrumeSharedMemory {
+    int32_t fd;                 /* opaque file descriptor of the allocation */
+    uint32_t memory_type_index; /* the memory type it was allocated from */
+    uint64_t size;              /* the allocation's size in bytes */
+} BrumeSharedMemory;
+
+typedef struct BrumeHostMemory {
+    uint32_t struct_size; /* sizeof(BrumeHostMemory) */
+    uint8_t device_uuid[16];
+    uint8_t driver_uuid[16];
+    BrumeSharedMemory surface;  /* RGBA32F, width*height*16 bytes, as brume_composite's surface_rgba */
+    BrumeSharedMemory distance; /* float metres, width*height*4 bytes */
+    BrumeSharedMemory output;   /* RGBA32F result, width*height*16 bytes: R, G, B; A = distance */
+} BrumeHostMemory;
+
+int32_t brume_import_host_memory(BrumeRenderer *r, const BrumeHostMemory *memory, uint32_t *id);
+/* The host has finished writing surface and distance (its queue's work waited for) and leaves
+ * the three allocations alone until brume_wait returns; then output holds the frame. The
+ * host's values are not checked (that would read them): a NaN gives a NaN. */
+int32_t brume_submit_composite_shared(BrumeRenderer *r, uint32_t id, uint64_t *ticket);
+/* Waits for a frame without copying it anywhere. */
+int32_t brume_wait(BrumeRenderer *r, uint64_t ticket);
+
 #ifdef __cplusplus
 }
 #endif

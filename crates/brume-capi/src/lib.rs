@@ -8,11 +8,15 @@
 
 use brume_render::camera::CameraBasis;
 use brume_render::host_view::{camera_from_matrices, DepthProjection, DepthRange};
+use brume_render::renderer::SharedId;
 use brume_render::scene::{extinction_of_visibility, view_problem, Emitter, Light, ViewProblem, MAX_COORDINATE, MIN_VISIBILITY_M};
+use brume_render::shared_frame::HostMemory;
 use brume_render::{FrameImages, FrameState, FrameTicket, HostFrame, Renderer, RendererOptions, Scene};
 use brume_tables::vec3::unit;
+use brume_vk::external::MemoryFd;
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
+use std::os::fd::FromRawFd;
 
 pub const BRUME_OK: i32 = 0;
 /// A NULL pointer, a value out of range, a buffer too small.
@@ -82,6 +86,26 @@ pub struct BrumeDepthProjection {
     pub reversed: u32,
     pub near_m: f32,
     pub far_m: f32,
+}
+
+/// One allocation of the host's device memory, exported as an opaque file descriptor.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct BrumeSharedMemory {
+    pub fd: i32,
+    pub memory_type_index: u32,
+    pub size: u64,
+}
+
+/// The host's memory for zero-copy compositor frames, version 1 (its size).
+#[repr(C)]
+pub struct BrumeHostMemory {
+    pub struct_size: u32,
+    pub device_uuid: [u8; 16],
+    pub driver_uuid: [u8; 16],
+    pub surface: BrumeSharedMemory,
+    pub distance: BrumeSharedMemory,
+    pub output: BrumeSharedMemory,
 }
 
 /// Which of a renderer's two pipelines a frame ran on: standalone (brume's raster pass) or
@@ -478,7 +502,21 @@ fn read(r: &mut BrumeRenderer, ticket: u64, rgba: *mut f32, floats: usize, f: &s
     }
     .ok_or_else(|| invalid(format!("{f}: ticket {ticket} names no frame in flight")))?;
     let (image, _) = renderer.read(t).map_err(failed(f))?;
+    check_validation(renderer, f)?;
     copy_out(&image, rgba, f)
+}
+
+/// With the validation layer on (`BRUME_VALIDATION=1`), anything it reported fails the call
+/// that waited for the frame: the tests of this library rely on it.
+fn check_validation(renderer: &Renderer, f: &str) -> Result<(), Fail> {
+    let ctx = renderer.context();
+    match ctx.validation_errors() {
+        0 => Ok(()),
+        n => Err(Fail(
+            BRUME_INTERNAL,
+            format!("{f}: the Vulkan validation layer reported {n} error(s) (please report): {}", ctx.validation_messages().join("; ")),
+        )),
+    }
 }
 
 /// The host's surface radiance: width × height × 4 floats (not NULL).
@@ -646,5 +684,102 @@ pub unsafe extern "C" fn brume_composite_depth(
         let host = HostFrame { surface: host_surface(r, surface_rgba, f)?, distance: &distance };
         let ticket = submit(r, Mode::Compositor, Some(&host), f)?;
         read(r, ticket, rgba, floats, f)
+    })
+}
+
+/// Imports the host's memory (three allocations of its own Vulkan device, exported with
+/// `VK_KHR_external_memory_fd`) for zero-copy compositor frames; `*id` names it. brume owns the
+/// three descriptors from this call on, whatever its result.
+///
+/// # Safety
+/// `r` valid; `memory` NULL or a `BrumeHostMemory` of `struct_size` bytes; `id` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn brume_import_host_memory(r: *mut BrumeRenderer, memory: *const BrumeHostMemory, id: *mut u32) -> i32 {
+    guard(|| {
+        let f = "brume_import_host_memory";
+        let m = memory.as_ref().ok_or_else(|| invalid(format!("{f}: memory is NULL")))?;
+        if (m.struct_size as usize) < std::mem::size_of::<BrumeHostMemory>() {
+            return Err(invalid(format!(
+                "{f}: memory->struct_size = {} is smaller than this library's BrumeHostMemory ({} bytes): set it to \
+                 sizeof(BrumeHostMemory)",
+                m.struct_size,
+                std::mem::size_of::<BrumeHostMemory>()
+            )));
+        }
+        let fd = |s: &BrumeSharedMemory| MemoryFd { fd: s.fd, size: s.size, memory_type_index: s.memory_type_index };
+        let host = HostMemory {
+            device_uuid: m.device_uuid,
+            driver_uuid: m.driver_uuid,
+            surface: fd(&m.surface),
+            distance: fd(&m.distance),
+            output: fd(&m.output),
+        };
+        // Whatever fails below, the descriptors are brume's: closed if not imported.
+        let close_all = || {
+            for s in [&m.surface, &m.distance, &m.output].into_iter().filter(|s| s.fd >= 0) {
+                drop(std::os::fd::OwnedFd::from_raw_fd(s.fd));
+            }
+        };
+        let Some(r) = r.as_mut() else {
+            close_all();
+            return Err(invalid(format!("{f}: the renderer is NULL")));
+        };
+        if id.is_null() {
+            close_all();
+            return Err(invalid(format!("{f}: id is NULL")));
+        }
+        let renderer = match r.renderer(Mode::Compositor) {
+            Ok(renderer) => renderer,
+            Err(e) => {
+                close_all();
+                return Err(e);
+            }
+        };
+        let shared = renderer.import_host_memory(&host).map_err(failed(f))?;
+        *id = shared.0 as u32;
+        Ok(())
+    })
+}
+
+/// Submits a compositor frame of the current state on imported host memory `id` and returns
+/// at once. The host has finished writing its surface and distances and leaves the three
+/// allocations alone until `brume_wait` returns; then the output holds the frame (RGBA32F: R, G,
+/// B as `brume_read` gives them, A the distance used). The host's values are not checked.
+///
+/// # Safety
+/// `r` valid; `ticket` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn brume_submit_composite_shared(r: *mut BrumeRenderer, id: u32, ticket: *mut u64) -> i32 {
+    guard(|| {
+        let f = "brume_submit_composite_shared";
+        let r = renderer_mut(r, f)?;
+        if ticket.is_null() {
+            return Err(invalid(format!("{f}: ticket is NULL")));
+        }
+        let state = r.state.clone();
+        let t = r.renderer(Mode::Compositor)?.submit_composite_shared(&state, SharedId(id as usize)).map_err(failed(f))?;
+        *ticket = ticket_of(Mode::Compositor, t);
+        Ok(())
+    })
+}
+
+/// Waits for a submitted frame without copying it anywhere (a frame on shared memory: its
+/// output is in the host's memory).
+///
+/// # Safety
+/// `r` valid.
+#[no_mangle]
+pub unsafe extern "C" fn brume_wait(r: *mut BrumeRenderer, ticket: u64) -> i32 {
+    guard(|| {
+        let f = "brume_wait";
+        let r = renderer_mut(r, f)?;
+        let (mode, t) = frame_of(ticket);
+        let renderer = match mode {
+            Mode::Standalone => r.standalone.as_mut(),
+            Mode::Compositor => r.compositor.as_mut(),
+        }
+        .ok_or_else(|| invalid(format!("{f}: ticket {ticket} names no frame in flight")))?;
+        renderer.wait(t).map_err(failed(f))?;
+        check_validation(renderer, f)
     })
 }

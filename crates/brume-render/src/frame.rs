@@ -59,4 +59,8 @@ pub struct PassTimes {
     pub raster_ns: f64,
     pub scatter_ns: f64,
     pub tables_ns: f64,
+    /// The device's timestamps at the frame's start and after its readback copies (the
+    /// device's own clock, nanoseconds): frames are compared with them in `brume bench`.
+    pub gpu_start_ns: f64,
+    pub gpu_end_ns: f64,
 }

@@ -7,7 +7,9 @@ use crate::engine::Engine;
 use crate::error::Result;
 use crate::gpu::frame_data;
 use crate::passes::raster::{self, DEPTH_READ_LAYOUT};
+use crate::shared_frame::SharedFrame;
 use brume_vk::buffer::barrier_to_host;
+use brume_vk::external::{acquire_from_external, release_to_external};
 use brume_vk::pipeline::{DescriptorSet, Framebuffer};
 use brume_vk::query::TimestampPool;
 use brume_vk::{vk, Buffer, CommandBuffer, Image, MemoryLocation};
@@ -16,6 +18,8 @@ use brume_vk::{vk, Buffer, CommandBuffer, Image, MemoryLocation};
 pub const TS_START: u32 = 0;
 pub const TS_RASTER: u32 = 1;
 pub const TS_SCATTER: u32 = 2;
+/// After the readback copies.
+pub const TS_END: u32 = 3;
 
 /// What one readback buffer holds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,6 +79,9 @@ pub struct FrameSlot {
     pub timestamps: TimestampPool,
     pub readback: Vec<(Readout, Buffer)>,
     pub pending: Option<Pending>,
+    /// The shared host memory (`Renderer::shared`'s index) the command buffer is recorded
+    /// with, if any.
+    pub recorded_for: Option<usize>,
 }
 
 impl FrameSlot {
@@ -186,7 +193,7 @@ impl FrameSlot {
             let bytes = if r == Readout::Depth { pixels * 4 } else { pixels * 16 };
             readback.push((r, Buffer::new(ctx, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?));
         }
-        let timestamps = TimestampPool::new(ctx, 3)?;
+        let timestamps = TimestampPool::new(ctx, 4)?;
         let cb = ctx.allocate_command_buffer()?;
         let slot = FrameSlot {
             frame_data,
@@ -202,8 +209,9 @@ impl FrameSlot {
             timestamps,
             readback,
             pending: None,
+            recorded_for: None,
         };
-        slot.record(engine)?;
+        slot.record(engine, None)?;
         Ok(slot)
     }
 
@@ -240,14 +248,15 @@ impl FrameSlot {
             *contents = Some(t.bytes.clone());
         }
         if replaced {
-            self.record(engine)?;
+            self.record(engine, None)?;
+            self.recorded_for = None;
         }
         Ok(())
     }
 
-    /// Records the slot's frame: raster (or, in compositor mode, the host's upload), scatter,
-    /// copies to the readback buffers.
-    fn record(&self, engine: &Engine) -> Result<()> {
+    /// Records the slot's frame: raster (or, in compositor mode, the host's upload, or its
+    /// shared memory), scatter, copies to the readback buffers (and to the shared output).
+    pub fn record(&self, engine: &Engine, shared: Option<&SharedFrame>) -> Result<()> {
         let d = engine.ctx.device();
         let cb = self.cb.raw();
         unsafe { d.begin_command_buffer(cb, &vk::CommandBufferBeginInfo::default()) }?;
@@ -256,7 +265,17 @@ impl FrameSlot {
         match &self.host {
             // The host's writes to the upload buffers are visible to the device at submission.
             Some(h) => {
-                for (image, buffer) in [(&self.colour, &h.surface), (&h.distance_image, &h.distance)] {
+                let family = engine.ctx.queue_family();
+                let sources = match shared {
+                    Some(s) => {
+                        for b in [&s.surface, &s.distance, &s.output] {
+                            acquire_from_external(d, cb, b.raw(), family, vk::PipelineStageFlags::TRANSFER);
+                        }
+                        [s.surface.raw(), s.distance.raw()]
+                    }
+                    None => [h.surface.raw(), h.distance.raw()],
+                };
+                for (image, buffer) in [(&self.colour, sources[0]), (&h.distance_image, sources[1])] {
                     let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
                     let (transfer, compute) = (vk::PipelineStageFlags::TRANSFER, vk::PipelineStageFlags::COMPUTE_SHADER);
                     // The previous frame's scatter pass read it (and the readback copied from it).
@@ -270,9 +289,14 @@ impl FrameSlot {
                         compute | transfer,
                         transfer,
                     );
-                    image.copy_from_buffer(d, cb, dst, buffer.raw());
+                    image.copy_from_buffer(d, cb, dst, buffer);
                     let read = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
                     image.barrier(d, cb, dst, read, vk::AccessFlags::TRANSFER_WRITE, vk::AccessFlags::SHADER_READ, transfer, compute);
+                }
+                if let Some(s) = shared {
+                    for b in [&s.surface, &s.distance] {
+                        release_to_external(d, cb, b.raw(), family, vk::PipelineStageFlags::TRANSFER);
+                    }
                 }
             }
             None => engine.raster.record(d, cb, &self.framebuffer, &self.raster_set, engine.extent),
@@ -318,8 +342,13 @@ impl FrameSlot {
                 }
             };
             image.copy_to_buffer(d, cb, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw());
+            if let (Readout::Final, Some(s)) = (readout, shared) {
+                image.copy_to_buffer(d, cb, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, s.output.raw());
+                release_to_external(d, cb, s.output.raw(), engine.ctx.queue_family(), vk::PipelineStageFlags::TRANSFER);
+            }
         }
         barrier_to_host(d, cb, vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_WRITE);
+        self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_END);
         unsafe { d.end_command_buffer(cb) }?;
         Ok(())
     }

@@ -31,6 +31,7 @@ pub mod profiles;
 pub mod renderer;
 pub mod scene;
 pub mod shaders;
+pub mod shared_frame;
 pub mod table_cache;
 pub mod tables;
 pub mod variant;

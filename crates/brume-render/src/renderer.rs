@@ -15,10 +15,11 @@ use crate::camera::{CameraBasis, NEAR};
 use crate::engine::{Engine, Pass, RendererOptions};
 use crate::error::{Error, Result};
 use crate::frame::{FrameImages, PassTimes};
-use crate::frames::{FrameSlot, Pending, Readout, TS_RASTER, TS_SCATTER, TS_START};
+use crate::frames::{FrameSlot, Pending, Readout, TS_END, TS_RASTER, TS_SCATTER, TS_START};
 use crate::gpu::frame_data;
 use crate::gpu::layout::GpuLight;
 use crate::scene::{CameraDesc, Light, Medium, Scene, MIN_LIGHT_DISTANCE};
+use crate::shared_frame::{HostMemory, SharedFrame};
 use crate::tables::TableSource;
 use crate::variant::Variant;
 use brume_tables::vec3::norm;
@@ -106,7 +107,13 @@ pub struct Renderer {
     timeline_value: u64,
     next_frame: u64,
     floor: Option<Floor>,
+    /// The host's memory imported for zero-copy compositor frames.
+    shared: Vec<SharedFrame>,
 }
+
+/// Host memory imported with [`Renderer::import_host_memory`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SharedId(pub usize);
 
 impl Renderer {
     pub fn new(scene: &Scene, options: &RendererOptions) -> Result<Renderer> {
@@ -137,7 +144,7 @@ impl Renderer {
             }
             _ => None,
         };
-        Ok(Renderer { engine, frame_tables, slots, timeline, timeline_value: 0, next_frame: 0, floor })
+        Ok(Renderer { engine, frame_tables, slots, timeline, timeline_value: 0, next_frame: 0, floor, shared: Vec::new() })
     }
 
     pub fn context(&self) -> &Context {
@@ -244,7 +251,7 @@ impl Renderer {
         if self.engine.variant.compositor {
             return Err(Error::Other("this renderer is in compositor mode: submit the host's frame with submit_composite".into()));
         }
-        self.submit_frame(state, None)
+        self.submit_frame(state, None, None)
     }
 
     /// Compositor mode: submits a frame that attenuates the host's surfaces and adds the
@@ -256,10 +263,34 @@ impl Renderer {
             ));
         }
         host.check(self.engine.extent.width, self.engine.extent.height)?;
-        self.submit_frame(state, Some(host))
+        self.submit_frame(state, Some(host), None)
     }
 
-    fn submit_frame(&mut self, state: &FrameState, host: Option<&HostFrame>) -> Result<FrameTicket> {
+    /// Compositor mode, zero-copy: imports the host's memory (shared from its own Vulkan device
+    /// as file descriptors, which brume owns from this call on) for frames submitted with
+    /// [`Renderer::submit_composite_shared`].
+    pub fn import_host_memory(&mut self, memory: &HostMemory) -> Result<SharedId> {
+        let e = &self.engine;
+        let imported = SharedFrame::import(&e.ctx, e.extent.width, e.extent.height, memory);
+        if !e.variant.compositor {
+            return Err(Error::Other("host memory is for compositor frames: build the renderer with RendererOptions::compositor".into()));
+        }
+        self.shared.push(imported?);
+        Ok(SharedId(self.shared.len() - 1))
+    }
+
+    /// Submits a compositor frame on the host's shared memory and returns at once. The host
+    /// has finished writing the surface and distances (its own queue's work waited for), and
+    /// leaves the three buffers alone until [`Renderer::wait`] returns; then the output holds
+    /// the frame. The host's values are not checked (that would read them): a NaN gives a NaN.
+    pub fn submit_composite_shared(&mut self, state: &FrameState, id: SharedId) -> Result<FrameTicket> {
+        if id.0 >= self.shared.len() {
+            return Err(Error::Other(format!("no host memory {} was imported ({} were)", id.0, self.shared.len())));
+        }
+        self.submit_frame(state, None, Some(id.0))
+    }
+
+    fn submit_frame(&mut self, state: &FrameState, host: Option<&HostFrame>, shared: Option<usize>) -> Result<FrameTicket> {
         self.check_state(state)?;
         let frame = self.next_frame;
         let n = self.slots.len();
@@ -285,6 +316,11 @@ impl Renderer {
         if let (Some(host), Some(upload)) = (host, &mut slot.host) {
             upload.surface.write(host.surface)?;
             upload.distance.write(host.distance)?;
+        }
+        // A slot's command buffer copies from the upload buffers or from one shared memory.
+        if slot.recorded_for != shared {
+            slot.record(e, shared.map(|k| &self.shared[k]))?;
+            slot.recorded_for = shared;
         }
         let header = frame_data::header(&camera, &state.medium, e.variant.phase_layer, state.lights.len());
         let lights: Vec<GpuLight> = state.lights.iter().map(frame_data::light).collect();
@@ -312,19 +348,43 @@ impl Renderer {
             .ok_or_else(|| Error::Other(format!("frame {} is not in flight: it was read already, or never submitted", ticket.0)))
     }
 
-    /// Waits for a submitted frame and reads back the layers the scene asks for. An error if the
-    /// scatter pass marked a pixel it could not finish (`scatter.comp`).
-    pub fn read(&mut self, ticket: FrameTicket) -> Result<(FrameImages, PassTimes)> {
+    /// Waits for a submitted frame, frees its slot and reads its timestamps; the slot's index.
+    fn finish(&mut self, ticket: FrameTicket) -> Result<(usize, Pending, PassTimes)> {
         let p = self.pending(ticket)?;
         self.timeline.wait(p.timeline_value)?;
-        let slot = self.slots.iter_mut().find(|s| s.pending.map(|q| q.frame) == Some(ticket.0)).expect("pending frame has a slot");
+        let k = self.slots.iter().position(|s| s.pending.map(|q| q.frame) == Some(ticket.0)).expect("pending frame has a slot");
+        let slot = &mut self.slots[k];
         slot.pending = None;
         let ts = slot.timestamps.read_ns()?;
         let times = PassTimes {
             raster_ns: ts[TS_RASTER as usize] - ts[TS_START as usize],
             scatter_ns: ts[TS_SCATTER as usize] - ts[TS_RASTER as usize],
             tables_ns: p.tables_ns,
+            gpu_start_ns: ts[TS_START as usize],
+            gpu_end_ns: ts[TS_END as usize],
         };
+        Ok((k, p, times))
+    }
+
+    /// Waits for a submitted frame without reading its images back (a frame on shared memory:
+    /// its output is the host's). An error, as for `read`, if the scatter pass marked a pixel.
+    pub fn wait(&mut self, ticket: FrameTicket) -> Result<PassTimes> {
+        let (k, _, times) = self.finish(ticket)?;
+        if let Some((_, buffer)) = self.slots[k].readback.iter().find(|(r, _)| *r == Readout::Final) {
+            let first_channel = |px: &[u8]| f32::from_le_bytes([px[0], px[1], px[2], px[3]]);
+            let marked = buffer.mapped_bytes()?.chunks_exact(16).filter(|px| first_channel(px) == LOOP_BUDGET_MARK).count();
+            if marked > 0 {
+                return Err(unfinished_pixels(marked));
+            }
+        }
+        Ok(times)
+    }
+
+    /// Waits for a submitted frame and reads back the layers the scene asks for. An error if the
+    /// scatter pass marked a pixel it could not finish (`scatter.comp`).
+    pub fn read(&mut self, ticket: FrameTicket) -> Result<(FrameImages, PassTimes)> {
+        let (k, p, times) = self.finish(ticket)?;
+        let slot = &self.slots[k];
         let extent = self.engine.extent;
         let n = (extent.width * extent.height) as usize;
         let layers = self.engine.variant.layers;
@@ -362,12 +422,7 @@ impl Renderer {
         }
         let marked = frame.radiance.iter().filter(|p| p[0] == LOOP_BUDGET_MARK).count();
         if marked > 0 {
-            return Err(Error::Other(format!(
-                "{marked} pixel(s) could not be finished: their shader ran out of loop iterations (lavapipe ends every loop of \
-                 an invocation after 65535 iterations in all, LP_MAX_TGSI_LOOP_ITERATIONS) or a cell walk reached its cap; \
-                 no image was made rather than a wrong one. Use --method table (the default) for profile lights, a coarser \
-                 profile web, fewer lights, or a GPU"
-            )));
+            return Err(unfinished_pixels(marked));
         }
         if self.engine.scatter.is_none() {
             // No scattering: the fogged surface is the whole image and the airlight is zero.
@@ -399,6 +454,15 @@ impl Renderer {
         let ts = floor.timestamps.read_ns()?;
         Ok(Some(ts[1] - ts[0]))
     }
+}
+
+fn unfinished_pixels(marked: usize) -> Error {
+    Error::Other(format!(
+        "{marked} pixel(s) could not be finished: their shader ran out of loop iterations (lavapipe ends every loop of an \
+         invocation after 65535 iterations in all, LP_MAX_TGSI_LOOP_ITERATIONS) or a cell walk reached its cap; no image was \
+         made rather than a wrong one. Use --method table (the default) for profile lights, a coarser profile web, fewer \
+         lights, or a GPU"
+    ))
 }
 
 impl Drop for Renderer {

@@ -72,6 +72,11 @@ impl Buffer {
         Ok(())
     }
 
+    /// The bytes of a host-visible buffer, as mapped (no copy).
+    pub fn mapped_bytes(&self) -> Result<&[u8]> {
+        self.allocation.as_ref().and_then(|a| a.mapped_slice()).ok_or_else(|| Error::Other("buffer is not host-visible".into()))
+    }
+
     /// Reads `count` values of `T` from the start of a host-visible buffer.
     pub fn read<T: Pod>(&self, count: usize) -> Result<Vec<T>> {
         let slice =

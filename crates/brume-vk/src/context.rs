@@ -88,6 +88,8 @@ pub struct Context {
     queue: vk::Queue,
     queue_family: u32,
     pool: CommandPool,
+    /// `VK_KHR_external_memory_fd` is enabled.
+    external_memory_fd: bool,
 }
 
 /// Lists the devices the loader sees (for `brume devices`).
@@ -156,8 +158,18 @@ impl Context {
         let queue_info = [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
         let mut enable12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
         let enable10 = vk::PhysicalDeviceFeatures::default().shader_storage_buffer_array_dynamic_indexing(true);
-        let device_info =
-            vk::DeviceCreateInfo::default().queue_create_infos(&queue_info).enabled_features(&enable10).push_next(&mut enable12);
+        // Memory shared with a host's own Vulkan device (compositor mode's zero-copy import), where
+        // the device can.
+        let available = unsafe { instance.enumerate_device_extension_properties(physical_device) }.unwrap_or_default();
+        let external_memory_fd =
+            available.iter().any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == ash::khr::external_memory_fd::NAME));
+        let extensions: Vec<*const std::ffi::c_char> =
+            if external_memory_fd { vec![ash::khr::external_memory_fd::NAME.as_ptr()] } else { vec![] };
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_features(&enable10)
+            .enabled_extension_names(&extensions)
+            .push_next(&mut enable12);
         let device = match unsafe { instance.create_device(physical_device, &device_info, None) } {
             Ok(d) => d,
             Err(e) => return Err(fail(e.into())),
@@ -198,7 +210,7 @@ impl Context {
             options.fail_after_objects,
         ));
         let pool = CommandPool::new(&device, queue_family)?;
-        Ok(Context { device, queue, queue_family, pool })
+        Ok(Context { device, queue, queue_family, pool, external_memory_fd })
     }
 
     /// The logical device, for recording commands.
@@ -221,6 +233,12 @@ impl Context {
 
     pub fn queue(&self) -> vk::Queue {
         self.queue
+    }
+
+    /// Whether memory can be imported from (and exported to) another Vulkan device or instance
+    /// as a file descriptor (`VK_KHR_external_memory_fd`).
+    pub fn external_memory_fd(&self) -> bool {
+        self.external_memory_fd
     }
 
     pub fn queue_family(&self) -> u32 {

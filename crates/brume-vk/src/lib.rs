@@ -5,7 +5,8 @@
 //! [`physical_device`] (listing and choosing devices, their limits), [`device`] (the logical
 //! device and allocator every object keeps alive), [`context`] (queue, command pool, one-shot
 //! submits), [`command`], [`buffer`], [`image`], [`shader`] (GLSL through shaderc),
-//! [`pipeline`] (descriptor sets, pipelines, render passes, samplers), [`query`]
+//! [`pipeline`] (descriptor sets, pipelines, render passes, samplers), [`external`] (memory
+//! shared with another device as a file descriptor), [`query`]
 //! (timestamps), [`sync`] (timeline semaphores). Every object destroys itself on drop.
 
 pub mod buffer;
@@ -13,6 +14,7 @@ pub mod command;
 pub mod context;
 pub mod device;
 pub mod error;
+pub mod external;
 pub mod image;
 pub mod instance;
 pub mod physical_device;

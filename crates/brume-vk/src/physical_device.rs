@@ -11,6 +11,10 @@ pub struct DeviceInfo {
     pub kind: vk::PhysicalDeviceType,
     pub api_version: u32,
     pub timestamp_period_ns: f32,
+    /// `VkPhysicalDeviceIDProperties`: memory shared between Vulkan instances must come from a
+    /// device and driver with these UUIDs.
+    pub device_uuid: [u8; 16],
+    pub driver_uuid: [u8; 16],
 }
 
 /// The device limits a scene can run into (checked before building, so that a scene that
@@ -88,7 +92,10 @@ pub fn list(instance: &ash::Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
         .into_iter()
         .enumerate()
         .map(|(index, pd)| {
-            let props = unsafe { instance.get_physical_device_properties(pd) };
+            let mut ids = vk::PhysicalDeviceIDProperties::default();
+            let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut ids);
+            unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
+            let props = props2.properties;
             let name = props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
             let info = DeviceInfo {
                 index,
@@ -96,6 +103,8 @@ pub fn list(instance: &ash::Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
                 kind: props.device_type,
                 api_version: props.api_version,
                 timestamp_period_ns: props.limits.timestamp_period,
+                device_uuid: ids.device_uuid,
+                driver_uuid: ids.driver_uuid,
             };
             (pd, info)
         })
