@@ -6,14 +6,19 @@
 //! - ring: two slots; frame n + 1 is submitted (its tables built, its data written) before frame
 //!   n is read;
 //! - compositor ring: as the ring, with the host's surfaces and distances uploaded each frame in
-//!   place of brume's raster pass.
+//!   place of brume's raster pass;
+//! - shared memory: the compositor ring on the host's own Vulkan memory (zero-copy), the host
+//!   played by a second Vulkan instance.
 //!
 //! Frames per second and latency (submit to read, host clock) and the device's idle time
 //! between frames (its timestamps) show what the ring buys.
 
 use anyhow::Result;
+use brume_render::shared_frame::HostMemory;
 use brume_render::variant::Layers;
 use brume_render::{FrameState, FrameTicket, HostFrame, PassTimes, Renderer, RendererOptions, Scene};
+use brume_vk::external::ExternalBuffer;
+use brume_vk::vk;
 use std::collections::VecDeque;
 use std::time::Instant;
 
@@ -47,6 +52,7 @@ fn run_loop(
     renderer: &mut Renderer,
     frames: usize,
     ahead: usize,
+    shared: bool,
     submit: &mut dyn FnMut(&mut Renderer, usize) -> brume_render::Result<FrameTicket>,
 ) -> Result<LoopFigures> {
     let mut pending: VecDeque<(FrameTicket, Instant)> = VecDeque::new();
@@ -56,7 +62,8 @@ fn run_loop(
     let start = Instant::now();
     let mut read_one = |renderer: &mut Renderer, pending: &mut VecDeque<(FrameTicket, Instant)>| -> Result<()> {
         let (ticket, submitted) = pending.pop_front().expect("a frame in flight");
-        let (_, t) = renderer.read(ticket)?;
+        // Frames on shared memory are the host's to read: only waited for.
+        let t = if shared { renderer.wait(ticket)? } else { renderer.read(ticket)?.1 };
         latency_ms.push(submitted.elapsed().as_secs_f64() * 1e3);
         times.push(t);
         Ok(())
@@ -103,11 +110,11 @@ pub fn bench_frame_loop(scene: &Scene, options: &RendererOptions, frames: usize)
         scene.width, scene.height
     );
     let mut sync = Renderer::new(scene, &RendererOptions { frames_in_flight: 1, ..options.clone() })?;
-    let figures = run_loop(&mut sync, frames, 1, &mut |r, n| r.submit(&state_of(scene, n)))?;
+    let figures = run_loop(&mut sync, frames, 1, false, &mut |r, n| r.submit(&state_of(scene, n)))?;
     print("synchronous", &figures, frames);
     drop(sync);
     let mut ring = Renderer::new(scene, &RendererOptions { frames_in_flight: in_flight, ..options.clone() })?;
-    let figures = run_loop(&mut ring, frames, in_flight, &mut |r, n| r.submit(&state_of(scene, n)))?;
+    let figures = run_loop(&mut ring, frames, in_flight, false, &mut |r, n| r.submit(&state_of(scene, n)))?;
     print(&format!("ring of {in_flight}"), &figures, frames);
     // The host's frames for the compositor: brume's own surfaces and distances of each state.
     let mut with_layers = scene.clone();
@@ -121,9 +128,31 @@ pub fn bench_frame_loop(scene: &Scene, options: &RendererOptions, frames: usize)
     }
     drop(own);
     let mut compositor = Renderer::new(scene, &RendererOptions { frames_in_flight: in_flight, compositor: true, ..options.clone() })?;
-    let figures = run_loop(&mut compositor, frames, in_flight, &mut |r, n| {
+    let figures = run_loop(&mut compositor, frames, in_flight, false, &mut |r, n| {
         r.submit_composite(&state_of(scene, n), &HostFrame { surface: &hosts[n].0, distance: &hosts[n].1 })
     })?;
     print(&format!("compositor ring {in_flight}"), &figures, frames);
+    // Zero-copy: the host's frames in memory of its own Vulkan instance, one set per slot,
+    // written by the host before the loop (what it renders is its own cost).
+    let host = brume_vk::Context::new(&options.context)?;
+    let usage = vk::BufferUsageFlags::TRANSFER_SRC | vk::BufferUsageFlags::TRANSFER_DST;
+    let pixels = (scene.width * scene.height) as usize;
+    let mut sets = Vec::new();
+    let mut ids = Vec::new();
+    for (surface, distance) in hosts.iter().take(in_flight) {
+        let (s, s_fd) = ExternalBuffer::export_host_visible(&host, "host surface", (pixels * 16) as u64, usage)?;
+        let (d, d_fd) = ExternalBuffer::export_host_visible(&host, "host distance", (pixels * 4) as u64, usage)?;
+        let (o, o_fd) = ExternalBuffer::export_host_visible(&host, "host output", (pixels * 16) as u64, usage)?;
+        s.with_mapped(|b| b.copy_from_slice(bytemuck::cast_slice(surface)))?;
+        d.with_mapped(|b| b.copy_from_slice(bytemuck::cast_slice(distance)))?;
+        let info = host.info();
+        let memory =
+            HostMemory { device_uuid: info.device_uuid, driver_uuid: info.driver_uuid, surface: s_fd, distance: d_fd, output: o_fd };
+        ids.push(compositor.import_host_memory(&memory)?);
+        sets.push((s, d, o));
+    }
+    let figures =
+        run_loop(&mut compositor, frames, in_flight, true, &mut |r, n| r.submit_composite_shared(&state_of(scene, n), ids[n % ids.len()]))?;
+    print("shared memory", &figures, frames);
     Ok(())
 }
