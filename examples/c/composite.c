@@ -10,6 +10,7 @@
  * and asynchronously, writing each result to DIR as RGBA floats; then checks that bad calls
  * fail cleanly and leave the renderer usable. Exit 0 when all went as expected. */
 #include "brume.h"
+#include "expect.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,15 +28,6 @@ static const BrumeDepthProjection CONVENTIONS[] = {
     {sizeof(BrumeDepthProjection), BRUME_DEPTH_MINUS_ONE_TO_ONE, 1, 0.05f, INFINITY},
 };
 #define N_CONVENTIONS (sizeof CONVENTIONS / sizeof CONVENTIONS[0])
-
-static int expect_error(int32_t code, const char *what) {
-    if (code == BRUME_OK || brume_last_error()[0] == '\0') {
-        fprintf(stderr, "%s: expected an error with a message, got %d\n", what, code);
-        return 1;
-    }
-    printf("ok: %s -> %d: %s\n", what, code, brume_last_error());
-    return 0;
-}
 
 static float *read_floats(const char *dir, const char *name, size_t count) {
     char path[4096];

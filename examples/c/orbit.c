@@ -2,19 +2,11 @@
  * each, and writes it as a PFM image (PREFIX_N.pfm). Then checks that bad calls fail cleanly and
  * leave the renderer usable. Exit 0 when all went as expected. */
 #include "brume.h"
+#include "expect.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-static int expect_error(int32_t code, const char *what) {
-    if (code == BRUME_OK || brume_last_error()[0] == '\0') {
-        fprintf(stderr, "%s: expected an error with a message, got %d\n", what, code);
-        return 1;
-    }
-    printf("ok: %s -> %d: %s\n", what, code, brume_last_error());
-    return 0;
-}
 
 int main(int argc, char **argv) {
     if (argc != 3) {

@@ -495,15 +495,20 @@ fn submit(r: &mut BrumeRenderer, mode: Mode, host: Option<&HostFrame>, f: &str) 
 /// buffer does not lose the frame).
 fn read(r: &mut BrumeRenderer, ticket: u64, rgba: *mut f32, floats: usize, f: &str) -> Result<(), Fail> {
     check_buffer(r, rgba, floats, f)?;
+    let (renderer, t) = renderer_of_ticket(r, ticket, f)?;
+    let (image, _) = renderer.read(t).map_err(failed(f))?;
+    check_validation(renderer, f)?;
+    copy_out(&image, rgba, f)
+}
+
+/// The renderer a ticket's frame was submitted to, and the frame.
+fn renderer_of_ticket<'a>(r: &'a mut BrumeRenderer, ticket: u64, f: &str) -> Result<(&'a mut Renderer, FrameTicket), Fail> {
     let (mode, t) = frame_of(ticket);
     let renderer = match mode {
         Mode::Standalone => r.standalone.as_mut(),
         Mode::Compositor => r.compositor.as_mut(),
-    }
-    .ok_or_else(|| invalid(format!("{f}: ticket {ticket} names no frame in flight")))?;
-    let (image, _) = renderer.read(t).map_err(failed(f))?;
-    check_validation(renderer, f)?;
-    copy_out(&image, rgba, f)
+    };
+    Ok((renderer.ok_or_else(|| invalid(format!("{f}: ticket {ticket} names no frame in flight")))?, t))
 }
 
 /// With the validation layer on (`BRUME_VALIDATION=1`), anything it reported fails the call
@@ -772,13 +777,7 @@ pub unsafe extern "C" fn brume_submit_composite_shared(r: *mut BrumeRenderer, id
 pub unsafe extern "C" fn brume_wait(r: *mut BrumeRenderer, ticket: u64) -> i32 {
     guard(|| {
         let f = "brume_wait";
-        let r = renderer_mut(r, f)?;
-        let (mode, t) = frame_of(ticket);
-        let renderer = match mode {
-            Mode::Standalone => r.standalone.as_mut(),
-            Mode::Compositor => r.compositor.as_mut(),
-        }
-        .ok_or_else(|| invalid(format!("{f}: ticket {ticket} names no frame in flight")))?;
+        let (renderer, t) = renderer_of_ticket(renderer_mut(r, f)?, ticket, f)?;
         renderer.wait(t).map_err(failed(f))?;
         check_validation(renderer, f)
     })

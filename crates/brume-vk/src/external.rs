@@ -37,93 +37,97 @@ fn require_fd(ctx: &Context) -> Result<()> {
     }
 }
 
-fn shareable_buffer(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags) -> Result<vk::Buffer> {
-    let mut external = vk::ExternalMemoryBufferCreateInfo::default().handle_types(HANDLE);
-    let info = vk::BufferCreateInfo::default().size(size).usage(usage).push_next(&mut external);
-    create(ctx.shared(), name, |d| unsafe { d.create_buffer(&info, None) })
+/// A shareable buffer not yet bound to memory, with what choosing its memory needs; destroyed
+/// on drop unless bound.
+struct Unbound {
+    device: Arc<Device>,
+    buffer: vk::Buffer,
+    requirements: vk::MemoryRequirements,
+    types: vk::PhysicalDeviceMemoryProperties,
+}
+
+impl Unbound {
+    fn new(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags) -> Result<Unbound> {
+        require_fd(ctx)?;
+        let mut external = vk::ExternalMemoryBufferCreateInfo::default().handle_types(HANDLE);
+        let info = vk::BufferCreateInfo::default().size(size).usage(usage).push_next(&mut external);
+        let device = ctx.shared();
+        let buffer = create(device, name, |d| unsafe { d.create_buffer(&info, None) })?;
+        let requirements = unsafe { device.raw().get_buffer_memory_requirements(buffer) };
+        let types = unsafe { ctx.instance().get_physical_device_memory_properties(ctx.physical_device()) };
+        Ok(Unbound { device: device.clone(), buffer, requirements, types })
+    }
+
+    fn flags(&self, index: u32) -> vk::MemoryPropertyFlags {
+        self.types.memory_types[index as usize].property_flags
+    }
+
+    /// Allocates the memory `info` describes and binds the buffer to it.
+    fn bind(mut self, name: &str, info: &vk::MemoryAllocateInfo, size: u64) -> Result<ExternalBuffer> {
+        let coherent = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
+        let host_visible = self.flags(info.memory_type_index).contains(coherent);
+        let memory = create(&self.device, name, |d| unsafe { d.allocate_memory(info, None) })?;
+        // From here the buffer and its memory free themselves (destroying a null buffer is a
+        // no-op).
+        let buffer = std::mem::replace(&mut self.buffer, vk::Buffer::null());
+        let out = ExternalBuffer { device: self.device.clone(), buffer, memory, size, host_visible };
+        unsafe { out.device.raw().bind_buffer_memory(buffer, memory, 0) }?;
+        Ok(out)
+    }
+}
+
+impl Drop for Unbound {
+    fn drop(&mut self) {
+        unsafe { self.device.raw().destroy_buffer(self.buffer, None) };
+    }
 }
 
 impl ExternalBuffer {
     /// Imports `memory` as a buffer of `size` bytes at its start. On success the descriptor
     /// belongs to Vulkan (it is closed with the memory); on failure it is still the caller's.
     pub fn import(ctx: &Context, name: &str, memory: MemoryFd, size: u64, usage: vk::BufferUsageFlags) -> Result<ExternalBuffer> {
-        require_fd(ctx)?;
         if memory.fd < 0 {
             return Err(Error::Other(format!("{name}: the file descriptor {} is not valid", memory.fd)));
         }
         if memory.size < size {
             return Err(Error::Other(format!("{name}: the shared memory has {} bytes; {size} are needed", memory.size)));
         }
-        let device = ctx.shared();
-        let buffer = shareable_buffer(ctx, name, size, usage)?;
-        let destroy = |e: Error| {
-            unsafe { device.raw().destroy_buffer(buffer, None) };
-            e
-        };
-        let requirements = unsafe { device.raw().get_buffer_memory_requirements(buffer) };
-        let types = unsafe { ctx.instance().get_physical_device_memory_properties(ctx.physical_device()) };
-        if memory.memory_type_index >= types.memory_type_count || requirements.memory_type_bits & (1 << memory.memory_type_index) == 0 {
-            return Err(destroy(Error::Other(format!(
-                "{name}: memory type {} cannot hold this buffer (allowed types: bits {:#b})",
-                memory.memory_type_index, requirements.memory_type_bits
-            ))));
+        let unbound = Unbound::new(ctx, name, size, usage)?;
+        let (r, index) = (unbound.requirements, memory.memory_type_index);
+        if index >= unbound.types.memory_type_count || r.memory_type_bits & (1 << index) == 0 {
+            return Err(Error::Other(format!(
+                "{name}: memory type {index} cannot hold this buffer (allowed types: bits {:#b})",
+                r.memory_type_bits
+            )));
         }
-        if requirements.size > memory.size {
-            return Err(destroy(Error::Other(format!(
+        if r.size > memory.size {
+            return Err(Error::Other(format!(
                 "{name}: the buffer needs {} bytes of memory; the shared memory has {}",
-                requirements.size, memory.size
-            ))));
+                r.size, memory.size
+            )));
         }
-        let flags = types.memory_types[memory.memory_type_index as usize].property_flags;
         let mut import = vk::ImportMemoryFdInfoKHR::default().handle_type(HANDLE).fd(memory.fd);
-        let info = vk::MemoryAllocateInfo::default()
-            .allocation_size(memory.size)
-            .memory_type_index(memory.memory_type_index)
-            .push_next(&mut import);
-        let device_memory = match create(device, name, |d| unsafe { d.allocate_memory(&info, None) }) {
-            Ok(m) => m,
-            Err(e) => return Err(destroy(e)),
-        };
-        let out = ExternalBuffer {
-            device: device.clone(),
-            buffer,
-            memory: device_memory,
-            size,
-            host_visible: flags.contains(vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT),
-        };
-        unsafe { device.raw().bind_buffer_memory(buffer, device_memory, 0) }?;
-        Ok(out)
+        let info = vk::MemoryAllocateInfo::default().allocation_size(memory.size).memory_type_index(index).push_next(&mut import);
+        unbound.bind(name, &info, size)
     }
 
     /// A buffer of `size` bytes in exportable memory, host-visible and coherent, and a new
     /// descriptor of that memory for another device to import (the caller owns it).
     pub fn export_host_visible(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags) -> Result<(ExternalBuffer, MemoryFd)> {
-        require_fd(ctx)?;
-        let device = ctx.shared();
-        let buffer = shareable_buffer(ctx, name, size, usage)?;
-        let destroy = |e: Error| {
-            unsafe { device.raw().destroy_buffer(buffer, None) };
-            e
-        };
-        let requirements = unsafe { device.raw().get_buffer_memory_requirements(buffer) };
-        let types = unsafe { ctx.instance().get_physical_device_memory_properties(ctx.physical_device()) };
+        let unbound = Unbound::new(ctx, name, size, usage)?;
+        let r = unbound.requirements;
         let wanted = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
-        let Some(index) = (0..types.memory_type_count)
-            .find(|&i| requirements.memory_type_bits & (1 << i) != 0 && types.memory_types[i as usize].property_flags.contains(wanted))
+        let Some(index) =
+            (0..unbound.types.memory_type_count).find(|&i| r.memory_type_bits & (1 << i) != 0 && unbound.flags(i).contains(wanted))
         else {
-            return Err(destroy(Error::Other(format!("{name}: no host-visible memory type can be exported"))));
+            return Err(Error::Other(format!("{name}: no host-visible memory type can be exported")));
         };
         let mut export = vk::ExportMemoryAllocateInfo::default().handle_types(HANDLE);
-        let info = vk::MemoryAllocateInfo::default().allocation_size(requirements.size).memory_type_index(index).push_next(&mut export);
-        let memory = match create(device, name, |d| unsafe { d.allocate_memory(&info, None) }) {
-            Ok(m) => m,
-            Err(e) => return Err(destroy(e)),
-        };
-        let out = ExternalBuffer { device: device.clone(), buffer, memory, size, host_visible: true };
-        unsafe { device.raw().bind_buffer_memory(buffer, memory, 0) }?;
+        let info = vk::MemoryAllocateInfo::default().allocation_size(r.size).memory_type_index(index).push_next(&mut export);
+        let out = unbound.bind(name, &info, size)?;
         let loader = ash::khr::external_memory_fd::Device::new(ctx.instance(), ctx.device());
-        let fd = unsafe { loader.get_memory_fd(&vk::MemoryGetFdInfoKHR::default().memory(memory).handle_type(HANDLE)) }?;
-        Ok((out, MemoryFd { fd, size: requirements.size, memory_type_index: index }))
+        let fd = unsafe { loader.get_memory_fd(&vk::MemoryGetFdInfoKHR::default().memory(out.memory).handle_type(HANDLE)) }?;
+        Ok((out, MemoryFd { fd, size: r.size, memory_type_index: index }))
     }
 
     pub fn raw(&self) -> vk::Buffer {
