@@ -194,6 +194,9 @@ int main(int argc, char **argv) {
         return 1;
     }
     printf("usable and unchanged after the refused calls\n");
+    /* brume's own raster pass on the same renderer: its pipeline is built on first use. */
+    CHECK(brume_render(r, rgba, n));
+    printf("standalone frame from a renderer opened as a compositor\n");
     brume_close(r);
     free(surface), free(distance), free(rgba), free(again), free(async1), free(async2), free(sync2), free(depth), free(depth3);
     return bad ? 1 : 0;

@@ -195,6 +195,7 @@ fn a_c_host_composites_what_brume_renders_standalone() {
     assert!(out.status.success(), "the C host failed");
     assert_eq!(stdout.matches("ok: ").count(), 19, "every bad call is an error with a message");
     assert!(stdout.contains("asynchronous composites equal synchronous ones") && stdout.contains("usable and unchanged"));
+    assert!(stdout.contains("standalone frame from a renderer opened as a compositor"));
     let metres = max_relative(&read_f32(&dir.join("composite.f32")), &own.radiance);
     println!("composite from metres against standalone: {metres:.2e}");
     assert!(metres <= 1e-5, "the composite from metres differs from the standalone render by {metres:e}");
