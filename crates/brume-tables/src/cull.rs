@@ -1,0 +1,188 @@
+//! An upper bound on the airlight one light can add to any ray of a screen tile: what light
+//! culling (issue 13) may drop a light on. In f64, conservative by construction:
+//!
+//!   A = σs ∫_0^d e^{-σt (t + r)} I p(α) / r² dt
+//!     ≤ σs · p_max · I_max · e^{-σt R0} · ∫_0^d dt / r²,
+//!
+//! since t + r ≥ R0 = |light − eye| along every ray (the triangle inequality), p ≤ p_max (every
+//! phase function here is monotone in cos α, so its largest value is at α = 0 or π) and I ≤ I_max.
+//! For a ray at angle γ from the direction to the light, ∫_0^∞ dt / r² = (π − γ) / (R0 sin γ),
+//! which decreases with γ; over the tile's rays γ ≥ γ_min = max(φ − β, 0), φ being the angle of
+//! the light from the cone's axis and β its half-angle. When the tile's depth D is below R0,
+//! also r ≥ R0 − D and ∫_0^D dt / r² ≤ D / (R0 − D)², which bounds a light inside the cone
+//! but beyond the tile's surfaces.
+
+use crate::phase::Phase;
+use crate::vec3::{cross, dot, norm, sub, Vec3};
+use std::f64::consts::PI;
+
+/// The rays of a screen tile: from `eye`, within `half_angle` (radians) of the unit `axis`,
+/// at most `max_distance` metres long (+∞ when the tile sees sky).
+#[derive(Clone, Copy, Debug)]
+pub struct TileCone {
+    pub eye: Vec3,
+    pub axis: Vec3,
+    pub half_angle: f64,
+    pub max_distance: f64,
+}
+
+/// The largest value of a phase function (at α = 0 or π: each is monotone in cos α).
+pub fn phase_max(phase: &Phase) -> f64 {
+    phase.eval(1.0).max(phase.eval(-1.0))
+}
+
+/// An upper bound on `∫_0^d dt / r²` over every ray of `tile` and every d up to its depth, for
+/// a light at `light`; +∞ when a ray of the tile can pass through the light.
+pub fn inverse_square_bound(tile: &TileCone, light: Vec3) -> f64 {
+    let to_light = sub(light, tile.eye);
+    let r0 = norm(to_light);
+    let phi = norm(cross(to_light, tile.axis)).atan2(dot(to_light, tile.axis));
+    // A hair of slack for the rounding of φ: the bound must never be below the truth.
+    let gamma = (phi - tile.half_angle - 1e-12).max(0.0);
+    let whole_ray = if gamma > 0.0 { (PI - gamma) / (r0 * gamma.sin()) } else { f64::INFINITY };
+    let d = tile.max_distance;
+    let segment = if d < r0 {
+        let nearest_on_ray = if gamma >= PI / 2.0 { r0 } else { r0 * gamma.sin() };
+        let r_min = nearest_on_ray.max(r0 - d);
+        d / (r_min * r_min)
+    } else {
+        f64::INFINITY
+    };
+    whole_ray.min(segment)
+}
+
+/// An upper bound on the airlight (cd/m²) that a light of at most `max_intensity` candela at
+/// `light` adds to any ray of `tile`, in a medium of extinction `sigma_t` and scattering
+/// `sigma_s` (per metre) with phase function `phase`; +∞ when it cannot be bounded.
+pub fn airlight_bound(tile: &TileCone, light: Vec3, max_intensity: f64, sigma_t: f64, sigma_s: f64, phase: &Phase) -> f64 {
+    if sigma_s == 0.0 || max_intensity == 0.0 {
+        return 0.0;
+    }
+    let r0 = norm(sub(light, tile.eye));
+    let integral = inverse_square_bound(tile, light);
+    if integral == f64::INFINITY {
+        return f64::INFINITY;
+    }
+    // The relative slack covers the rounding of the few operations here.
+    sigma_s * phase_max(phase) * max_intensity * (-sigma_t * r0).exp() * integral * (1.0 + 1e-9)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::RayLight;
+    use crate::reference::point_airlight;
+    use crate::vec3::{add, normalize, scale};
+
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn range(&mut self, lo: f64, hi: f64) -> f64 {
+            lo + (hi - lo) * self.next()
+        }
+        fn log_range(&mut self, lo: f64, hi: f64) -> f64 {
+            (lo.ln() + (hi.ln() - lo.ln()) * self.next()).exp()
+        }
+        fn unit(&mut self) -> Vec3 {
+            loop {
+                let v = [self.range(-1.0, 1.0), self.range(-1.0, 1.0), self.range(-1.0, 1.0)];
+                let n = norm(v);
+                if n > 0.1 && n <= 1.0 {
+                    return scale(v, 1.0 / n);
+                }
+            }
+        }
+    }
+
+    /// A direction within `half_angle` of `axis`, uniform in solid angle.
+    fn in_cone(rng: &mut Rng, axis: Vec3, half_angle: f64) -> Vec3 {
+        let helper = if axis[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+        let u = normalize(cross(axis, helper));
+        let w = cross(axis, u);
+        let cos_t = 1.0 - rng.next() * (1.0 - half_angle.cos());
+        let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+        let psi = rng.range(0.0, 2.0 * PI);
+        add(scale(axis, cos_t), add(scale(u, sin_t * psi.cos()), scale(w, sin_t * psi.sin())))
+    }
+
+    fn phase(rng: &mut Rng) -> Phase {
+        match (rng.next() * 5.0) as u32 {
+            0 => Phase::Isotropic,
+            1 => Phase::HenyeyGreenstein { g: rng.range(-0.95, 0.95) },
+            2 => Phase::Rayleigh,
+            3 => Phase::NishitaHazy,
+            _ => Phase::NishitaMurky,
+        }
+    }
+
+    /// The bound never under-estimates: 3000 random tiles (eye, axis, half-angle, depth, which
+    /// may be sky), lights (near the cone, in it, behind the eye, far) and media, 16 rays of
+    /// each tile against the integrator.
+    #[test]
+    fn the_bound_never_underestimates_the_integrator() {
+        let mut rng = Rng(2026_12_17);
+        let (mut checked, mut finite, mut tightest) = (0, 0, f64::INFINITY);
+        for _ in 0..3000 {
+            let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
+            let axis = rng.unit();
+            let half_angle = rng.log_range(1e-4, 0.4);
+            let max_distance = if rng.next() < 0.25 { f64::INFINITY } else { rng.log_range(0.5, 3000.0) };
+            let tile = TileCone { eye, axis, half_angle, max_distance };
+            // Lights: anywhere, or just outside the cone's edge.
+            let light = if rng.next() < 0.5 {
+                add(eye, scale(rng.unit(), rng.log_range(0.01, 800.0)))
+            } else {
+                let widened = half_angle * rng.range(1.0, 1.5);
+                let edge = in_cone(&mut rng, axis, widened);
+                add(eye, scale(edge, rng.log_range(0.01, 800.0)))
+            };
+            let sigma_t = rng.log_range(1e-4, 0.5);
+            let sigma_s = sigma_t * rng.range(0.0, 1.0);
+            let phase = phase(&mut rng);
+            let intensity = rng.log_range(1.0, 1e6);
+            let bound = airlight_bound(&tile, light, intensity, sigma_t, sigma_s, &phase);
+            if bound.is_finite() {
+                finite += 1;
+            }
+            for _ in 0..16 {
+                let v = in_cone(&mut rng, axis, half_angle);
+                let d = if max_distance.is_finite() { max_distance * rng.next().max(1e-9) } else { f64::INFINITY };
+                let a = point_airlight(&RayLight::new(eye, v, d, light), sigma_t, sigma_s, intensity, &phase);
+                let truth = a.value + a.error.abs();
+                assert!(
+                    truth <= bound,
+                    "under-estimate: {truth:e} > bound {bound:e} (tile {tile:?}, light {light:?}, σt {sigma_t}, σs {sigma_s}, {phase:?}, d {d})"
+                );
+                if truth > 0.0 && bound.is_finite() {
+                    tightest = tightest.min(bound / truth);
+                }
+                checked += 1;
+            }
+        }
+        println!("{checked} rays checked; {finite} of 3000 tiles had a finite bound; tightest bound / truth {tightest:.3}");
+        assert!(finite > 1000, "the bound must be finite for most tiles to be of use ({finite})");
+    }
+
+    #[test]
+    fn the_bound_is_exact_in_its_limit_and_infinite_only_through_the_light() {
+        // An isotropic light beside a thin cone, no extinction, infinite rays: the bound is the
+        // integral of the nearest ray itself, ∫ 1/r² = (π − γ)/(R0 sin γ), times σs p I.
+        let tile = TileCone { eye: [0.0; 3], axis: [0.0, 0.0, -1.0], half_angle: 1e-9, max_distance: f64::INFINITY };
+        let light = [3.0, 0.0, -4.0];
+        let bound = airlight_bound(&tile, light, 100.0, 0.0, 0.01, &Phase::Isotropic);
+        let a = point_airlight(&RayLight::new([0.0; 3], [0.0, 0.0, -1.0], f64::INFINITY, light), 0.0, 0.01, 100.0, &Phase::Isotropic);
+        assert!((bound / a.value - 1.0).abs() < 1e-6, "bound {bound} vs {}", a.value);
+        // In the cone and before the tile's surfaces: no bound.
+        let through = TileCone { half_angle: 0.8, max_distance: 10.0, ..tile };
+        assert_eq!(airlight_bound(&through, light, 100.0, 0.03, 0.03, &Phase::Isotropic), f64::INFINITY);
+        // In the cone but beyond the surfaces: bounded by D / (R0 − D)².
+        let short = TileCone { half_angle: 0.8, max_distance: 2.0, ..tile };
+        let b = airlight_bound(&short, light, 100.0, 0.0, 0.01, &Phase::Isotropic);
+        assert!((b / (0.01 / (4.0 * PI) * 100.0 * 2.0 / 9.0) - 1.0).abs() < 1e-6, "{b}");
+        assert_eq!(airlight_bound(&short, light, 0.0, 0.03, 0.03, &Phase::Isotropic), 0.0);
+    }
+}
