@@ -15,6 +15,24 @@
 
 layout(local_size_x = GROUP_SIZE, local_size_y = GROUP_SIZE) in;
 
+// The airlight of light i along the unit ray v to distance d. Only the light kinds the scene
+// has are compiled (POINT_LIGHTS, PROFILE_LIGHTS).
+vec3 airlight_of(int i, vec3 v, float d) {
+#ifdef PROFILE_LIGHTS
+#ifdef POINT_LIGHTS
+    if (frame.lights[i].kind == LIGHT_PROFILE)
+#endif
+        return profile_airlight(i, frame.eye.xyz, v, d, frame.sigma_t.rgb, frame.sigma_s.rgb);
+#endif
+#ifdef POINT_LIGHTS
+    return point_airlight(frame.eye.xyz, v, d, frame.lights[i].position, frame.lights[i].intensity, frame.sigma_t.rgb,
+                          frame.sigma_s.rgb);
+#endif
+#if !defined(POINT_LIGHTS) && !defined(PROFILE_LIGHTS)
+    return vec3(0.0);
+#endif
+}
+
 void main() {
     uvec2 px = gl_GlobalInvocationID.xy;
     if (px.x >= frame.width || px.y >= frame.height) return;
@@ -33,24 +51,32 @@ void main() {
     vec3 surface = texelFetch(surface_image, ivec2(px), 0).rgb;
 #endif
     vec3 air = vec3(0.0);
-    int count = int(frame.light_count);
-    // Only the light kinds the scene has are compiled (POINT_LIGHTS, PROFILE_LIGHTS).
     int i = 0;
+    bool lights_done;
+#ifdef CULL
+    // The tile's lights, the largest bound on their airlight first; stop once the bound of what
+    // is left is at most CULL_EPSILON of what the pixel has (crates/brume-render/src/cull.rs).
+    uint tile = (px.y / CULL_TILE) * CULL_TILES_X + px.x / CULL_TILE;
+    uint base = tile_lights.data[2u * tile];
+    int count = int(tile_lights.data[2u * tile + 1u]);
+    bool stopped = false;
     for (; i < count; ++i) {
-#ifdef PROFILE_LIGHTS
-#ifdef POINT_LIGHTS
-        if (frame.lights[i].kind == LIGHT_PROFILE)
-#endif
-        {
-            air += profile_airlight(i, frame.eye.xyz, v, d, frame.sigma_t.rgb, frame.sigma_s.rgb);
-            continue;
+        uint entry = base + 2u * uint(i);
+        air += airlight_of(int(tile_lights.data[entry]), v, d);
+        vec3 total = surface + air;
+        if (uintBitsToFloat(tile_lights.data[entry + 1u]) <= CULL_EPSILON * min(total.r, min(total.g, total.b))) {
+            stopped = true;
+            break;
         }
-#endif
-#ifdef POINT_LIGHTS
-        air += point_airlight(frame.eye.xyz, v, d, frame.lights[i].position,
-                              frame.lights[i].intensity, frame.sigma_t.rgb, frame.sigma_s.rgb);
-#endif
     }
+    lights_done = stopped || i == count;
+    float evaluated = float(stopped ? i + 1 : i);
+#else
+    int count = int(frame.light_count);
+    for (; i < count; ++i) air += airlight_of(i, v, d);
+    lights_done = i == count;
+    float evaluated = float(i);
+#endif
     // lavapipe (llvmpipe) ends every loop of an invocation silently once all its loops together
     // have run 65535 iterations (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop). A loop
     // whose trip count the compiler cannot know, run after all the work, comes up short exactly
@@ -61,7 +87,7 @@ void main() {
     int two = min(count, 0) + 2;  // 2, but not a constant the compiler could unroll
     int sentinel = 0;
     for (int k = 0; k < two; ++k) ++sentinel;
-    bool complete = i == count && sentinel == two;
+    bool complete = lights_done && sentinel == two;
 #ifdef CELL_MAX_PIECES
     complete = complete && !cell_walk_cut_short;
 #endif
@@ -70,5 +96,5 @@ void main() {
         air = vec3(-INF);
     }
     imageStore(out_final, ivec2(px), vec4(surface + air, d));
-    imageStore(out_airlight, ivec2(px), vec4(air, 0.0));
+    imageStore(out_airlight, ivec2(px), vec4(air, evaluated));
 }

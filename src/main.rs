@@ -3,7 +3,7 @@
 mod frame_loop;
 mod report;
 
-use brume::{check_validation, explain, pass_names, render_gpu, render_reference};
+use brume_cli::{check_validation, explain, pass_names, render_gpu, render_reference};
 
 use anyhow::{bail, Result};
 use brume_reference::{compare, probe, stability};
@@ -26,6 +26,13 @@ struct Cli {
     /// Log more (-v: info, -vv: debug).
     #[arg(short, long, global = true, action = clap::ArgAction::Count)]
     verbose: u8,
+    /// Evaluate every light at every pixel (no light culling).
+    #[arg(long, global = true)]
+    no_cull: bool,
+    /// Light culling: the largest fraction of each pixel's total that the lights left out may
+    /// add (default 1e-4).
+    #[arg(long, global = true, value_name = "E")]
+    cull_epsilon: Option<f64>,
     #[command(subcommand)]
     command: Command,
 }
@@ -142,6 +149,19 @@ fn options(cli: &Cli, no_prune: bool, method: Method) -> Result<RendererOptions>
     if let Some(d) = &cli.device {
         options.context.device = Some(d.clone());
     }
+    if let Some(e) = cli.cull_epsilon {
+        if !(e.is_finite() && e > 0.0 && e < 1.0) {
+            bail!("--cull-epsilon {e} must be a number between 0 and 1 (exclusive); --no-cull turns culling off");
+        }
+        if cli.no_cull {
+            bail!("--cull-epsilon and --no-cull contradict each other: give one");
+        }
+    }
+    options.cull = if cli.no_cull {
+        None
+    } else {
+        Some(brume_render::cull::CullSettings { epsilon: cli.cull_epsilon.unwrap_or(brume_render::cull::DEFAULT_EPSILON), ..Default::default() })
+    };
     Ok(options)
 }
 
@@ -242,8 +262,12 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
         renderer.render(&state)?;
     }
     let (mut raster, mut scatter, mut floor, mut kept_build) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut cull_build = Vec::new();
+    let mut last = brume_render::FrameImages::default();
     for _ in 0..frames {
-        let (_, t) = renderer.render(&state)?;
+        let (image, t) = renderer.render(&state)?;
+        last = image;
+        cull_build.push(t.cull_ns);
         raster.push(t.raster_ns);
         scatter.push(t.scatter_ns);
         kept_build.push(t.tables_ns);
@@ -274,6 +298,23 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
             s.bytes / 1024,
             first.tables_ns / 1e9,
             median(kept_build.clone()) / 1e9
+        );
+    }
+    if renderer.variant().cull.is_some() {
+        let listed = renderer.cull_listed();
+        let mean = listed.iter().map(|&n| n as f64).sum::<f64>() / listed.len().max(1) as f64;
+        let evaluated = &last.lights_evaluated;
+        let pixels = evaluated.len().max(1) as f64;
+        println!(
+            "culling    {} tiles: lights listed per tile mean {:.1}, max {}; evaluated per pixel mean {:.2}, max {} of {}; \
+             tile lists built in {:.2} ms (host, f64)",
+            listed.len(),
+            mean,
+            listed.iter().max().copied().unwrap_or(0),
+            evaluated.iter().map(|&x| x as f64).sum::<f64>() / pixels,
+            evaluated.iter().copied().fold(0.0f32, f32::max),
+            scene.lights.len(),
+            median(cull_build.clone()) / 1e6
         );
     }
     println!("median GPU time over {frames} frames (timestamp queries):");
@@ -377,7 +418,7 @@ fn run(cli: &Cli) -> Result<bool> {
                 bar.set_length(total as u64);
                 bar.set_position(done as u64);
             };
-            let args = brume::capture::CaptureArgs {
+            let args = brume_cli::capture::CaptureArgs {
                 scene,
                 trajectory,
                 pattern: output,
@@ -388,7 +429,7 @@ fn run(cli: &Cli) -> Result<bool> {
                 compression,
                 progress: &progress,
             };
-            let report = brume::capture::capture(&args);
+            let report = brume_cli::capture::capture(&args);
             bar.finish_and_clear();
             let report = report?;
             println!(
@@ -426,7 +467,7 @@ fn run(cli: &Cli) -> Result<bool> {
 fn remove_temporary_files_on_signals() {
     let handler = || {
         output::remove_temporary_files();
-        let [done, total] = &brume::capture::PROGRESS;
+        let [done, total] = &brume_cli::capture::PROGRESS;
         let total = total.load(std::sync::atomic::Ordering::SeqCst);
         if total > 0 {
             let done = done.load(std::sync::atomic::Ordering::SeqCst);

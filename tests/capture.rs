@@ -182,7 +182,7 @@ fn fps_frames_are_interpolated_linearly() {
          1.0,0,1,0,0,1,-10,1,0,0,1\n\
          2.0,4,1,-8,0,1,-20,0,0,-1,3\n",
     );
-    let t = brume::trajectory::Trajectory::load(&csv_path, &scene).unwrap();
+    let t = brume_cli::trajectory::Trajectory::load(&csv_path, &scene).unwrap();
     let frames = t.frames(&scene, Some(4.0)).unwrap();
     assert_eq!(frames.len(), 5);
     let f = &frames[1]; // t = 1.25, a quarter of the way
@@ -276,7 +276,7 @@ fn an_interrupted_capture_resumes() {
     // it), but never a frame under its final name that is not complete.
     for n in before.iter().filter(|n| !n.contains(".tmp-")) {
         let k: usize = n[2..6].parse().unwrap();
-        assert!(brume::capture::is_complete_frame(&out.join(n), k), "{n} is not complete");
+        assert!(brume_cli::capture::is_complete_frame(&out.join(n), k), "{n} is not complete");
     }
     let kept: Vec<(String, std::time::SystemTime)> = before
         .iter()

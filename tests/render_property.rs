@@ -1,6 +1,6 @@
 //! Issue 15, "done when": generated scene files, OBJ/MTL and profiles go through the whole
 //! `brume render` path (scene loading, the output check, the renderer on the Vulkan device, the
-//! finite check, the EXR write: `brume::render_gpu` is what the command calls), a few thousand
+//! finite check, the EXR write: `brume_cli::render_gpu` is what the command calls), a few thousand
 //! of them. The only outcomes allowed are a clean error (nothing written, no input touched) or
 //! an image within the documented bound of the f64 CPU integrator (max relative error below
 //! 1e-3 on the samples the comparison counts). A few cases also run the binary itself, for the
@@ -230,7 +230,7 @@ fn render_path(scene_path: &Path, out: &Path) -> anyhow::Result<(brume_render::S
     let target = brume_render::output::check(out, &scene.inputs)?;
     let method = if scene.profiles.is_empty() { "table" } else { "cells" };
     let options = brume_render::RendererOptions { method: method.parse().unwrap(), ..options() };
-    let frame = brume::render_gpu(&scene, &options, &|_| {})?;
+    let frame = brume_cli::render_gpu(&scene, &options, &|_| {})?;
     brume_render::exr_io::write(&target, &frame)?;
     Ok((scene, frame))
 }

@@ -216,6 +216,7 @@ impl Probe {
             no_scatter_reason: None,
             method: method.clone(),
             compositor: false,
+            cull: None,
         };
         let inputs = MethodInputs { phases: &variant.phases, profiles: &[], kinds: &variant.light_kinds, profile_lights: 0 };
         let resources = method.imp().resources(&inputs);

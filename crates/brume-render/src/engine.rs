@@ -31,6 +31,9 @@ pub struct RendererOptions {
     /// Compositor mode: the host gives each frame's surface radiance and distances
     /// ([`crate::renderer::HostFrame`]) in place of brume's raster pass (`docs/compositor.md`).
     pub compositor: bool,
+    /// Light culling (`cull.rs`; on by default); `None` evaluates every light at every pixel.
+    /// Scenes with fewer than `cull::MIN_LIGHTS` lights are never culled.
+    pub cull: Option<crate::cull::CullSettings>,
 }
 
 impl Default for RendererOptions {
@@ -41,6 +44,7 @@ impl Default for RendererOptions {
             method: Method::default(),
             frames_in_flight: 2,
             compositor: false,
+            cull: Some(crate::cull::CullSettings::default()),
         }
     }
 }
@@ -95,6 +99,7 @@ impl Engine {
         let mut variant = Variant::for_scene(scene, options.prune);
         variant.method = options.method.clone();
         variant.compositor = options.compositor;
+        variant.cull = options.cull.filter(|_| variant.scatter && scene.lights.len() >= crate::cull::MIN_LIGHTS);
         if let (true, Some(why)) = (options.compositor, &variant.no_scatter_reason) {
             return Err(Error::Scene {
                 path: scene.path.clone(),
@@ -127,13 +132,20 @@ impl Engine {
         let inputs = MethodInputs { phases, profiles: &scene.profiles, kinds: &variant.light_kinds, profile_lights };
         let resources = if variant.scatter { method.imp().resources(&inputs) } else { Vec::new() };
         let frame_tables = if variant.scatter { method.imp().frame_tables(&inputs) } else { None };
-        let frame_buffers = frame_tables.as_ref().map(|t| t.buffers()).unwrap_or_default();
+        let mut frame_buffers = frame_tables.as_ref().map(|t| t.buffers()).unwrap_or_default();
+        if variant.cull.is_some() {
+            frame_buffers.push(crate::cull::TILE_LISTS);
+        }
         let profiles = variant.has_kind(LightKind::Profile);
         let raster_interface = RasterPass::interface(profiles);
         let raster_shaders = RasterShaders::compile(&program::plain_program(&variant, &raster_interface))?;
         let scatter_parts = if variant.scatter {
             let interface = ScatterPass::interface(profiles, &resources, &frame_buffers);
-            let shaders = ScatterShaders::compile(&program::scatter_program(&variant, &inputs, &interface))?;
+            let mut program = program::scatter_program(&variant, &inputs, &interface);
+            if let Some(c) = &variant.cull {
+                program.defines.extend(crate::cull::defines(c, scene.width));
+            }
+            let shaders = ScatterShaders::compile(&program)?;
             Some((interface, shaders))
         } else {
             None

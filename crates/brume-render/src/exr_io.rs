@@ -104,5 +104,6 @@ pub fn read(path: &Path) -> Result<FrameImages> {
         airlight: rgb("airlight."),
         depth: channel("depth.Z").unwrap_or_default(),
         ambiguous: channel("reference.ambiguous").map(|v| v.iter().map(|&e| e > 0.5).collect()),
+        lights_evaluated: Vec::new(),
     })
 }

@@ -16,6 +16,9 @@ pub struct FrameImages {
     /// edge (which face covers them is a tie that the rasteriser's sub-pixel snap may break the
     /// other way). Saved as the channel `reference.ambiguous`.
     pub ambiguous: Option<Vec<bool>>,
+    /// GPU only, with the airlight layer: how many lights the scatter pass evaluated at each
+    /// pixel (all of them without culling).
+    pub lights_evaluated: Vec<f32>,
 }
 
 impl FrameImages {
@@ -29,6 +32,7 @@ impl FrameImages {
             airlight: vec![[0.0; 3]; n],
             depth: vec![0.0; n],
             ambiguous: None,
+            lights_evaluated: Vec::new(),
         }
     }
 
@@ -59,6 +63,8 @@ pub struct PassTimes {
     pub raster_ns: f64,
     pub scatter_ns: f64,
     pub tables_ns: f64,
+    /// Host time building the frame's tile lists (light culling).
+    pub cull_ns: f64,
     /// The device's timestamps at the frame's start and after its readback copies (the
     /// device's own clock, nanoseconds): frames are compared with them in `brume bench`.
     pub gpu_start_ns: f64,

@@ -43,6 +43,8 @@ pub struct Pending {
     pub camera: CameraBasis,
     /// Host time spent building the method's tables for it, nanoseconds.
     pub tables_ns: f64,
+    /// Host time spent building its tile lists (culling), nanoseconds.
+    pub cull_ns: f64,
 }
 
 /// Compositor mode's per-slot part: the host's frame in upload buffers, copied each frame

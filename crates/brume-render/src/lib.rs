@@ -16,6 +16,7 @@
 //!   written, and writing them whole or not at all).
 
 pub mod camera;
+pub mod cull;
 pub mod engine;
 pub mod error;
 pub mod exr_io;

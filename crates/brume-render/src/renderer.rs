@@ -109,6 +109,8 @@ pub struct Renderer {
     floor: Option<Floor>,
     /// The host's memory imported for zero-copy compositor frames.
     shared: Vec<SharedFrame>,
+    /// The lights listed per tile by the last frame's culling (empty without culling).
+    cull_listed: Vec<u32>,
 }
 
 /// Host memory imported with [`Renderer::import_host_memory`].
@@ -144,7 +146,7 @@ impl Renderer {
             }
             _ => None,
         };
-        Ok(Renderer { engine, frame_tables, slots, timeline, timeline_value: 0, next_frame: 0, floor, shared: Vec::new() })
+        Ok(Renderer { engine, frame_tables, slots, timeline, timeline_value: 0, next_frame: 0, floor, shared: Vec::new(), cull_listed: Vec::new() })
     }
 
     pub fn context(&self) -> &Context {
@@ -177,6 +179,11 @@ impl Renderer {
     /// What the method's last per-frame table build made (profile lights' slice tables).
     pub fn frame_table_stats(&self) -> Option<crate::methods::FrameTableStats> {
         self.frame_tables.as_ref().map(|t| t.stats())
+    }
+
+    /// The lights listed per tile by the last submitted frame's culling (none without it).
+    pub fn cull_listed(&self) -> &[u32] {
+        &self.cull_listed
     }
 
     /// Each table the method uses and where it came from.
@@ -313,6 +320,15 @@ impl Renderer {
             slot.write_frame_tables(e, &data)?;
             tables_ns = start.elapsed().as_secs_f64() * 1e9;
         }
+        let mut cull_ns = 0.0;
+        if let Some(settings) = &e.variant.cull {
+            let start = std::time::Instant::now();
+            let lists = crate::cull::build(&camera, &state.lights, &e.profiles, &state.medium, settings);
+            let bytes = std::sync::Arc::new(bytemuck::cast_slice::<u32, u8>(&lists.words).to_vec());
+            slot.write_frame_tables(e, &[crate::methods::FrameBuffer { name: crate::cull::TILE_LISTS.name, index: 0, bytes }])?;
+            self.cull_listed = lists.listed;
+            cull_ns = start.elapsed().as_secs_f64() * 1e9;
+        }
         if let (Some(host), Some(upload)) = (host, &mut slot.host) {
             upload.surface.write(host.surface)?;
             upload.distance.write(host.distance)?;
@@ -329,7 +345,7 @@ impl Renderer {
         let value = self.timeline_value + 1;
         self.timeline.submit(&e.ctx, slot.cb.raw(), value)?;
         self.timeline_value = value;
-        slot.pending = Some(Pending { frame, timeline_value: value, camera, tables_ns });
+        slot.pending = Some(Pending { frame, timeline_value: value, camera, tables_ns, cull_ns });
         self.next_frame += 1;
         Ok(FrameTicket(frame))
     }
@@ -360,6 +376,7 @@ impl Renderer {
             raster_ns: ts[TS_RASTER as usize] - ts[TS_START as usize],
             scatter_ns: ts[TS_SCATTER as usize] - ts[TS_RASTER as usize],
             tables_ns: p.tables_ns,
+            cull_ns: p.cull_ns,
             gpu_start_ns: ts[TS_START as usize],
             gpu_end_ns: ts[TS_END as usize],
         };
@@ -399,7 +416,11 @@ impl Renderer {
                         frame.depth = v.iter().map(|p| p[3]).collect();
                     }
                 }
-                Readout::Airlight => frame.airlight = buffer.read::<[f32; 4]>(n)?.iter().map(rgb).collect(),
+                Readout::Airlight => {
+                    let v: Vec<[f32; 4]> = buffer.read(n)?;
+                    frame.airlight = v.iter().map(rgb).collect();
+                    frame.lights_evaluated = v.iter().map(|p| p[3]).collect();
+                }
                 Readout::Surface => frame.surface = buffer.read::<[f32; 4]>(n)?.iter().map(rgb).collect(),
                 Readout::Depth => {
                     // Infinite reversed-z: view distance = NEAR / depth; 0 is the sky.

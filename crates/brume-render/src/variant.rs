@@ -55,6 +55,8 @@ pub struct Variant {
     /// Compositor mode: the scatter pass reads the host's surface radiance and distances
     /// (`COMPOSITOR`) and no raster pass runs.
     pub compositor: bool,
+    /// Light culling compiled in (`cull.rs`).
+    pub cull: Option<crate::cull::CullSettings>,
 }
 
 impl Variant {
@@ -82,6 +84,7 @@ impl Variant {
                 no_scatter_reason: None,
                 method: Method::default(),
                 compositor: false,
+                cull: None,
             };
         }
         let no_scatter_reason = if !scatters {
@@ -104,6 +107,7 @@ impl Variant {
             no_scatter_reason,
             method: Method::default(),
             compositor: false,
+            cull: None,
         }
     }
 
@@ -165,6 +169,18 @@ impl Variant {
         }
         if self.has_kind(LightKind::Profile) {
             lines.push(format!("compiled in: {} intensity distribution(s)", self.profiles));
+        }
+        if self.scatter {
+            lines.push(match &self.cull {
+                Some(c) => format!(
+                    "compiled in: light culling per {0}×{0} tile, leaving out at most {1:e} of each pixel's total",
+                    c.tile, c.epsilon
+                ),
+                None => format!(
+                    "left out: light culling (off, or fewer than {} lights): every light at every pixel",
+                    crate::cull::MIN_LIGHTS
+                ),
+            });
         }
         let asked = self.layers.names();
         lines.push(format!("layers written: R, G, B{}", asked.iter().map(|n| format!(", {n}")).collect::<String>()));

@@ -1,0 +1,189 @@
+//! Light culling with a guaranteed error (issue 13, `docs/culling.md`). Per screen tile, every
+//! light gets the bound of `brume_tables::cull` on the airlight it can add to any of the tile's
+//! rays; the tile's list holds the lights in decreasing order of that bound, each with the sum of
+//! the bounds of the lights after it. The scatter pass evaluates a pixel's lights in that order
+//! and stops as soon as what is left is at most ε times what the pixel already has, so that
+//! the light it leaves out is below ε of the pixel's total, in every pixel, by construction.
+//!
+//! The bound is computed in f64 and stored rounded up to f32. The tile's depth is not known
+//! before the frame runs, so the bound takes every ray as infinite (conservative).
+
+use crate::camera::CameraBasis;
+use crate::scene::{Emitter, Light, Medium, ProfileRef};
+use brume_tables::cull::{airlight_bound, TileCone};
+use brume_tables::vec3::{dot, norm, normalize};
+
+/// Culling's settings, fixed when a renderer is built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CullSettings {
+    /// The largest fraction of a pixel's total that the lights left out may add.
+    pub epsilon: f64,
+    /// Side of a square tile, pixels.
+    pub tile: u32,
+}
+
+/// The default: what is left out stays below 1e-4 of each pixel's total.
+pub const DEFAULT_EPSILON: f64 = 1e-4;
+pub const DEFAULT_TILE: u32 = 16;
+/// Fewer lights than this are not worth a list: culling is left out of the shader.
+pub const MIN_LIGHTS: usize = 4;
+
+impl Default for CullSettings {
+    fn default() -> Self {
+        CullSettings { epsilon: DEFAULT_EPSILON, tile: DEFAULT_TILE }
+    }
+}
+
+/// The per-frame buffer of the tile lists, bound in the scatter pass.
+pub const TILE_LISTS: crate::methods::FrameBinding =
+    crate::methods::FrameBinding { name: "tile_lights", element: crate::methods::FrameElement::Uint, array: false, count: 1 };
+
+/// The scatter pass's macro definitions for culling an image `width` pixels wide.
+pub fn defines(settings: &CullSettings, width: u32) -> Vec<(String, String)> {
+    vec![
+        ("CULL".into(), "1".into()),
+        ("CULL_TILE".into(), format!("{}u", settings.tile)),
+        ("CULL_TILES_X".into(), format!("{}u", width.div_ceil(settings.tile))),
+        ("CULL_EPSILON".into(), format!("{:e}", settings.epsilon)),
+    ]
+}
+
+/// The tiles along x and y of an image.
+pub fn tile_counts(width: u32, height: u32, tile: u32) -> (u32, u32) {
+    (width.div_ceil(tile), height.div_ceil(tile))
+}
+
+/// The cone of a tile's rays: around the ray through its centre, out to its corners (a
+/// circular cone is convex, so holding the four corner rays it holds every ray between them).
+pub fn tile_cone(camera: &CameraBasis, tx: u32, ty: u32, tile: u32) -> TileCone {
+    let (x0, y0) = ((tx * tile) as f64, (ty * tile) as f64);
+    let (x1, y1) = (((tx + 1) * tile).min(camera.width) as f64, ((ty + 1) * tile).min(camera.height) as f64);
+    let axis = normalize(camera.ray_at((x0 + x1) / 2.0, (y0 + y1) / 2.0));
+    let half_angle = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)]
+        .iter()
+        .map(|&(x, y)| {
+            let c = normalize(camera.ray_at(x, y));
+            norm(brume_tables::vec3::cross(axis, c)).atan2(dot(axis, c))
+        })
+        .fold(0.0, f64::max);
+    TileCone { eye: camera.eye, axis, half_angle, max_distance: f64::INFINITY }
+}
+
+/// The largest candela a light sends in any direction, per channel.
+fn max_intensity(light: &Light, profiles: &[ProfileRef]) -> [f64; 3] {
+    match &light.emitter {
+        Emitter::Point => light.intensity,
+        Emitter::Profile { profile, .. } => {
+            let peak = profiles[*profile].profile.max_candela();
+            light.intensity.map(|c| c * peak)
+        }
+    }
+}
+
+/// The next f32 at or above `x` (x ≥ 0).
+fn f32_up(x: f64) -> f32 {
+    let f = x as f32;
+    if (f as f64) < x {
+        f32::from_bits(f.to_bits() + 1)
+    } else {
+        f
+    }
+}
+
+/// One frame's tile lists, as the scatter pass reads them (`uint` words): per tile its list's
+/// first word and length, then per entry the light's index and the bits of the f32 bound of the
+/// lights after it.
+pub struct TileLists {
+    pub words: Vec<u32>,
+    /// Per tile, the lights whose bound is not 0 (a light of zero intensity, or in a medium
+    /// that does not scatter, is left out of the list).
+    pub listed: Vec<u32>,
+}
+
+pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], medium: &Medium, settings: &CullSettings) -> TileLists {
+    let (nx, ny) = tile_counts(camera.width, camera.height, settings.tile);
+    let tiles = (nx * ny) as usize;
+    let maxima: Vec<[f64; 3]> = lights.iter().map(|l| max_intensity(l, profiles)).collect();
+    let scattering = medium.scattering();
+    let mut words = vec![0u32; 2 * tiles];
+    let mut listed = Vec::with_capacity(tiles);
+    let mut bounds: Vec<(f64, u32)> = Vec::with_capacity(lights.len());
+    for ty in 0..ny {
+        for tx in 0..nx {
+            let cone = tile_cone(camera, tx, ty, settings.tile);
+            bounds.clear();
+            for (i, (light, max)) in lights.iter().zip(&maxima).enumerate() {
+                let b = (0..3)
+                    .map(|c| airlight_bound(&cone, light.position, max[c], medium.extinction[c], scattering[c], &medium.phase))
+                    .fold(0.0, f64::max);
+                if b > 0.0 {
+                    bounds.push((b, i as u32));
+                }
+            }
+            // Largest first (+∞ before all); ties by index, so that the order is reproducible.
+            bounds.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            let k = (ty * nx + tx) as usize;
+            words[2 * k] = words.len() as u32;
+            words[2 * k + 1] = bounds.len() as u32;
+            listed.push(bounds.len() as u32);
+            // The sum of the bounds after each entry, from the end (the smallest first).
+            let mut after = vec![0.0; bounds.len()];
+            let mut sum = 0.0;
+            for j in (0..bounds.len()).rev() {
+                after[j] = sum;
+                sum += bounds[j].0;
+            }
+            for (&(_, i), rest) in bounds.iter().zip(after) {
+                words.push(i);
+                words.push(f32_up(rest).to_bits());
+            }
+        }
+    }
+    TileLists { words, listed }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::CameraDesc;
+
+    fn camera() -> CameraBasis {
+        let desc = CameraDesc { position: [0.0, 1.2, 0.0], look_at: [0.0, 1.0, -50.0], up: [0.0, 1.0, 0.0], vfov_deg: 45.0 };
+        CameraBasis::new(&desc, 100, 60)
+    }
+
+    #[test]
+    fn a_tile_cone_holds_every_ray_of_its_pixels() {
+        let cam = camera();
+        for (tx, ty) in [(0, 0), (3, 2), (6, 3)] {
+            let cone = tile_cone(&cam, tx, ty, 16);
+            for k in 0..=32 {
+                for l in 0..=32 {
+                    let x = ((tx * 16) as f64 + k as f64 / 2.0).min(100.0);
+                    let y = ((ty * 16) as f64 + l as f64 / 2.0).min(60.0);
+                    let r = normalize(cam.ray_at(x, y));
+                    let angle = norm(brume_tables::vec3::cross(cone.axis, r)).atan2(dot(cone.axis, r));
+                    assert!(angle <= cone.half_angle * (1.0 + 1e-12), "tile ({tx}, {ty}): ray at ({x}, {y}) is outside its cone");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lists_are_in_decreasing_bound_with_the_rest_after_each() {
+        let cam = camera();
+        let medium = Medium { extinction: [0.03; 3], albedo: [0.9; 3], phase: brume_tables::Phase::Isotropic };
+        let light = |z: f64, cd: f64| Light { position: [3.0, 5.0, z], intensity: [cd; 3], emitter: Emitter::Point };
+        let lights = vec![light(-300.0, 5000.0), light(-20.0, 5000.0), light(-60.0, 0.0), light(30.0, 3000.0)];
+        let lists = build(&cam, &lights, &[], &medium, &CullSettings::default());
+        let (nx, ny) = tile_counts(100, 60, 16);
+        assert_eq!(lists.listed.len(), (nx * ny) as usize);
+        for k in 0..(nx * ny) as usize {
+            let (base, n) = (lists.words[2 * k] as usize, lists.words[2 * k + 1] as usize);
+            assert_eq!(n, 3, "the dark light is left out, every other one listed");
+            let rests: Vec<f32> = (0..n).map(|j| f32::from_bits(lists.words[base + 2 * j + 1])).collect();
+            assert!(rests.windows(2).all(|w| w[0] >= w[1]) && rests[n - 1] == 0.0, "{rests:?}");
+            assert!(!(0..n).any(|j| lists.words[base + 2 * j] == 2));
+        }
+    }
+}
