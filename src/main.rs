@@ -160,7 +160,10 @@ fn options(cli: &Cli, no_prune: bool, method: Method) -> Result<RendererOptions>
     options.cull = if cli.no_cull {
         None
     } else {
-        Some(brume_render::cull::CullSettings { epsilon: cli.cull_epsilon.unwrap_or(brume_render::cull::DEFAULT_EPSILON), ..Default::default() })
+        Some(brume_render::cull::CullSettings {
+            epsilon: cli.cull_epsilon.unwrap_or(brume_render::cull::DEFAULT_EPSILON),
+            ..Default::default()
+        })
     };
     Ok(options)
 }

@@ -5,8 +5,10 @@
 //! and stops as soon as what is left is at most ε times what the pixel already has, so that
 //! the light it leaves out is below ε of the pixel's total, in every pixel, by construction.
 //!
-//! The bound is computed in f64 and stored rounded up to f32. The tile's depth is not known
-//! before the frame runs, so the bound takes every ray as infinite (conservative).
+//! The bound is computed in f64 and stored rounded up to f32. The tile's depths are not known
+//! before the frame runs, so each tile has one list per depth bucket (`DEPTH_BUCKETS`): a pixel
+//! whose surface is at most D metres away uses the list made for rays of length D, in which a
+//! light far beyond the surface has a small bound. The last bucket is the sky (+∞).
 
 use crate::camera::CameraBasis;
 use crate::scene::{Emitter, Light, Medium, ProfileRef};
@@ -47,6 +49,9 @@ pub fn defines(settings: &CullSettings, width: u32) -> Vec<(String, String)> {
         ("CULL_EPSILON".into(), format!("{:e}", settings.epsilon)),
     ]
 }
+
+/// The depths of the buckets, metres (`scatter.comp` picks a pixel's with the same numbers).
+pub const DEPTH_BUCKETS: [f64; 6] = [3.0, 10.0, 30.0, 100.0, 300.0, f64::INFINITY];
 
 /// The tiles along x and y of an image.
 pub fn tile_counts(width: u32, height: u32, tile: u32) -> (u32, u32) {
@@ -90,9 +95,9 @@ fn f32_up(x: f64) -> f32 {
     }
 }
 
-/// One frame's tile lists, as the scatter pass reads them (`uint` words): per tile its list's
-/// first word and length, then per entry the light's index and the bits of the f32 bound of the
-/// lights after it.
+/// One frame's tile lists, as the scatter pass reads them (`uint` words): per tile and depth
+/// bucket its list's first word and length, then per entry the light's index and the bits of the
+/// f32 bound of the lights after it.
 pub struct TileLists {
     pub words: Vec<u32>,
     /// Per tile, the lights whose bound is not 0 (a light of zero intensity, or in a medium
@@ -103,39 +108,45 @@ pub struct TileLists {
 pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], medium: &Medium, settings: &CullSettings) -> TileLists {
     let (nx, ny) = tile_counts(camera.width, camera.height, settings.tile);
     let tiles = (nx * ny) as usize;
+    let buckets = DEPTH_BUCKETS.len();
     let maxima: Vec<[f64; 3]> = lights.iter().map(|l| max_intensity(l, profiles)).collect();
     let scattering = medium.scattering();
-    let mut words = vec![0u32; 2 * tiles];
+    let mut words = vec![0u32; 2 * tiles * buckets];
     let mut listed = Vec::with_capacity(tiles);
     let mut bounds: Vec<(f64, u32)> = Vec::with_capacity(lights.len());
     for ty in 0..ny {
         for tx in 0..nx {
-            let cone = tile_cone(camera, tx, ty, settings.tile);
-            bounds.clear();
-            for (i, (light, max)) in lights.iter().zip(&maxima).enumerate() {
-                let b = (0..3)
-                    .map(|c| airlight_bound(&cone, light.position, max[c], medium.extinction[c], scattering[c], &medium.phase))
-                    .fold(0.0, f64::max);
-                if b > 0.0 {
-                    bounds.push((b, i as u32));
-                }
-            }
-            // Largest first (+∞ before all); ties by index, so that the order is reproducible.
-            bounds.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
             let k = (ty * nx + tx) as usize;
-            words[2 * k] = words.len() as u32;
-            words[2 * k + 1] = bounds.len() as u32;
-            listed.push(bounds.len() as u32);
-            // The sum of the bounds after each entry, from the end (the smallest first).
-            let mut after = vec![0.0; bounds.len()];
-            let mut sum = 0.0;
-            for j in (0..bounds.len()).rev() {
-                after[j] = sum;
-                sum += bounds[j].0;
-            }
-            for (&(_, i), rest) in bounds.iter().zip(after) {
-                words.push(i);
-                words.push(f32_up(rest).to_bits());
+            for (b, &depth) in DEPTH_BUCKETS.iter().enumerate() {
+                let cone = TileCone { max_distance: depth, ..tile_cone(camera, tx, ty, settings.tile) };
+                bounds.clear();
+                for (i, (light, max)) in lights.iter().zip(&maxima).enumerate() {
+                    let bound = (0..3)
+                        .map(|c| airlight_bound(&cone, light.position, max[c], medium.extinction[c], scattering[c], &medium.phase))
+                        .fold(0.0, f64::max);
+                    if bound > 0.0 {
+                        bounds.push((bound, i as u32));
+                    }
+                }
+                // Largest first (+∞ before all); ties by index, so that the order is reproducible.
+                bounds.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+                let head = 2 * (k * buckets + b);
+                words[head] = words.len() as u32;
+                words[head + 1] = bounds.len() as u32;
+                if depth == f64::INFINITY {
+                    listed.push(bounds.len() as u32);
+                }
+                // The sum of the bounds after each entry, from the end (the smallest first).
+                let mut after = vec![0.0; bounds.len()];
+                let mut sum = 0.0;
+                for j in (0..bounds.len()).rev() {
+                    after[j] = sum;
+                    sum += bounds[j].0;
+                }
+                for (&(_, i), rest) in bounds.iter().zip(after) {
+                    words.push(i);
+                    words.push(f32_up(rest).to_bits());
+                }
             }
         }
     }
@@ -178,7 +189,7 @@ mod tests {
         let lists = build(&cam, &lights, &[], &medium, &CullSettings::default());
         let (nx, ny) = tile_counts(100, 60, 16);
         assert_eq!(lists.listed.len(), (nx * ny) as usize);
-        for k in 0..(nx * ny) as usize {
+        for k in 0..(nx * ny) as usize * DEPTH_BUCKETS.len() {
             let (base, n) = (lists.words[2 * k] as usize, lists.words[2 * k + 1] as usize);
             assert_eq!(n, 3, "the dark light is left out, every other one listed");
             let rests: Vec<f32> = (0..n).map(|j| f32::from_bits(lists.words[base + 2 * j + 1])).collect();

@@ -146,7 +146,17 @@ impl Renderer {
             }
             _ => None,
         };
-        Ok(Renderer { engine, frame_tables, slots, timeline, timeline_value: 0, next_frame: 0, floor, shared: Vec::new(), cull_listed: Vec::new() })
+        Ok(Renderer {
+            engine,
+            frame_tables,
+            slots,
+            timeline,
+            timeline_value: 0,
+            next_frame: 0,
+            floor,
+            shared: Vec::new(),
+            cull_listed: Vec::new(),
+        })
     }
 
     pub fn context(&self) -> &Context {

@@ -176,10 +176,9 @@ impl Variant {
                     "compiled in: light culling per {0}×{0} tile, leaving out at most {1:e} of each pixel's total",
                     c.tile, c.epsilon
                 ),
-                None => format!(
-                    "left out: light culling (off, or fewer than {} lights): every light at every pixel",
-                    crate::cull::MIN_LIGHTS
-                ),
+                None => {
+                    format!("left out: light culling (off, or fewer than {} lights): every light at every pixel", crate::cull::MIN_LIGHTS)
+                }
             });
         }
         let asked = self.layers.names();

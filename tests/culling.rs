@@ -1,0 +1,77 @@
+//! Light culling (issue 13, item 1): the light it leaves out is below ε of each pixel's total,
+//! on a street of 40 lamps and on a scene built to catch a culling that is not conservative;
+//! and the culled image is within 1e-3 of the integrator.
+
+mod common;
+
+use brume_render::cull::CullSettings;
+use brume_render::{FrameImages, FrameState, Renderer, RendererOptions};
+
+fn render(name: &str, cull: Option<CullSettings>) -> (FrameImages, brume_render::Scene) {
+    let scene = common::scene(name);
+    let mut r = Renderer::new(&scene, &RendererOptions { cull, ..common::options() }).expect("renderer");
+    assert_eq!(r.variant().cull, cull, "culling compiled in as asked");
+    let (image, _) = r.render(&FrameState::of_scene(&scene)).expect("frame");
+    assert_eq!(r.context().validation_errors(), 0, "{:#?}", r.context().validation_messages());
+    (image, scene)
+}
+
+/// Max over pixels and channels of |culled − all| / all.
+fn max_relative(culled: &FrameImages, all: &FrameImages) -> f64 {
+    let mut worst = 0.0f64;
+    for (a, b) in culled.radiance.iter().zip(&all.radiance) {
+        for c in 0..3 {
+            let (x, y) = (a[c] as f64, b[c] as f64);
+            if x != y {
+                worst = worst.max((x - y).abs() / y.abs().max(x.abs()));
+            }
+        }
+    }
+    worst
+}
+
+fn mean(v: &[f32]) -> f64 {
+    v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64
+}
+
+fn check(name: &str) {
+    let (all, scene) = render(name, None);
+    let eps = [1e-4, 1e-2];
+    let mut evaluated = Vec::new();
+    for e in eps {
+        let (culled, _) = render(name, Some(CullSettings { epsilon: e, ..Default::default() }));
+        let diff = max_relative(&culled, &all);
+        let m = mean(&culled.lights_evaluated);
+        println!(
+            "{name}: ε = {e:e}: max relative difference to --no-cull {diff:.2e}; lights evaluated per pixel {m:.2} of {}",
+            scene.lights.len()
+        );
+        // ε, and f32's rounding of sums taken in another order.
+        assert!(diff <= e + 1e-6, "{name}: culling with ε = {e:e} left out {diff:e} of a pixel");
+        evaluated.push(m);
+        if e == 1e-4 {
+            let cpu = brume_reference::reference::render(&scene, &FrameState::of_scene(&scene), &|| {});
+            let c = brume_reference::compare::compare(&culled, &cpu).expect("same size");
+            common::assert_layers_within_1e_3(&c, &format!("{name} culled"), &["RGB"]);
+        }
+    }
+    assert!(mean(&all.lights_evaluated) == scene.lights.len() as f64, "without culling every light is evaluated");
+    assert!(evaluated[1] < evaluated[0], "a larger ε leaves out more lights: {evaluated:?}");
+}
+
+#[test]
+fn culling_a_street_of_forty_lamps_leaves_out_less_than_epsilon() {
+    check("many-lamps.toml");
+}
+
+#[test]
+fn culling_the_adversarial_scene_leaves_out_less_than_epsilon() {
+    check("cull-adversarial.toml");
+}
+
+#[test]
+fn scenes_with_few_lights_are_not_culled() {
+    let scene = common::scene("light-ahead.toml");
+    let r = Renderer::new(&scene, &common::options()).unwrap();
+    assert_eq!(r.variant().cull, None);
+}
