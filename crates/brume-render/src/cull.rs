@@ -12,7 +12,7 @@
 
 use crate::camera::CameraBasis;
 use crate::scene::{Emitter, Light, Medium, ProfileRef};
-use brume_tables::cull::{airlight_bound, TileCone};
+use brume_tables::cull::{LightFromTile, TileCone};
 use brume_tables::vec3::{dot, norm, normalize};
 
 /// Culling's settings, fixed when a renderer is built.
@@ -114,18 +114,32 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
     let mut words = vec![0u32; 2 * tiles * buckets];
     let mut listed = Vec::with_capacity(tiles);
     let mut bounds: Vec<(f64, u32)> = Vec::with_capacity(lights.len());
+    let mut seen = Vec::with_capacity(lights.len());
     for ty in 0..ny {
         for tx in 0..nx {
             let k = (ty * nx + tx) as usize;
+            let cone = tile_cone(camera, tx, ty, settings.tile);
+            // Per light: where the tile sees it, and the largest medium factor of its channels.
+            seen.clear();
+            for (light, max) in lights.iter().zip(&maxima) {
+                let s = LightFromTile::new(&cone, light.position);
+                let factor = (0..3)
+                    .map(|c| {
+                        if scattering[c] == 0.0 || max[c] == 0.0 {
+                            0.0
+                        } else {
+                            s.medium_factor(max[c], medium.extinction[c], scattering[c], &medium.phase)
+                        }
+                    })
+                    .fold(0.0, f64::max);
+                seen.push((s, factor));
+            }
             for (b, &depth) in DEPTH_BUCKETS.iter().enumerate() {
-                let cone = TileCone { max_distance: depth, ..tile_cone(camera, tx, ty, settings.tile) };
                 bounds.clear();
-                for (i, (light, max)) in lights.iter().zip(&maxima).enumerate() {
-                    let bound = (0..3)
-                        .map(|c| airlight_bound(&cone, light.position, max[c], medium.extinction[c], scattering[c], &medium.phase))
-                        .fold(0.0, f64::max);
-                    if bound > 0.0 {
-                        bounds.push((bound, i as u32));
+                for (i, (s, factor)) in seen.iter().enumerate() {
+                    if *factor > 0.0 {
+                        let j = s.inverse_square_bound(depth);
+                        bounds.push((if j == f64::INFINITY { j } else { factor * j }, i as u32));
                     }
                 }
                 // Largest first (+∞ before all); ties by index, so that the order is reproducible.

@@ -31,24 +31,48 @@ pub fn phase_max(phase: &Phase) -> f64 {
     phase.eval(1.0).max(phase.eval(-1.0))
 }
 
+/// Where a light is seen from a tile: its distance from the eye and the smallest angle between
+/// it and any ray of the tile.
+#[derive(Clone, Copy, Debug)]
+pub struct LightFromTile {
+    pub r0: f64,
+    pub gamma: f64,
+}
+
+impl LightFromTile {
+    pub fn new(tile: &TileCone, light: Vec3) -> LightFromTile {
+        let to_light = sub(light, tile.eye);
+        let phi = norm(cross(to_light, tile.axis)).atan2(dot(to_light, tile.axis));
+        // A hair of slack for the rounding of φ: the bound must never be below the truth.
+        LightFromTile { r0: norm(to_light), gamma: (phi - tile.half_angle - 1e-12).max(0.0) }
+    }
+
+    /// An upper bound on `∫_0^d dt / r²` over the tile's rays and every d up to `max_distance`;
+    /// +∞ when a ray can pass through the light.
+    pub fn inverse_square_bound(&self, max_distance: f64) -> f64 {
+        let LightFromTile { r0, gamma } = *self;
+        let whole_ray = if gamma > 0.0 { (PI - gamma) / (r0 * gamma.sin()) } else { f64::INFINITY };
+        let segment = if max_distance < r0 {
+            let nearest_on_ray = if gamma >= PI / 2.0 { r0 } else { r0 * gamma.sin() };
+            let r_min = nearest_on_ray.max(r0 - max_distance);
+            max_distance / (r_min * r_min)
+        } else {
+            f64::INFINITY
+        };
+        whole_ray.min(segment)
+    }
+
+    /// What multiplies the inverse-square bound: σs · p_max · I_max · e^{-σt R0}, with the
+    /// slack that covers the rounding of these few operations.
+    pub fn medium_factor(&self, max_intensity: f64, sigma_t: f64, sigma_s: f64, phase: &Phase) -> f64 {
+        sigma_s * phase_max(phase) * max_intensity * (-sigma_t * self.r0).exp() * (1.0 + 1e-9)
+    }
+}
+
 /// An upper bound on `∫_0^d dt / r²` over every ray of `tile` and every d up to its depth, for
 /// a light at `light`; +∞ when a ray of the tile can pass through the light.
 pub fn inverse_square_bound(tile: &TileCone, light: Vec3) -> f64 {
-    let to_light = sub(light, tile.eye);
-    let r0 = norm(to_light);
-    let phi = norm(cross(to_light, tile.axis)).atan2(dot(to_light, tile.axis));
-    // A hair of slack for the rounding of φ: the bound must never be below the truth.
-    let gamma = (phi - tile.half_angle - 1e-12).max(0.0);
-    let whole_ray = if gamma > 0.0 { (PI - gamma) / (r0 * gamma.sin()) } else { f64::INFINITY };
-    let d = tile.max_distance;
-    let segment = if d < r0 {
-        let nearest_on_ray = if gamma >= PI / 2.0 { r0 } else { r0 * gamma.sin() };
-        let r_min = nearest_on_ray.max(r0 - d);
-        d / (r_min * r_min)
-    } else {
-        f64::INFINITY
-    };
-    whole_ray.min(segment)
+    LightFromTile::new(tile, light).inverse_square_bound(tile.max_distance)
 }
 
 /// An upper bound on the airlight (cd/m²) that a light of at most `max_intensity` candela at
@@ -58,13 +82,12 @@ pub fn airlight_bound(tile: &TileCone, light: Vec3, max_intensity: f64, sigma_t:
     if sigma_s == 0.0 || max_intensity == 0.0 {
         return 0.0;
     }
-    let r0 = norm(sub(light, tile.eye));
-    let integral = inverse_square_bound(tile, light);
+    let seen = LightFromTile::new(tile, light);
+    let integral = seen.inverse_square_bound(tile.max_distance);
     if integral == f64::INFINITY {
         return f64::INFINITY;
     }
-    // The relative slack covers the rounding of the few operations here.
-    sigma_s * phase_max(phase) * max_intensity * (-sigma_t * r0).exp() * integral * (1.0 + 1e-9)
+    seen.medium_factor(max_intensity, sigma_t, sigma_s, phase) * integral
 }
 
 #[cfg(test)]
