@@ -41,6 +41,8 @@ const EXPECTED: &[Expected] = &[
     ("tests/scenes/profile-extreme.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/sharp-spot.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/constant-point.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("tests/scenes/many-lamps.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("tests/scenes/cull-adversarial.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point"]),
 ];
 
 #[test]
