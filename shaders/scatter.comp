@@ -56,12 +56,11 @@ void main() {
 #ifdef CULL
     // The tile's lights, the largest bound on their airlight first; stop once the bound of what
     // is left is at most CULL_EPSILON of what the pixel has (crates/brume-render/src/cull.rs).
-    // (d is f32 and the buckets' bounds hold for rays up to their depth: a pixel at 3.0000001 m
-    // rounded to 3 would use the 3 m list; the bounds' 1e-9 slack and the next f32 above each
-    // bound leave room far beyond that.)
-    // One list per depth bucket: 3, 10, 30, 100, 300 m and the sky (cull.rs, DEPTH_BUCKETS).
-    uint bucket = uint(d > 3.0) + uint(d > 10.0) + uint(d > 30.0) + uint(d > 100.0) + uint(d > 300.0);
-    uint list = ((px.y / CULL_TILE) * CULL_TILES_X + px.x / CULL_TILE) * 6u + bucket;
+    // One list per depth bucket (cull.rs, DEPTH_BUCKETS; CULL_BUCKET_OF_D counts the bucket
+    // depths d lies beyond). d is f32: a pixel at 3.0000001 m rounded to 3 would use the 3 m
+    // list; the bounds' 1e-9 slack and the next f32 above each bound leave room far beyond that.
+    uint bucket = CULL_BUCKET_OF_D;
+    uint list = ((px.y / CULL_TILE) * CULL_TILES_X + px.x / CULL_TILE) * CULL_BUCKETS + bucket;
     uint base = tile_lights.data[2u * list];
     int count = int(tile_lights.data[2u * list + 1u]);
     bool stopped = false;

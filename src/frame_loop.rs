@@ -1,5 +1,5 @@
 //! `brume bench --frame-loop N`: a simulator's frame loop, timed. The camera drives forward
-//! 0.5 m per frame (30 m/s at 60 Hz) for N frames, in three loops, each on its own renderer:
+//! 0.5 m per frame (30 m/s at 60 Hz) for N frames, in four loops, each on its own renderer:
 //!
 //! - synchronous: one frame slot; submit, wait, read, then the next frame (the loop before
 //!   frames in flight);
@@ -13,6 +13,7 @@
 //! Frames per second and latency (submit to read, host clock) and the device's idle time
 //! between frames (its timestamps) show what the ring buys.
 
+use crate::median;
 use anyhow::Result;
 use brume_render::shared_frame::HostMemory;
 use brume_render::variant::Layers;
@@ -29,11 +30,6 @@ struct LoopFigures {
     gpu_idle_ms: Vec<f64>,
     /// Frames submitted while the one before was still running on the device.
     overlapped: usize,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// The state of frame `n`: the scene's, the camera 0.5 m further along its view.
@@ -116,7 +112,8 @@ pub fn bench_frame_loop(scene: &Scene, options: &RendererOptions, frames: usize)
     let mut ring = Renderer::new(scene, &RendererOptions { frames_in_flight: in_flight, ..options.clone() })?;
     let figures = run_loop(&mut ring, frames, in_flight, false, &mut |r, n| r.submit(&state_of(scene, n)))?;
     print(&format!("ring of {in_flight}"), &figures, frames);
-    // The host's frames for the compositor: brume's own surfaces and distances of each state.
+    // The host's frames for the compositor: brume's own (fogged) surfaces and distances of each
+    // state; the values do not change the cost.
     let mut with_layers = scene.clone();
     with_layers.layers = Layers::ALL;
     let mut own = Renderer::new(&with_layers, &RendererOptions { frames_in_flight: 1, ..options.clone() })?;

@@ -243,9 +243,10 @@ fn compare_cmd(a: &PathBuf, b: &PathBuf, max_rel: Option<f64>) -> Result<bool> {
     })
 }
 
+/// The median of `v` (NaN when it is empty).
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune: bool, method: Method, frame_loop: usize) -> Result<()> {
@@ -310,13 +311,14 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
         let pixels = evaluated.len().max(1) as f64;
         println!(
             "culling    {} tiles: lights listed per tile mean {:.1}, max {}; evaluated per pixel mean {:.2}, max {} of {}; \
-             tile lists built in {:.2} ms (host, f64)",
+             tile lists built in {:.2} ms when the camera moves (first frame), {:.2} ms kept (host, f64)",
             listed.len(),
             mean,
             listed.iter().max().copied().unwrap_or(0),
             evaluated.iter().map(|&x| x as f64).sum::<f64>() / pixels,
             evaluated.iter().copied().fold(0.0f32, f32::max),
             scene.lights.len(),
+            first.cull_ns / 1e6,
             median(cull_build.clone()) / 1e6
         );
     }

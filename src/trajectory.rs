@@ -4,7 +4,7 @@
 use anyhow::{bail, Result};
 use brume_render::scene::{extinction_of_visibility, view_problem, Emitter, ViewProblem, MAX_COORDINATE, MIN_VISIBILITY_M};
 use brume_render::{FrameState, Scene};
-use brume_tables::vec3::{norm, sub, unit};
+use brume_tables::vec3::unit;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -243,7 +243,7 @@ impl Trajectory {
                     *frame = frame.reaimed(aim).ok_or_else(|| err(format!("light{k}'s aim is zero")))?;
                 }
             }
-            if norm(sub(light.position, state.camera.position)) < brume_render::scene::MIN_LIGHT_DISTANCE {
+            if brume_render::scene::too_close_to_eye(light.position, state.camera.position) {
                 return Err(err(format!("light{k} is within 1 mm of the camera")));
             }
         }

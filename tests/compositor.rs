@@ -34,20 +34,6 @@ fn host_of(standalone: &FrameImages, state: &FrameState) -> (Vec<[f32; 4]>, Vec<
     (surface, standalone.depth.clone())
 }
 
-fn max_relative(a: &[[f32; 3]], b: &[[f32; 3]]) -> (f64, usize) {
-    let mut worst = (0.0, 0);
-    for (k, (p, q)) in a.iter().zip(b).enumerate() {
-        for c in 0..3 {
-            let (x, y) = (p[c] as f64, q[c] as f64);
-            let rel = if x == y { 0.0 } else { (x - y).abs() / x.abs().max(y.abs()) };
-            if rel > worst.0 {
-                worst = (rel, k);
-            }
-        }
-    }
-    worst
-}
-
 fn check_scene(name: &str) {
     let mut scene = common::scene(name);
     scene.layers = Layers::ALL;
@@ -64,7 +50,7 @@ fn check_scene(name: &str) {
         let ticket = compositor.submit_composite(state, &HostFrame { surface: &surface, distance: &distance }).expect("submit");
         let (composite, _) = compositor.read(ticket).expect("composite frame");
         assert_eq!(compositor.context().validation_errors(), 0, "{:#?}", compositor.context().validation_messages());
-        let (rel, at) = max_relative(&composite.radiance, &own.radiance);
+        let (rel, at) = common::max_relative(&composite.radiance, &own.radiance);
         println!("{name} frame {k}: composite against standalone: max relative {rel:.2e} at pixel {at}");
         assert!(rel <= 1e-5, "{name} frame {k}: composite differs from standalone by {rel:.3e} at pixel {at}");
         let cpu = reference::render(&scene, state, &|| {});

@@ -16,20 +16,6 @@ fn render(name: &str, cull: Option<CullSettings>) -> (FrameImages, brume_render:
     (image, scene)
 }
 
-/// Max over pixels and channels of |culled − all| / all.
-fn max_relative(culled: &FrameImages, all: &FrameImages) -> f64 {
-    let mut worst = 0.0f64;
-    for (a, b) in culled.radiance.iter().zip(&all.radiance) {
-        for c in 0..3 {
-            let (x, y) = (a[c] as f64, b[c] as f64);
-            if x != y {
-                worst = worst.max((x - y).abs() / y.abs().max(x.abs()));
-            }
-        }
-    }
-    worst
-}
-
 fn mean(v: &[f32]) -> f64 {
     v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64
 }
@@ -40,7 +26,7 @@ fn check(name: &str) {
     let mut evaluated = Vec::new();
     for e in eps {
         let (culled, _) = render(name, Some(CullSettings { epsilon: e, ..Default::default() }));
-        let diff = max_relative(&culled, &all);
+        let (diff, _) = common::max_relative(&culled.radiance, &all.radiance);
         let m = mean(&culled.lights_evaluated);
         println!(
             "{name}: ε = {e:e}: max relative difference to --no-cull {diff:.2e}; lights evaluated per pixel {m:.2} of {}",

@@ -57,6 +57,22 @@ pub fn assert_layers_within_1e_3(c: &Comparison, label: &str, layers: &[&str]) {
     assert!(left_out * 100 <= c.pixels, "{label}: {left_out} of {} pixels left out", c.pixels);
 }
 
+/// The largest relative difference |a − b| / max(|a|, |b|) over pixels and R, G, B, and the
+/// pixel where it is.
+pub fn max_relative(a: &[[f32; 3]], b: &[[f32; 3]]) -> (f64, usize) {
+    let mut worst = (0.0, 0);
+    for (k, (p, q)) in a.iter().zip(b).enumerate() {
+        for c in 0..3 {
+            let (x, y) = (p[c] as f64, q[c] as f64);
+            let rel = if x == y { 0.0 } else { (x - y).abs() / x.abs().max(y.abs()) };
+            if rel > worst.0 {
+                worst = (rel, k);
+            }
+        }
+    }
+    worst
+}
+
 pub fn brume() -> std::process::Command {
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_brume"));
     cmd.env("BRUME_VALIDATION", "1");

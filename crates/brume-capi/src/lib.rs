@@ -16,7 +16,6 @@ use brume_tables::vec3::unit;
 use brume_vk::external::MemoryFd;
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
-use std::os::fd::FromRawFd;
 
 pub const BRUME_OK: i32 = 0;
 /// A NULL pointer, a value out of range, a buffer too small.
@@ -720,26 +719,14 @@ pub unsafe extern "C" fn brume_import_host_memory(r: *mut BrumeRenderer, memory:
             output: fd(&m.output),
         };
         // Whatever fails below, the descriptors are brume's: closed if not imported.
-        let close_all = || {
-            for s in [&m.surface, &m.distance, &m.output].into_iter().filter(|s| s.fd >= 0) {
-                drop(std::os::fd::OwnedFd::from_raw_fd(s.fd));
+        let compositor = || {
+            let r = r.as_mut().ok_or_else(|| invalid(format!("{f}: the renderer is NULL")))?;
+            if id.is_null() {
+                return Err(invalid(format!("{f}: id is NULL")));
             }
+            r.renderer(Mode::Compositor)
         };
-        let Some(r) = r.as_mut() else {
-            close_all();
-            return Err(invalid(format!("{f}: the renderer is NULL")));
-        };
-        if id.is_null() {
-            close_all();
-            return Err(invalid(format!("{f}: id is NULL")));
-        }
-        let renderer = match r.renderer(Mode::Compositor) {
-            Ok(renderer) => renderer,
-            Err(e) => {
-                close_all();
-                return Err(e);
-            }
-        };
+        let renderer = compositor().inspect_err(|_| host.close())?;
         let shared = renderer.import_host_memory(&host).map_err(failed(f))?;
         *id = shared.0 as u32;
         Ok(())

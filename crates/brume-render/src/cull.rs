@@ -13,7 +13,7 @@
 use crate::camera::CameraBasis;
 use crate::scene::{Emitter, Light, Medium, ProfileRef};
 use brume_tables::cull::{LightFromTile, TileCone};
-use brume_tables::vec3::{dot, norm, normalize};
+use brume_tables::vec3::{angle, normalize};
 
 /// Culling's settings, fixed when a renderer is built.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,10 +47,19 @@ pub fn defines(settings: &CullSettings, width: u32) -> Vec<(String, String)> {
         ("CULL_TILE".into(), format!("{}u", settings.tile)),
         ("CULL_TILES_X".into(), format!("{}u", width.div_ceil(settings.tile))),
         ("CULL_EPSILON".into(), format!("{:e}", settings.epsilon)),
+        ("CULL_BUCKETS".into(), format!("{}u", DEPTH_BUCKETS.len())),
+        ("CULL_BUCKET_OF_D".into(), bucket_expression()),
     ]
 }
 
-/// The depths of the buckets, metres (`scatter.comp` picks a pixel's with the same numbers).
+/// The GLSL expression of a pixel's depth bucket, from its distance `d`: the number of finite
+/// bucket depths it lies beyond, from `DEPTH_BUCKETS` (so that both sides use the same numbers).
+fn bucket_expression() -> String {
+    let terms: Vec<String> = DEPTH_BUCKETS.iter().filter(|b| b.is_finite()).map(|b| format!("uint(d > {b:?})")).collect();
+    format!("({})", terms.join(" + "))
+}
+
+/// The depths of the buckets, metres (`scatter.comp` picks a pixel's by `bucket_expression`).
 pub const DEPTH_BUCKETS: [f64; 6] = [3.0, 10.0, 30.0, 100.0, 300.0, f64::INFINITY];
 
 /// The tiles along x and y of an image.
@@ -64,13 +73,7 @@ pub fn tile_cone(camera: &CameraBasis, tx: u32, ty: u32, tile: u32) -> TileCone 
     let (x0, y0) = ((tx * tile) as f64, (ty * tile) as f64);
     let (x1, y1) = (((tx + 1) * tile).min(camera.width) as f64, ((ty + 1) * tile).min(camera.height) as f64);
     let axis = normalize(camera.ray_at((x0 + x1) / 2.0, (y0 + y1) / 2.0));
-    let half_angle = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)]
-        .iter()
-        .map(|&(x, y)| {
-            let c = normalize(camera.ray_at(x, y));
-            norm(brume_tables::vec3::cross(axis, c)).atan2(dot(axis, c))
-        })
-        .fold(0.0, f64::max);
+    let half_angle = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)].iter().map(|&(x, y)| angle(axis, camera.ray_at(x, y))).fold(0.0, f64::max);
     TileCone { eye: camera.eye, axis, half_angle, max_distance: f64::INFINITY }
 }
 
@@ -138,8 +141,7 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
                 bounds.clear();
                 for (i, (s, factor)) in seen.iter().enumerate() {
                     if *factor > 0.0 {
-                        let j = s.inverse_square_bound(depth);
-                        bounds.push((if j == f64::INFINITY { j } else { factor * j }, i as u32));
+                        bounds.push((factor * s.inverse_square_bound(depth), i as u32));
                     }
                 }
                 // Largest first (+∞ before all); ties by index, so that the order is reproducible.
@@ -150,16 +152,14 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
                 if depth == f64::INFINITY {
                     listed.push(bounds.len() as u32);
                 }
-                // The sum of the bounds after each entry, from the end (the smallest first).
-                let mut after = vec![0.0; bounds.len()];
-                let mut sum = 0.0;
-                for j in (0..bounds.len()).rev() {
-                    after[j] = sum;
-                    sum += bounds[j].0;
-                }
-                for (&(_, i), rest) in bounds.iter().zip(after) {
-                    words.push(i);
-                    words.push(f32_up(rest).to_bits());
+                // Each entry holds the sum of the bounds after it, summed from the end (the
+                // smallest first).
+                let first = words.len();
+                words.extend(bounds.iter().flat_map(|&(_, i)| [i, 0]));
+                let mut rest = 0.0;
+                for (j, &(b, _)) in bounds.iter().enumerate().rev() {
+                    words[first + 2 * j + 1] = f32_up(rest).to_bits();
+                    rest += b;
                 }
             }
         }
@@ -187,8 +187,10 @@ mod tests {
                     let x = ((tx * 16) as f64 + k as f64 / 2.0).min(100.0);
                     let y = ((ty * 16) as f64 + l as f64 / 2.0).min(60.0);
                     let r = normalize(cam.ray_at(x, y));
-                    let angle = norm(brume_tables::vec3::cross(cone.axis, r)).atan2(dot(cone.axis, r));
-                    assert!(angle <= cone.half_angle * (1.0 + 1e-12), "tile ({tx}, {ty}): ray at ({x}, {y}) is outside its cone");
+                    assert!(
+                        angle(cone.axis, r) <= cone.half_angle * (1.0 + 1e-12),
+                        "tile ({tx}, {ty}): ray at ({x}, {y}) is outside its cone"
+                    );
                 }
             }
         }

@@ -261,13 +261,13 @@ impl FrameSlot {
     pub fn record(&self, engine: &Engine, shared: Option<&SharedFrame>) -> Result<()> {
         let d = engine.ctx.device();
         let cb = self.cb.raw();
+        let family = engine.ctx.queue_family();
         unsafe { d.begin_command_buffer(cb, &vk::CommandBufferBeginInfo::default()) }?;
         self.timestamps.reset(d, cb);
         self.timestamps.write(d, cb, vk::PipelineStageFlags::TOP_OF_PIPE, TS_START);
         match &self.host {
             // The host's writes to the upload buffers are visible to the device at submission.
             Some(h) => {
-                let family = engine.ctx.queue_family();
                 let sources = match shared {
                     Some(s) => {
                         for b in [&s.surface, &s.distance, &s.output] {
@@ -346,7 +346,7 @@ impl FrameSlot {
             image.copy_to_buffer(d, cb, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw());
             if let (Readout::Final, Some(s)) = (readout, shared) {
                 image.copy_to_buffer(d, cb, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, s.output.raw());
-                release_to_external(d, cb, s.output.raw(), engine.ctx.queue_family(), vk::PipelineStageFlags::TRANSFER);
+                release_to_external(d, cb, s.output.raw(), family, vk::PipelineStageFlags::TRANSFER);
             }
         }
         barrier_to_host(d, cb, vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_WRITE);

@@ -18,7 +18,7 @@ use crate::frame::{FrameImages, PassTimes};
 use crate::frames::{FrameSlot, Pending, Readout, TS_END, TS_RASTER, TS_SCATTER, TS_START};
 use crate::gpu::frame_data;
 use crate::gpu::layout::GpuLight;
-use crate::scene::{CameraDesc, Light, Medium, Scene, MIN_LIGHT_DISTANCE};
+use crate::scene::{too_close_to_eye, CameraDesc, Light, Medium, Scene, MIN_LIGHT_DISTANCE};
 use crate::shared_frame::{HostMemory, SharedFrame};
 use crate::tables::TableSource;
 use crate::variant::Variant;
@@ -31,7 +31,7 @@ use brume_vk::{vk, CommandBuffer, Context};
 pub const LOOP_BUDGET_MARK: f32 = f32::NEG_INFINITY;
 
 /// What changes from frame to frame.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FrameState {
     pub camera: CameraDesc,
     pub lights: Vec<Light>,
@@ -109,8 +109,9 @@ pub struct Renderer {
     floor: Option<Floor>,
     /// The host's memory imported for zero-copy compositor frames.
     shared: Vec<SharedFrame>,
-    /// The lights listed per tile by the last frame's culling (empty without culling).
-    cull_listed: Vec<u32>,
+    /// The last frame's tile lists (culling) and the state they were built for: a frame of the
+    /// same camera, lights and medium reuses them (and the slot that holds them skips the write).
+    cull_lists: Option<(FrameState, std::sync::Arc<Vec<u8>>, Vec<u32>)>,
 }
 
 /// Host memory imported with [`Renderer::import_host_memory`].
@@ -155,7 +156,7 @@ impl Renderer {
             next_frame: 0,
             floor,
             shared: Vec::new(),
-            cull_listed: Vec::new(),
+            cull_lists: None,
         })
     }
 
@@ -193,7 +194,7 @@ impl Renderer {
 
     /// The lights listed per tile by the last submitted frame's culling (none without it).
     pub fn cull_listed(&self) -> &[u32] {
-        &self.cull_listed
+        self.cull_lists.as_ref().map(|(_, _, listed)| listed.as_slice()).unwrap_or_default()
     }
 
     /// Each table the method uses and where it came from.
@@ -229,7 +230,7 @@ impl Renderer {
             return Err(Error::Other("a frame's medium has another phase function than the renderer was built for".into()));
         }
         let eye = state.camera.position;
-        if let Some(i) = state.lights.iter().position(|l| norm(brume_tables::vec3::sub(l.position, eye)) < MIN_LIGHT_DISTANCE) {
+        if let Some(i) = state.lights.iter().position(|l| too_close_to_eye(l.position, eye)) {
             return Err(Error::Other(format!(
                 "light[{i}] of the frame is within {MIN_LIGHT_DISTANCE} m of the camera: every view ray would pass through it \
                  and its airlight would be infinite; move the light away from the eye"
@@ -288,11 +289,11 @@ impl Renderer {
     /// [`Renderer::submit_composite_shared`].
     pub fn import_host_memory(&mut self, memory: &HostMemory) -> Result<SharedId> {
         let e = &self.engine;
-        let imported = SharedFrame::import(&e.ctx, e.extent.width, e.extent.height, memory);
         if !e.variant.compositor {
+            memory.close();
             return Err(Error::Other("host memory is for compositor frames: build the renderer with RendererOptions::compositor".into()));
         }
-        self.shared.push(imported?);
+        self.shared.push(SharedFrame::import(&e.ctx, e.extent.width, e.extent.height, memory)?);
         Ok(SharedId(self.shared.len() - 1))
     }
 
@@ -333,10 +334,17 @@ impl Renderer {
         let mut cull_ns = 0.0;
         if let Some(settings) = &e.variant.cull {
             let start = std::time::Instant::now();
-            let lists = crate::cull::build(&camera, &state.lights, &e.profiles, &state.medium, settings);
-            let bytes = std::sync::Arc::new(bytemuck::cast_slice::<u32, u8>(&lists.words).to_vec());
+            let kept = self.cull_lists.as_ref().filter(|(built_for, _, _)| built_for == state);
+            let bytes = match kept {
+                Some((_, bytes, _)) => bytes.clone(),
+                None => {
+                    let lists = crate::cull::build(&camera, &state.lights, &e.profiles, &state.medium, settings);
+                    let bytes = std::sync::Arc::new(bytemuck::cast_slice::<u32, u8>(&lists.words).to_vec());
+                    self.cull_lists = Some((state.clone(), bytes.clone(), lists.listed));
+                    bytes
+                }
+            };
             slot.write_frame_tables(e, &[crate::methods::FrameBuffer { name: crate::cull::TILE_LISTS.name, index: 0, bytes }])?;
-            self.cull_listed = lists.listed;
             cull_ns = start.elapsed().as_secs_f64() * 1e9;
         }
         if let (Some(host), Some(upload)) = (host, &mut slot.host) {

@@ -30,6 +30,12 @@ pub const MAX_EXTINCTION: f64 = 1.0;
 /// A light closer than this to the camera is refused: every view ray would pass through it.
 pub const MIN_LIGHT_DISTANCE: f64 = 1e-3;
 
+/// Whether a light at `light` is within `MIN_LIGHT_DISTANCE` of the eye (every view ray would
+/// pass through it: its airlight would be infinite).
+pub fn too_close_to_eye(light: [f64; 3], eye: [f64; 3]) -> bool {
+    norm(sub(light, eye)) < MIN_LIGHT_DISTANCE
+}
+
 /// Why a camera cannot look: the scene loader, `brume capture`'s drives and the C library all
 /// check cameras with [`view_problem`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -160,7 +166,7 @@ struct RawMesh {
     obj: Spanned<String>,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct CameraDesc {
     pub position: [f64; 3],
     pub look_at: [f64; 3],
@@ -168,7 +174,7 @@ pub struct CameraDesc {
     pub vfov_deg: f64,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Medium {
     /// σt per channel, 1/m.
     pub extinction: [f64; 3],
@@ -185,7 +191,7 @@ impl Medium {
 
 /// A light. For a point light `intensity` is its candela per channel; for a profile light it
 /// multiplies the profile's candela per channel (the scene's `scale`).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Light {
     pub position: [f64; 3],
     pub intensity: [f64; 3],
@@ -512,7 +518,7 @@ impl Scene {
         let mut profiles: Vec<ProfileRef> = Vec::new();
         for (i, l) in raw.light.iter().enumerate() {
             let position = c.position3(&format!("light[{i}].position"), &l.position)?;
-            if norm(sub(position, camera.position)) < MIN_LIGHT_DISTANCE {
+            if too_close_to_eye(position, camera.position) {
                 return c.err(
                     l.position.span(),
                     format!(

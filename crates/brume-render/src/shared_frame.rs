@@ -24,6 +24,20 @@ pub struct HostMemory {
     pub output: MemoryFd,
 }
 
+impl HostMemory {
+    /// Closes the three descriptors (brume owns them once handed over; see `SharedFrame::import`).
+    pub fn close(&self) {
+        close_descriptors([self.surface, self.distance, self.output]);
+    }
+}
+
+/// Closes each valid descriptor of `fds`.
+fn close_descriptors(fds: impl IntoIterator<Item = MemoryFd>) {
+    for f in fds.into_iter().filter(|f| f.fd >= 0) {
+        drop(unsafe { OwnedFd::from_raw_fd(f.fd) });
+    }
+}
+
 /// The host's memory, imported.
 pub struct SharedFrame {
     pub surface: ExternalBuffer,
@@ -37,9 +51,7 @@ impl SharedFrame {
     pub fn import(ctx: &Context, width: u32, height: u32, m: &HostMemory) -> Result<SharedFrame> {
         let mut fds = [m.surface, m.distance, m.output].map(|f| Some(f));
         let result = Self::import_each(ctx, width, height, m, &mut fds);
-        for f in fds.into_iter().flatten().filter(|f| f.fd >= 0) {
-            drop(unsafe { OwnedFd::from_raw_fd(f.fd) });
-        }
+        close_descriptors(fds.into_iter().flatten());
         result
     }
 

@@ -13,7 +13,7 @@
 //! but beyond the tile's surfaces.
 
 use crate::phase::Phase;
-use crate::vec3::{cross, dot, norm, sub, Vec3};
+use crate::vec3::{angle, norm, sub, Vec3};
 use std::f64::consts::PI;
 
 /// The rays of a screen tile: from `eye`, within `half_angle` (radians) of the unit `axis`,
@@ -42,7 +42,7 @@ pub struct LightFromTile {
 impl LightFromTile {
     pub fn new(tile: &TileCone, light: Vec3) -> LightFromTile {
         let to_light = sub(light, tile.eye);
-        let phi = norm(cross(to_light, tile.axis)).atan2(dot(to_light, tile.axis));
+        let phi = angle(to_light, tile.axis);
         // A hair of slack for the rounding of φ: the bound must never be below the truth.
         LightFromTile { r0: norm(to_light), gamma: (phi - tile.half_angle - 1e-12).max(0.0) }
     }
@@ -95,7 +95,7 @@ mod tests {
     use super::*;
     use crate::geometry::RayLight;
     use crate::reference::point_airlight;
-    use crate::vec3::{add, normalize, scale};
+    use crate::vec3::{add, cross, normalize, scale};
 
     struct Rng(u64);
 

@@ -23,6 +23,10 @@ pub fn norm(a: Vec3) -> f64 {
 pub fn normalize(a: Vec3) -> Vec3 {
     scale(a, 1.0 / norm(a))
 }
+/// The angle between two vectors of any length, radians (atan2: accurate near 0 and π).
+pub fn angle(a: Vec3, b: Vec3) -> f64 {
+    norm(cross(a, b)).atan2(dot(a, b))
+}
 
 /// The unit vector along `a` for any finite magnitude (1e300 or 1e-300 alike): scaled by its
 /// largest component first, so that squaring cannot overflow or underflow. `None` when `a` is

@@ -4,7 +4,7 @@
 
 use super::build::{kernel, legendre, ray_slice, SliceFrame, SliceLayout, END_VALUES, FINE_VALUES, MOMENTS};
 use brume_photometry::{LightFrame, Profile};
-use brume_tables::vec3::{add, cross, dot, norm, scale, sub, Vec3};
+use brume_tables::vec3::{add, angle, scale, sub, Vec3};
 use brume_tables::Phase;
 use std::f64::consts::PI;
 
@@ -295,7 +295,7 @@ impl LampSlices<'_> {
         let (gamma, phi, f) = ray_slice(fr, v);
         let psi1 = if d.is_finite() {
             let x = sub(add(eye, scale(v, d)), lamp);
-            norm(cross(fr.e, x)).atan2(dot(fr.e, x))
+            angle(fr.e, x)
         } else {
             PI - gamma
         };
