@@ -37,6 +37,9 @@ typedef struct BrumeOpenOptions {
     uint32_t struct_size;      /* sizeof(BrumeOpenOptions) */
     uint32_t mode;             /* which pipeline to build at open; the other is built on its first frame */
     uint32_t frames_in_flight; /* 1 to 4; 0 for the default, 2 */
+    uint32_t light_capacity;   /* since version 2: the most lights a frame may have (at most
+                                * 4096); 0 for the default, 256. A version 1 struct (12 bytes)
+                                * is still accepted and gets the default. */
 } BrumeOpenOptions;
 
 /* Loads the scene and builds the device, tables and pipelines (standalone mode). *out is NULL
@@ -55,9 +58,18 @@ int32_t brume_set_camera(BrumeRenderer *r, const float position[3], const float 
  * symmetric (on-axis) with the image's aspect ratio; its depth terms are not used here (see
  * BrumeDepthProjection). Images stay top row first, whatever the sign of projection[5]. */
 int32_t brume_set_camera_matrices(BrumeRenderer *r, const float view[16], const float projection[16]);
-/* aim: NULL keeps it; ignored for point lights. intensity_scale multiplies the scene's
- * intensity; 0 = off. */
+/* Lights of the next frames, by index (the scene's lights first; no rebuild). aim: NULL keeps
+ * it; ignored for point lights. intensity_scale multiplies the intensity of the scene light it
+ * was made from; 0 = off. */
 int32_t brume_set_light(BrumeRenderer *r, uint32_t index, const float position[3], const float aim[3], float intensity_scale);
+/* Adds a copy of scene light `like` (its kind, profile, aim and intensity), placed as
+ * brume_set_light does; *index (NULL: not written) = its index, the last. At most the
+ * capacity (BrumeOpenOptions::light_capacity) at once. */
+int32_t brume_add_light(BrumeRenderer *r, uint32_t like, const float position[3], const float aim[3], float intensity_scale,
+                        uint32_t *index);
+/* Removes light `index`; the last light takes its index. */
+int32_t brume_remove_light(BrumeRenderer *r, uint32_t index);
+int32_t brume_light_count(const BrumeRenderer *r, uint32_t *count);
 /* Per frame, no rebuild; at least 3 m. */
 int32_t brume_set_visibility(BrumeRenderer *r, float visibility_m);
 /* Standalone: brume's own raster pass. rgba: width*height*4 floats, top row first; R, G, B equal

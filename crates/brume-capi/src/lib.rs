@@ -74,7 +74,12 @@ pub struct BrumeOpenOptions {
     pub mode: u32,
     /// 1 to 4; 0 for the default, 2.
     pub frames_in_flight: u32,
+    /// Version 2: the most lights a frame may have; 0 for the default, 256.
+    pub light_capacity: u32,
 }
+
+/// The size of version 1 of `BrumeOpenOptions` (without `light_capacity`), still accepted.
+const OPEN_OPTIONS_V1_BYTES: usize = 12;
 
 /// The host's depth-buffer convention, version 1 (its size).
 #[repr(C)]
@@ -120,6 +125,10 @@ pub struct BrumeRenderer {
     scene: Scene,
     state: FrameState,
     frames_in_flight: usize,
+    light_capacity: usize,
+    /// Per light of `state`, the scene light it was made from (its kind, profile and intensity
+    /// at a scale of 1).
+    templates: Vec<usize>,
     standalone: Option<Renderer>,
     compositor: Option<Renderer>,
 }
@@ -135,6 +144,7 @@ impl BrumeRenderer {
             let options = RendererOptions {
                 compositor: mode == Mode::Compositor,
                 frames_in_flight: self.frames_in_flight,
+                light_capacity: self.light_capacity,
                 ..RendererOptions::default()
             };
             *slot = Some(Renderer::new(&self.scene, &options).map_err(|e| Fail(BRUME_FAILED, e.to_string()))?);
@@ -206,15 +216,15 @@ pub unsafe extern "C" fn brume_open_with(
         if scene_toml_path.is_null() {
             return Err(invalid(format!("{f}: scene_toml_path is NULL")));
         }
-        let (mode, frames_in_flight) = match options.as_ref() {
-            None => (Mode::Standalone, 2),
+        let default_capacity = brume_render::engine::DEFAULT_LIGHT_CAPACITY;
+        let (mode, frames_in_flight, light_capacity) = match options.as_ref() {
+            None => (Mode::Standalone, 2, default_capacity),
             Some(o) => {
-                if (o.struct_size as usize) < std::mem::size_of::<BrumeOpenOptions>() {
+                if (o.struct_size as usize) < OPEN_OPTIONS_V1_BYTES {
                     return Err(invalid(format!(
-                        "{f}: options->struct_size = {} is smaller than this library's BrumeOpenOptions ({} bytes): set it to \
-                         sizeof(BrumeOpenOptions)",
-                        o.struct_size,
-                        std::mem::size_of::<BrumeOpenOptions>()
+                        "{f}: options->struct_size = {} is smaller than any BrumeOpenOptions ({OPEN_OPTIONS_V1_BYTES} bytes or \
+                         more): set it to sizeof(BrumeOpenOptions)",
+                        o.struct_size
                     )));
                 }
                 let mode = match o.mode {
@@ -230,13 +240,28 @@ pub unsafe extern "C" fn brume_open_with(
                 if n > 4 {
                     return Err(invalid(format!("{f}: options->frames_in_flight = {n} must be 1 to 4 (0 for 2)")));
                 }
-                (mode, n)
+                // A version 1 client's struct ends before light_capacity.
+                let capacity =
+                    if (o.struct_size as usize) < std::mem::size_of::<BrumeOpenOptions>() { 0 } else { o.light_capacity as usize };
+                let capacity = if capacity == 0 { default_capacity } else { capacity };
+                let max = brume_render::engine::MAX_LIGHT_CAPACITY;
+                if capacity > max {
+                    return Err(invalid(format!("{f}: options->light_capacity = {capacity} must be at most {max} (0 for 256)")));
+                }
+                (mode, n, capacity)
             }
         };
         let path = CStr::from_ptr(scene_toml_path).to_str().map_err(|_| invalid(format!("{f}: scene_toml_path is not UTF-8")))?;
         let scene = Scene::load(std::path::Path::new(path)).map_err(|e| Fail(BRUME_FAILED, e.to_string()))?;
         let state = FrameState::of_scene(&scene);
-        let mut r = BrumeRenderer { scene, state, frames_in_flight, standalone: None, compositor: None };
+        if scene.lights.len() > light_capacity {
+            return Err(invalid(format!(
+                "{f}: the scene {path} has {} lights, more than options->light_capacity = {light_capacity}",
+                scene.lights.len()
+            )));
+        }
+        let templates = (0..scene.lights.len()).collect();
+        let mut r = BrumeRenderer { scene, state, frames_in_flight, light_capacity, templates, standalone: None, compositor: None };
         r.renderer(mode)?;
         *out = Box::into_raw(Box::new(r));
         Ok(())
@@ -310,8 +335,8 @@ pub unsafe extern "C" fn brume_set_camera(
     })
 }
 
-/// Moves light `index`, re-aims it (profile lights; `aim` NULL keeps it) and scales the scene's
-/// intensity (0 is off).
+/// Moves light `index` of the next frames, re-aims it (profile lights; `aim` NULL keeps it) and
+/// scales the intensity of the scene light it was made from (0 is off).
 ///
 /// # Safety
 /// `r` valid; `position_m` 3 floats; `aim` NULL or 3 floats.
@@ -326,23 +351,110 @@ pub unsafe extern "C" fn brume_set_light(
     guard(|| {
         let f = "brume_set_light";
         let r = renderer_mut(r, f)?;
-        let n = r.scene.lights.len();
+        let n = r.state.lights.len();
         let i = index as usize;
         if i >= n {
-            return Err(invalid(format!("{f}: index {index} is out of range; the scene has {n} light(s)")));
+            return Err(invalid(format!("{f}: index {index} is out of range; the next frame has {n} light(s)")));
         }
-        let p = position(position_m, f, "position")?;
-        if !(intensity_scale.is_finite() && intensity_scale >= 0.0) {
-            return Err(invalid(format!("{f}: intensity_scale = {intensity_scale} must be a finite number ≥ 0")));
-        }
-        let original: &Light = &r.scene.lights[i];
-        let mut light = r.state.lights[i].clone();
-        light.position = p;
-        light.intensity = original.intensity.map(|c| c * intensity_scale as f64);
-        if let (Emitter::Profile { frame, .. }, false) = (&mut light.emitter, aim.is_null()) {
-            *frame = frame.reaimed(vec3(aim, f, "aim")?).ok_or_else(|| invalid(format!("{f}: aim is zero")))?;
-        }
+        let light = placed(r, r.templates[i], r.state.lights[i].clone(), position_m, aim, intensity_scale, f)?;
         r.state.lights[i] = light;
+        Ok(())
+    })
+}
+
+/// `light` moved to `position_m`, re-aimed by `aim` (NULL keeps its aim) and given the intensity of
+/// scene light `template` times `intensity_scale`.
+unsafe fn placed(
+    r: &BrumeRenderer,
+    template: usize,
+    mut light: Light,
+    position_m: *const f32,
+    aim: *const f32,
+    intensity_scale: f32,
+    f: &str,
+) -> Result<Light, Fail> {
+    let p = position(position_m, f, "position")?;
+    if !(intensity_scale.is_finite() && intensity_scale >= 0.0) {
+        return Err(invalid(format!("{f}: intensity_scale = {intensity_scale} must be a finite number ≥ 0")));
+    }
+    light.position = p;
+    light.intensity = r.scene.lights[template].intensity.map(|c| c * intensity_scale as f64);
+    if let (Emitter::Profile { frame, .. }, false) = (&mut light.emitter, aim.is_null()) {
+        *frame = frame.reaimed(vec3(aim, f, "aim")?).ok_or_else(|| invalid(format!("{f}: aim is zero")))?;
+    }
+    Ok(light)
+}
+
+/// Adds a light to the next frames: a copy of scene light `like` (its kind, profile and
+/// aim), placed as `brume_set_light` places it; its index (the last) in `*index`. No rebuild, up
+/// to the capacity given at open (`BrumeOpenOptions::light_capacity`).
+///
+/// # Safety
+/// `r` valid; `position_m` 3 floats; `aim` NULL or 3 floats; `index` NULL or valid.
+#[no_mangle]
+pub unsafe extern "C" fn brume_add_light(
+    r: *mut BrumeRenderer,
+    like: u32,
+    position_m: *const f32,
+    aim: *const f32,
+    intensity_scale: f32,
+    index: *mut u32,
+) -> i32 {
+    guard(|| {
+        let f = "brume_add_light";
+        let r = renderer_mut(r, f)?;
+        let n = r.scene.lights.len();
+        let t = like as usize;
+        if t >= n {
+            return Err(invalid(format!("{f}: like = {like} is out of range; the scene has {n} light(s) to copy")));
+        }
+        if r.state.lights.len() >= r.light_capacity {
+            return Err(invalid(format!(
+                "{f}: the next frame has {} lights already, the renderer's capacity; open it with a larger \
+                 BrumeOpenOptions::light_capacity, or remove a light first",
+                r.state.lights.len()
+            )));
+        }
+        let light = placed(r, t, r.scene.lights[t].clone(), position_m, aim, intensity_scale, f)?;
+        r.state.lights.push(light);
+        r.templates.push(t);
+        if let Some(out) = index.as_mut() {
+            *out = (r.state.lights.len() - 1) as u32;
+        }
+        Ok(())
+    })
+}
+
+/// Removes light `index` from the next frames; the last light takes its index.
+///
+/// # Safety
+/// `r` valid.
+#[no_mangle]
+pub unsafe extern "C" fn brume_remove_light(r: *mut BrumeRenderer, index: u32) -> i32 {
+    guard(|| {
+        let f = "brume_remove_light";
+        let r = renderer_mut(r, f)?;
+        let n = r.state.lights.len();
+        if index as usize >= n {
+            return Err(invalid(format!("{f}: index {index} is out of range; the next frame has {n} light(s)")));
+        }
+        r.state.lights.swap_remove(index as usize);
+        r.templates.swap_remove(index as usize);
+        Ok(())
+    })
+}
+
+/// The number of lights of the next frame.
+///
+/// # Safety
+/// `r` valid; `count` valid.
+#[no_mangle]
+pub unsafe extern "C" fn brume_light_count(r: *const BrumeRenderer, count: *mut u32) -> i32 {
+    guard(|| {
+        let f = "brume_light_count";
+        let r = unsafe { r.as_ref() }.ok_or_else(|| invalid(format!("{f}: the renderer is NULL")))?;
+        let out = count.as_mut().ok_or_else(|| invalid(format!("{f}: count is NULL")))?;
+        *out = r.state.lights.len() as u32;
         Ok(())
     })
 }

@@ -25,8 +25,12 @@ fn shared(m: &MemoryFd) -> BrumeSharedMemory {
 fn a_host_s_shared_memory_gives_the_composite_of_its_data() {
     std::env::set_var("BRUME_VALIDATION", "1");
     let scene = CString::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/scenes/light-ahead.toml").to_str().unwrap()).unwrap();
-    let options =
-        BrumeOpenOptions { struct_size: std::mem::size_of::<BrumeOpenOptions>() as u32, mode: BRUME_MODE_COMPOSITOR, frames_in_flight: 2 };
+    let options = BrumeOpenOptions {
+        struct_size: std::mem::size_of::<BrumeOpenOptions>() as u32,
+        mode: BRUME_MODE_COMPOSITOR,
+        frames_in_flight: 2,
+        light_capacity: 0,
+    };
     let mut r = std::ptr::null_mut();
     assert_eq!(unsafe { brume_open_with(scene.as_ptr(), &options, &mut r) }, BRUME_OK, "{}", message());
     let (mut w, mut h) = (0, 0);

@@ -34,7 +34,16 @@ pub struct RendererOptions {
     /// Light culling (`cull.rs`; on by default); `None` evaluates every light at every pixel.
     /// Scenes with fewer than `cull::MIN_LIGHTS` lights are never culled.
     pub cull: Option<crate::cull::CullSettings>,
+    /// The most lights a frame may have (`DEFAULT_LIGHT_CAPACITY`, at most
+    /// `MAX_LIGHT_CAPACITY`): lights may be added, removed, switched and dimmed per frame up to
+    /// it without a rebuild, of the kinds and profiles the scene had (`docs/culling.md`).
+    pub light_capacity: usize,
 }
+
+pub const DEFAULT_LIGHT_CAPACITY: usize = 256;
+/// Each light costs 64 bytes of frame data per slot and, with culling, up to 8 bytes per tile
+/// and depth bucket of the tile lists (44 MiB at 1280×720 for 1024 lights in every tile).
+pub const MAX_LIGHT_CAPACITY: usize = 4096;
 
 impl Default for RendererOptions {
     fn default() -> Self {
@@ -45,6 +54,7 @@ impl Default for RendererOptions {
             frames_in_flight: 2,
             compositor: false,
             cull: Some(crate::cull::CullSettings::default()),
+            light_capacity: DEFAULT_LIGHT_CAPACITY,
         }
     }
 }
@@ -75,8 +85,8 @@ pub struct Engine {
     pub(crate) extent: vk::Extent2D,
     pub(crate) medium: Medium,
     pub(crate) variant: Variant,
-    /// Kind and profile of each light, which every frame must keep.
-    pub(crate) light_keys: Vec<(LightKind, Option<usize>)>,
+    /// The most lights a frame may have.
+    pub(crate) light_capacity: usize,
     pub(crate) profiles: Vec<ProfileRef>,
     /// The names and element types of the method's per-frame tables.
     pub(crate) frame_buffers: Vec<crate::methods::FrameBinding>,
@@ -96,6 +106,15 @@ pub struct Engine {
 impl Engine {
     /// The engine, and the method's builder of per-frame tables (which the renderer owns).
     pub fn new(scene: &Scene, options: &RendererOptions) -> Result<(Engine, Option<Box<dyn crate::methods::FrameTables>>)> {
+        let capacity = options.light_capacity;
+        if !(1..=MAX_LIGHT_CAPACITY).contains(&capacity) || scene.lights.len() > capacity {
+            return Err(Error::Other(format!(
+                "light capacity {capacity} must be 1 to {MAX_LIGHT_CAPACITY} and at least the scene's {} light(s) ({}); \
+                 give a larger capacity",
+                scene.lights.len(),
+                scene.path.display()
+            )));
+        }
         let mut variant = Variant::for_scene(scene, options.prune);
         variant.method = options.method.clone();
         variant.compositor = options.compositor;
@@ -128,7 +147,8 @@ impl Engine {
             )));
         }
         let phases: &[Phase] = &variant.phases;
-        let profile_lights = scene.lights.iter().filter(|l| l.kind() == LightKind::Profile).count();
+        // Any light of a frame may be a profile light when the scene has them.
+        let profile_lights = if variant.has_kind(LightKind::Profile) { capacity } else { 0 };
         let inputs = MethodInputs { phases, profiles: &scene.profiles, kinds: &variant.light_kinds, profile_lights };
         let resources = if variant.scatter { method.imp().resources(&inputs) } else { Vec::new() };
         let frame_tables = if variant.scatter { method.imp().frame_tables(&inputs) } else { None };
@@ -180,7 +200,7 @@ impl Engine {
             ctx,
             extent,
             medium: scene.medium.clone(),
-            light_keys: scene.lights.iter().map(|l| l.emitter_key()).collect(),
+            light_capacity: capacity,
             profiles: scene.profiles.clone(),
             frame_buffers,
             sampler,

@@ -126,7 +126,7 @@ impl Renderer {
         let (engine, frame_tables) = Engine::new(scene, options)?;
         let mut slots = Vec::with_capacity(options.frames_in_flight);
         for _ in 0..options.frames_in_flight {
-            slots.push(FrameSlot::new(&engine, scene.lights.len())?);
+            slots.push(FrameSlot::new(&engine, engine.light_capacity)?);
         }
         let timeline = TimelineSemaphore::new(&engine.ctx)?;
         // The floor pass reads slot 0's depth_image: in compositor mode, the distance image.
@@ -206,24 +206,24 @@ impl Renderer {
         self.slots.len()
     }
 
+    /// The most lights a frame may have (fixed when the renderer is built).
+    pub fn light_capacity(&self) -> usize {
+        self.engine.light_capacity
+    }
+
     fn check_state(&self, state: &FrameState) -> Result<()> {
-        let keys = &self.engine.light_keys;
-        if state.lights.len() != keys.len() {
+        let e = &self.engine;
+        let capacity = e.light_capacity;
+        if state.lights.len() > capacity {
             return Err(Error::Other(format!(
-                "a frame has {} lights but the renderer was built for {}; build a renderer per light count",
+                "a frame has {} lights, more than the renderer's light capacity of {capacity}; build the renderer with a larger \
+                 capacity (RendererOptions::light_capacity, or BrumeOpenOptions::light_capacity in C; at most {})",
                 state.lights.len(),
-                keys.len()
+                crate::engine::MAX_LIGHT_CAPACITY
             )));
         }
-        if let Some(i) = (0..keys.len()).find(|&i| state.lights[i].emitter_key() != keys[i]) {
-            return Err(Error::Other(format!(
-                "light[{i}] of the frame is a {} light with profile {:?}, but the renderer was built for a {} light with profile {:?}; \
-                 a frame may move lights, not change their kind or profile",
-                state.lights[i].kind(),
-                state.lights[i].emitter_key().1,
-                keys[i].0,
-                keys[i].1
-            )));
+        for (i, light) in state.lights.iter().enumerate() {
+            check_light(i, light, e)?;
         }
         let (built, m) = (&self.engine.medium, &state.medium);
         if m.phase != built.phase {
@@ -493,6 +493,49 @@ impl Renderer {
         let ts = floor.timestamps.read_ns()?;
         Ok(Some(ts[1] - ts[0]))
     }
+}
+
+/// A frame's light: of a kind the renderer compiled, with a profile it loaded, finite.
+fn check_light(i: usize, light: &Light, e: &Engine) -> Result<()> {
+    let kind = light.kind();
+    if !e.variant.has_kind(kind) {
+        return Err(Error::Other(format!(
+            "light[{i}] of the frame is a {kind} light, but the renderer was built from a scene without {kind} lights, so their \
+             shader code was left out; give the scene a {kind} light (a frame may leave it out) or build with --no-prune"
+        )));
+    }
+    if let crate::scene::Emitter::Profile { profile, frame } = &light.emitter {
+        if *profile >= e.profiles.len() {
+            return Err(Error::Other(format!(
+                "light[{i}] of the frame uses profile {profile}, but the renderer loaded {} profile(s) when it was built; \
+                 profiles are loaded with the scene: list every profile a frame may use there",
+                e.profiles.len()
+            )));
+        }
+        if frame.aim.iter().chain(&frame.up).any(|c| !c.is_finite()) {
+            return Err(Error::Other(format!("light[{i}] of the frame has a non-finite aim or up: {:?}, {:?}", frame.aim, frame.up)));
+        }
+    }
+    if light.position.iter().any(|c| !c.is_finite() || c.abs() > crate::scene::MAX_COORDINATE) {
+        return Err(Error::Other(format!(
+            "light[{i}] of the frame is at {:?}: every coordinate must be finite and within ±{:e} m",
+            light.position,
+            crate::scene::MAX_COORDINATE
+        )));
+    }
+    let peak = match &light.emitter {
+        crate::scene::Emitter::Point => 1.0,
+        crate::scene::Emitter::Profile { profile, .. } => e.profiles[*profile].profile.max_candela(),
+    };
+    if light.intensity.iter().any(|c| !c.is_finite() || *c < 0.0 || c * peak > crate::scene::MAX_CANDELA) {
+        return Err(Error::Other(format!(
+            "light[{i}] of the frame has intensity {:?}: each channel must be finite, ≥ 0 (0 is off) and at most {:e} cd at \
+             the light's peak",
+            light.intensity,
+            crate::scene::MAX_CANDELA
+        )));
+    }
+    Ok(())
 }
 
 fn unfinished_pixels(marked: usize) -> Error {

@@ -36,7 +36,7 @@ pub struct MethodInputs<'a> {
     pub profiles: &'a [ProfileRef],
     /// The light kinds compiled in.
     pub kinds: &'a [LightKind],
-    /// How many of the scene's lights are profile lights.
+    /// How many of a frame's lights may be profile lights (the light capacity, or 0).
     pub profile_lights: usize,
 }
 

@@ -183,7 +183,9 @@ impl PoseKey {
         let basis = [camera.right, camera.up, camera.forward];
         let rel = |v: Vec3| basis.map(|b| dot(v, b));
         let mut values = rel(sub(light.position, camera.eye)).to_vec();
-        if let Emitter::Profile { frame, .. } = &light.emitter {
+        if let Emitter::Profile { frame, profile } = &light.emitter {
+            // The profile's index apart by 1 is never within the tolerance of `matches`.
+            values.push(*profile as f64 * 1e3);
             values.extend(rel(frame.aim));
             values.extend(rel(frame.up));
         }
@@ -197,6 +199,56 @@ impl PoseKey {
         self.values.len() == other.values.len()
             && self.values.iter().zip(&other.values).all(|(a, b)| (a - b).abs() <= 1e-7 * (1.0 + a.abs().max(b.abs())))
     }
+}
+
+/// Which float buffer holds each lamp's floats, and from which float on.
+struct Groups {
+    /// Per light: (buffer, first float); (0, 0) for a point light.
+    place: Vec<(u32, u32)>,
+    /// Per buffer, the packed floats of its lamps, in order (each lamp once).
+    members: Vec<Vec<std::sync::Arc<Vec<u8>>>>,
+}
+
+/// Packs the lamps' floats into at most `buffers` buffers of `limit` bytes, in the lights'
+/// order; lamps sharing tables share their floats.
+fn pack_groups(tables: &[Option<&PackedFloats>], buffers: u32, limit: usize) -> crate::error::Result<Groups> {
+    let mut place = vec![(0, 0); tables.len()];
+    let mut members: Vec<Vec<std::sync::Arc<Vec<u8>>>> = Vec::new();
+    let mut filled = 0usize;
+    let mut seen: Vec<(*const Vec<u8>, (u32, u32))> = Vec::new();
+    for (i, entry) in tables.iter().enumerate() {
+        let Some(packed) = entry else { continue };
+        let ptr = std::sync::Arc::as_ptr(&packed.bytes);
+        if let Some((_, at)) = seen.iter().find(|(p, _)| *p == ptr) {
+            place[i] = *at;
+            continue;
+        }
+        let n = packed.bytes.len();
+        if n > limit {
+            return Err(crate::error::Error::Other(format!(
+                "light[{i}]'s slice tables need {} MiB, above the {} MiB of one storage buffer",
+                n >> 20,
+                limit >> 20
+            )));
+        }
+        if members.is_empty() || filled + n > limit {
+            members.push(Vec::new());
+            filled = 0;
+        }
+        if members.len() > buffers as usize {
+            return Err(crate::error::Error::Other(format!(
+                "the frame's profile lights need more slice tables than {buffers} storage buffers of {} MiB hold (light[{i}] \
+                 does not fit): fewer moving profile lights in a frame, or --method cells",
+                limit >> 20
+            )));
+        }
+        let at = ((members.len() - 1) as u32, (filled / 4) as u32);
+        place[i] = at;
+        seen.push((ptr, at));
+        members.last_mut().expect("a buffer was opened").push(packed.bytes.clone());
+        filled += n;
+    }
+    Ok(Groups { place, members })
 }
 
 /// A lamp's float tables packed into its storage buffer once, when built: the offsets of each
@@ -223,21 +275,34 @@ impl PackedFloats {
 }
 
 /// The per-frame slice tables of a renderer's profile lights, with the last frame's tables of
-/// each light kept: a lamp fixed to the camera (the ego car's headlamps) is built once.
+/// each lamp kept by pose: a lamp fixed to the camera (the ego car's headlamps) is built once,
+/// wherever it lies in a frame's list of lights.
 pub struct SliceTables {
     phase: Phase,
-    /// The profile lights' count: each has its own float buffer (a storage buffer may hold only
-    /// maxStorageBufferRange bytes, 128 MiB on lavapipe).
-    lamps: u32,
-    cache: Vec<Option<(PoseKey, std::sync::Arc<LampTables>, PackedFloats)>>,
+    /// How many float buffers the shader binds: the lamps' tables are packed into them, each
+    /// at most `FLOAT_BUFFER_BYTES`.
+    buffers: u32,
+    cache: Vec<(PoseKey, std::sync::Arc<LampTables>, PackedFloats)>,
+    /// The last frame's packed buffers and the lamps' floats in each, so that a buffer whose
+    /// lamps are all kept is not packed (nor written to the device) again.
+    /// (The lamps' Arcs are kept, so that an address is never a freed lamp's.)
+    packed: Vec<(Vec<std::sync::Arc<Vec<u8>>>, std::sync::Arc<Vec<u8>>)>,
     stats: crate::methods::FrameTableStats,
 }
+
+/// The most bytes in one float buffer: Vulkan's guaranteed least maxStorageBufferRange (2^27,
+/// lavapipe's own), so that no device refuses it.
+pub const FLOAT_BUFFER_BYTES: usize = 1 << 27;
+/// The most float buffers: a stage may bind at least 32 storage buffers on lavapipe and every
+/// desktop GPU; the scatter pass needs six others. 16 × 128 MiB hold about 60 moving lamps.
+pub const MAX_FLOAT_BUFFERS: u32 = 16;
 
 pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
     Box::new(SliceTables {
         phase: inputs.phases[0],
-        lamps: inputs.profile_lights.max(1) as u32,
+        buffers: (inputs.profile_lights as u32).clamp(1, MAX_FLOAT_BUFFERS),
         cache: Vec::new(),
+        packed: Vec::new(),
         stats: Default::default(),
     })
 }
@@ -246,7 +311,7 @@ impl FrameTables for SliceTables {
     fn buffers(&self) -> Vec<FrameBinding> {
         vec![
             FrameBinding { name: "slice_lamps", element: FrameElement::Struct("SliceLampGpu"), array: false, count: 1 },
-            FrameBinding { name: "slice_floats", element: FrameElement::Float, array: true, count: self.lamps },
+            FrameBinding { name: "slice_floats", element: FrameElement::Float, array: true, count: self.buffers },
             FrameBinding { name: "slice_uints", element: FrameElement::Uint, array: false, count: 1 },
         ]
     }
@@ -254,44 +319,52 @@ impl FrameTables for SliceTables {
     fn prepare(&mut self, frame: &FrameInputs) -> crate::error::Result<Vec<FrameBuffer>> {
         let camera = frame.camera;
         let sigma_t = frame.medium.extinction;
-        self.cache.resize_with(frame.lights.len(), || None);
         let mut built = 0;
+        let mut cache = Vec::new();
         let mut tables: Vec<Option<(std::sync::Arc<LampTables>, PackedFloats)>> = Vec::with_capacity(frame.lights.len());
-        for (i, light) in frame.lights.iter().enumerate() {
+        for light in frame.lights {
             let Emitter::Profile { profile, frame: light_frame } = &light.emitter else {
                 tables.push(None);
                 continue;
             };
             let key = PoseKey::new(camera, light, sigma_t);
-            if let Some((k, t, packed)) = &self.cache[i] {
-                if k.matches(&key) {
-                    tables.push(Some((t.clone(), packed.clone())));
-                    continue;
+            // The last frame's tables of a lamp at this pose, wherever it was in the list (a
+            // lamp that shares another's pose and profile shares its tables too).
+            let kept = self.cache.iter().chain(&cache).find(|(k, _, _)| k.matches(&key)).map(|(_, t, p)| (t.clone(), p.clone()));
+            let (t, packed) = match kept {
+                Some(found) => found,
+                None => {
+                    let gammas = gamma_range(camera, sub(light.position, camera.eye));
+                    let t = std::sync::Arc::new(build_lamp(
+                        &frame.profiles[*profile].profile,
+                        light_frame,
+                        &self.phase,
+                        sigma_t,
+                        camera.eye,
+                        light.position,
+                        camera.up,
+                        gammas,
+                        SliceLayout::DEFAULT,
+                    ));
+                    built += 1;
+                    let packed = PackedFloats::new(&t);
+                    (t, packed)
                 }
+            };
+            if !cache.iter().any(|(k, _, _): &(PoseKey, _, _)| k.matches(&key)) {
+                cache.push((key, t.clone(), packed.clone()));
             }
-            let gammas = gamma_range(camera, sub(light.position, camera.eye));
-            let t = std::sync::Arc::new(build_lamp(
-                &frame.profiles[*profile].profile,
-                light_frame,
-                &self.phase,
-                sigma_t,
-                camera.eye,
-                light.position,
-                camera.up,
-                gammas,
-                SliceLayout::DEFAULT,
-            ));
-            built += 1;
-            let packed = PackedFloats::new(&t);
-            self.cache[i] = Some((key, t.clone(), packed.clone()));
             tables.push(Some((t, packed)));
         }
+        self.cache = cache;
+        let floats: Vec<Option<&PackedFloats>> = tables.iter().map(|t| t.as_ref().map(|(_, p)| p)).collect();
+        let groups = pack_groups(&floats, self.buffers, FLOAT_BUFFER_BYTES)?;
         let mut lamps = vec![SliceLampGpu::default(); frame.lights.len().max(1)];
-        let mut float_buffers: Vec<std::sync::Arc<Vec<u8>>> = Vec::new();
         let mut uints: Vec<u32> = Vec::new();
         for (i, entry) in tables.iter().enumerate() {
             let Some((t, packed)) = entry else { continue };
             let light = &frame.lights[i];
+            let (buffer, base) = groups.place[i];
             // The frame in world space: the tables' own, turned with the camera.
             let fr = SliceFrame::new(camera.eye, light.position, camera.up, t.frame.gamma_lo, t.frame.gamma_hi, t.frame.end_span);
             let f3 = |v: Vec3| v.map(|x| x as f32);
@@ -306,28 +379,40 @@ impl FrameTables for SliceTables {
             g.slices = t.slices() as u32;
             for ch in 0..3 {
                 let (n, w, c, e) = packed.kernels[t.channel_kernel[ch]];
-                g.n_offset[ch] = n;
-                g.w_hat_offset[ch] = w;
-                g.coef_offset[ch] = c;
-                g.end_offset[ch] = e;
+                g.n_offset[ch] = base + n;
+                g.w_hat_offset[ch] = base + w;
+                g.coef_offset[ch] = base + c;
+                g.end_offset[ch] = base + e;
                 g.c[ch] = (sigma_t[ch] * fr.r0) as f32;
             }
-            g.fine_offset = packed.fine;
+            g.fine_offset = base + packed.fine;
             g.cells_offset = uints.len() as u32;
             uints.extend(&t.cell_offset);
             uints.extend(&t.cell_level);
-            g.float_buffer = float_buffers.len() as u32;
-            float_buffers.push(packed.bytes.clone());
+            g.float_buffer = buffer;
         }
-        let unused = std::sync::Arc::new(vec![0u8; 4]);
-        float_buffers.resize(self.lamps as usize, unused);
         if uints.is_empty() {
             uints.push(0);
         }
+        // A buffer holding the same lamps' floats as last frame's is that buffer again.
+        let mut packed_now = Vec::with_capacity(groups.members.len());
+        for members in groups.members {
+            let same = |p: &Vec<std::sync::Arc<Vec<u8>>>| {
+                p.len() == members.len() && p.iter().zip(&members).all(|(a, b)| std::sync::Arc::ptr_eq(a, b))
+            };
+            let bytes = match self.packed.iter().find(|(p, _)| same(p)) {
+                Some((_, bytes)) => bytes.clone(),
+                None if members.len() == 1 => members[0].clone(),
+                None => std::sync::Arc::new(members.iter().flat_map(|b| b.iter().copied()).collect()),
+            };
+            packed_now.push((members, bytes));
+        }
+        self.packed = packed_now;
         let present: Vec<&LampTables> = tables.iter().flatten().map(|(t, _)| t.as_ref()).collect();
+        let distinct = self.cache.len();
         self.stats = crate::methods::FrameTableStats {
             built,
-            kept: present.len() - built,
+            kept: distinct - built.min(distinct),
             slices: present.iter().map(|t| t.slices()).sum(),
             bytes: present.iter().map(|t| t.bytes()).sum(),
         };
@@ -335,7 +420,9 @@ impl FrameTables for SliceTables {
             FrameBuffer { name: "slice_lamps", index: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&lamps).to_vec()) },
             FrameBuffer { name: "slice_uints", index: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&uints).to_vec()) },
         ];
-        for (k, bytes) in float_buffers.into_iter().enumerate() {
+        let unused = std::sync::Arc::new(vec![0u8; 4]);
+        for k in 0..self.buffers as usize {
+            let bytes = self.packed.get(k).map(|(_, b)| b.clone()).unwrap_or_else(|| unused.clone());
             out.push(FrameBuffer { name: "slice_floats", index: k as u32, bytes });
         }
         Ok(out)
@@ -343,5 +430,28 @@ impl FrameTables for SliceTables {
 
     fn stats(&self) -> crate::methods::FrameTableStats {
         self.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn floats(n: usize) -> PackedFloats {
+        PackedFloats { bytes: std::sync::Arc::new(vec![0u8; 4 * n]), kernels: Vec::new(), fine: 0 }
+    }
+
+    #[test]
+    fn lamps_are_packed_into_buffers_in_order_and_shared_tables_once() {
+        let (a, b, c) = (floats(10), floats(20), floats(15));
+        // A point light, a, b, a again (shared tables), c; buffers of 128 bytes (32 floats).
+        let lamps = [None, Some(&a), Some(&b), Some(&a), Some(&c)];
+        let g = pack_groups(&lamps, 4, 128).unwrap();
+        assert_eq!(g.place, vec![(0, 0), (0, 0), (0, 10), (0, 0), (1, 0)]);
+        assert_eq!(g.members.iter().map(|m| m.len()).collect::<Vec<_>>(), vec![2, 1]);
+        let too_few = pack_groups(&lamps, 1, 128).err().expect("two buffers needed").to_string();
+        assert!(too_few.contains("light[4]") && too_few.contains("1 storage buffers"), "{too_few}");
+        let too_big = pack_groups(&[Some(&floats(40))], 4, 128).err().expect("one lamp above a buffer").to_string();
+        assert!(too_big.contains("light[0]"), "{too_big}");
     }
 }
