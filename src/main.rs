@@ -139,6 +139,10 @@ enum Command {
         /// frames in flight, and compositor mode.
         #[arg(long, default_value_t = 0)]
         frame_loop: usize,
+        /// Also time the scene without light culling and give the max and p99 relative
+        /// difference between the culled and the unculled image.
+        #[arg(long)]
+        against_no_cull: bool,
     },
 }
 
@@ -249,9 +253,24 @@ fn median(mut v: Vec<f64>) -> f64 {
     v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
-fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune: bool, method: Method, frame_loop: usize) -> Result<()> {
+/// What `brume bench` times.
+struct BenchRun {
+    frames: usize,
+    warmup: usize,
+    no_prune: bool,
+    method: Method,
+    frame_loop: usize,
+    against_no_cull: bool,
+}
+
+fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
+    let BenchRun { frames, warmup, no_prune, ref method, frame_loop, against_no_cull } = *run;
+    let method = method.clone();
     if frames == 0 {
         bail!("--frames must be at least 1");
+    }
+    if against_no_cull && cli.no_cull {
+        bail!("--against-no-cull compares culling with none: leave out --no-cull");
     }
     let scene = Scene::load(scene_path)?;
     let start = std::time::Instant::now();
@@ -325,7 +344,7 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
     println!("median GPU time over {frames} frames (timestamp queries):");
     println!("  raster   {:>9.3} ms", median(raster) / 1e6);
     if renderer.has_scatter_pass() {
-        println!("  scatter  {:>9.3} ms", median(scatter) / 1e6);
+        println!("  scatter  {:>9.3} ms", median(scatter.clone()) / 1e6);
     } else {
         println!("  scatter    not run  (left out: {})", renderer.variant().no_scatter_reason.as_deref().unwrap_or("pruned"));
     }
@@ -334,11 +353,63 @@ fn bench(cli: &Cli, scene_path: &PathBuf, frames: usize, warmup: usize, no_prune
     } else {
         println!("  floor    {:>9.3} ms  (reads depth, writes colour: no scatter pass can beat it)", median(floor) / 1e6);
     }
+    if against_no_cull {
+        if renderer.variant().cull.is_none() {
+            bail!("--against-no-cull: this scene is not culled (fewer than {} lights, or no scatter pass)", brume_render::cull::MIN_LIGHTS);
+        }
+        drop(renderer);
+        let culled_scatter = median(scatter.clone());
+        let mut plain = Renderer::new(&scene, &RendererOptions { cull: None, ..options(cli, no_prune, method.clone())? })?;
+        let (mut unculled, _) = plain.render(&state)?;
+        let mut times = Vec::new();
+        for _ in 0..frames {
+            let (image, t) = plain.render(&state)?;
+            unculled = image;
+            times.push(t.scatter_ns);
+        }
+        check_validation(&plain)?;
+        let (max, p99) = max_and_p99_relative(&last.radiance, &unculled.radiance);
+        let t = median(times);
+        println!(
+            "  no cull  {:>9.3} ms  ({:.2}× the culled pass); culled against it: max relative difference {max:.2e}, p99 {p99:.2e} \
+             (per pixel, its largest over R, G, B)",
+            t / 1e6,
+            t / culled_scatter
+        );
+        renderer = plain;
+    }
     if frame_loop > 0 {
         drop(renderer);
         frame_loop::bench_frame_loop(&scene, &options(cli, no_prune, method)?, frame_loop)?;
     }
     Ok(())
+}
+
+/// The largest and the 99th-percentile relative difference |a − b| / max(|a|, |b|) of two
+/// images, per pixel its largest over R, G, B.
+fn max_and_p99_relative(a: &[[f32; 3]], b: &[[f32; 3]]) -> (f64, f64) {
+    let mut per_pixel: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| {
+            (0..3)
+                .map(|c| {
+                    let (x, y) = (p[c] as f64, q[c] as f64);
+                    if x == y {
+                        0.0
+                    } else {
+                        (x - y).abs() / x.abs().max(y.abs())
+                    }
+                })
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    per_pixel.sort_by(f64::total_cmp);
+    let n = per_pixel.len();
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    (per_pixel[n - 1], per_pixel[(n * 99).div_ceil(100) - 1])
 }
 
 fn device_options(cli: &Cli) -> Result<brume_vk::ContextOptions> {
@@ -461,8 +532,16 @@ fn run(cli: &Cli) -> Result<bool> {
                     .map(|_| true)
             }
         }
-        Command::Bench { scene, frames, warmup, no_prune, method, frame_loop } => {
-            bench(cli, scene, *frames, *warmup, *no_prune, method.clone(), *frame_loop).map(|_| true)
+        Command::Bench { scene, frames, warmup, no_prune, method, frame_loop, against_no_cull } => {
+            let run = BenchRun {
+                frames: *frames,
+                warmup: *warmup,
+                no_prune: *no_prune,
+                method: method.clone(),
+                frame_loop: *frame_loop,
+                against_no_cull: *against_no_cull,
+            };
+            bench(cli, scene, &run).map(|_| true)
         }
     }
 }

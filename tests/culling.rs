@@ -61,3 +61,20 @@ fn scenes_with_few_lights_are_not_culled() {
     let r = Renderer::new(&scene, &common::options()).unwrap();
     assert_eq!(r.variant().cull, None);
 }
+
+/// The city of issue 13 at 160×90 (`tools/make_city.py --size 160 90`): 120 street lights
+/// (30 EULUMDAT), 10 oncoming cars' and the ego car's low beams. The integrator is left out
+/// here (142 lights, 52 of them profiles: minutes on 2 cores); the per-frame renderers and
+/// the culling bound are checked against it above and in brume-tables.
+#[test]
+fn culling_the_city_leaves_out_less_than_epsilon() {
+    let (all, scene) = render("city-small.toml", None);
+    let (culled, _) = render("city-small.toml", Some(CullSettings::default()));
+    let (diff, at) = common::max_relative(&culled.radiance, &all.radiance);
+    let m = mean(&culled.lights_evaluated);
+    let max = culled.lights_evaluated.iter().copied().fold(0.0f32, f32::max);
+    println!("city-small.toml: max relative difference to --no-cull {diff:.2e} at pixel {at}; lights evaluated per pixel {m:.2} (max {max}) of {}", scene.lights.len());
+    assert!(diff <= brume_render::cull::DEFAULT_EPSILON + 1e-6, "culling left out {diff:e} of pixel {at}");
+    assert!(culled.all_finite() && all.all_finite());
+    assert!(m < scene.lights.len() as f64 / 3.0, "culling the city evaluates {m} lights per pixel");
+}

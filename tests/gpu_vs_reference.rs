@@ -50,14 +50,18 @@ fn one_renderer_renders_frames_with_moving_camera_and_lights() {
     }
 }
 
+/// A renderer built for one light renders a frame of two (issue 13: lights are not fixed when
+/// it is built), as the integrator does.
 #[test]
-fn a_frame_with_another_light_count_is_refused() {
+fn a_frame_with_another_light_count_matches_the_integrator() {
     let scene = scene("light-ahead.toml");
     let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
     let mut state = FrameState::of_scene(&scene);
-    state.lights.push(state.lights[0].clone());
-    let err = renderer.render(&state).expect_err("two lights into a one-light renderer");
-    assert!(err.to_string().contains("built for 1"), "{err}");
+    let mut second = state.lights[0].clone();
+    second.position[0] = -second.position[0];
+    state.lights.push(second);
+    let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, "two lights in a renderer built for one");
+    assert_within_1e_3(&c, "two lights");
 }
 
 /// Every phase function, each with its own shader variant and table, on the light-ahead and

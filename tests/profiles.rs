@@ -113,11 +113,11 @@ fn one_renderer_follows_moving_and_turning_headlamps() {
         // Turned lamps see the eye from another side: both are rebuilt.
         assert_eq!(renderer.frame_table_stats().expect("slice tables").built, 2, "frame {step}");
     }
-    // A frame may move lights, not change their kind.
+    // A frame's lights are of the kinds the renderer compiled: no point lights here.
     let mut state = FrameState::of_scene(&scene);
     state.lights[1].emitter = Emitter::Point;
-    let err = renderer.render(&state).expect_err("a profile light turned into a point light").to_string();
-    assert!(err.contains("light[1]") && err.contains("not change their kind"), "{err}");
+    let err = renderer.render(&state).expect_err("a point light in a profile-only renderer").to_string();
+    assert!(err.contains("light[1]") && err.contains("shader code was left out"), "{err}");
 }
 
 /// The ego car's headlamps move with the camera: their slice tables are built on the first frame

@@ -43,12 +43,19 @@ const EXPECTED: &[Expected] = &[
     ("tests/scenes/constant-point.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
     ("tests/scenes/many-lamps.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
     ("tests/scenes/cull-adversarial.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/city-night-fog.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point", "profile"]),
+    ("tests/scenes/city-small.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point", "profile"]),
+    ("tests/scenes/dynamic-lights.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point", "profile"]),
+    ("assets/scenes/city/lights-10.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/city/lights-30.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/city/lights-100.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point"]),
+    ("assets/scenes/city/lights-300.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point"]),
 ];
 
 #[test]
 fn every_committed_scene_gets_the_expected_variant() {
     let mut seen = 0;
-    for dir in ["assets/scenes", "assets/scenes/report", "assets/scenes/report-profiles", "tests/scenes"] {
+    for dir in ["assets/scenes", "assets/scenes/report", "assets/scenes/report-profiles", "assets/scenes/city", "tests/scenes"] {
         for entry in std::fs::read_dir(root().join(dir)).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().map(|e| e != "toml").unwrap_or(true) {
@@ -87,7 +94,7 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
         let inputs = MethodInputs { phases: &v.phases, profiles: &s.profiles, kinds: &v.light_kinds, profile_lights };
         let resources = v.method.imp().resources(&inputs);
         let frame_buffers = v.method.imp().frame_tables(&inputs).map(|t| t.buffers()).unwrap_or_default();
-        let interface = ScatterPass::interface(v.has_kind(LightKind::Profile), &resources, &frame_buffers);
+        let interface = ScatterPass::interface(v.has_kind(LightKind::Profile), s.lights.len(), &resources, &frame_buffers);
         let names: Vec<String> = interface.entries().iter().map(|e| e.name.clone()).collect();
         (program::scatter_program(&v, &inputs, &interface), names)
     };

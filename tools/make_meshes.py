@@ -4,7 +4,8 @@
 road.obj: a 7 m wide asphalt road along -z from z = +10 to z = -400 with 0.5 m grey verges,
 on y = 0. posts.obj: square lamp posts 0.16 m wide and 6 m tall every 30 m on both sides.
 wall.obj: a 20 m wide, 8 m tall wall across the road at z = -60 (for the 'light close to the
-view rays' test scene). Units are metres, y up; faces are counter-clockwise seen from above/front.
+view rays' test scene). city-road.obj: the city scene's road (tools/make_city.py), two 3.5 m
+lanes along -z from z = +10 to z = -8000 with 0.5 m verges and 2 m pavements. Units are metres, y up; faces are counter-clockwise seen from above/front.
 """
 import os
 
@@ -59,3 +60,14 @@ write("posts.obj", [("steel", posts)], [("steel", 0.35)])
 wall = new()
 quad(wall, (-10, 0, -60), (10, 0, -60), (10, 8, -60), (-10, 8, -60))
 write("wall.obj", [("concrete", wall)], [("concrete", 0.4)])
+
+# The city's road: long enough for tools/make_city.py's largest sweep scene (300 lamps, 25 m
+# apart, 7.5 km).
+city, city_verge, pavement = new(), new(), new()
+quad(city, (-3.5, 0, 10), (3.5, 0, 10), (3.5, 0, -8000), (-3.5, 0, -8000))
+quad(city_verge, (-4.0, 0, 10), (-3.5, 0, 10), (-3.5, 0, -8000), (-4.0, 0, -8000))
+quad(city_verge, (3.5, 0, 10), (4.0, 0, 10), (4.0, 0, -8000), (3.5, 0, -8000))
+quad(pavement, (-6.0, 0.15, 10), (-4.0, 0.15, 10), (-4.0, 0.15, -8000), (-6.0, 0.15, -8000))
+quad(pavement, (4.0, 0.15, 10), (6.0, 0.15, 10), (6.0, 0.15, -8000), (4.0, 0.15, -8000))
+write("city-road.obj", [("asphalt", city), ("verge", city_verge), ("pavement", pavement)],
+      [("asphalt", 0.08), ("verge", 0.3), ("pavement", 0.25)])

@@ -102,7 +102,8 @@ fn lights_added_and_removed_through_the_c_abi_match_a_renderer_built_for_them() 
     let (r, rc) = open(4, v2);
     assert_eq!(rc, BRUME_INVALID_ARGUMENT, "a scene of 10 lights does not fit a capacity of 4");
     assert!(r.is_null() && message().contains("light_capacity = 4"), "{}", message());
-    let (_, rc) = open(5000, v2);
+    let max = brume_render::engine::MAX_LIGHT_CAPACITY;
+    let (_, rc) = open(max as u32 + 1, v2);
     assert_eq!(rc, BRUME_INVALID_ARGUMENT);
-    assert!(message().contains("at most 4096"), "{}", message());
+    assert!(message().contains(&format!("at most {max}")), "{}", message());
 }

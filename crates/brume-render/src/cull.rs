@@ -12,8 +12,8 @@
 
 use crate::camera::CameraBasis;
 use crate::scene::{Emitter, Light, Medium, ProfileRef};
-use brume_tables::cull::{LightFromTile, TileCone};
-use brume_tables::vec3::{angle, normalize};
+use brume_tables::cull::{LightFromTile, RayGrid, TileCone};
+use brume_tables::vec3::{angle, normalize, sub};
 
 /// Culling's settings, fixed when a renderer is built.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -77,6 +77,29 @@ pub fn tile_cone(camera: &CameraBasis, tx: u32, ty: u32, tile: u32) -> TileCone 
     TileCone { eye: camera.eye, axis, half_angle, max_distance: f64::INFINITY }
 }
 
+/// The rays through a tile's pixel centres (`CameraBasis::ray`), the only rays the scatter pass
+/// evaluates: a lamp seen inside the tile's cone but between them gets a finite bound (far
+/// street lamps along the road all lie in the cone of the tiles at the vanishing point).
+pub fn tile_grid(camera: &CameraBasis, tx: u32, ty: u32, tile: u32) -> RayGrid {
+    let (w, h) = (camera.width as f64, camera.height as f64);
+    let nx = tile.min(camera.width - tx * tile);
+    let ny = tile.min(camera.height - ty * tile);
+    // x = ndc_x · tan_h; y = −ndc_y · tan_v, so the tile's last row has the smallest y.
+    let x0 = (((tx * tile) as f64 + 0.5) / w * 2.0 - 1.0) * camera.tan_half_h;
+    let y0 = -((((ty * tile + ny - 1) as f64) + 0.5) / h * 2.0 - 1.0) * camera.tan_half_v;
+    RayGrid {
+        right: camera.right,
+        up: camera.up,
+        forward: camera.forward,
+        x0,
+        dx: 2.0 * camera.tan_half_h / w,
+        nx,
+        y0,
+        dy: 2.0 * camera.tan_half_v / h,
+        ny,
+    }
+}
+
 /// The largest candela a light sends in any direction, per channel.
 fn max_intensity(light: &Light, profiles: &[ProfileRef]) -> [f64; 3] {
     match &light.emitter {
@@ -122,10 +145,11 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
         for tx in 0..nx {
             let k = (ty * nx + tx) as usize;
             let cone = tile_cone(camera, tx, ty, settings.tile);
+            let grid = tile_grid(camera, tx, ty, settings.tile);
             // Per light: where the tile sees it, and the largest medium factor of its channels.
             seen.clear();
             for (light, max) in lights.iter().zip(&maxima) {
-                let s = LightFromTile::new(&cone, light.position);
+                let s = LightFromTile::new(&cone, light.position).at_least(grid.angle_lower_bound(sub(light.position, camera.eye)));
                 let factor = (0..3)
                     .map(|c| {
                         if scattering[c] == 0.0 || max[c] == 0.0 {
@@ -193,6 +217,30 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn a_tile_grid_holds_exactly_its_pixel_centres_rays() {
+        let cam = camera();
+        for (tx, ty) in [(0, 0), (3, 2), (6, 3)] {
+            let g = tile_grid(&cam, tx, ty, 16);
+            assert_eq!((g.nx, g.ny), (16.min(100 - tx * 16), 16.min(60 - ty * 16)));
+            let mut found = 0;
+            for i in 0..g.nx {
+                for j in 0..g.ny {
+                    let (x, y) = (g.x0 + g.dx * i as f64, g.y0 + g.dy * j as f64);
+                    let grid_ray = normalize(brume_tables::vec3::add(
+                        g.forward,
+                        brume_tables::vec3::add(brume_tables::vec3::scale(g.right, x), brume_tables::vec3::scale(g.up, y)),
+                    ));
+                    // Row j of the grid is the tile's row (ny − 1 − j) from the top.
+                    let pixel = normalize(cam.ray(tx * 16 + i, ty * 16 + g.ny - 1 - j));
+                    assert!(angle(grid_ray, pixel) < 1e-12, "tile ({tx}, {ty}), grid point ({i}, {j})");
+                    found += 1;
+                }
+            }
+            assert_eq!(found, g.nx * g.ny);
         }
     }
 

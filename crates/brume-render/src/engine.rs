@@ -41,9 +41,11 @@ pub struct RendererOptions {
 }
 
 pub const DEFAULT_LIGHT_CAPACITY: usize = 256;
-/// Each light costs 64 bytes of frame data per slot and, with culling, up to 8 bytes per tile
-/// and depth bucket of the tile lists (44 MiB at 1280×720 for 1024 lights in every tile).
-pub const MAX_LIGHT_CAPACITY: usize = 4096;
+/// The lights that fit one uniform buffer of 64 KiB (maxUniformBufferRange on lavapipe and
+/// most desktop GPUs; a device with less takes fewer, checked when a renderer is built) after
+/// the frame header, 64 bytes each.
+pub const MAX_LIGHT_CAPACITY: usize =
+    (65536 - std::mem::size_of::<crate::gpu::layout::FrameHeader>()) / std::mem::size_of::<crate::gpu::layout::GpuLight>();
 
 impl Default for RendererOptions {
     fn default() -> Self {
@@ -157,10 +159,10 @@ impl Engine {
             frame_buffers.push(crate::cull::TILE_LISTS);
         }
         let profiles = variant.has_kind(LightKind::Profile);
-        let raster_interface = RasterPass::interface(profiles);
+        let raster_interface = RasterPass::interface(profiles, capacity);
         let raster_shaders = RasterShaders::compile(&program::plain_program(&variant, &raster_interface))?;
         let scatter_parts = if variant.scatter {
-            let interface = ScatterPass::interface(profiles, &resources, &frame_buffers);
+            let interface = ScatterPass::interface(profiles, capacity, &resources, &frame_buffers);
             let mut program = program::scatter_program(&variant, &inputs, &interface);
             if let Some(c) = &variant.cull {
                 program.defines.extend(crate::cull::defines(c, scene.width));
@@ -175,6 +177,15 @@ impl Engine {
         let extent = vk::Extent2D { width: scene.width, height: scene.height };
         let webs = profiles.then(|| profiles::pack_webs(&scene.profiles));
         let slot_bytes = SLOT_BYTES_PER_PIXEL + if options.compositor { COMPOSITOR_BYTES_PER_PIXEL } else { 0 };
+        let frame_bytes = crate::gpu::frame_data::bytes(capacity);
+        if frame_bytes > ctx.limits().max_uniform_buffer_range {
+            let fits = crate::gpu::frame_data::lights_fitting(ctx.limits().max_uniform_buffer_range);
+            return Err(Error::Other(format!(
+                "light capacity {capacity} needs {frame_bytes} bytes of frame data, above this device's uniform buffer limit of \
+                 {} bytes (maxUniformBufferRange): give a capacity of at most {fits}",
+                ctx.limits().max_uniform_buffer_range
+            )));
+        }
         check_device_limits(
             scene,
             ctx.limits(),
@@ -324,6 +335,7 @@ mod tests {
     fn lavapipe() -> brume_vk::DeviceLimits {
         brume_vk::DeviceLimits {
             max_storage_buffer_range: 128 << 20,
+            max_uniform_buffer_range: 65536,
             max_image_dimension_2d: 16384,
             max_image_array_layers: 2048,
             max_allocation_bytes: 2 << 30,

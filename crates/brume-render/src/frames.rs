@@ -124,7 +124,7 @@ impl FrameSlot {
             ctx,
             "frame data",
             frame_data::bytes(light_capacity),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
         let framebuffer = engine.raster.framebuffer(ctx, &colour, &depth)?;

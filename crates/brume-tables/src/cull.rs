@@ -69,6 +69,61 @@ impl LightFromTile {
     }
 }
 
+/// The rays through a rectangular grid of points (the pixel centres of a screen tile) on the
+/// image plane at distance 1 along `forward`: the points `forward + x·right + y·up` for
+/// x = x0 + i·dx (i < nx) and y = y0 + j·dy (j < ny), with `right`, `up`, `forward` orthonormal.
+#[derive(Clone, Copy, Debug)]
+pub struct RayGrid {
+    pub right: Vec3,
+    pub up: Vec3,
+    pub forward: Vec3,
+    pub x0: f64,
+    pub dx: f64,
+    pub nx: u32,
+    pub y0: f64,
+    pub dy: f64,
+    pub ny: u32,
+}
+
+/// The shader's rays and lights are f32: an angle below this (radians) is taken as 0.
+pub const GRID_ANGLE_SLACK: f64 = 1e-6;
+
+impl RayGrid {
+    /// A lower bound on the angle between the direction from the eye to a light (`to_light`)
+    /// and every ray of the grid; 0 when the light is not in front of the image plane.
+    ///
+    /// With p = to_light / (its forward part) and c a grid point (both at distance 1), u = c − p
+    /// lies in the plane, so |c × p| = |u × p| ≥ |u| (p's part across u is at least its forward
+    /// part, 1), and sin γ = |c × p| / (|c| |p|) ≥ δ / (|c|_max |p|), δ the distance from p to the
+    /// nearest grid point (rounding each axis, the grid being rectangular) and |c|_max that of a
+    /// corner. `GRID_ANGLE_SLACK` less, for the shader's f32.
+    pub fn angle_lower_bound(&self, to_light: Vec3) -> f64 {
+        let z = crate::vec3::dot(to_light, self.forward);
+        if !(z > 0.0) {
+            return 0.0;
+        }
+        let (px, py) = (crate::vec3::dot(to_light, self.right) / z, crate::vec3::dot(to_light, self.up) / z);
+        let nearest = |p: f64, p0: f64, d: f64, n: u32| p0 + d * ((p - p0) / d).round().clamp(0.0, (n - 1) as f64);
+        let (cx, cy) = (nearest(px, self.x0, self.dx, self.nx), nearest(py, self.y0, self.dy, self.ny));
+        let delta = ((cx - px).powi(2) + (cy - py).powi(2)).sqrt();
+        let corner = |x: f64, y: f64| (x * x + y * y + 1.0).sqrt();
+        let (x1, y1) = (self.x0 + self.dx * (self.nx - 1) as f64, self.y0 + self.dy * (self.ny - 1) as f64);
+        let c_max = corner(self.x0, self.y0).max(corner(x1, self.y0)).max(corner(self.x0, y1)).max(corner(x1, y1));
+        let p_norm = (px * px + py * py + 1.0).sqrt();
+        let sin = (delta / (c_max * p_norm) * (1.0 - 1e-12)).min(1.0);
+        (sin.asin() - GRID_ANGLE_SLACK).max(0.0)
+    }
+}
+
+impl LightFromTile {
+    /// The same light with its angle from the tile's rays raised to `gamma` where that is
+    /// larger (from [`RayGrid::angle_lower_bound`]: the shader evaluates only the pixel
+    /// centres' rays, so a light seen inside the tile's cone but between them is bounded).
+    pub fn at_least(self, gamma: f64) -> LightFromTile {
+        LightFromTile { gamma: self.gamma.max(gamma), ..self }
+    }
+}
+
 /// An upper bound on `∫_0^d dt / r²` over every ray of `tile` and every d up to its depth, for
 /// a light at `light`; +∞ when a ray of the tile can pass through the light.
 pub fn inverse_square_bound(tile: &TileCone, light: Vec3) -> f64 {
@@ -188,6 +243,59 @@ mod tests {
         }
         println!("{checked} rays checked; {finite} of 3000 tiles had a finite bound; tightest bound / truth {tightest:.3}");
         assert!(finite > 1000, "the bound must be finite for most tiles to be of use ({finite})");
+    }
+
+    /// Over the pixel-centre rays of a grid, the raised angle still bounds the integrator:
+    /// 2000 random grids (any field of view, tile, camera turn), lights near the grid's rays
+    /// (within a few pixels, some on a ray), every ray of the grid.
+    #[test]
+    fn the_grid_bound_never_underestimates_the_integrator_at_the_grid_rays() {
+        let mut rng = Rng(2026_12_18);
+        let (mut checked, mut finite, mut tightest) = (0, 0, f64::INFINITY);
+        for _ in 0..2000 {
+            let forward = rng.unit();
+            let helper = if forward[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+            let right = normalize(cross(forward, helper));
+            let up = cross(right, forward);
+            let (nx, ny) = (1 + (rng.next() * 8.0) as u32, 1 + (rng.next() * 8.0) as u32);
+            let dx = rng.log_range(1e-4, 0.02);
+            let dy = dx * rng.range(0.8, 1.25);
+            let (x0, y0) = (rng.range(-1.0, 1.0), rng.range(-0.6, 0.6));
+            let grid = RayGrid { right, up, forward, x0, dx, nx, y0, dy, ny };
+            let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
+            // A light near the grid: a grid point moved by up to three pixels (or none).
+            let moved = if rng.next() < 0.1 { 0.0 } else { rng.range(0.0, 3.0) };
+            let (gx, gy) = (x0 + dx * rng.range(-1.0, nx as f64), y0 + dy * rng.range(-1.0, ny as f64));
+            let point = [gx + moved * dx * rng.range(-1.0, 1.0), gy + moved * dy * rng.range(-1.0, 1.0)];
+            let dir = normalize(add(forward, add(scale(right, point[0]), scale(up, point[1]))));
+            let light = add(eye, scale(dir, rng.log_range(0.05, 3000.0)));
+            let seen = LightFromTile { r0: norm(sub(light, eye)), gamma: 0.0 }.at_least(grid.angle_lower_bound(sub(light, eye)));
+            let max_distance = if rng.next() < 0.5 { f64::INFINITY } else { rng.log_range(0.5, 3000.0) };
+            let sigma_t = rng.log_range(1e-4, 0.5);
+            let sigma_s = sigma_t * rng.range(0.0, 1.0);
+            let phase = phase(&mut rng);
+            let intensity = rng.log_range(1.0, 1e6);
+            let bound = seen.medium_factor(intensity, sigma_t, sigma_s, &phase) * seen.inverse_square_bound(max_distance);
+            if bound.is_finite() {
+                finite += 1;
+            }
+            for i in 0..nx {
+                for j in 0..ny {
+                    let (x, y) = (x0 + dx * i as f64, y0 + dy * j as f64);
+                    let v = normalize(add(forward, add(scale(right, x), scale(up, y))));
+                    let d = if max_distance.is_finite() { max_distance * rng.next().max(1e-9) } else { f64::INFINITY };
+                    let a = point_airlight(&RayLight::new(eye, v, d, light), sigma_t, sigma_s, intensity, &phase);
+                    let truth = a.value + a.error.abs();
+                    assert!(truth <= bound, "under-estimate: {truth:e} > bound {bound:e} (grid {grid:?}, light {light:?}, ray ({i}, {j}))");
+                    if truth > 0.0 && bound.is_finite() {
+                        tightest = tightest.min(bound / truth);
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        println!("{checked} grid rays checked; {finite} of 2000 grids had a finite bound; tightest bound / truth {tightest:.3}");
+        assert!(finite > 1500, "lights between the rays must get a finite bound ({finite})");
     }
 
     #[test]

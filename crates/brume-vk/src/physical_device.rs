@@ -22,6 +22,7 @@ pub struct DeviceInfo {
 #[derive(Clone, Copy, Debug)]
 pub struct DeviceLimits {
     pub max_storage_buffer_range: u64,
+    pub max_uniform_buffer_range: u64,
     pub max_image_dimension_2d: u32,
     pub max_image_array_layers: u32,
     /// The largest single allocation (`maxMemoryAllocationSize`, Vulkan 1.1).
@@ -47,6 +48,7 @@ pub fn limits(instance: &ash::Instance, pd: vk::PhysicalDevice) -> DeviceLimits 
         .unwrap_or(0);
     DeviceLimits {
         max_storage_buffer_range: l.max_storage_buffer_range as u64,
+        max_uniform_buffer_range: l.max_uniform_buffer_range as u64,
         max_image_dimension_2d: l.max_image_dimension2_d,
         max_image_array_layers: l.max_image_array_layers,
         max_allocation_bytes,

@@ -54,8 +54,13 @@ pub fn light(l: &Light) -> GpuLight {
     }
 }
 
-/// Bytes of the frame data for `lights` lights (at least one light's room: an empty runtime
-/// array still needs a buffer).
+/// Bytes of the frame data (a uniform buffer) for room for `lights` lights (at least one: the
+/// shader's array has at least one element).
 pub fn bytes(lights: usize) -> u64 {
     (std::mem::size_of::<FrameHeader>() + std::mem::size_of::<GpuLight>() * lights.max(1)) as u64
+}
+
+/// The most lights whose frame data fits `uniform_bytes`.
+pub fn lights_fitting(uniform_bytes: u64) -> u64 {
+    uniform_bytes.saturating_sub(std::mem::size_of::<FrameHeader>() as u64) / std::mem::size_of::<GpuLight>() as u64
 }

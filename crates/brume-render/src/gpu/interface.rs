@@ -10,8 +10,13 @@ use std::sync::Arc;
 /// What a binding holds.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Slot {
-    /// The frame header and its lights (`frame.glsl`'s `frame`).
-    FrameData,
+    /// The frame header and room for `lights` lights (`frame.glsl`'s `frame`): a uniform
+    /// buffer, std140 (the shared structs' std430 offsets are std140's too: `gpu/layout.rs`).
+    /// On lavapipe a storage buffer's loads cost 2.8× the whole scatter pass of seven point
+    /// lights (issue 13, item 3, docs/culling.md).
+    FrameData {
+        lights: u32,
+    },
     /// `readonly buffer { ELEM data[]; } NAME`.
     ReadBuffer {
         element: &'static str,
@@ -40,7 +45,8 @@ pub enum Slot {
 impl Slot {
     fn descriptor_type(&self) -> vk::DescriptorType {
         match self {
-            Slot::FrameData | Slot::ReadBuffer { .. } | Slot::ReadBufferArray { .. } | Slot::WriteBuffer { .. } | Slot::Buffer { .. } => {
+            Slot::FrameData { .. } => vk::DescriptorType::UNIFORM_BUFFER,
+            Slot::ReadBuffer { .. } | Slot::ReadBufferArray { .. } | Slot::WriteBuffer { .. } | Slot::Buffer { .. } => {
                 vk::DescriptorType::STORAGE_BUFFER
             }
             Slot::Sampler2D | Slot::Sampler2DArray => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -115,8 +121,8 @@ impl Interface {
             let at = format!("set = 0, binding = {i}");
             let name = &e.name;
             out.push_str(&match &e.slot {
-                Slot::FrameData => format!(
-                    "layout(std430, {at}) readonly buffer FrameData {{\n{}    GpuLight lights[];\n}} frame;\n",
+                Slot::FrameData { lights } => format!(
+                    "layout(std140, {at}) uniform FrameData {{\n{}    GpuLight lights[{lights}];\n}} frame;\n",
                     FrameHeader::glsl_members()
                 ),
                 Slot::ReadBuffer { element } => {
@@ -146,8 +152,14 @@ mod tests {
     fn bindings_and_declarations_come_from_one_list() {
         let c = vk::ShaderStageFlags::COMPUTE;
         let mut i = Interface::new();
-        i.add("frame", Slot::FrameData, c).add("depth_image", Slot::Sampler2D, c).add("out", Slot::WriteImage { format: "rgba32f" }, c);
+        i.add("frame", Slot::FrameData { lights: 3 }, c).add("depth_image", Slot::Sampler2D, c).add(
+            "out",
+            Slot::WriteImage { format: "rgba32f" },
+            c,
+        );
         let g = i.glsl();
+        assert!(g.contains("uniform FrameData {") && g.contains("GpuLight lights[3];"), "{g}");
+        assert_eq!(i.bindings()[0].ty, vk::DescriptorType::UNIFORM_BUFFER);
         assert!(g.contains("binding = 1) uniform sampler2D depth_image;"), "{g}");
         assert!(g.contains("binding = 2, rgba32f) uniform writeonly image2D out;"), "{g}");
         assert_eq!(i.bindings()[2].ty, vk::DescriptorType::STORAGE_IMAGE);

@@ -211,6 +211,20 @@ mod tests {
         check::<ProbeRayGpu>();
     }
 
+    /// `FrameHeader` and `GpuLight` travel in a uniform buffer (std140): with no arrays among
+    /// their fields, std140 places each field as std430 does, and an array of `GpuLight` has a
+    /// stride of its size if that is a multiple of 16.
+    #[test]
+    fn the_frame_data_is_std140_too() {
+        for (name, fields, size) in [
+            ("FrameHeader", FrameHeader::fields(), std::mem::size_of::<FrameHeader>()),
+            ("GpuLight", GpuLight::fields(), std::mem::size_of::<GpuLight>()),
+        ] {
+            assert!(fields.iter().all(|f| !f.glsl.contains('[')), "{name} has an array field");
+            assert_eq!(size % 16, 0, "{name}: std140 rounds a struct to 16 bytes");
+        }
+    }
+
     #[test]
     fn glsl_declarations_list_every_field_in_order() {
         let g = GpuLight::glsl();

@@ -98,9 +98,13 @@ impl RasterShaders {
 
 impl RasterPass {
     /// What the raster shaders read: the frame data and, with profile lights, the webs.
-    pub fn interface(profiles: bool) -> Interface {
+    pub fn interface(profiles: bool, light_capacity: usize) -> Interface {
         let mut i = Interface::new();
-        i.add("frame", Slot::FrameData, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT);
+        i.add(
+            "frame",
+            Slot::FrameData { lights: light_capacity.max(1) as u32 },
+            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+        );
         if profiles {
             let fs = vk::ShaderStageFlags::FRAGMENT;
             i.add("profile_dir", Slot::ReadBuffer { element: "ProfileEntry" }, fs).add(

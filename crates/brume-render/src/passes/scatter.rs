@@ -36,10 +36,10 @@ pub struct ScatterPass {
 impl ScatterPass {
     /// What the scatter shader reads and writes; `floor.comp` uses `frame`, `depth_image` and
     /// `out_airlight` of the same set. `frame_buffers` are the method's per-frame tables.
-    pub fn interface(profiles: bool, resources: &[MethodResource], frame_buffers: &[FrameBinding]) -> Interface {
+    pub fn interface(profiles: bool, light_capacity: usize, resources: &[MethodResource], frame_buffers: &[FrameBinding]) -> Interface {
         let c = vk::ShaderStageFlags::COMPUTE;
         let mut i = Interface::new();
-        i.add("frame", Slot::FrameData, c)
+        i.add("frame", Slot::FrameData { lights: light_capacity.max(1) as u32 }, c)
             .add("depth_image", Slot::Sampler2D, c)
             .add("surface_image", Slot::Sampler2D, c)
             .add("out_final", Slot::WriteImage { format: "rgba32f" }, c)
