@@ -286,6 +286,7 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     }
     let (mut raster, mut scatter, mut floor, mut kept_build) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut cull_build = Vec::new();
+    let mut floor_host = Vec::new();
     let mut last = brume_render::FrameImages::default();
     for _ in 0..frames {
         let (image, t) = renderer.render(&state)?;
@@ -294,8 +295,9 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
         raster.push(t.raster_ns);
         scatter.push(t.scatter_ns);
         kept_build.push(t.tables_ns);
-        if let Some(f) = renderer.floor_pass_ns()? {
+        if let Some((f, host)) = renderer.floor_pass_times()? {
             floor.push(f);
+            floor_host.push(host);
         }
     }
     check_validation(&renderer)?;
@@ -351,7 +353,12 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     if floor.is_empty() {
         println!("  floor          n/a  (no scatter pass in this variant)");
     } else {
-        println!("  floor    {:>9.3} ms  (reads depth, writes colour: no scatter pass can beat it)", median(floor) / 1e6);
+        println!(
+            "  floor    {:>9.3} ms  (reads depth, writes colour: no scatter pass can beat it; {:.3} ms on the host's clock \
+             around its submission)",
+            median(floor) / 1e6,
+            median(floor_host) / 1e6
+        );
     }
     if against_no_cull {
         if renderer.variant().cull.is_none() {

@@ -14,7 +14,8 @@ for n in 10 30 100 300; do
     echo "$out"
     culled=$(sed -n 's/^  scatter *\([0-9.]*\) ms.*/\1/p' <<<"$out")
     unculled=$(sed -n 's/^  no cull *\([0-9.]*\) ms.*/\1/p' <<<"$out")
-    floor=$(sed -n 's/^  floor *\([0-9.]*\) ms.*/\1/p' <<<"$out")
+    # The floor on the host's clock: lavapipe's timestamps around it are unreliable (docs/culling.md).
+    floor=$(sed -n 's/^  floor .*; \([0-9.]*\) ms on the host.*/\1/p' <<<"$out")
     mean=$(sed -n 's/.*evaluated per pixel mean \([0-9.]*\), max \([0-9]*\) of.*/\1/p' <<<"$out")
     max=$(sed -n 's/.*evaluated per pixel mean \([0-9.]*\), max \([0-9]*\) of.*/\2/p' <<<"$out")
     diff=$(sed -n 's/.*max relative difference \([0-9.e+-]*\), p99 \([0-9.e+-]*\) .*/\1/p' <<<"$out")

@@ -37,12 +37,11 @@ def main(src, dst, device):
         out.append(f'<polyline points="{pts}" fill="none" stroke="{colour}" stroke-width="2"/>')
         out += [f'<circle cx="{X(a):.1f}" cy="{Y(b):.1f}" r="3" fill="{colour}"/>' for a, b in zip(n, s)]
         out.append(f'<text x="{L + 12}" y="{T + 16 + 16 * k}" fill="{colour}">{label}</text>')
-    # lavapipe's timestamps around the floor pass read either ~16 ms or ~0.05 ms at 1280×720
-    # (docs/culling.md): the larger reading is the pass.
-    f = max(floor)
+    # The floor pass on the host's clock (lavapipe's timestamps around it are unreliable).
+    f = sorted(floor)[len(floor) // 2]
     if f > 10 ** lo_y:
         out.append(f'<line x1="{L}" x2="{W - R}" y1="{Y(f):.1f}" y2="{Y(f):.1f}" stroke="#7f8c8d" stroke-dasharray="4 3"/>')
-        out.append(f'<text x="{W - R - 4}" y="{Y(f) - 4:.1f}" text-anchor="end" fill="#7f8c8d">floor pass {f:.0f} ms</text>')
+        out.append(f'<text x="{W - R - 4}" y="{Y(f) - 4:.1f}" text-anchor="end" fill="#7f8c8d">floor pass {f:.0f} ms (host clock)</text>')
     out.append("</svg>\n")
     open(dst, "w").write("\n".join(out))
     print("wrote", dst)

@@ -141,6 +141,18 @@ impl Renderer {
                 targets.out_airlight.discard_for_compute_writes(d, cb.raw());
                 timestamps.write(d, cb.raw(), vk::PipelineStageFlags::TOP_OF_PIPE, 0);
                 pass.dispatch(d, cb.raw(), &pass.floor, &targets.set, engine.extent);
+                // As after the scatter pass: without a barrier lavapipe took the end timestamp
+                // before the dispatch had run (0.04–0.5 ms read for a 16 ms pass).
+                targets.out_airlight.barrier(
+                    d,
+                    cb.raw(),
+                    vk::ImageLayout::GENERAL,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    vk::AccessFlags::SHADER_WRITE,
+                    vk::AccessFlags::TRANSFER_READ,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::PipelineStageFlags::TRANSFER,
+                );
                 timestamps.write(d, cb.raw(), vk::PipelineStageFlags::BOTTOM_OF_PIPE, 1);
                 unsafe { d.end_command_buffer(cb.raw()) }?;
                 Some(Floor { cb, timestamps })
@@ -485,13 +497,22 @@ impl Renderer {
     /// GPU time of the floor pass (reads depth, writes colour), nanoseconds, on slot 0's images
     /// after a frame; `None` for a variant without a scatter pass. Needs no frame in flight.
     pub fn floor_pass_ns(&mut self) -> Result<Option<f64>> {
+        Ok(self.floor_pass_times()?.map(|(device, _)| device))
+    }
+
+    /// The floor pass's time from timestamp queries and on the host's clock around its
+    /// submission and wait (nanoseconds): on lavapipe the timestamps around this lone dispatch
+    /// read 0.04–0.5 ms for a pass that takes about 16 ms of wall time (docs/culling.md).
+    pub fn floor_pass_times(&mut self) -> Result<Option<(f64, f64)>> {
         let Some(floor) = &self.floor else { return Ok(None) };
         if let Some(p) = self.slots.iter().find_map(|s| s.pending) {
             return Err(Error::Other(format!("read frame {} before timing the floor pass", p.frame)));
         }
+        let start = std::time::Instant::now();
         self.engine.ctx.submit_and_wait(floor.cb.raw())?;
+        let host = start.elapsed().as_secs_f64() * 1e9;
         let ts = floor.timestamps.read_ns()?;
-        Ok(Some(ts[1] - ts[0]))
+        Ok(Some((ts[1] - ts[0], host)))
     }
 }
 
