@@ -111,7 +111,7 @@ fn a_frame_of_no_lights_is_the_fogged_surface() {
 #[test]
 fn more_lights_than_the_capacity_is_an_error() {
     let scene = scene();
-    let options = RendererOptions { light_capacity: 12, ..common::options() };
+    let options = RendererOptions { light_capacity: Some(12), ..common::options() };
     let mut r = Renderer::new(&scene, &options).expect("renderer");
     let mut lights = scene.lights.clone();
     lights.extend(pick(&scene, &[0, 1]));
@@ -121,11 +121,15 @@ fn more_lights_than_the_capacity_is_an_error() {
     let e = r.render(&FrameState { lights, ..state.clone() }).unwrap_err().to_string();
     assert!(e.contains("13 lights") && e.contains("capacity of 12") && e.contains("light_capacity"), "{e}");
     // A scene with more lights than the capacity is refused when the renderer is built.
-    let few = RendererOptions { light_capacity: 4, ..common::options() };
+    let few = RendererOptions { light_capacity: Some(4), ..common::options() };
     let e = Renderer::new(&scene, &few).err().expect("refused").to_string();
     assert!(e.contains("capacity 4") && e.contains("10 light(s)"), "{e}");
-    let e = Renderer::new(&scene, &RendererOptions { light_capacity: 0, ..common::options() }).err().expect("refused").to_string();
+    let e = Renderer::new(&scene, &RendererOptions { light_capacity: Some(0), ..common::options() }).err().expect("refused").to_string();
     assert!(e.contains("capacity 0"), "{e}");
+    // By default the capacity is 256, or the scene's lights where it has more.
+    let path = common::root().join("assets/scenes/city/lights-300.toml");
+    let big = Scene::load(&path).expect("the 300-lamp sweep scene");
+    assert_eq!(Renderer::new(&big, &common::options()).expect("renderer").light_capacity(), 300);
 }
 
 #[test]

@@ -38,8 +38,9 @@ typedef struct BrumeOpenOptions {
     uint32_t mode;             /* which pipeline to build at open; the other is built on its first frame */
     uint32_t frames_in_flight; /* 1 to 4; 0 for the default, 2 */
     uint32_t light_capacity;   /* since version 2: the most lights a frame may have (at most
-                                * 4096); 0 for the default, 256. A version 1 struct (12 bytes)
-                                * is still accepted and gets the default. */
+                                * 1021); 0 for the default: 256, or the scene's lights if more.
+                                * A version 1 struct (12 bytes) is still accepted and gets the
+                                * default. */
 } BrumeOpenOptions;
 
 /* Loads the scene and builds the device, tables and pipelines (standalone mode). *out is NULL

@@ -144,7 +144,7 @@ impl BrumeRenderer {
             let options = RendererOptions {
                 compositor: mode == Mode::Compositor,
                 frames_in_flight: self.frames_in_flight,
-                light_capacity: self.light_capacity,
+                light_capacity: Some(self.light_capacity),
                 ..RendererOptions::default()
             };
             *slot = Some(Renderer::new(&self.scene, &options).map_err(|e| Fail(BRUME_FAILED, e.to_string()))?);
@@ -216,9 +216,9 @@ pub unsafe extern "C" fn brume_open_with(
         if scene_toml_path.is_null() {
             return Err(invalid(format!("{f}: scene_toml_path is NULL")));
         }
-        let default_capacity = brume_render::engine::DEFAULT_LIGHT_CAPACITY;
+        // 0: the default, resolved once the scene is loaded.
         let (mode, frames_in_flight, light_capacity) = match options.as_ref() {
-            None => (Mode::Standalone, 2, default_capacity),
+            None => (Mode::Standalone, 2, 0),
             Some(o) => {
                 if (o.struct_size as usize) < OPEN_OPTIONS_V1_BYTES {
                     return Err(invalid(format!(
@@ -243,10 +243,9 @@ pub unsafe extern "C" fn brume_open_with(
                 // A version 1 client's struct ends before light_capacity.
                 let capacity =
                     if (o.struct_size as usize) < std::mem::size_of::<BrumeOpenOptions>() { 0 } else { o.light_capacity as usize };
-                let capacity = if capacity == 0 { default_capacity } else { capacity };
                 let max = brume_render::engine::MAX_LIGHT_CAPACITY;
                 if capacity > max {
-                    return Err(invalid(format!("{f}: options->light_capacity = {capacity} must be at most {max} (0 for 256)")));
+                    return Err(invalid(format!("{f}: options->light_capacity = {capacity} must be at most {max} (0 for the default)")));
                 }
                 (mode, n, capacity)
             }
@@ -254,6 +253,10 @@ pub unsafe extern "C" fn brume_open_with(
         let path = CStr::from_ptr(scene_toml_path).to_str().map_err(|_| invalid(format!("{f}: scene_toml_path is not UTF-8")))?;
         let scene = Scene::load(std::path::Path::new(path)).map_err(|e| Fail(BRUME_FAILED, e.to_string()))?;
         let state = FrameState::of_scene(&scene);
+        let light_capacity = match light_capacity {
+            0 => brume_render::engine::DEFAULT_LIGHT_CAPACITY.max(scene.lights.len()),
+            n => n,
+        };
         if scene.lights.len() > light_capacity {
             return Err(invalid(format!(
                 "{f}: the scene {path} has {} lights, more than options->light_capacity = {light_capacity}",

@@ -34,10 +34,11 @@ pub struct RendererOptions {
     /// Light culling (`cull.rs`; on by default); `None` evaluates every light at every pixel.
     /// Scenes with fewer than `cull::MIN_LIGHTS` lights are never culled.
     pub cull: Option<crate::cull::CullSettings>,
-    /// The most lights a frame may have (`DEFAULT_LIGHT_CAPACITY`, at most
-    /// `MAX_LIGHT_CAPACITY`): lights may be added, removed, switched and dimmed per frame up to
-    /// it without a rebuild, of the kinds and profiles the scene had (`docs/culling.md`).
-    pub light_capacity: usize,
+    /// The most lights a frame may have (at most `MAX_LIGHT_CAPACITY`; `None`: the larger of
+    /// `DEFAULT_LIGHT_CAPACITY` and the scene's lights): lights may be added, removed, switched
+    /// and dimmed per frame up to it without a rebuild, of the kinds and profiles the scene had
+    /// (`docs/culling.md`).
+    pub light_capacity: Option<usize>,
 }
 
 pub const DEFAULT_LIGHT_CAPACITY: usize = 256;
@@ -56,7 +57,7 @@ impl Default for RendererOptions {
             frames_in_flight: 2,
             compositor: false,
             cull: Some(crate::cull::CullSettings::default()),
-            light_capacity: DEFAULT_LIGHT_CAPACITY,
+            light_capacity: None,
         }
     }
 }
@@ -108,7 +109,7 @@ pub struct Engine {
 impl Engine {
     /// The engine, and the method's builder of per-frame tables (which the renderer owns).
     pub fn new(scene: &Scene, options: &RendererOptions) -> Result<(Engine, Option<Box<dyn crate::methods::FrameTables>>)> {
-        let capacity = options.light_capacity;
+        let capacity = options.light_capacity.unwrap_or(DEFAULT_LIGHT_CAPACITY.max(scene.lights.len()));
         if !(1..=MAX_LIGHT_CAPACITY).contains(&capacity) || scene.lights.len() > capacity {
             return Err(Error::Other(format!(
                 "light capacity {capacity} must be 1 to {MAX_LIGHT_CAPACITY} and at least the scene's {} light(s) ({}); \
