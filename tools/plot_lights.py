@@ -15,7 +15,7 @@ def main(src, dst, device):
     floor = [float(r["floor_ms"]) for r in rows]
     W, H, L, R, T, B = 640, 400, 70, 20, 40, 60
     lo_x, hi_x = math.log10(min(n)) - 0.1, math.log10(max(n)) + 0.1
-    ys = [v for _, _, s in series for v in s]
+    ys = [v for _, _, s in series for v in s] + floor
     lo_y, hi_y = math.floor(math.log10(min(ys))), math.ceil(math.log10(max(ys)))
     X = lambda v: L + (math.log10(v) - lo_x) / (hi_x - lo_x) * (W - L - R)
     Y = lambda v: H - B - (math.log10(v) - lo_y) / (hi_y - lo_y) * (H - T - B)
