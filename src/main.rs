@@ -383,6 +383,7 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
             t / 1e6,
             t / culled_scatter
         );
+        // The frame loop below frees it first, as it does the culled one.
         renderer = plain;
     }
     if frame_loop > 0 {

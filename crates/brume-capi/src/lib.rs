@@ -253,10 +253,7 @@ pub unsafe extern "C" fn brume_open_with(
         let path = CStr::from_ptr(scene_toml_path).to_str().map_err(|_| invalid(format!("{f}: scene_toml_path is not UTF-8")))?;
         let scene = Scene::load(std::path::Path::new(path)).map_err(|e| Fail(BRUME_FAILED, e.to_string()))?;
         let state = FrameState::of_scene(&scene);
-        let light_capacity = match light_capacity {
-            0 => brume_render::engine::DEFAULT_LIGHT_CAPACITY.max(scene.lights.len()),
-            n => n,
-        };
+        let light_capacity = brume_render::engine::light_capacity(Some(light_capacity).filter(|&n| n > 0), scene.lights.len());
         if scene.lights.len() > light_capacity {
             return Err(invalid(format!(
                 "{f}: the scene {path} has {} lights, more than options->light_capacity = {light_capacity}",

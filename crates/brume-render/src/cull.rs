@@ -11,7 +11,7 @@
 //! light far beyond the surface has a small bound. The last bucket is the sky (+∞).
 
 use crate::camera::CameraBasis;
-use crate::scene::{Emitter, Light, Medium, ProfileRef};
+use crate::scene::{Light, Medium, ProfileRef};
 use brume_tables::cull::{LightFromTile, RayGrid, TileCone};
 use brume_tables::vec3::{angle, normalize, sub};
 
@@ -100,17 +100,6 @@ pub fn tile_grid(camera: &CameraBasis, tx: u32, ty: u32, tile: u32) -> RayGrid {
     }
 }
 
-/// The largest candela a light sends in any direction, per channel.
-fn max_intensity(light: &Light, profiles: &[ProfileRef]) -> [f64; 3] {
-    match &light.emitter {
-        Emitter::Point => light.intensity,
-        Emitter::Profile { profile, .. } => {
-            let peak = profiles[*profile].profile.max_candela();
-            light.intensity.map(|c| c * peak)
-        }
-    }
-}
-
 /// The next f32 at or above `x` (x ≥ 0).
 fn f32_up(x: f64) -> f32 {
     let f = x as f32;
@@ -135,7 +124,7 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
     let (nx, ny) = tile_counts(camera.width, camera.height, settings.tile);
     let tiles = (nx * ny) as usize;
     let buckets = DEPTH_BUCKETS.len();
-    let maxima: Vec<[f64; 3]> = lights.iter().map(|l| max_intensity(l, profiles)).collect();
+    let maxima: Vec<[f64; 3]> = lights.iter().map(|l| l.max_intensity(profiles)).collect();
     let scattering = medium.scattering();
     let mut words = vec![0u32; 2 * tiles * buckets];
     let mut listed = Vec::with_capacity(tiles);
@@ -194,7 +183,7 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::CameraDesc;
+    use crate::scene::{CameraDesc, Emitter};
 
     fn camera() -> CameraBasis {
         let desc = CameraDesc { position: [0.0, 1.2, 0.0], look_at: [0.0, 1.0, -50.0], up: [0.0, 1.0, 0.0], vfov_deg: 45.0 };

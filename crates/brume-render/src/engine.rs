@@ -48,6 +48,12 @@ pub const DEFAULT_LIGHT_CAPACITY: usize = 256;
 pub const MAX_LIGHT_CAPACITY: usize =
     (65536 - std::mem::size_of::<crate::gpu::layout::FrameHeader>()) / std::mem::size_of::<crate::gpu::layout::GpuLight>();
 
+/// The capacity a renderer gets: the one asked for, or the larger of `DEFAULT_LIGHT_CAPACITY`
+/// and the scene's lights.
+pub fn light_capacity(requested: Option<usize>, scene_lights: usize) -> usize {
+    requested.unwrap_or(DEFAULT_LIGHT_CAPACITY.max(scene_lights))
+}
+
 impl Default for RendererOptions {
     fn default() -> Self {
         RendererOptions {
@@ -109,7 +115,7 @@ pub struct Engine {
 impl Engine {
     /// The engine, and the method's builder of per-frame tables (which the renderer owns).
     pub fn new(scene: &Scene, options: &RendererOptions) -> Result<(Engine, Option<Box<dyn crate::methods::FrameTables>>)> {
-        let capacity = options.light_capacity.unwrap_or(DEFAULT_LIGHT_CAPACITY.max(scene.lights.len()));
+        let capacity = light_capacity(options.light_capacity, scene.lights.len());
         if !(1..=MAX_LIGHT_CAPACITY).contains(&capacity) || scene.lights.len() > capacity {
             return Err(Error::Other(format!(
                 "light capacity {capacity} must be 1 to {MAX_LIGHT_CAPACITY} and at least the scene's {} light(s) ({}); \

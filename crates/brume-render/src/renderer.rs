@@ -141,8 +141,8 @@ impl Renderer {
                 targets.out_airlight.discard_for_compute_writes(d, cb.raw());
                 timestamps.write(d, cb.raw(), vk::PipelineStageFlags::TOP_OF_PIPE, 0);
                 pass.dispatch(d, cb.raw(), &pass.floor, &targets.set, engine.extent);
-                // As after the scatter pass: without a barrier lavapipe took the end timestamp
-                // before the dispatch had run (0.04–0.5 ms read for a 16 ms pass).
+                // As after the scatter pass, so that both are timed alike. lavapipe's timestamps
+                // around this lone dispatch still read 0.04–0.5 ms at times (floor_pass_times).
                 targets.out_airlight.barrier(
                     d,
                     cb.raw(),
@@ -502,7 +502,7 @@ impl Renderer {
 
     /// The floor pass's time from timestamp queries and on the host's clock around its
     /// submission and wait (nanoseconds): on lavapipe the timestamps around this lone dispatch
-    /// read 0.04–0.5 ms for a pass that takes about 16 ms of wall time (docs/culling.md).
+    /// often read 0.04–0.5 ms for a pass that takes 21–25 ms of wall time (docs/culling.md).
     pub fn floor_pass_times(&mut self) -> Result<Option<(f64, f64)>> {
         let Some(floor) = &self.floor else { return Ok(None) };
         if let Some(p) = self.slots.iter().find_map(|s| s.pending) {
@@ -544,11 +544,9 @@ fn check_light(i: usize, light: &Light, e: &Engine) -> Result<()> {
             crate::scene::MAX_COORDINATE
         )));
     }
-    let peak = match &light.emitter {
-        crate::scene::Emitter::Point => 1.0,
-        crate::scene::Emitter::Profile { profile, .. } => e.profiles[*profile].profile.max_candela(),
-    };
-    if light.intensity.iter().any(|c| !c.is_finite() || *c < 0.0 || c * peak > crate::scene::MAX_CANDELA) {
+    if light.intensity.iter().any(|c| !c.is_finite() || *c < 0.0)
+        || light.max_intensity(&e.profiles).iter().any(|&c| c > crate::scene::MAX_CANDELA)
+    {
         return Err(Error::Other(format!(
             "light[{i}] of the frame has intensity {:?}: each channel must be finite, ≥ 0 (0 is off) and at most {:e} cd at \
              the light's peak",

@@ -249,14 +249,21 @@ impl std::fmt::Display for LightKind {
 
 impl Light {
     pub fn kind(&self) -> LightKind {
-        self.emitter_key().0
+        match self.emitter {
+            Emitter::Point => LightKind::Point,
+            Emitter::Profile { .. } => LightKind::Profile,
+        }
     }
 
-    /// What a frame may not change: the kind, and the profile's index.
-    pub fn emitter_key(&self) -> (LightKind, Option<usize>) {
-        match self.emitter {
-            Emitter::Point => (LightKind::Point, None),
-            Emitter::Profile { profile, .. } => (LightKind::Profile, Some(profile)),
+    /// The largest candela it sends in any direction, per channel (a profile light: its web's
+    /// peak times its scale).
+    pub fn max_intensity(&self, profiles: &[ProfileRef]) -> [f64; 3] {
+        match &self.emitter {
+            Emitter::Point => self.intensity,
+            Emitter::Profile { profile, .. } => {
+                let peak = profiles[*profile].profile.max_candela();
+                self.intensity.map(|c| c * peak)
+            }
         }
     }
 

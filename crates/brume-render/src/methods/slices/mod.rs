@@ -320,7 +320,7 @@ impl FrameTables for SliceTables {
         let camera = frame.camera;
         let sigma_t = frame.medium.extinction;
         let mut built = 0;
-        let mut cache = Vec::new();
+        let mut cache: Vec<(PoseKey, std::sync::Arc<LampTables>, PackedFloats)> = Vec::new();
         let mut tables: Vec<Option<(std::sync::Arc<LampTables>, PackedFloats)>> = Vec::with_capacity(frame.lights.len());
         for light in frame.lights {
             let Emitter::Profile { profile, frame: light_frame } = &light.emitter else {
@@ -328,9 +328,13 @@ impl FrameTables for SliceTables {
                 continue;
             };
             let key = PoseKey::new(camera, light, sigma_t);
-            // The last frame's tables of a lamp at this pose, wherever it was in the list (a
-            // lamp that shares another's pose and profile shares its tables too).
-            let kept = self.cache.iter().chain(&cache).find(|(k, _, _)| k.matches(&key)).map(|(_, t, p)| (t.clone(), p.clone()));
+            // A lamp that shares another's pose and profile in this frame shares its tables.
+            if let Some((_, t, packed)) = cache.iter().find(|(k, _, _)| k.matches(&key)) {
+                tables.push(Some((t.clone(), packed.clone())));
+                continue;
+            }
+            // The last frame's tables of a lamp at this pose, wherever it was in the list.
+            let kept = self.cache.iter().find(|(k, _, _)| k.matches(&key)).map(|(_, t, p)| (t.clone(), p.clone()));
             let (t, packed) = match kept {
                 Some(found) => found,
                 None => {
@@ -351,9 +355,7 @@ impl FrameTables for SliceTables {
                     (t, packed)
                 }
             };
-            if !cache.iter().any(|(k, _, _): &(PoseKey, _, _)| k.matches(&key)) {
-                cache.push((key, t.clone(), packed.clone()));
-            }
+            cache.push((key, t.clone(), packed.clone()));
             tables.push(Some((t, packed)));
         }
         self.cache = cache;
@@ -408,13 +410,12 @@ impl FrameTables for SliceTables {
             packed_now.push((members, bytes));
         }
         self.packed = packed_now;
-        let present: Vec<&LampTables> = tables.iter().flatten().map(|(t, _)| t.as_ref()).collect();
-        let distinct = self.cache.len();
+        // Per distinct table set: lamps that share tables count once.
         self.stats = crate::methods::FrameTableStats {
             built,
-            kept: distinct - built.min(distinct),
-            slices: present.iter().map(|t| t.slices()).sum(),
-            bytes: present.iter().map(|t| t.bytes()).sum(),
+            kept: self.cache.len() - built,
+            slices: self.cache.iter().map(|(_, t, _)| t.slices()).sum(),
+            bytes: self.cache.iter().map(|(_, t, _)| t.bytes()).sum(),
         };
         let mut out = vec![
             FrameBuffer { name: "slice_lamps", index: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&lamps).to_vec()) },
