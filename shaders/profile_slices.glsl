@@ -14,6 +14,8 @@
 //   medium (tail.glsl);
 // - from psi_lim on, SLICE_END_CELLS cells graded towards the ray's end: on each, I's Legendre
 //   expansion to degree 2 (from its moments) against the kernel's moments (the end table).
+// Each is evaluated on both slices around the ray; where they disagree by more than
+// SLICE_DISAGREEMENT, the ray is walked instead.
 // slice_lamps, slice_floats and slice_uints are declared in the generated interface.glsl.
 #include "tail.glsl"
 #include "profile_cells.glsl"
@@ -79,8 +81,15 @@ struct SlicePlace {
 // invocation of a light loop, so dynamically uniform).
 uint slice_buffer;
 
+// The float at index `at` of the lamp's tables (held as vec4s: see slice_f4).
 float slice_f(uint at) {
-    return slice_floats[slice_buffer].data[at];
+    return slice_floats[slice_buffer].data[at >> 2u][at & 3u];
+}
+
+// The four floats from index `at`, a multiple of four: a fine or end-table node is one load
+// (lavapipe pays per load, not per byte: 10 % of the headlamp pair's scatter pass).
+vec4 slice_f4(uint at) {
+    return slice_floats[slice_buffer].data[at >> 2u];
 }
 
 // e^x - 1 and ln(1 + x) without cancellation for small x.
@@ -125,10 +134,6 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi) {
     return p;
 }
 
-float slice_legendre(int l, float x) {
-    return l == 0 ? 1.0 : (l == 1 ? x : 1.5 * x * x - 0.5);
-}
-
 // The panel-local running moments of I at psi in panel m of slice j (cubic Hermite in the fine
 // grid: the derivative of moment l is P_l(x) I).
 vec3 slice_moments_at(SliceLampGpu L, int j, int m, float psi) {
@@ -141,21 +146,14 @@ vec3 slice_moments_at(SliceLampGpu L, int j, int m, float psi) {
     uint a = L.fine_offset + uint(((j * SLICE_M + m) * (SLICE_F + 1) + i) * SLICE_FINE_VALUES);
     uint b = a + uint(SLICE_FINE_VALUES);
     float xa = 2.0 * float(i) / float(SLICE_F) - 1.0, xb = 2.0 * float(i + 1) / float(SLICE_F) - 1.0;
-    float ia = slice_f(a + 3u), ib = slice_f(b + 3u);
-    vec3 out_m;
-    for (int l = 0; l < 3; ++l) {
-        out_m[l] = h00 * slice_f(a + uint(l)) + h10 * step * slice_legendre(l, xa) * ia + h01 * slice_f(b + uint(l))
-                   + h11 * step * slice_legendre(l, xb) * ib;
-    }
-    return out_m;
+    vec4 va = slice_f4(a), vb = slice_f4(b);
+    vec3 pa = vec3(1.0, xa, 1.5 * xa * xa - 0.5) * (step * va.w), pb = vec3(1.0, xb, 1.5 * xb * xb - 0.5) * (step * vb.w);
+    return h00 * va.xyz + h10 * pa + h01 * vb.xyz + h11 * pb;
 }
 
-vec3 slice_moments(SliceLampGpu L, SlicePlace p, int m, float psi) {
-    return mix(slice_moments_at(L, p.j0, m, psi), slice_moments_at(L, p.j1, m, psi), p.wj);
-}
-
-// (F, W-hat) at psi <= psi_lim: the running integrals of w I and of w from the eye, channel ch.
-vec2 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
+// (F on slice j0, F on slice j1, W-hat) at psi <= psi_lim: the running integrals of w I and of w
+// from the eye, channel ch.
+vec3 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
     float dpsi = PI / float(SLICE_M);
     int m = min(int(floor(psi / dpsi)), SLICE_M - 1);
     uint nb = L.n_offset[ch];
@@ -163,30 +161,24 @@ vec2 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
     float n01 = slice_f(nb + uint((p.j0 * SLICE_K + p.k0 + 1) * SLICE_M + m));
     float n10 = slice_f(nb + uint((p.j1 * SLICE_K + p.k0) * SLICE_M + m));
     float n11 = slice_f(nb + uint((p.j1 * SLICE_K + p.k0 + 1) * SLICE_M + m));
-    float f = mix(mix(n00, n01, p.wk), mix(n10, n11, p.wk), p.wj);
+    vec2 f = vec2(mix(n00, n01, p.wk), mix(n10, n11, p.wk));
     uint wb = L.w_hat_offset[ch];
     float w = mix(slice_f(wb + uint(p.k0 * SLICE_M + m)), slice_f(wb + uint((p.k0 + 1) * SLICE_M + m)), p.wk);
-    vec3 d = slice_moments(L, p, m, psi);
+    vec3 d0 = slice_moments_at(L, p.j0, m, psi), d1 = slice_moments_at(L, p.j1, m, psi);
     float x = clamp(2.0 * (psi / dpsi - float(m)) - 1.0, -1.0, 1.0);
     vec3 unit = vec3(x + 1.0, 0.5 * (x * x - 1.0), 0.5 * (x * x * x - x)) * (0.5 * dpsi);
     uint cb = L.coef_offset[ch];
     for (int l = 0; l < 3; ++l) {
         float c = mix(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l)), p.wk);
-        f += c * d[l];
+        f += c * vec2(d0[l], d1[l]);
         w += c * unit[l];
     }
-    return vec2(f, w);
+    return vec3(f, w);
 }
 
-// The panel totals of I's moments on the ray's slices (the last fine node of panel m).
-vec3 slice_panel_total(SliceLampGpu L, SlicePlace p, int m) {
-    vec3 t[2];
-    int js[2] = int[2](p.j0, p.j1);
-    for (int k = 0; k < 2; ++k) {
-        uint a = L.fine_offset + uint(((js[k] * SLICE_M + m) * (SLICE_F + 1) + SLICE_F) * SLICE_FINE_VALUES);
-        t[k] = vec3(slice_f(a), slice_f(a + 1u), slice_f(a + 2u));
-    }
-    return mix(t[0], t[1], p.wj);
+// The panel totals of I's moments on slice j (the last fine node of panel m).
+vec3 slice_panel_total(SliceLampGpu L, int j, int m) {
+    return slice_f4(L.fine_offset + uint(((j * SLICE_M + m) * (SLICE_F + 1) + SLICE_F) * SLICE_FINE_VALUES)).xyz;
 }
 
 // Raw moments int I (psi - centre)^k dpsi, k = 0, 1, 2, of a piece of panel m whose
@@ -197,13 +189,13 @@ vec3 slice_raw(vec3 d, int m, float centre) {
     return vec3(d[0], dc * d[0] + hp * d[1], dc * dc * d[0] + 2.0 * dc * hp * d[1] + hp * hp * (2.0 * d[2] + d[0]) / 3.0);
 }
 
-// int I (psi - centre)^k dpsi over [lo, hi], from the moments at lo (ga, in panel ma) and at hi
-// (gb, in panel mb), panel piece by panel piece.
-vec3 slice_intensity_over(SliceLampGpu L, SlicePlace p, float lo, int ma, vec3 ga, float hi, int mb, vec3 gb) {
+// int I (psi - centre)^k dpsi over [lo, hi] on slice j, from its moments at lo (ga, in panel ma)
+// and at hi (gb, in panel mb), panel piece by panel piece.
+vec3 slice_intensity_over(SliceLampGpu L, int j, float lo, int ma, vec3 ga, float hi, int mb, vec3 gb) {
     float centre = 0.5 * (lo + hi);
     if (ma == mb) return slice_raw(gb - ga, ma, centre);
-    vec3 out_m = slice_raw(slice_panel_total(L, p, ma) - ga, ma, centre) + slice_raw(gb, mb, centre);
-    for (int m = ma + 1; m < mb; ++m) out_m += slice_raw(slice_panel_total(L, p, m), m, centre);
+    vec3 out_m = slice_raw(slice_panel_total(L, j, ma) - ga, ma, centre) + slice_raw(gb, mb, centre);
+    for (int m = ma + 1; m < mb; ++m) out_m += slice_raw(slice_panel_total(L, j, m), m, centre);
     return out_m;
 }
 
@@ -221,52 +213,60 @@ vec3 slice_end_at(SliceLampGpu L, SlicePlace p, int ch, float s) {
     vec3 rows[2];
     for (int r = 0; r < 2; ++r) {
         uint a = L.end_offset[ch] + uint(((p.r0 + r) * n + i) * SLICE_END_VALUES);
-        uint b = a + uint(SLICE_END_VALUES);
-        float wa = slice_f(a + 1u) * step, wb = slice_f(b + 1u) * step;
-        rows[r] = vec3(h00 * slice_f(a) + h10 * wa + h01 * slice_f(b) + h11 * wb,
-                       h00 * slice_f(a + 2u) + h10 * wa * sa + h01 * slice_f(b + 2u) + h11 * wb * sb,
-                       h00 * slice_f(a + 3u) + h10 * wa * sa * sa + h01 * slice_f(b + 3u) + h11 * wb * sb * sb);
+        vec4 va = slice_f4(a), vb = slice_f4(a + uint(SLICE_END_VALUES));
+        float wa = va.y * step, wb = vb.y * step;
+        rows[r] = vec3(h00 * va.x + h10 * wa + h01 * vb.x + h11 * wb,
+                       h00 * va.z + h10 * wa * sa + h01 * vb.z + h11 * wb * sb,
+                       h00 * va.w + h10 * wa * sa * sa + h01 * vb.w + h11 * wb * sb * sb);
     }
     return mix(rows[0], rows[1], p.wr);
 }
 
-// int_a^b w I dpsi cell by cell (a >= psi_lim), graded towards the ray's end. The kernel's
-// moments and I's moments are taken once at each cell edge.
-float slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
+// int w I dpsi over one end cell of slice j, I fitted to degree 2 (its raw moments ii over
+// [lo, hi]) against the kernel's moments (dw: int w s^k over the cell; sc: the cell's centre in s).
+float slice_cell(vec3 ii, vec3 dw, float lo, float hi, float sc) {
+    float fine_step = PI / float(SLICE_M * SLICE_F);
+    float hl = 0.5 * (hi - lo);
+    // psi - centre = sc - s.
+    float w0 = dw[0];
+    float w1 = sc * dw[0] - dw[1];
+    float w2 = sc * sc * dw[0] - 2.0 * sc * dw[1] + dw[2];
+    float total = ii[0] / (2.0 * hl) * w0;
+    // A cell much shorter than the fine grid's step carries no shape of I.
+    if (hi - lo > 0.25 * fine_step) total += 1.5 * ii[1] / (hl * hl) * w1 / hl;
+    if (hi - lo > fine_step) total += 5.0 / (2.0 * hl) * (1.5 * ii[2] / (hl * hl) - 0.5 * ii[0]) * (1.5 * w2 / (hl * hl) - 0.5 * w0);
+    return total;
+}
+
+// int_a^b w I dpsi cell by cell (a >= psi_lim), graded towards the ray's end, on slices j0 and
+// j1. The kernel's moments and I's moments are taken once at each cell edge.
+vec2 slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
     float end = PI - p.gamma;
     float sa = end - a, sb = max(end - b, 0.0);
     float dpsi = PI / float(SLICE_M);
-    float fine_step = dpsi / float(SLICE_F);
-    float total = 0.0;
+    vec2 total = vec2(0.0);
     float s_prev = sa;
     vec3 w_prev = slice_end_at(L, p, ch, sa);
     int m_prev = min(int(floor(a / dpsi)), SLICE_M - 1);
-    vec3 g_prev = slice_moments(L, p, m_prev, a);
+    vec3 g0_prev = slice_moments_at(L, p.j0, m_prev, a), g1_prev = slice_moments_at(L, p.j1, m_prev, a);
     for (int c = 1; c <= SLICE_END_CELLS; ++c) {
         float f = 1.0 - float(c) / float(SLICE_END_CELLS);
         float s = sb + (sa - sb) * f * f;
         float hi = end - s, lo = end - s_prev;
         vec3 w_here = slice_end_at(L, p, ch, s);
         int m_here = min(int(floor(hi / dpsi)), SLICE_M - 1);
-        vec3 g_here = slice_moments(L, p, m_here, hi);
+        vec3 g0 = slice_moments_at(L, p.j0, m_here, hi), g1 = slice_moments_at(L, p.j1, m_here, hi);
         if (hi > lo) {
             vec3 dw = w_prev - w_here;
-            vec3 ii = slice_intensity_over(L, p, lo, m_prev, g_prev, hi, m_here, g_here);
-            float hl = 0.5 * (hi - lo);
             float sc = 0.5 * (s_prev + s);
-            // psi - centre = sc - s.
-            float w0 = dw[0];
-            float w1 = sc * dw[0] - dw[1];
-            float w2 = sc * sc * dw[0] - 2.0 * sc * dw[1] + dw[2];
-            total += ii[0] / (2.0 * hl) * w0;
-            // A cell much shorter than the fine grid's step carries no shape of I.
-            if (hi - lo > 0.25 * fine_step) total += 1.5 * ii[1] / (hl * hl) * w1 / hl;
-            if (hi - lo > fine_step) total += 5.0 / (2.0 * hl) * (1.5 * ii[2] / (hl * hl) - 0.5 * ii[0]) * (1.5 * w2 / (hl * hl) - 0.5 * w0);
+            total.x += slice_cell(slice_intensity_over(L, p.j0, lo, m_prev, g0_prev, hi, m_here, g0), dw, lo, hi, sc);
+            total.y += slice_cell(slice_intensity_over(L, p.j1, lo, m_prev, g1_prev, hi, m_here, g1), dw, lo, hi, sc);
         }
         s_prev = s;
         w_prev = w_here;
         m_prev = m_here;
-        g_prev = g_here;
+        g0_prev = g0;
+        g1_prev = g1;
     }
     return total;
 }
@@ -302,39 +302,49 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     cuts[n_cuts++] = psi1;
     float T0 = eye_T(g.tp, g.h, g.r0);
     float fine_step = PI / float(SLICE_M * SLICE_F);
-    vec3 total = vec3(0.0);
+    // The ray's integral from each of its two neighbouring slices' tables.
+    vec3 from_j0 = vec3(0.0), from_j1 = vec3(0.0);
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];
-        if (!(b > a)) continue;
+        // A short piece, or any piece of a ray wholly in the end region (no body at all), is
+        // walked below: the fitted end cells, interpolated between slices, missed by up to 8 %
+        // where the whole arc is short and I turns fast along it (a lamp behind the eye, looked
+        // away from: issue 15's property test).
+        if (!(b > a) || b - a < SLICE_SHORT_STEPS * fine_step || p.psi_lim <= 0.0) continue;
         float mid = theta0 + 0.5 * (a + b);
         if (!profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
-        // A short piece, or any piece of a ray wholly in the end region (no body at all), is walked through
-        // the web on the ray's own arc: the fitted end cells, interpolated between slices, missed
-        // by up to 8 % where the whole arc is short and I turns fast along it (a lamp behind the
-        // eye, looked away from: issue 15's property test).
-        if (b - a < SLICE_SHORT_STEPS * fine_step || p.psi_lim <= 0.0) {
-            total += cell_walk(theta0 + a, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
-            continue;
-        }
         for (int ch = 0; ch < channels; ++ch) {
-            float part = 0.0;
+            vec2 part = vec2(0.0);
             float b_body = min(b, p.psi_lim);
             if (b_body > a) {
-                vec2 fw = slice_body(L, p, ch, b_body);
+                vec3 fw = slice_body(L, p, ch, b_body);
                 if (a == 0.0) {
                     // From the eye: the weighted mean of I times the exact weight.
                     float ah = sigma_t[ch] * g.h;
                     float alpha = gamma + b_body;
                     float Tb = alpha < PI ? tan(0.5 * alpha) : INF;
-                    if (fw.y > 0.0) part += fw.x / fw.y * slice_weight_to(ah, T0, Tb);
+                    if (fw.z > 0.0) part += fw.xy / fw.z * slice_weight_to(ah, T0, Tb);
                 } else {
-                    part += fw.x - slice_body(L, p, ch, a).x;
+                    part += fw.xy - slice_body(L, p, ch, a).xy;
                 }
             }
             float a_cells = max(a, p.psi_lim);
             if (b > a_cells) part += slice_cells(L, p, ch, a_cells, b);
-            total[ch] += part;
+            from_j0[ch] += part.x;
+            from_j1[ch] += part.y;
         }
+    }
+    // Where the two slices around the ray disagree, their interpolation cannot be trusted (the
+    // ray's slice grazes a cone edge of the beam, so that one neighbour sees light and the other
+    // hardly any): the whole ray is walked instead (docs/method.md, "Rays that are walked").
+    bool walk_all = any(greaterThan(abs(from_j0 - from_j1), SLICE_DISAGREEMENT * max(abs(from_j0), abs(from_j1))));
+    vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
+    for (int k = 0; k + 1 < n_cuts; ++k) {
+        float a = cuts[k], b = cuts[k + 1];
+        if (!(b > a) || !(walk_all || b - a < SLICE_SHORT_STEPS * fine_step || p.psi_lim <= 0.0)) continue;
+        float mid = theta0 + 0.5 * (a + b);
+        if (!profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
+        total += cell_walk(theta0 + a, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
     }
 #ifdef GREY_MEDIUM
     total = vec3(total[0]);

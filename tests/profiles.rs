@@ -57,11 +57,12 @@ fn the_demo_scene_matches_the_integrator() {
 }
 
 /// A sharp-edged spot beside the eye whose cone edge the view rays run along.
-/// Known failure (issue 10): the slice tables are 6.2 off at worst (their f64 mirror 46 at one
-/// road pixel, so the tables, not f32), and `cells` 2.3e-3. Kept as the reproduction; run with
+/// Known failure (issue 10): the slice tables are 5.9e-2 off at worst (6.2 before the rays whose
+/// neighbouring slices disagree were walked; the f64 mirror 5.9e-2, so the tables, not f32), and
+/// `cells` 2.3e-3. Kept as the reproduction; run with
 /// `cargo test --release --test profiles -- --ignored`.
 #[test]
-#[ignore = "known failure, issue 10: slice tables wrong on the sharp spot"]
+#[ignore = "known failure, issue 10: slice tables 5.9e-2 off on the sharp spot"]
 fn sharp_edged_spot_matches_the_integrator() {
     let c = with_method("sharp-spot.toml", "table");
     assert_within_1e_3(&c, "sharp spot");
@@ -143,4 +144,65 @@ fn camera_fixed_headlamps_keep_their_slice_tables() {
         let (built, kept) = if step == 0 { (2, 0) } else { (0, 2) };
         assert_eq!((stats.built, stats.kept), (built, kept), "frame {step}: {stats:?}");
     }
+}
+
+/// The f64 mirror of the slice tables on every pixel of a scene of profile lights: per pixel,
+/// its relative error against the integrator's airlight (red; samples above 1e-6 of the
+/// largest) and whether any lamp's ray was walked because its two neighbouring slices disagree.
+fn mirror_against_integrator(name: &str) -> Vec<(f64, bool)> {
+    use brume_render::camera::CameraBasis;
+    use brume_render::methods::slices::{self, build::SliceLayout};
+    let scene = scene(name);
+    let state = FrameState::of_scene(&scene);
+    let cpu = reference::render(&scene, &state, &|| {});
+    let camera = CameraBasis::new(&state.camera, scene.width, scene.height);
+    let medium = &scene.medium;
+    let pixels = (scene.width * scene.height) as usize;
+    let (mut mine, mut walked) = (vec![0.0; pixels], vec![false; pixels]);
+    for light in &state.lights {
+        let Emitter::Profile { profile, frame } = &light.emitter else { panic!("{name}: profile lights only") };
+        let prof = &scene.profiles[*profile].profile;
+        let eye_to_lamp = std::array::from_fn(|k| light.position[k] - camera.eye[k]);
+        let gammas = slices::gamma_range(&camera, eye_to_lamp);
+        let (eye, up) = (camera.eye, camera.up);
+        let tables =
+            slices::build_lamp(prof, frame, &medium.phase, medium.extinction, eye, light.position, up, gammas, SliceLayout::DEFAULT);
+        let lookup = tables.lookup(0, prof, frame, medium.phase);
+        for j in 0..scene.height {
+            for i in 0..scene.width {
+                let k = (j * scene.width + i) as usize;
+                let r = camera.ray(i, j);
+                let n = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let (a, w) = lookup.airlight_and_walked(eye, r.map(|x| x / n), cpu.depth[k] as f64, light.position);
+                mine[k] += light.intensity[0] * medium.scattering()[0] * a;
+                walked[k] |= w;
+            }
+        }
+    }
+    let largest = cpu.airlight.iter().map(|a| a[0] as f64).fold(0.0, f64::max);
+    (0..pixels)
+        .filter(|&k| cpu.airlight[k][0] as f64 > 1e-6 * largest)
+        .map(|k| {
+            let exact = cpu.airlight[k][0] as f64;
+            ((mine[k] - exact).abs() / exact, walked[k])
+        })
+        .collect()
+}
+
+/// Where the two slices around a ray disagree (its slice grazes the spot's cone edge), the ray
+/// is walked; on the headlamps no ray is, so the fallback costs them nothing.
+#[test]
+fn rays_whose_slices_disagree_are_walked_and_only_there() {
+    let spot = mirror_against_integrator("sharp-spot.toml");
+    let walked: Vec<f64> = spot.iter().filter(|(_, w)| *w).map(|(e, _)| *e).collect();
+    let worst_walked = walked.iter().copied().fold(0.0, f64::max);
+    let worst = spot.iter().map(|(e, _)| *e).fold(0.0, f64::max);
+    assert!(!walked.is_empty(), "no ray of the sharp spot was walked");
+    // 179 of the 3295 lit pixels (1.4 % of all 14 400): the fallback is rare.
+    assert!(walked.len() * 10 < spot.len(), "{} of {} lit pixels walked", walked.len(), spot.len());
+    assert!(worst_walked < 1e-3, "walked rays {worst_walked:.3e} off the integrator");
+    // Before the fallback the mirror was 46 off here; what is left is not in the walked rays.
+    assert!(worst < 0.1, "sharp spot: mirror {worst:.3e} off the integrator");
+    let lamps = mirror_against_integrator("headlamps.toml");
+    assert!(lamps.iter().all(|(_, w)| !w), "a headlamp ray was walked");
 }

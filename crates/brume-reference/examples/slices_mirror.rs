@@ -29,7 +29,7 @@ fn main() {
     let camera = CameraBasis::new(&state.camera, scene.width, scene.height);
     let n_pix = (scene.width * scene.height) as usize;
     let mut air = vec![[0.0f64; 3]; n_pix];
-    let (mut bytes, mut slices_total, mut seconds) = (0, 0, 0.0);
+    let (mut bytes, mut slices_total, mut seconds, mut walked_rays) = (0, 0, 0.0, 0);
     for light in &state.lights {
         let Emitter::Profile { profile, frame } = &light.emitter else { panic!("profile lights only") };
         let prof = &scene.profiles[*profile].profile;
@@ -82,7 +82,8 @@ fn main() {
                 let v = normalize(camera.ray(ii, jj));
                 for ch in 0..3 {
                     let lk = tables.lookup(ch, prof, frame, scene.medium.phase);
-                    let a = lk.airlight(camera.eye, v, cpu.depth[k] as f64, light.position);
+                    let (a, walked) = lk.airlight_and_walked(camera.eye, v, cpu.depth[k] as f64, light.position);
+                    walked_rays += walked as usize;
                     air[k][ch] += light.intensity[ch] * ss[ch] * a;
                 }
                 if std::env::var("PIX").map(|p| p == format!("{ii},{jj}")).unwrap_or(false) {
@@ -102,10 +103,23 @@ fn main() {
                         }
                         acc
                     };
+                    let (aw, walked) = lk.airlight_and_walked(camera.eye, v, cpu.depth[k] as f64, light.position);
+                    eprintln!(
+                        "mirror {aw:.6e} walked {walked}; reference {:.6e} (per unit σs·scale: {:.6e})",
+                        cpu.airlight[k][0],
+                        cpu.airlight[k][0] as f64 / (light.intensity[0] * ss[0])
+                    );
                     let cell = (phi / (2.0 * std::f64::consts::PI) * layout.base_slices as f64) as usize;
                     eprintln!(
                         "lamp {:?}: gamma {gamma:.4} phi {phi:.4}, base cell {cell} at level {}",
                         light.position, tables.cell_level[cell]
+                    );
+                    let h = (fr.r0 * gamma.sin()).max(1e-12 * fr.r0);
+                    let scale_f = (-tables.kernels[0].c).exp() / h;
+                    eprintln!(
+                        "whole arc exact {:.6e}, scaled {:.6e}",
+                        exact(0.0, std::f64::consts::PI - gamma),
+                        exact(0.0, std::f64::consts::PI - gamma) * scale_f
                     );
                     for (a, b, lim, body, cells) in lk.breakdown(v, cpu.depth[k] as f64, camera.eye, light.position) {
                         let (bb, aa) = (b.min(lim), a.max(lim));
@@ -132,7 +146,7 @@ fn main() {
     errs.sort_by(|a, b| a.0.total_cmp(&b.0));
     let n = errs.len();
     println!(
-        "{}: max {:.3e}, p99 {:.3e}, p90 {:.3e} ({n} samples); {slices_total} slices, {} KiB, built in {seconds:.2} s",
+        "{}: max {:.3e}, p99 {:.3e}, p90 {:.3e} ({n} samples); {slices_total} slices, {} KiB, built in {seconds:.2} s; {walked_rays} rays (per lamp and channel) walked where their slices disagree",
         args[1],
         errs[n - 1].0,
         errs[(n - 1) * 99 / 100].0,

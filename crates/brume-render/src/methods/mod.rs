@@ -77,6 +77,8 @@ pub struct FrameInputs<'a> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FrameElement {
     Float,
+    /// Four floats: one load where the reads come in fours.
+    Vec4,
     Uint,
     /// A struct of `gpu/layout.rs`, by its GLSL name.
     Struct(&'static str),

@@ -61,6 +61,7 @@ impl ScatterPass {
         for b in frame_buffers {
             let element = match b.element {
                 FrameElement::Float => "float",
+                FrameElement::Vec4 => "vec4",
                 FrameElement::Uint => "uint",
                 FrameElement::Struct(s) => s,
             };

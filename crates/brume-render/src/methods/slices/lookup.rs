@@ -16,6 +16,9 @@ pub const MIN_MARGIN: f64 = 0.02;
 pub const SHORT_STEPS: f64 = 3.0;
 /// Cells of the end region (each no longer than about 1/8 of the margin).
 pub const END_CELLS: usize = 8;
+/// A ray whose integral from its two neighbouring slices' tables differs by more than this
+/// fraction of the larger is walked through the web instead (in any channel).
+pub const DISAGREEMENT: f64 = 0.2;
 
 /// One lamp's tables as the GPU holds them (f32), with what the lookup needs besides.
 pub struct LampSlices<'a> {
@@ -42,6 +45,7 @@ pub struct LampSlices<'a> {
 }
 
 /// Where a ray falls in the tables.
+#[derive(Clone, Copy)]
 struct Place {
     j0: usize,
     j1: usize,
@@ -185,9 +189,7 @@ impl LampSlices<'_> {
         [0, 1, 2].map(|k| (1.0 - p.wr) * a[k] + p.wr * b[k])
     }
 
-    /// ∫_a^b w I dψ cell by cell (a ≥ psi_lim), the cells graded towards the ray's end: on each
-    /// cell I is fitted by its Legendre expansion to degree 2 (from its moments), which is
-    /// integrated exactly against w (from the kernel's moments).
+    /// ∫_a^b w I dψ cell by cell (a ≥ psi_lim), the cells graded towards the ray's end.
     fn cells(&self, p: &Place, a: f64, b: f64) -> f64 {
         let end = PI - p.gamma;
         let (sa, sb) = (end - a, (end - b).max(0.0));
@@ -197,75 +199,102 @@ impl LampSlices<'_> {
             let f = 1.0 - c as f64 / END_CELLS as f64;
             let s = sb + (sa - sb) * f * f;
             let here = (s, self.end_at(p, s));
-            let (s_hi, s_lo) = (prev.0, here.0);
-            let (lo, hi) = (end - s_hi, end - s_lo);
-            if hi > lo {
-                let dw = [0, 1, 2].map(|k| (prev.1)[k] - (here.1)[k]);
-                let ii = self.intensity_over(p, lo, hi);
-                let hl = 0.5 * (hi - lo);
-                let sc = 0.5 * (s_hi + s_lo);
-                // ψ - centre = sc - s.
-                let w0 = dw[0];
-                let w1 = sc * dw[0] - dw[1];
-                let w2 = sc * sc * dw[0] - 2.0 * sc * dw[1] + dw[2];
-                // I ≈ Σ b_l P_l(x), x = (ψ - centre)/hl, b_l = (2l+1)/(2 hl) ∫ I P_l dψ.
-                let b0 = ii[0] / (2.0 * hl);
-                let b1 = 3.0 * ii[1] / (2.0 * hl * hl);
-                let b2 = 5.0 / (2.0 * hl) * (1.5 * ii[2] / (hl * hl) - 0.5 * ii[0]);
-                let p2w = 1.5 * w2 / (hl * hl) - 0.5 * w0;
-                // A cell much shorter than the fine grid's step carries no shape of I: its higher
-                // moments are differences of f32 values that have lost their digits.
-                let fine_step = self.layout.panel_width() / self.layout.fine as f64;
-                let len = hi - lo;
-                total += b0 * w0;
-                if len > 0.25 * fine_step {
-                    total += b1 * w1 / hl;
-                }
-                if len > fine_step {
-                    total += b2 * p2w;
-                }
-            }
+            total += self.cell(p, end, prev, here);
             prev = here;
         }
         total
     }
 
+    /// One end cell between its near edge and its far edge (s, the kernel's moments from the
+    /// end there): I is fitted by its Legendre expansion to degree 2 (from its moments), which
+    /// is integrated exactly against w (from the kernel's moments).
+    fn cell(&self, p: &Place, end: f64, near: (f64, [f64; 3]), far: (f64, [f64; 3])) -> f64 {
+        let (s_hi, s_lo) = (near.0, far.0);
+        let (lo, hi) = (end - s_hi, end - s_lo);
+        if !(hi > lo) {
+            return 0.0;
+        }
+        let dw = [0, 1, 2].map(|k| near.1[k] - far.1[k]);
+        let ii = self.intensity_over(p, lo, hi);
+        let hl = 0.5 * (hi - lo);
+        let sc = 0.5 * (s_hi + s_lo);
+        // ψ - centre = sc - s.
+        let w0 = dw[0];
+        let w1 = sc * dw[0] - dw[1];
+        let w2 = sc * sc * dw[0] - 2.0 * sc * dw[1] + dw[2];
+        // I ≈ Σ b_l P_l(x), x = (ψ - centre)/hl, b_l = (2l+1)/(2 hl) ∫ I P_l dψ.
+        let b0 = ii[0] / (2.0 * hl);
+        let b1 = 3.0 * ii[1] / (2.0 * hl * hl);
+        let b2 = 5.0 / (2.0 * hl) * (1.5 * ii[2] / (hl * hl) - 0.5 * ii[0]);
+        let p2w = 1.5 * w2 / (hl * hl) - 0.5 * w0;
+        // A cell much shorter than the fine grid's step carries no shape of I: its higher
+        // moments are differences of f32 values that have lost their digits.
+        let fine_step = self.layout.panel_width() / self.layout.fine as f64;
+        let len = hi - lo;
+        let mut total = b0 * w0;
+        if len > 0.25 * fine_step {
+            total += b1 * w1 / hl;
+        }
+        if len > fine_step {
+            total += b2 * p2w;
+        }
+        total
+    }
+
     /// ∫_a^b w I dψ on the ray's own arc, walked cell by cell through the web (3-point
-    /// Gauss–Legendre on each piece): for pieces shorter than a fine step of the tables, whose
-    /// moments do not resolve them.
+    /// Gauss–Legendre on each piece) and cut where the shader's walk cuts
+    /// (`shaders/profile_cells.glsl`): at the medium's scales and at most 0.1 rad and one
+    /// attenuation length long. For pieces shorter than a fine step of the tables, whose moments
+    /// do not resolve them, and for rays whose slices disagree.
     fn walk(&self, p: &Place, a: f64, b: f64) -> f64 {
         let fr = &self.frame;
         let dir = |psi: f64| self.light.to_local(add(scale(fr.e, psi.cos()), scale(p.f, psi.sin())));
-        let mut breaks = vec![a];
+        let mut breaks = vec![a, b];
         breaks.extend(
             self.profile
                 .arc_crossings(self.light.to_local(scale(fr.e, -1.0)), self.light.to_local(scale(p.f, -1.0)), a - 0.5 * PI, b - 0.5 * PI)
                 .into_iter()
                 .map(|t| t + 0.5 * PI),
         );
-        breaks.push(b);
+        // The 1/r² peak's tails: θ = ±atan 10^k about the closest approach (ψ = π/2 - γ).
+        for k in -1..=3 {
+            let t = 10f64.powi(k).atan();
+            breaks.extend([0.5 * PI - p.gamma - t, 0.5 * PI - p.gamma + t]);
+        }
+        // Distance u along the ray: u = 1/4 of an attenuation length, then every one up to 32.
+        let sigma_t = self.c / fr.r0;
+        let (sg, cg) = p.gamma.sin_cos();
+        for u in std::iter::once(0.25).chain((1..=32).map(f64::from)).map(|k| k / sigma_t) {
+            breaks.push((u * sg).atan2(fr.r0 - u * cg));
+        }
+        breaks.retain(|t| *t >= a && *t <= b);
+        breaks.sort_by(f64::total_cmp);
         let (x, w) = ([0.112701665379258, 0.5, 0.887298334620742], [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0]);
         let mut sum = 0.0;
         for piece in breaks.windows(2) {
-            let len = piece[1] - piece[0];
-            for q in 0..3 {
-                let psi = piece[0] + len * x[q];
-                sum += len * w[q] * kernel(&self.phase, self.c, p.gamma, psi) * self.profile.at_direction(dir(psi));
+            // No piece longer than the shader's CELL_MAX_STEP.
+            let parts = ((piece[1] - piece[0]) / 0.1).ceil().max(1.0);
+            let len = (piece[1] - piece[0]) / parts;
+            for k in 0..parts as usize {
+                for q in 0..3 {
+                    let psi = piece[0] + len * (k as f64 + x[q]);
+                    sum += len * w[q] * kernel(&self.phase, self.c, p.gamma, psi) * self.profile.at_direction(dir(psi));
+                }
             }
         }
         sum
     }
 
-    /// ∫_a^b w I dψ along the ray, `exact_w(x)` giving ∫_0^x w exactly (the tail table).
-    fn interval(&self, p: &Place, a: f64, b: f64, exact_w: &dyn Fn(f64) -> f64) -> f64 {
-        let (body, cells) = self.interval_parts(p, a, b, exact_w);
-        body + cells
+    /// Whether the piece [a, b] is walked rather than read from the tables: short, or a ray
+    /// wholly in the end region.
+    fn is_walked(&self, p: &Place, a: f64, b: f64) -> bool {
+        b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64 || p.psi_lim <= 0.0
     }
 
     /// The body's and the cells' shares of `interval`.
     fn interval_parts(&self, p: &Place, a: f64, b: f64, exact_w: &dyn Fn(f64) -> f64) -> (f64, f64) {
         // Short, or a ray wholly in the end region: walked (as the shader does).
-        if b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64 || p.psi_lim <= 0.0 {
+        if self.is_walked(p, a, b) {
             return (0.0, self.walk(p, a, b));
         }
         let mut out = 0.0;
@@ -282,10 +311,7 @@ impl LampSlices<'_> {
             }
         }
         let a_cells = a.max(p.psi_lim);
-        let mut cells = 0.0;
-        if b > a_cells {
-            cells = self.cells(p, a_cells, b);
-        }
+        let cells = if b > a_cells { self.cells(p, a_cells, b) } else { 0.0 };
         (out, cells)
     }
 
@@ -331,11 +357,35 @@ impl LampSlices<'_> {
     /// Airlight per unit `σs · scale` of the lamp at `lamp` for the ray `eye + u v`, u ∈ [0, d]:
     /// `1/h e^{-σt r0} ∫ w I dψ`.
     pub fn airlight(&self, eye: Vec3, v: Vec3, d: f64, lamp: Vec3) -> f64 {
+        self.airlight_and_walked(eye, v, d, lamp).0
+    }
+
+    /// The same, and whether the ray was walked because its two neighbouring slices disagree.
+    /// Every step of the tables is linear in the slices' data, so the interpolated integral is
+    /// the blend of the two slices' own (as the shader computes it).
+    pub fn airlight_and_walked(&self, eye: Vec3, v: Vec3, d: f64, lamp: Vec3) -> (f64, bool) {
         let (place, gamma, pieces) = self.inside_pieces(v, d, eye, lamp);
         let h = (self.frame.r0 * gamma.sin()).max(1e-12 * self.frame.r0);
         let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
-        let total: f64 = pieces.into_iter().map(|(a, b)| self.interval(&place, a, b, &exact_w)).sum();
-        total * (-self.c).exp() / h
+        let (walked, read): (Vec<(f64, f64)>, Vec<(f64, f64)>) = pieces.iter().partition(|&&(a, b)| self.is_walked(&place, a, b));
+        // The integral read from each of the two slices' tables alone.
+        let on_slice = |wj: f64| {
+            let p = Place { wj, ..place };
+            read.iter()
+                .map(|&(a, b)| {
+                    let (body, cells) = self.interval_parts(&p, a, b, &exact_w);
+                    body + cells
+                })
+                .sum::<f64>()
+        };
+        let (from_j0, from_j1) = (on_slice(0.0), on_slice(1.0));
+        let disagree = (from_j0 - from_j1).abs() > DISAGREEMENT * from_j0.abs().max(from_j1.abs());
+        let total = if disagree {
+            pieces.iter().map(|&(a, b)| self.walk(&place, a, b)).sum()
+        } else {
+            walked.iter().map(|&(a, b)| self.walk(&place, a, b)).sum::<f64>() + (1.0 - place.wj) * from_j0 + place.wj * from_j1
+        };
+        (total * (-self.c).exp() / h, disagree)
     }
 }
 

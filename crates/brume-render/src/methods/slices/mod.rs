@@ -55,6 +55,7 @@ pub fn defines() -> Vec<(String, String)> {
         ("SLICE_MIN_MARGIN".into(), f(lookup::MIN_MARGIN)),
         ("SLICE_SHORT_STEPS".into(), f(lookup::SHORT_STEPS)),
         ("SLICE_END_CELLS".into(), lookup::END_CELLS.to_string()),
+        ("SLICE_DISAGREEMENT".into(), f(lookup::DISAGREEMENT)),
         ("SLICE_MOMENTS".into(), build::MOMENTS.to_string()),
         ("SLICE_FINE_VALUES".into(), build::FINE_VALUES.to_string()),
         ("SLICE_END_VALUES".into(), build::END_VALUES.to_string()),
@@ -263,9 +264,12 @@ struct PackedFloats {
 impl PackedFloats {
     fn new(t: &LampTables) -> PackedFloats {
         let mut floats: Vec<f32> = Vec::new();
+        // Every table starts on a multiple of four floats: the shader reads the fine and end
+        // tables' nodes (four values each) as vec4s, one load instead of four.
         let mut put = |v: &[f32]| {
             let at = floats.len() as u32;
             floats.extend(v);
+            floats.resize(floats.len().next_multiple_of(4), 0.0);
             at
         };
         let kernels = t.kernels.iter().map(|k| (put(&k.n), put(&k.w_hat), put(&k.coef), put(&k.end))).collect();
@@ -311,7 +315,7 @@ impl FrameTables for SliceTables {
     fn buffers(&self) -> Vec<FrameBinding> {
         vec![
             FrameBinding { name: "slice_lamps", element: FrameElement::Struct("SliceLampGpu"), array: false, count: 1 },
-            FrameBinding { name: "slice_floats", element: FrameElement::Float, array: true, count: self.buffers },
+            FrameBinding { name: "slice_floats", element: FrameElement::Vec4, array: true, count: self.buffers },
             FrameBinding { name: "slice_uints", element: FrameElement::Uint, array: false, count: 1 },
         ]
     }
@@ -421,7 +425,7 @@ impl FrameTables for SliceTables {
             FrameBuffer { name: "slice_lamps", index: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&lamps).to_vec()) },
             FrameBuffer { name: "slice_uints", index: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&uints).to_vec()) },
         ];
-        let unused = std::sync::Arc::new(vec![0u8; 4]);
+        let unused = std::sync::Arc::new(vec![0u8; 16]); // one vec4
         for k in 0..self.buffers as usize {
             let bytes = self.packed.get(k).map(|(_, b)| b.clone()).unwrap_or_else(|| unused.clone());
             out.push(FrameBuffer { name: "slice_floats", index: k as u32, bytes });
