@@ -280,6 +280,14 @@ float slice_weight_to(float a, float T0, float Tx) {
     return second > 0.5 * first ? segment_integral(a, T0, Tx - T0) : first - second;
 }
 
+// Whether the piece [a, b] of a ray is walked rather than read from the tables: a short piece,
+// or any piece of a ray wholly in the end region (no body at all). The fitted end cells,
+// interpolated between slices, missed by up to 8 % where the whole arc is short and I turns
+// fast along it (a lamp behind the eye, looked away from: issue 15's property test).
+bool slice_walks(SlicePlace p, float a, float b) {
+    return b - a < SLICE_SHORT_STEPS * PI / float(SLICE_M * SLICE_F) || p.psi_lim <= 0.0;
+}
+
 // The airlight of profile light i (see airlight.glsl for g).
 vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
     SliceLampGpu L = slice_lamps.data[i];
@@ -301,16 +309,11 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, cuts, n_cuts, SLICE_MAX_CUTS - 1);
     cuts[n_cuts++] = psi1;
     float T0 = eye_T(g.tp, g.h, g.r0);
-    float fine_step = PI / float(SLICE_M * SLICE_F);
-    // The ray's integral from each of its two neighbouring slices' tables.
+    // The ray's integral from each of its two neighbouring slices' tables (walked pieces below).
     vec3 from_j0 = vec3(0.0), from_j1 = vec3(0.0);
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];
-        // A short piece, or any piece of a ray wholly in the end region (no body at all), is
-        // walked below: the fitted end cells, interpolated between slices, missed by up to 8 %
-        // where the whole arc is short and I turns fast along it (a lamp behind the eye, looked
-        // away from: issue 15's property test).
-        if (!(b > a) || b - a < SLICE_SHORT_STEPS * fine_step || p.psi_lim <= 0.0) continue;
+        if (!(b > a) || slice_walks(p, a, b)) continue;
         float mid = theta0 + 0.5 * (a + b);
         if (!profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
         for (int ch = 0; ch < channels; ++ch) {
@@ -336,12 +339,13 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     }
     // Where the two slices around the ray disagree, their interpolation cannot be trusted (the
     // ray's slice grazes a cone edge of the beam, so that one neighbour sees light and the other
-    // hardly any): the whole ray is walked instead (docs/method.md, "Rays that are walked").
+    // hardly any): the whole ray is walked instead (docs/method.md, "Rays that are walked
+    // because their slices disagree").
     bool walk_all = any(greaterThan(abs(from_j0 - from_j1), SLICE_DISAGREEMENT * max(abs(from_j0), abs(from_j1))));
     vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];
-        if (!(b > a) || !(walk_all || b - a < SLICE_SHORT_STEPS * fine_step || p.psi_lim <= 0.0)) continue;
+        if (!(b > a) || !(walk_all || slice_walks(p, a, b))) continue;
         float mid = theta0 + 0.5 * (a + b);
         if (!profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
         total += cell_walk(theta0 + a, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
