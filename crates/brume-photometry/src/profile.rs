@@ -303,25 +303,32 @@ impl Profile {
     /// Inside it is [`Profile::at_angles`]. Tables of smooth functions are built from it; the
     /// step at the edge is put back by cutting rays at [`Profile::edge_crossings`].
     pub fn extended_at_direction(&self, local: [f64; 3], fade_deg: f64) -> f64 {
+        self.extended_and_inside(local, fade_deg).0
+    }
+
+    /// [`Profile::extended_at_direction`] and [`Profile::is_inside`] from one computation of
+    /// the direction's angles (the slice tables need both at every node).
+    pub fn extended_and_inside(&self, local: [f64; 3], fade_deg: f64) -> (f64, bool) {
         let (h, v) = self.angles_of(local);
         let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
         let (h0, h1) = (self.h[0], *self.h.last().unwrap());
         let (v0, v1) = (self.v[0], *self.v.last().unwrap());
-        let fade = |x: f64, lo: f64, hi: f64| {
-            let out = if x < lo {
+        let outside = |x: f64, lo: f64, hi: f64| {
+            if x < lo {
                 lo - x
             } else if x > hi {
                 x - hi
             } else {
                 0.0
-            };
-            (1.0 - out / fade_deg).max(0.0)
+            }
         };
-        let f = fade(h, h0, h1) * fade(v, v0, v1);
+        let (out_h, out_v) = (outside(h, h0, h1), outside(v, v0, v1));
+        let inside = out_h == 0.0 && out_v == 0.0;
+        let f = (1.0 - out_h / fade_deg).max(0.0) * (1.0 - out_v / fade_deg).max(0.0);
         if f == 0.0 {
-            return 0.0;
+            return (0.0, inside);
         }
-        self.at_angles(h.clamp(h0, h1), v.clamp(v0, v1)) * f
+        (self.at_angles(h.clamp(h0, h1), v.clamp(v0, v1)) * f, inside)
     }
 
     pub fn max_candela(&self) -> f64 {

@@ -33,6 +33,10 @@ use brume_tables::Phase;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
+/// Gauss–Legendre points per piece of a fine cell (between web crossings) for I's moments:
+/// 6 and 4 give the same images to four digits (the headlamp pair, the demo, the sharp spot and
+/// the stiff profile scene, f64 mirror), 4 builds the tables 1.3× faster.
+pub const SLICE_GAUSS_POINTS: usize = 4;
 /// Panels dimmer than this fraction of a slice's brightest do not drive its refinement.
 pub const DIM_PANEL: f64 = 1e-2;
 /// The web is continued this many degrees beyond its edges (faded to 0).
@@ -211,10 +215,11 @@ pub type SliceData = (Vec<f64>, Vec<f64>, Vec<u8>);
 pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame, layout: &SliceLayout, phi: f64) -> SliceData {
     let (m_count, fine) = (layout.panels, layout.fine);
     let dpsi = layout.panel_width();
-    let (gx, gw) = gauss_legendre(6);
+    let (gx, gw) = gauss_legendre(SLICE_GAUSS_POINTS);
     let f = frame.slice_direction(phi);
     let local = |psi: f64| light.to_local(add(scale(frame.e, psi.cos()), scale(f, psi.sin())));
     let intensity = |psi: f64| profile.extended_at_direction(local(psi), FADE_DEG);
+    let at = |psi: f64| profile.extended_and_inside(local(psi), FADE_DEG);
     // ω(ψ) = cos ψ e + sin ψ f is the arc of `arc_crossings` with v = -e, ĥ = -f, θ = ψ - π/2.
     let breaks: Vec<f64> = profile
         .arc_crossings(light.to_local(scale(frame.e, -1.0)), light.to_local(scale(f, -1.0)), -0.5 * PI, 0.5 * PI)
@@ -225,6 +230,8 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
     let mut fine_values = vec![0.0; m_count * (fine + 1) * FINE_VALUES];
     let mut inside = vec![0u8; m_count * fine];
     let mut next_break = 0;
+    // (I, inside the measured web) at the last node: each node is looked up once.
+    let mut at_lo = at(0.0);
     for m in 0..m_count {
         let start = m as f64 * dpsi;
         let mut running = [0.0; MOMENTS];
@@ -234,7 +241,7 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
             fv[at..at + MOMENTS].copy_from_slice(running);
             fv[at + MOMENTS] = value;
         };
-        store(&mut fine_values, 0, &running, intensity(start));
+        store(&mut fine_values, 0, &running, at_lo.0);
         for i in 0..fine {
             let (lo, hi) = (node(i), node(i + 1));
             while next_break < breaks.len() && breaks[next_break] <= lo {
@@ -247,21 +254,22 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
                 b += 1;
             }
             edges.push(hi);
-            let (i_lo, i_mid, i_hi) = (intensity(lo), intensity(0.5 * (lo + hi)), intensity(hi));
-            if i_lo == 0.0 && i_mid == 0.0 && i_hi == 0.0 && edges.len() == 2 {
+            let (at_mid, at_hi) = (at(0.5 * (lo + hi)), at(hi));
+            let ends = [at_lo, at_mid, at_hi];
+            at_lo = at_hi;
+            if ends.iter().all(|e| e.0 == 0.0) && edges.len() == 2 {
                 // Beyond the continued web: nothing to integrate (inside 0.35° no fade zone ends
                 // and starts again without a web line between).
                 store(&mut fine_values, i + 1, &running, 0.0);
                 continue;
             }
-            let ends = [lo, 0.5 * (lo + hi), hi].map(|x| profile.is_inside(local(x)));
-            inside[m * fine + i] = match ends {
+            inside[m * fine + i] = match ends.map(|e| e.1) {
                 [true, true, true] => 1,
                 [false, false, false] => 0,
                 _ => 2,
             };
-            // Between crossings the web is bilinear: 6-point Gauss–Legendre is exact to its
-            // curvature.
+            // Between crossings the web is bilinear and I smooth along the arc (a fine cell is
+            // 0.35°), so a few Gauss–Legendre points integrate it.
             for w in edges.windows(2) {
                 let (u0, u1) = (w[0], w[1]);
                 for q in 0..gx.len() {
@@ -273,7 +281,7 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
                     }
                 }
             }
-            store(&mut fine_values, i + 1, &running, intensity(hi));
+            store(&mut fine_values, i + 1, &running, at_hi.0);
         }
         mu[m * MOMENTS..(m + 1) * MOMENTS].copy_from_slice(&running);
     }
