@@ -230,3 +230,29 @@ fn a_web_that_is_not_single_valued_at_a_pole_is_warned_about() {
         assert_eq!(p.pole_warning(), None, "{f}");
     }
 }
+
+/// The slice tables take the continued web's value and whether a direction is inside the
+/// measured web from one look-up: both agree with the separate ones, for webs of each system
+/// that end inside the sphere (type A: V from 0, type C: γ to 90°).
+#[test]
+fn extended_and_inside_agree_with_the_separate_look_ups() {
+    let webs = [Profile::from_ies(&ies::parse(TYPE_A).unwrap()), Profile::from_ies(&ies::parse(TYPE_C_QUADRANT).unwrap())];
+    for p in &webs {
+        let (mut inside, mut outside) = (0, 0);
+        for i in 0..40 {
+            for j in 0..20 {
+                let (theta, phi) = ((j as f64 + 0.5) * PI / 20.0, i as f64 * 2.0 * PI / 40.0);
+                let d = [theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()];
+                let (value, is_in) = p.extended_and_inside(d, 10.0);
+                assert_eq!(value, p.extended_at_direction(d, 10.0));
+                assert_eq!(is_in, p.is_inside(d), "{d:?}");
+                if is_in {
+                    inside += 1;
+                } else {
+                    outside += 1;
+                }
+            }
+        }
+        assert!(inside > 0 && outside > 0, "directions on both sides of the web's edge");
+    }
+}
