@@ -291,7 +291,8 @@ impl LampSlices<'_> {
         b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64 || p.psi_lim <= 0.0
     }
 
-    /// The body's and the cells' shares of `interval`.
+    /// ∫_a^b w I dψ along the ray in two shares, the body's and the end cells' (`exact_w(x)`
+    /// giving ∫_0^x w exactly, the tail table); a walked piece is all cells' share.
     fn interval_parts(&self, p: &Place, a: f64, b: f64, exact_w: &dyn Fn(f64) -> f64) -> (f64, f64) {
         // Short, or a ray wholly in the end region: walked (as the shader does).
         if self.is_walked(p, a, b) {
