@@ -222,7 +222,7 @@ vec3 slice_end_at(SliceLampGpu L, SlicePlace p, int ch, float s) {
     return mix(rows[0], rows[1], p.wr);
 }
 
-// int w I dpsi over one end cell of slice j, I fitted to degree 2 (its raw moments ii over
+// int w I dpsi over one end cell of one slice, I fitted to degree 2 (its raw moments ii over
 // [lo, hi]) against the kernel's moments (dw: int w s^k over the cell; sc: the cell's centre in s).
 float slice_cell(vec3 ii, vec3 dw, float lo, float hi, float sc) {
     float fine_step = PI / float(SLICE_M * SLICE_F);
