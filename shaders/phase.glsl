@@ -43,3 +43,16 @@ float phase(float c, float omc, float opc) {
     return (1.0 + 50.0 * x16 * x16) / (332.0 * PI / 33.0);
 #endif
 }
+
+// The scale on which q(T) = 2 p / (1 + T^2) changes near T = 0 (Phase::segment_scale in
+// brume-tables: the distance to q's nearest complex singularity, or the width of Nishita's peak),
+// for tail.glsl's short-segment rule.
+float phase_segment_scale() {
+#if PHASE_MODEL == 5
+    int model = int(frame.phase_model);
+    float g = max(frame.phase_g, 0.0);
+    return model == 1 ? (1.0 - g) / (1.0 + g) : model == 3 ? 0.25 : model == 4 ? 0.125 : 1.0;
+#else
+    return PHASE_SEGMENT_SCALE;
+#endif
+}

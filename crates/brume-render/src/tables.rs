@@ -80,15 +80,16 @@ pub fn tail_table(phase: Phase, layout: TailLayout) -> (Arc<TailTable>, TableSou
     (table, TableSource::Baked { seconds, why })
 }
 
-/// Uploads equally sized `width` × `height` f32 tables as the layers of an array image.
-pub fn upload_layers(ctx: &Context, width: u32, height: u32, layers: &[&[f32]]) -> Result<Image> {
+/// Uploads equally sized `width` × `height` tables of texels of `texel_floats` f32s (1 or 4) as
+/// the layers of an array image.
+pub fn upload_layers(ctx: &Context, width: u32, height: u32, texel_floats: u32, layers: &[&[f32]]) -> Result<Image> {
     let extent = vk::Extent2D { width, height };
     let image = Image::new_2d_array(
         ctx,
         "tables",
         extent,
         layers.len() as u32,
-        vk::Format::R32_SFLOAT,
+        if texel_floats == 4 { vk::Format::R32G32B32A32_SFLOAT } else { vk::Format::R32_SFLOAT },
         vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
     )?;
     let values: Vec<f32> = layers.iter().flat_map(|t| t.iter().copied()).collect();
@@ -130,9 +131,9 @@ pub enum Uploaded {
 /// Uploads one of a method's tables.
 pub fn upload(ctx: &Context, resource: &crate::methods::MethodResource) -> Result<Uploaded> {
     Ok(match &resource.data {
-        crate::methods::ResourceData::Layers { width, height, layers } => {
+        crate::methods::ResourceData::Layers { width, height, texel_floats, layers } => {
             let slices: Vec<&[f32]> = layers.iter().map(|l| l.as_slice()).collect();
-            Uploaded::Image(upload_layers(ctx, *width, *height, &slices)?)
+            Uploaded::Image(upload_layers(ctx, *width, *height, *texel_floats, &slices)?)
         }
         crate::methods::ResourceData::Floats(values) => Uploaded::Buffer(Buffer::storage_with(ctx, resource.name, values)?),
     })

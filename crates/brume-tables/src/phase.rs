@@ -76,6 +76,20 @@ impl Phase {
         }
     }
 
+    /// The scale on which `q(T) = 2 p(α(T)) / (1 + T²)` changes near `T = 0` (`crate::tail`'s
+    /// short-segment rule; the shader macro `PHASE_SEGMENT_SCALE`): the distance from 0 to
+    /// `q`'s nearest complex singularity, `±i` for `1 / (1 + T²)` and `±i (1 - g) / (1 + g)`
+    /// for Henyey–Greenstein with `g > 0`; for Nishita's models, whose `((1 + cos α)/2)^n` is
+    /// `(1 + T²)^-n`, the width `1/√(2n)` of that peak (0.25 hazy, 0.125 murky).
+    pub fn segment_scale(&self) -> f64 {
+        match *self {
+            Phase::HenyeyGreenstein { g } if g > 0.0 => (1.0 - g) / (1.0 + g),
+            Phase::NishitaHazy => 0.25,
+            Phase::NishitaMurky => 0.125,
+            _ => 1.0,
+        }
+    }
+
     /// `g` for Henyey–Greenstein, 0 otherwise (the shader macro `PHASE_G`).
     pub fn g(&self) -> f64 {
         match *self {

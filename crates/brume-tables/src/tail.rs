@@ -149,6 +149,20 @@ pub fn q(phase: &Phase, t: f64) -> f64 {
     2.0 * phase.eval(cos_alpha) / (1.0 + t2)
 }
 
+/// A short segment `[T0, T0 + dT]` of the tail's integrand `e^{-a (T - T0)} q(T)` whose
+/// 4-point Gauss–Legendre rule is within 4e-6 of the integral (measured by the test
+/// `four_points_suffice_on_short_segments`; 16 points elsewhere, `shaders/tail.glsl`): the
+/// segment is at most half of `q`'s scale there, `√(T0² + c²)` (`c`: `Phase::segment_scale`,
+/// the distance to `q`'s nearest singularity), and the exponent falls by at most 1 along it.
+pub const SHORT_SEGMENT_OF_SCALE: f64 = 0.5;
+pub const SHORT_SEGMENT_EXPONENT: f64 = 1.0;
+
+/// Whether `[T0, T0 + dT]` takes the 4-point rule (see `SHORT_SEGMENT_OF_SCALE`).
+pub fn four_points_suffice(phase: &Phase, a: f64, t0: f64, dt: f64) -> bool {
+    let c = phase.segment_scale();
+    dt <= SHORT_SEGMENT_OF_SCALE * (t0 * t0 + c * c).sqrt() && a * dt <= SHORT_SEGMENT_EXPONENT
+}
+
 /// `k(T) = q_iso(T) / R_iso(0, T) = 1 / ((1 + T²) atan(1/T))`.
 pub fn k_iso(t: f64) -> f64 {
     1.0 / ((1.0 + t * t) * (1.0 / t).atan())

@@ -68,3 +68,56 @@ fn tail_at_zero_extinction_is_the_closed_form() {
         assert!(((table_value - want) / want).abs() < 1e-6, "table T={t}: {table_value} vs {want}");
     }
 }
+
+/// The short-segment rule (`tail::four_points_suffice`): wherever it takes the 4-point
+/// Gauss–Legendre rule for `∫ e^{-a (T - T0)} q(T) dT`, that rule is within 4e-6 of adaptive
+/// quadrature, for every phase function, over log-uniform `T0` in [1e-7, 1e8], `a` in
+/// [1e-9, 1e7] and segments from the rule's limit down to a thousandth of it.
+#[test]
+fn four_points_suffice_on_short_segments() {
+    let (x, w) = brume_tables::paper::gauss_legendre(4);
+    let phases = [
+        Phase::Isotropic,
+        Phase::Rayleigh,
+        Phase::NishitaHazy,
+        Phase::NishitaMurky,
+        Phase::HenyeyGreenstein { g: 0.995 },
+        Phase::HenyeyGreenstein { g: 0.9 },
+        Phase::HenyeyGreenstein { g: 0.5 },
+        Phase::HenyeyGreenstein { g: -0.5 },
+        Phase::HenyeyGreenstein { g: -0.995 },
+    ];
+    let mut state: u64 = 12345;
+    let mut uniform = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for phase in phases {
+        let c = phase.segment_scale();
+        let mut worst = 0.0f64;
+        let mut taken = 0;
+        while taken < 5000 {
+            let t0 = 10f64.powf(-7.0 + 15.0 * uniform());
+            let a = 10f64.powf(-9.0 + 16.0 * uniform());
+            let limit = (tail::SHORT_SEGMENT_OF_SCALE * (t0 * t0 + c * c).sqrt()).min(tail::SHORT_SEGMENT_EXPONENT / a);
+            // Just inside the limit (the rule's own comparison), and shorter.
+            let dt = limit * (1.0 - 1e-12) * 10f64.powf(-3.0 * uniform() * uniform());
+            if dt < 1e-9 * t0 {
+                continue; // below what f32 resolves at T0
+            }
+            assert!(tail::four_points_suffice(&phase, a, t0, dt));
+            let f = |t: f64| (-a * (t - t0)).exp() * tail::q(&phase, t);
+            let exact = brume_tables::quad::integrate(f, &[t0, t0 + dt], 1e-13, 0.0, 4000).value;
+            let half = 0.5 * dt;
+            let four: f64 = x.iter().zip(&w).map(|(xi, wi)| wi * f(t0 + half * (1.0 + xi))).sum::<f64>() * half;
+            worst = worst.max(((four - exact) / exact).abs());
+            taken += 1;
+        }
+        assert!(worst < 4e-6, "{phase:?}: 4-point rule {worst:.2e} off on a short segment");
+        println!("{phase:?}: worst {worst:.2e}");
+    }
+    // Past the limit the rule says no.
+    let iso = Phase::Isotropic;
+    assert!(!tail::four_points_suffice(&iso, 1e-3, 1.0, 0.8));
+    assert!(!tail::four_points_suffice(&iso, 10.0, 1.0, 0.2));
+}

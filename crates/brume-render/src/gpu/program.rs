@@ -57,13 +57,20 @@ pub fn method_glsl(method: &Method, kinds: &[LightKind]) -> String {
 /// The macro definitions every pass of a variant shares: phase function (or all of them,
 /// chosen at run time), the table layer, the light kinds, the grey path and the group size.
 pub fn variant_defines(variant: &Variant) -> Vec<(String, String)> {
-    let (model, g, layer) = if variant.prune {
+    // PHASE_SEGMENT_SCALE: Phase::segment_scale (phase.glsl computes it at run time for
+    // PHASE_MODEL 5).
+    let (model, g, scale, layer) = if variant.prune {
         let p = variant.phases.first().copied().unwrap_or(brume_tables::Phase::Isotropic);
-        (p.shader_id().to_string(), p.g(), "0".to_string())
+        (p.shader_id().to_string(), p.g(), p.segment_scale(), "0".to_string())
     } else {
-        ("5".to_string(), 0.0, "int(frame.table_layer)".to_string())
+        ("5".to_string(), 0.0, 0.0, "int(frame.table_layer)".to_string())
     };
-    let mut d = vec![("PHASE_MODEL".into(), model), ("PHASE_G".into(), format!("{g:.9}")), ("TAIL_LAYER".into(), layer)];
+    let mut d = vec![
+        ("PHASE_MODEL".into(), model),
+        ("PHASE_G".into(), format!("{g:.9}")),
+        ("PHASE_SEGMENT_SCALE".into(), format!("{scale:.9}")),
+        ("TAIL_LAYER".into(), layer),
+    ];
     d.extend(variant.light_kinds.iter().map(|k| (k.define().to_string(), "1".to_string())));
     if variant.grey {
         d.push(("GREY_MEDIUM".into(), "1".into()));

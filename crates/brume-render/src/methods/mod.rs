@@ -42,8 +42,9 @@ pub struct MethodInputs<'a> {
 
 /// The data of a table a method reads.
 pub enum ResourceData {
-    /// Equally sized `width` × `height` f32 layers, bound as `sampler2DArray NAME`.
-    Layers { width: u32, height: u32, layers: Vec<Arc<Vec<f32>>> },
+    /// Equally sized `width` × `height` layers of texels of `texel_floats` f32s (1: R32, 4:
+    /// RGBA32), bound as `sampler2DArray NAME`.
+    Layers { width: u32, height: u32, texel_floats: u32, layers: Vec<Arc<Vec<f32>>> },
     /// f32 values bound as `readonly buffer { float data[]; } NAME`.
     Floats(Vec<f32>),
 }

@@ -69,7 +69,7 @@ impl AirlightMethod for Paper {
         }
         vec![MethodResource {
             name: "paper_table",
-            data: ResourceData::Layers { width: self.degree as u32 + 1, height: paper::PAPER_NA as u32, layers },
+            data: ResourceData::Layers { width: self.degree as u32 + 1, height: paper::PAPER_NA as u32, texel_floats: 1, layers },
             sources,
         }]
     }

@@ -104,7 +104,8 @@ pub fn cell_max_pieces(profiles: &[crate::scene::ProfileRef]) -> usize {
 }
 
 /// The tail tables of the compiled phase functions on `layout`, one layer each, as
-/// `sampler2DArray tail_table` (point lights under `table`, `dn`).
+/// `sampler2DArray tail_table` (point lights under `table`, `dn`), gathered: each texel holds
+/// its bilinear cell's four corners (`gathered_corners`).
 pub fn tail_resource(inputs: &MethodInputs, layout: TailLayout) -> MethodResource {
     let tails: Vec<_> = inputs.phases.iter().map(|&p| (p, tables::tail_table(p, layout))).collect();
     MethodResource {
@@ -112,19 +113,41 @@ pub fn tail_resource(inputs: &MethodInputs, layout: TailLayout) -> MethodResourc
         data: ResourceData::Layers {
             width: layout.n_t as u32,
             height: layout.n_a as u32,
-            layers: tails.iter().map(|(_, (t, _))| Arc::new(t.values.clone())).collect(),
+            texel_floats: 4,
+            layers: tails.iter().map(|(_, (t, _))| Arc::new(gathered_corners(&t.values, layout.n_t, layout.n_a))).collect(),
         },
         sources: tails.into_iter().map(|(p, (_, s))| (format!("{} tail table", p.model_name()), s)).collect(),
     }
 }
 
+/// A `width` × `height` row-major table as RGBA texels: texel (i, j) holds the values at (i, j),
+/// (i + 1, j), (i, j + 1) and (i + 1, j + 1), clamped at the last column and row, so that a
+/// bilinear look-up is one load instead of four (tail.glsl: lavapipe pays per load, and a GPU
+/// does one 16-byte fetch). Four times the memory of the table: 3.6 MiB for the isotropic one.
+pub fn gathered_corners(values: &[f32], width: usize, height: usize) -> Vec<f32> {
+    let at = |i: usize, j: usize| values[j.min(height - 1) * width + i.min(width - 1)];
+    let mut out = Vec::with_capacity(4 * values.len());
+    for j in 0..height {
+        for i in 0..width {
+            out.extend([at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)]);
+        }
+    }
+    out
+}
+
 /// The tail table's grid and the short-segment rule (`point_table.glsl`).
 pub fn tail_defines(layout: &TailLayout) -> Vec<(String, String)> {
-    let (x, w) = brume_tables::paper::gauss_legendre(16);
-    // The eight positive nodes of the 16-point rule, ascending, and their weights.
-    let mut half: Vec<(f64, f64)> = x.into_iter().zip(w).filter(|(x, _)| *x > 0.0).collect();
-    half.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let (hx, hw): (Vec<f64>, Vec<f64>) = half.into_iter().unzip();
+    // The positive nodes of the 4- and 16-point rules, ascending, and their weights (the 16-point
+    // rule's as two vec4s: tail.glsl).
+    let half_rule = |n: usize| {
+        let (x, w) = brume_tables::paper::gauss_legendre(n);
+        let mut half: Vec<(f64, f64)> = x.into_iter().zip(w).filter(|(x, _)| *x > 0.0).collect();
+        half.sort_by(|a, b| a.0.total_cmp(&b.0));
+        half.into_iter().unzip::<f64, f64, Vec<f64>, Vec<f64>>()
+    };
+    let (x4, w4) = half_rule(4);
+    let (x16, w16) = half_rule(16);
+    let vec4 = |v: &[f64]| format!("vec4({})", v.iter().map(|x| format!("{x:.9e}")).collect::<Vec<_>>().join(", "));
     vec![
         ("TAIL_NT".into(), layout.n_t.to_string()),
         ("TAIL_NA".into(), layout.n_a.to_string()),
@@ -135,7 +158,13 @@ pub fn tail_defines(layout: &TailLayout) -> Vec<(String, String)> {
         ("TAIL_RHO_OUT".into(), format!("{:.9}", layout.rho_outer)),
         ("TAIL_LN_A_MIN".into(), format!("{:.9}", layout.ln_a_min)),
         ("TAIL_LN_A_MAX".into(), format!("{:.9}", layout.ln_a_max)),
-        ("GL16_HALF_X".into(), glsl_float_array(&hx)),
-        ("GL16_HALF_W".into(), glsl_float_array(&hw)),
+        ("GL4_HALF_X".into(), glsl_float_array(&x4)),
+        ("GL4_HALF_W".into(), glsl_float_array(&w4)),
+        ("GL16_HALF_X_LO".into(), vec4(&x16[..4])),
+        ("GL16_HALF_X_HI".into(), vec4(&x16[4..])),
+        ("GL16_HALF_W_LO".into(), vec4(&w16[..4])),
+        ("GL16_HALF_W_HI".into(), vec4(&w16[4..])),
+        ("SHORT_SEGMENT_OF_SCALE".into(), format!("{:.9}", brume_tables::tail::SHORT_SEGMENT_OF_SCALE)),
+        ("SHORT_SEGMENT_EXPONENT".into(), format!("{:.9}", brume_tables::tail::SHORT_SEGMENT_EXPONENT)),
     ]
 }
