@@ -218,7 +218,6 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
     let (gx, gw) = gauss_legendre(SLICE_GAUSS_POINTS);
     let f = frame.slice_direction(phi);
     let local = |psi: f64| light.to_local(add(scale(frame.e, psi.cos()), scale(f, psi.sin())));
-    let intensity = |psi: f64| profile.extended_at_direction(local(psi), FADE_DEG);
     let at = |psi: f64| profile.extended_and_inside(local(psi), FADE_DEG);
     // ω(ψ) = cos ψ e + sin ψ f is the arc of `arc_crossings` with v = -e, ĥ = -f, θ = ψ - π/2.
     let breaks: Vec<f64> = profile
@@ -232,6 +231,8 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
     let mut next_break = 0;
     // (I, inside the measured web) at the last node: each node is looked up once.
     let mut at_lo = at(0.0);
+    // The fine cell's pieces between crossings (one buffer for the slice).
+    let mut edges: Vec<f64> = Vec::new();
     for m in 0..m_count {
         let start = m as f64 * dpsi;
         let mut running = [0.0; MOMENTS];
@@ -247,40 +248,47 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
             while next_break < breaks.len() && breaks[next_break] <= lo {
                 next_break += 1;
             }
-            let mut edges = vec![lo];
+            edges.clear();
+            edges.push(lo);
             let mut b = next_break;
             while b < breaks.len() && breaks[b] < hi {
                 edges.push(breaks[b]);
                 b += 1;
             }
             edges.push(hi);
-            let (at_mid, at_hi) = (at(0.5 * (lo + hi)), at(hi));
-            let ends = [at_lo, at_mid, at_hi];
+            let at_hi = at(hi);
+            let ends = (at_lo, at_hi);
             at_lo = at_hi;
-            if ends.iter().all(|e| e.0 == 0.0) && edges.len() == 2 {
-                // Beyond the continued web: nothing to integrate (inside 0.35° no fade zone ends
-                // and starts again without a web line between).
+            if ends.0 .0 == 0.0 && ends.1 .0 == 0.0 && edges.len() == 2 {
+                // Beyond the continued web at both ends, and no web line between: nothing to
+                // integrate. (What the tables hold outside the measured web cancels from every
+                // difference a ray takes, since rays are cut at the web's edges.)
                 store(&mut fine_values, i + 1, &running, 0.0);
                 continue;
             }
-            inside[m * fine + i] = match ends.map(|e| e.1) {
-                [true, true, true] => 1,
-                [false, false, false] => 0,
-                _ => 2,
-            };
             // Between crossings the web is bilinear and I smooth along the arc (a fine cell is
-            // 0.35°), so a few Gauss–Legendre points integrate it.
+            // 0.35°), so a few Gauss–Legendre points integrate it; they and the cell's ends tell
+            // whether it lies inside the measured web.
+            let (mut all_in, mut any_in) = (ends.0 .1 && ends.1 .1, ends.0 .1 || ends.1 .1);
             for w in edges.windows(2) {
                 let (u0, u1) = (w[0], w[1]);
                 for q in 0..gx.len() {
                     let psi = 0.5 * (u0 + u1) + 0.5 * (u1 - u0) * gx[q];
-                    let weight = 0.5 * (u1 - u0) * gw[q] * intensity(psi);
+                    let (value, inside) = at(psi);
+                    all_in &= inside;
+                    any_in |= inside;
+                    let weight = 0.5 * (u1 - u0) * gw[q] * value;
                     let x = 2.0 * (psi - start) / dpsi - 1.0;
                     for (l, r) in running.iter_mut().enumerate() {
                         *r += weight * legendre(l, x);
                     }
                 }
             }
+            inside[m * fine + i] = match (all_in, any_in) {
+                (true, _) => 1,
+                (false, false) => 0,
+                _ => 2,
+            };
             store(&mut fine_values, i + 1, &running, at_hi.0);
         }
         mu[m * MOMENTS..(m + 1) * MOMENTS].copy_from_slice(&running);
