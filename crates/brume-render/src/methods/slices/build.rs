@@ -34,9 +34,10 @@ use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Gauss–Legendre points per piece of a fine cell (between web crossings) for I's moments:
-/// 6 and 4 give the same images to four digits (the headlamp pair, the demo, the sharp spot and
-/// the stiff profile scene, f64 mirror), 4 builds the tables 1.3× faster.
-pub const SLICE_GAUSS_POINTS: usize = 4;
+/// 6, 4, 3 and 2 give the same images to four digits (f64 mirror: headlamps, the small demo,
+/// the sharp spot, the stiff profile scene, constant-profile and the `found/` scenes; 2 moved
+/// the sharp spot's worst from 5.873e-2 to 5.876e-2); 3 keeps a point in hand.
+pub const SLICE_GAUSS_POINTS: usize = 3;
 /// Panels dimmer than this fraction of a slice's brightest do not drive its refinement.
 pub const DIM_PANEL: f64 = 1e-2;
 /// The web is continued this many degrees beyond its edges (faded to 0).
