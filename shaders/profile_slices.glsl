@@ -327,11 +327,9 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
                     float alpha = gamma + b_body;
                     float Tb = alpha < PI ? tan(0.5 * alpha) : INF;
                     if (fw.z > 0.0) part += fw.xy / fw.z * slice_weight_to(ah, T0, Tb);
+                } else {
+                    part += fw.xy - slice_body(L, p, ch, a).xy;
                 }
-                // A piece that starts past the eye, as a loop of 0 or 1 trips: llvmpipe runs
-                // both sides of a branch whose lanes differ, but skips a loop that no lane enters
-                // (most pieces start at the eye).
-                for (int once = 0; once < (a == 0.0 ? 0 : 1); ++once) part += fw.xy - slice_body(L, p, ch, a).xy;
             }
             float a_cells = max(a, p.psi_lim);
             if (b > a_cells) part += slice_cells(L, p, ch, a_cells, b);
@@ -347,15 +345,10 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];
-        // A loop of 0 or 1 trips, not a branch: no pixel of most groups walks, and llvmpipe
-        // skips a loop that no lane enters, where it would run a branch's body masked (80 ms
-        // of the headlamp pair's 520).
-        bool walks = b > a && (walk_all || slice_walks(p, a, b));
-        for (int once = 0; once < (walks ? 1 : 0); ++once) {
-            float mid = theta0 + 0.5 * (a + b);
-            if (profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl))
-                total += cell_walk(theta0 + a, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
-        }
+        if (!(b > a) || !(walk_all || slice_walks(p, a, b))) continue;
+        float mid = theta0 + 0.5 * (a + b);
+        if (!profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
+        total += cell_walk(theta0 + a, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
     }
 #ifdef GREY_MEDIUM
     total = vec3(total[0]);
