@@ -257,10 +257,9 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
                 b += 1;
             }
             edges.push(hi);
-            let at_hi = at(hi);
-            let ends = (at_lo, at_hi);
-            at_lo = at_hi;
-            if ends.0 .0 == 0.0 && ends.1 .0 == 0.0 && edges.len() == 2 {
+            let (start_at, end_at) = (at_lo, at(hi));
+            at_lo = end_at;
+            if start_at.0 == 0.0 && end_at.0 == 0.0 && edges.len() == 2 {
                 // Beyond the continued web at both ends, and no web line between: nothing to
                 // integrate. (What the tables hold outside the measured web cancels from every
                 // difference a ray takes, since rays are cut at the web's edges.)
@@ -270,7 +269,7 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
             // Between crossings the web is bilinear and I smooth along the arc (a fine cell is
             // 0.35°), so a few Gauss–Legendre points integrate it; they and the cell's ends tell
             // whether it lies inside the measured web.
-            let (mut all_in, mut any_in) = (ends.0 .1 && ends.1 .1, ends.0 .1 || ends.1 .1);
+            let (mut all_in, mut any_in) = (start_at.1 && end_at.1, start_at.1 || end_at.1);
             for w in edges.windows(2) {
                 let (u0, u1) = (w[0], w[1]);
                 for q in 0..gx.len() {
@@ -290,7 +289,7 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
                 (false, false) => 0,
                 _ => 2,
             };
-            store(&mut fine_values, i + 1, &running, at_hi.0);
+            store(&mut fine_values, i + 1, &running, end_at.0);
         }
         mu[m * MOMENTS..(m + 1) * MOMENTS].copy_from_slice(&running);
     }
