@@ -122,7 +122,36 @@ impl Profile {
 
     fn from_nodes(system: System, h: Vec<f64>, v: Vec<f64>, at: impl Fn(f64, f64) -> f64) -> Profile {
         let cd = h.iter().flat_map(|&a| v.iter().map(move |&b| (a, b))).map(|(a, b)| at(a, b)).collect();
-        Profile { system, h, v, cd }
+        Profile { system, h, v, cd }.trimmed_to_support()
+    }
+
+    /// The web without the runs of all-zero lines at the ends of its angle lists, keeping the
+    /// one zero line next to the light (so the bilinear intensity is the same everywhere:
+    /// 0 beyond it either way). The web's outer edge then lies where the light ends, and every
+    /// method cuts its rays there (`edge_crossings`): a spot whose 0.5° edge sat inside a web
+    /// running to 90° put that edge inside one interpolated piece, where the slices missed by
+    /// 5.9 %. A list that is a full turn (periodic) is left whole.
+    fn trimmed_to_support(self) -> Profile {
+        let (nh, nv) = (self.h.len(), self.v.len());
+        let zero_h = |ih: usize| (0..nv).all(|iv| self.cd[ih * nv + iv] == 0.0);
+        let zero_v = |iv: usize| (0..nh).all(|ih| self.cd[ih * nv + iv] == 0.0);
+        // The kept index range [lo, hi] of a list of n lines.
+        let keep = |n: usize, zero: &dyn Fn(usize) -> bool| {
+            let first = (0..n).find(|&i| !zero(i));
+            let last = (0..n).rev().find(|&i| !zero(i));
+            match (first, last) {
+                (Some(first), Some(last)) => (first.saturating_sub(1), (last + 1).min(n - 1)),
+                _ => (0, n - 1),
+            }
+        };
+        let full_turn = |g: &[f64]| g.last().expect("a web has angles") - g[0] >= 360.0;
+        let (h_lo, h_hi) = if full_turn(&self.h) { (0, nh - 1) } else { keep(nh, &zero_h) };
+        let (v_lo, v_hi) = if full_turn(&self.v) { (0, nv - 1) } else { keep(nv, &zero_v) };
+        if (h_lo, h_hi, v_lo, v_hi) == (0, nh - 1, 0, nv - 1) {
+            return self;
+        }
+        let cd = (h_lo..=h_hi).flat_map(|ih| (v_lo..=v_hi).map(move |iv| (ih, iv))).map(|(ih, iv)| self.cd[ih * nv + iv]).collect();
+        Profile { system: self.system, h: self.h[h_lo..=h_hi].to_vec(), v: self.v[v_lo..=v_hi].to_vec(), cd }
     }
 
     pub fn from_ies(f: &IesFile) -> Profile {

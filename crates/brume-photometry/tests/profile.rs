@@ -256,3 +256,30 @@ fn extended_and_inside_agree_with_the_separate_look_ups() {
         assert!(inside > 0 && outside > 0, "directions on both sides of the web's edge");
     }
 }
+
+/// Runs of all-zero lines at the ends of a web are dropped, keeping the one zero line next to
+/// the light, so that the web's outer edge is where the light ends (a spot that is dark from
+/// 10.5° to 90°): the intensity is the file's everywhere, and a full turn of C is kept whole.
+#[test]
+fn zero_lines_at_the_ends_of_a_web_are_trimmed_and_the_light_is_unchanged() {
+    let gamma = [0.0, 5.0, 10.0, 10.5, 20.0, 45.0, 90.0];
+    let spot = |_: f64, v: f64| if v <= 10.0 { 20000.0 - 100.0 * v } else { 0.0 };
+    let file = ies::parse(&ies_text(1, &gamma, &[0.0], &spot)).unwrap();
+    let p = Profile::from_ies(&file);
+    assert_eq!(p.v, [0.0, 5.0, 10.0, 10.5], "the γ list ends at the first zero line");
+    assert_eq!(p.h, [0.0, 360.0], "a full turn of C is not trimmed");
+    for (c, g) in angle_pairs().filter(|&(_, g)| (0.0..=90.0).contains(&g)) {
+        assert!((p.at_angles(c, g) - file.intensity(c, g)).abs() < 1e-9, "C {c} γ {g}");
+    }
+    // Type A: dark below V = -10° and outside H = ±20°, on both ends of both lists.
+    let vertical = steps(-30.0, 30.0, 5.0);
+    let horizontal = steps(-40.0, 40.0, 10.0);
+    let beam = |h: f64, v: f64| if h.abs() <= 15.0 && v >= -5.0 { 1000.0 + 10.0 * h - 20.0 * v } else { 0.0 };
+    let file = ies::parse(&ies_text(2, &vertical, &horizontal, &beam)).unwrap();
+    let p = Profile::from_ies(&file);
+    assert_eq!(p.h, [-20.0, -10.0, 0.0, 10.0, 20.0]);
+    assert_eq!(p.v, steps(-10.0, 30.0, 5.0), "the upper end is lit and stays");
+    for (h, v) in angle_pairs().filter(|&(h, v)| h.abs() <= 40.0 && v.abs() <= 30.0) {
+        assert!((p.at_angles(h, v) - file.intensity(h, v)).abs() < 1e-9, "H {h} V {v}");
+    }
+}
