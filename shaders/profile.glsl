@@ -108,3 +108,15 @@ bool profile_inside(int index, vec3 w) {
     ProfileEntry e = profile_dir.data[index];
     return profile_covers(int(e.offset), int(e.nh), int(e.nv), profile_angles(int(e.system), w));
 }
+
+// The same with the web's dark sides left open (Profile::is_within_stepping_edges): whether a
+// direction lies within the edges where the light may step.
+bool profile_within_stepping_edges(int index, vec3 w) {
+    ProfileEntry e = profile_dir.data[index];
+    int base = int(e.offset), nh = int(e.nh), nv = int(e.nv);
+    uint dark = e.dark;
+    vec2 hv = profile_angles(int(e.system), w);
+    int vbase = base + nh;
+    return (hv.x >= profile_data.data[base] || (dark & 1u) != 0u) && (hv.x <= profile_data.data[vbase - 1] || (dark & 2u) != 0u) &&
+           (hv.y >= profile_data.data[vbase] || (dark & 4u) != 0u) && (hv.y <= profile_data.data[vbase + nv - 1] || (dark & 8u) != 0u);
+}

@@ -23,9 +23,10 @@
 const int SLICE_MAX_CUTS = 10;
 
 // Appends to cuts (from index n, at most cap entries) every theta - origin in (theta_a, theta_b)
-// where the arc sin(theta) vl - cos(theta) hl crosses an outer edge of profile `index`'s web
-// (Profile::edge_crossings), then sorts cuts[1 .. n).
-void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float theta_b, float origin,
+// where the arc sin(theta) vl - cos(theta) hl crosses an outer edge of profile `index`'s web,
+// the dark edges (`dark`) or the others (Profile::edge_crossings_by_kind), then sorts
+// cuts[1 .. n).
+void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float theta_b, float origin, bool dark,
                             inout float cuts[SLICE_MAX_CUTS], inout int n, int cap) {
     ProfileEntry e = profile_dir.data[index];
     int base = int(e.offset);
@@ -46,6 +47,9 @@ void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float th
     for (int k = 0; k < 4; ++k) {
         bool is_plane = k < 2;
         float x = is_plane ? planes[k] : cones[k - 2];
+        // The line's bit in e.dark (1, 2: first and last h line; 4, 8: first and last v line).
+        int bit = (is_plane == (plane_list == 0)) ? (k & 1) : 2 + (k & 1);
+        if ((((e.dark >> uint(bit)) & 1u) != 0u) != dark) continue;
         if (is_plane && full_turn) continue;
         bool pole = system == 2 ? (x <= 0.0 || x >= PI - 1e-6) : abs(x) >= 0.5 * PI - 1e-6;
         if (!is_plane && pole) continue;
@@ -280,12 +284,22 @@ float slice_weight_to(float a, float T0, float Tx) {
     return second > 0.5 * first ? segment_integral(a, T0, Tx - T0) : first - second;
 }
 
+// The ray's crossings of the web's dark edges, from index 1 (global, as slice_buffer: GLSL
+// passes arrays by value).
+float slice_dark[SLICE_MAX_CUTS];
+int slice_n_dark;
+
 // Whether the piece [a, b] of a ray is walked rather than read from the tables: a short piece,
-// or any piece of a ray wholly in the end region (no body at all). The fitted end cells,
-// interpolated between slices, missed by up to 8 % where the whole arc is short and I turns
-// fast along it (a lamp behind the eye, looked away from: issue 15's property test).
+// a ray wholly in the end region (no body at all: the fitted end cells, interpolated between
+// slices, missed by up to 8 % where the whole arc is short and I turns fast along it, a lamp
+// behind the eye looked away from, issue 15's property test), or a piece that crosses a dark
+// edge (slice_dark[1 .. slice_n_dark)) in its end region, where the light ends or begins in a
+// sliver that the end cells' fits misplace (the sharp spot's 10.5° edge, 5.9 % off).
 bool slice_walks(SlicePlace p, float a, float b) {
-    return b - a < SLICE_SHORT_STEPS * PI / float(SLICE_M * SLICE_F) || p.psi_lim <= 0.0;
+    bool walks = b - a < SLICE_SHORT_STEPS * PI / float(SLICE_M * SLICE_F) || p.psi_lim <= 0.0;
+    float from = max(a, p.psi_lim);
+    for (int k = 1; k < slice_n_dark; ++k) walks = walks || (slice_dark[k] > from && slice_dark[k] < b);
+    return walks;
 }
 
 // The airlight of profile light i (see airlight.glsl for g).
@@ -303,11 +317,18 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     int profile = int(frame.lights[i].profile);
     // The ray's crossings of the web's outer edges (theta = psi + theta0).
     float theta0 = safe_atan(-g.tp, g.h);
+    // The pieces lie between the crossings of the edges where the light may step; the tables
+    // are read through a dark edge (beyond it the continued web is 0, and each of the two slices
+    // around the ray ends its light at its own crossing: a cut at the ray's would cut one short).
     float cuts[SLICE_MAX_CUTS];
     int n_cuts = 0;
     cuts[n_cuts++] = 0.0;
-    profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, cuts, n_cuts, SLICE_MAX_CUTS - 1);
+    profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, false, cuts, n_cuts, SLICE_MAX_CUTS - 1);
     cuts[n_cuts++] = psi1;
+    slice_n_dark = 1;
+    // (Skipped for a web without dark edges: the same for every invocation of the light loop.)
+    if (profile_dir.data[profile].dark != 0u)
+        profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, true, slice_dark, slice_n_dark, SLICE_MAX_CUTS);
     float T0 = eye_T(g.tp, g.h, g.r0);
     // The ray's integral from each of its two neighbouring slices' tables (walked pieces below).
     vec3 from_j0 = vec3(0.0), from_j1 = vec3(0.0);
@@ -315,7 +336,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
         float a = cuts[k], b = cuts[k + 1];
         if (!(b > a) || slice_walks(p, a, b)) continue;
         float mid = theta0 + 0.5 * (a + b);
-        if (!profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
+        if (!profile_within_stepping_edges(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
         for (int ch = 0; ch < channels; ++ch) {
             vec2 part = vec2(0.0);
             float b_body = min(b, p.psi_lim);
@@ -346,8 +367,9 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];
         if (!(b > a) || !(walk_all || slice_walks(p, a, b))) continue;
+        // (cell_walk passes through what lies outside the web.)
         float mid = theta0 + 0.5 * (a + b);
-        if (!profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
+        if (!profile_within_stepping_edges(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
         total += cell_walk(theta0 + a, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
     }
 #ifdef GREY_MEDIUM

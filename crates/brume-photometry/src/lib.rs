@@ -16,7 +16,7 @@ pub mod profile;
 
 pub use ies::{IesFile, PhotometricType};
 pub use ldt::LdtFile;
-pub use profile::{LightFrame, Profile, ProfileError, System};
+pub use profile::{DarkSides, LightFrame, Profile, ProfileError, System};
 
 /// Index of the grid cell holding `x` and the fraction across it (clamped to the grid).
 pub(crate) fn locate(grid: &[f64], x: f64) -> (usize, f64) {

@@ -275,6 +275,56 @@ impl Profile {
         self.crossings_of(&planes, &cones, v, h_hat, theta0, theta1)
     }
 
+    /// Which of the web's four boundary lines are dark (0 cd all along them, so that the light
+    /// fades to 0 there and does not step): the first and last H (or C) line, the first and
+    /// last V (or γ) line. Only those that are outer edges ([`Profile::edge_lines`]) matter.
+    pub fn dark_sides(&self) -> DarkSides {
+        let (nh, nv) = (self.h.len(), self.v.len());
+        let h_line = |ih: usize| (0..nv).all(|iv| self.cd[ih * nv + iv] == 0.0);
+        let v_line = |iv: usize| (0..nh).all(|ih| self.cd[ih * nv + iv] == 0.0);
+        DarkSides { h: [h_line(0), h_line(nh - 1)], v: [v_line(0), v_line(nv - 1)] }
+    }
+
+    /// The outer edges split into those where `I` may step (`.0`) and the dark ones (`.1`),
+    /// each as (planes, cones) like [`Profile::edge_lines`]. After the trim to the light, the
+    /// edges of a web that ends in the dark are dark.
+    pub fn edge_lines_by_kind(&self) -> ((Vec<f64>, Vec<f64>), (Vec<f64>, Vec<f64>)) {
+        let dark = self.dark_sides();
+        let (plane_dark, cone_dark, plane_list, cone_list) = match self.system {
+            System::A | System::C => (dark.h, dark.v, &self.h, &self.v),
+            System::B => (dark.v, dark.h, &self.v, &self.h),
+        };
+        let is_dark = |x: f64, flags: [bool; 2], list: &[f64]| if x == list[0] { flags[0] } else { flags[1] };
+        let (planes, cones) = self.edge_lines();
+        let (dark_p, step_p): (Vec<f64>, Vec<f64>) = planes.into_iter().partition(|&x| is_dark(x, plane_dark, plane_list));
+        let (dark_c, step_c): (Vec<f64>, Vec<f64>) = cones.into_iter().partition(|&x| is_dark(x, cone_dark, cone_list));
+        ((step_p, step_c), (dark_p, dark_c))
+    }
+
+    /// [`Profile::edge_crossings`] of the edges where `I` may step (`.0`) and of the dark ones (`.1`).
+    pub fn edge_crossings_by_kind(&self, v: [f64; 3], h_hat: [f64; 3], theta0: f64, theta1: f64) -> (Vec<f64>, Vec<f64>) {
+        let ((sp, sc), (dp, dc)) = self.edge_lines_by_kind();
+        (self.crossings_of(&sp, &sc, v, h_hat, theta0, theta1), self.crossings_of(&dp, &dc, v, h_hat, theta0, theta1))
+    }
+
+    /// Whether angles (h already reduced for type C) lie within the web, a side in `open` not
+    /// bounding it.
+    fn within(&self, h: f64, v: f64, open: DarkSides) -> bool {
+        let (h0, h1) = (self.h[0], *self.h.last().unwrap());
+        let (v0, v1) = (self.v[0], *self.v.last().unwrap());
+        (h >= h0 || open.h[0]) && (h <= h1 || open.h[1]) && (v >= v0 || open.v[0]) && (v <= v1 || open.v[1])
+    }
+
+    /// [`Profile::is_inside`] with the dark sides (`dark`, from [`Profile::dark_sides`]) left
+    /// open: whether a direction lies within the edges where `I` may step. Beyond a dark edge
+    /// the web's continuation ([`Profile::extended_at_direction`]) is 0, so that tables of it
+    /// need no cut there.
+    pub fn is_within_stepping_edges(&self, local: [f64; 3], dark: DarkSides) -> bool {
+        let (h, v) = self.angles_of(local);
+        let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
+        self.within(h, v, dark)
+    }
+
     fn crossings_of(&self, planes: &[f64], cones: &[f64], v: [f64; 3], h_hat: [f64; 3], theta0: f64, theta1: f64) -> Vec<f64> {
         use std::f64::consts::PI;
         let axis = match self.system {
@@ -338,6 +388,12 @@ impl Profile {
     /// [`Profile::extended_at_direction`] and [`Profile::is_inside`] from one computation of
     /// the direction's angles (the slice tables need both at every node).
     pub fn extended_and_inside(&self, local: [f64; 3], fade_deg: f64) -> (f64, bool) {
+        self.extended_and_within(local, fade_deg, DarkSides::default())
+    }
+
+    /// [`Profile::extended_at_direction`] and [`Profile::is_within_stepping_edges`] from one
+    /// computation of the direction's angles.
+    pub fn extended_and_within(&self, local: [f64; 3], fade_deg: f64, open: DarkSides) -> (f64, bool) {
         let (h, v) = self.angles_of(local);
         let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
         let (h0, h1) = (self.h[0], *self.h.last().unwrap());
@@ -352,7 +408,7 @@ impl Profile {
             }
         };
         let (out_h, out_v) = (outside(h, h0, h1), outside(v, v0, v1));
-        let inside = out_h == 0.0 && out_v == 0.0;
+        let inside = self.within(h, v, open);
         let f = (1.0 - out_h / fade_deg).max(0.0) * (1.0 - out_v / fade_deg).max(0.0);
         if f == 0.0 {
             return (0.0, inside);
@@ -378,6 +434,14 @@ impl Profile {
         }
         sum * std::f64::consts::PI / n_theta as f64 * std::f64::consts::TAU / n_phi as f64
     }
+}
+
+/// Which boundary lines of a web are dark ([`Profile::dark_sides`]): `h` its first and last H
+/// (or C) line, `v` its first and last V (or γ) line.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DarkSides {
+    pub h: [bool; 2],
+    pub v: [bool; 2],
 }
 
 /// A light's orientation: `aim` (the photometric axis) and `up`, made orthonormal.

@@ -1,7 +1,7 @@
 //! The completed web samples exactly as the files do, the light frame's conventions, and
 //! loading by extension with errors that name the file and line.
 
-use brume_photometry::{ies, ldt, LightFrame, Profile, System};
+use brume_photometry::{ies, ldt, DarkSides, LightFrame, Profile, System};
 use std::f64::consts::PI;
 
 const TYPE_C_QUADRANT: &str = "IESNA:LM-63-2002\nTILT=NONE\n1 1000 2.0 3 3 1 2 0.1 0.1 0.0\n0.5 1.0 50\n\
@@ -282,4 +282,33 @@ fn zero_lines_at_the_ends_of_a_web_are_trimmed_and_the_light_is_unchanged() {
     for (h, v) in angle_pairs().filter(|&(h, v)| h.abs() <= 40.0 && v.abs() <= 30.0) {
         assert!((p.at_angles(h, v) - file.intensity(h, v)).abs() < 1e-9, "H {h} V {v}");
     }
+}
+
+/// A web trimmed to its light ends in dark lines: its edges there are dark (no step), and the
+/// directions beyond them are outside the web but within its stepping edges; a web whose edges
+/// carry light has no dark edge.
+#[test]
+fn dark_edges_are_told_apart_from_the_edges_where_the_light_steps() {
+    let gamma = [0.0, 5.0, 10.0, 10.5, 20.0, 90.0];
+    let spot = |_: f64, v: f64| if v <= 10.0 { 20000.0 } else { 0.0 };
+    let p = Profile::from_ies(&ies::parse(&ies_text(1, &gamma, &[0.0], &spot)).unwrap());
+    assert_eq!(p.dark_sides(), DarkSides { h: [false, false], v: [false, true] });
+    assert_eq!(p.edge_lines_by_kind(), ((vec![], vec![]), (vec![], vec![10.5])));
+    let towards = |g: f64| [0.0, g.to_radians().sin(), g.to_radians().cos()];
+    let dark = p.dark_sides();
+    for (g, inside) in [(3.0, true), (10.4, true), (10.6, false), (60.0, false), (170.0, false)] {
+        assert_eq!(p.is_inside(towards(g)), inside, "γ {g}");
+        assert!(p.is_within_stepping_edges(towards(g), dark), "γ {g}: the only edge is dark");
+        assert_eq!(p.extended_and_within(towards(g), 10.0, dark), (p.extended_at_direction(towards(g), 10.0), true));
+    }
+    // The arc (0, cos θ, sin θ) from γ = 32.7° to 4.1° crosses the dark cone once, at
+    // θ = 79.5°, and no stepping edge.
+    let (stepping, dark_crossings) = p.edge_crossings_by_kind([0.0, 0.0, 1.0], [0.0, -1.0, 0.0], 1.0, 1.5);
+    assert!(stepping.is_empty());
+    assert_eq!(dark_crossings.len(), 1);
+    assert!((dark_crossings[0] - 79.5f64.to_radians()).abs() < 1e-12);
+    // The type A test web is lit up to its edges.
+    let a = Profile::from_ies(&ies::parse(TYPE_A).unwrap());
+    assert_eq!(a.dark_sides(), DarkSides::default());
+    assert_eq!(a.edge_lines_by_kind().0, a.edge_lines());
 }

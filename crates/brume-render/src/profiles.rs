@@ -17,7 +17,15 @@ pub fn pack_webs(profiles: &[ProfileRef]) -> (Vec<ProfileEntry>, Vec<f32>) {
     let mut data = Vec::new();
     for p in profiles {
         let web = &p.profile;
-        directory.push(ProfileEntry { offset: data.len() as u32, nh: web.h.len() as u32, nv: web.v.len() as u32, system: web.system.id() });
+        let dark = web.dark_sides();
+        let dark = [dark.h[0], dark.h[1], dark.v[0], dark.v[1]].iter().enumerate().map(|(k, &d)| (d as u32) << k).sum();
+        directory.push(ProfileEntry {
+            offset: data.len() as u32,
+            nh: web.h.len() as u32,
+            nv: web.v.len() as u32,
+            system: web.system.id(),
+            dark,
+        });
         data.extend(web.h.iter().chain(&web.v).map(|a| a.to_radians() as f32));
         data.extend(web.cd.iter().map(|&c| c as f32));
     }

@@ -120,6 +120,9 @@ gpu_struct! {
         nv: u32 => "uint",
         /// 0: type A, 1: type B, 2: type C (and EULUMDAT).
         system: u32 => "uint",
+        /// The web's dark boundary lines (`Profile::dark_sides`), a bit each: 1 the first
+        /// horizontal (or C) line, 2 the last, 4 the first vertical (or γ) line, 8 the last.
+        dark: u32 => "uint",
     }
 }
 

@@ -209,7 +209,8 @@ pub struct KernelTables {
 }
 
 /// One slice's moments (`[m][l]`, `[m][i][v]`), and where each fine cell lies (`[m][i]`):
-/// 0 outside the measured web, 1 inside, 2 across its edge.
+/// 0 outside the web's edges where I may step (`Profile::is_within_stepping_edges`), 1 inside,
+/// 2 across such an edge.
 pub type SliceData = (Vec<f64>, Vec<f64>, Vec<u8>);
 
 /// The moments of the web (continued past its edges) along the slice at φ.
@@ -219,7 +220,10 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
     let (gx, gw) = gauss_legendre(SLICE_GAUSS_POINTS);
     let f = frame.slice_direction(phi);
     let local = |psi: f64| light.to_local(add(scale(frame.e, psi.cos()), scale(f, psi.sin())));
-    let at = |psi: f64| profile.extended_and_inside(local(psi), FADE_DEG);
+    // Within the edges where I may step: a dark edge (the light fading to 0, as at a trimmed
+    // web's end) is no edge for the tables, so the refinement treats the light there as inside.
+    let dark = profile.dark_sides();
+    let at = |psi: f64| profile.extended_and_within(local(psi), FADE_DEG, dark);
     // ω(ψ) = cos ψ e + sin ψ f is the arc of `arc_crossings` with v = -e, ĥ = -f, θ = ψ - π/2.
     let breaks: Vec<f64> = profile
         .arc_crossings(light.to_local(scale(frame.e, -1.0)), light.to_local(scale(f, -1.0)), -0.5 * PI, 0.5 * PI)

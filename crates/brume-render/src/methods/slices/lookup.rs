@@ -285,17 +285,19 @@ impl LampSlices<'_> {
         sum
     }
 
-    /// Whether the piece [a, b] is walked rather than read from the tables: short, or a ray
-    /// wholly in the end region.
-    fn is_walked(&self, p: &Place, a: f64, b: f64) -> bool {
-        b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64 || p.psi_lim <= 0.0
+    /// Whether the piece [a, b] is walked rather than read from the tables: short, a ray wholly
+    /// in the end region, or a piece that crosses a dark edge (`dark`) in its end region, where
+    /// the light ends (or begins) in a sliver that the end cells' fits misplace.
+    fn is_walked(&self, p: &Place, a: f64, b: f64, dark: &[f64]) -> bool {
+        let short = b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64;
+        short || p.psi_lim <= 0.0 || dark.iter().any(|&x| x > p.psi_lim.max(a) && x < b)
     }
 
     /// ∫_a^b w I dψ along the ray in two shares, the body's and the end cells' (`exact_w(x)`
     /// giving ∫_0^x w exactly, the tail table); a walked piece is all cells' share.
-    fn interval_parts(&self, p: &Place, a: f64, b: f64, exact_w: &dyn Fn(f64) -> f64) -> (f64, f64) {
-        // Short, or a ray wholly in the end region: walked (as the shader does).
-        if self.is_walked(p, a, b) {
+    fn interval_parts(&self, p: &Place, a: f64, b: f64, dark: &[f64], exact_w: &dyn Fn(f64) -> f64) -> (f64, f64) {
+        // Walked as the shader walks it (is_walked).
+        if self.is_walked(p, a, b, dark) {
             return (0.0, self.walk(p, a, b));
         }
         let mut out = 0.0;
@@ -316,8 +318,12 @@ impl LampSlices<'_> {
         (out, cells)
     }
 
-    /// The ray's place in the slices, γ, and its pieces (a, b) in ψ inside the web.
-    fn inside_pieces(&self, v: Vec3, d: f64, eye: Vec3, lamp: Vec3) -> (Place, f64, Vec<(f64, f64)>) {
+    /// The ray's place in the slices, γ, its pieces (a, b) in ψ between the crossings of the
+    /// web's edges where `I` may step, inside them, and its crossings of the dark edges. Tables
+    /// read through a dark edge: beyond it the web's continuation is 0, and each of the two
+    /// slices around the ray ends its light at its own crossing, so a cut at the ray's (which
+    /// lies between theirs) would cut one slice's light short.
+    fn inside_pieces(&self, v: Vec3, d: f64, eye: Vec3, lamp: Vec3) -> (Place, f64, Vec<(f64, f64)>, Vec<f64>) {
         let fr = &self.frame;
         let (gamma, phi, f) = ray_slice(fr, v);
         let psi1 = if d.is_finite() {
@@ -328,28 +334,33 @@ impl LampSlices<'_> {
         };
         let place = self.place(gamma, phi, f);
         let dir = |psi: f64| self.light.to_local(add(scale(fr.e, psi.cos()), scale(f, psi.sin())));
-        let mut cuts = vec![0.0];
-        cuts.extend(
-            self.profile
-                .edge_crossings(self.light.to_local(scale(fr.e, -1.0)), self.light.to_local(scale(f, -1.0)), -0.5 * PI, psi1 - 0.5 * PI)
-                .into_iter()
-                .map(|t| t + 0.5 * PI),
+        let dark_sides = self.profile.dark_sides();
+        let (stepping, dark) = self.profile.edge_crossings_by_kind(
+            self.light.to_local(scale(fr.e, -1.0)),
+            self.light.to_local(scale(f, -1.0)),
+            -0.5 * PI,
+            psi1 - 0.5 * PI,
         );
+        let mut cuts = vec![0.0];
+        cuts.extend(stepping.into_iter().map(|t| t + 0.5 * PI));
         cuts.push(psi1);
-        let pieces =
-            cuts.windows(2).filter(|w| w[1] > w[0] && self.profile.is_inside(dir(0.5 * (w[0] + w[1])))).map(|w| (w[0], w[1])).collect();
-        (place, gamma, pieces)
+        let pieces = cuts
+            .windows(2)
+            .filter(|w| w[1] > w[0] && self.profile.is_within_stepping_edges(dir(0.5 * (w[0] + w[1])), dark_sides))
+            .map(|w| (w[0], w[1]))
+            .collect();
+        (place, gamma, pieces, dark.into_iter().map(|t| t + 0.5 * PI).collect())
     }
 
     /// Diagnostics: for each inside piece (a, b) of the ray, psi_lim and the body's and the
     /// cells' shares (unscaled integrals of w I).
     pub fn breakdown(&self, v: Vec3, d: f64, eye: Vec3, lamp: Vec3) -> Vec<(f64, f64, f64, f64, f64)> {
-        let (place, gamma, pieces) = self.inside_pieces(v, d, eye, lamp);
+        let (place, gamma, pieces, dark) = self.inside_pieces(v, d, eye, lamp);
         let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
         pieces
             .into_iter()
             .map(|(a, b)| {
-                let (body, cells) = self.interval_parts(&place, a, b, &exact_w);
+                let (body, cells) = self.interval_parts(&place, a, b, &dark, &exact_w);
                 (a, b, place.psi_lim, body, cells)
             })
             .collect()
@@ -365,16 +376,16 @@ impl LampSlices<'_> {
     /// Every step of the tables is linear in the slices' data, so the interpolated integral is
     /// the blend of the two slices' own (as the shader computes it).
     pub fn airlight_and_walked(&self, eye: Vec3, v: Vec3, d: f64, lamp: Vec3) -> (f64, bool) {
-        let (place, gamma, pieces) = self.inside_pieces(v, d, eye, lamp);
+        let (place, gamma, pieces, dark) = self.inside_pieces(v, d, eye, lamp);
         let h = (self.frame.r0 * gamma.sin()).max(1e-12 * self.frame.r0);
         let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
-        let (walked, read): (Vec<(f64, f64)>, Vec<(f64, f64)>) = pieces.iter().partition(|&&(a, b)| self.is_walked(&place, a, b));
+        let (walked, read): (Vec<(f64, f64)>, Vec<(f64, f64)>) = pieces.iter().partition(|&&(a, b)| self.is_walked(&place, a, b, &dark));
         // The integral read from each of the two slices' tables alone.
         let on_slice = |wj: f64| {
             let p = Place { wj, ..place };
             read.iter()
                 .map(|&(a, b)| {
-                    let (body, cells) = self.interval_parts(&p, a, b, &exact_w);
+                    let (body, cells) = self.interval_parts(&p, a, b, &dark, &exact_w);
                     body + cells
                 })
                 .sum::<f64>()
