@@ -6,8 +6,10 @@
 // half-circle omega(psi) = cos(psi) e + sin(psi) f of its slice (e: lamp to eye), psi from 0 (the
 // eye) to pi - gamma (infinity), and
 //   A = sigma_s scale / h e^{-sigma_t r0} int_0^psi1 w(psi; gamma) I(phi, psi) dpsi.
-// The ray is cut at its crossings of the web's outer edges; on each piece inside the web:
-// - a piece shorter than SLICE_SHORT_STEPS fine steps is walked through the web (cell_walk);
+// The ray is cut at its crossings of the web's outer edges where the light may step (not at a
+// dark edge, 0 cd all along); on each piece inside them:
+// - a piece shorter than SLICE_SHORT_STEPS fine steps, or one that crosses a dark edge in its
+//   end region, is walked through the web (cell_walk);
 // - up to psi_lim (short of the ray's end by a margin), the running integral N of the tables,
 //   bilinear in (phi, gamma), plus the partial panel (the kernel's Legendre coefficients times
 //   the fine moments of I); from the eye, the weighted mean of I times the exact weight of the

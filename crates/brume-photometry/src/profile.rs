@@ -127,10 +127,10 @@ impl Profile {
 
     /// The web without the runs of all-zero lines at the ends of its angle lists, keeping the
     /// one zero line next to the light (so the bilinear intensity is the same everywhere:
-    /// 0 beyond it either way). The web's outer edge then lies where the light ends, and every
-    /// method cuts its rays there (`edge_crossings`): a spot whose 0.5° edge sat inside a web
-    /// running to 90° put that edge inside one interpolated piece, where the slices missed by
-    /// 5.9 %. A list that is a full turn (periodic) is left whole.
+    /// 0 beyond it either way). The web's outer edge then lies where the light ends: the walks
+    /// skip what lies beyond (a spot dark from 10.5° to 90°: `cells` 5× faster), and the slice
+    /// tables know the edge is dark ([`Profile::dark_sides`]) and walk the rays that cross it near
+    /// their end (docs/method.md). A list that is a full turn (periodic) is left whole.
     fn trimmed_to_support(self) -> Profile {
         let (nh, nv) = (self.h.len(), self.v.len());
         let zero_h = |ih: usize| (0..nv).all(|iv| self.cd[ih * nv + iv] == 0.0);
