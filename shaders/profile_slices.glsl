@@ -7,9 +7,9 @@
 // eye) to pi - gamma (infinity), and
 //   A = sigma_s scale / h e^{-sigma_t r0} int_0^psi1 w(psi; gamma) I(phi, psi) dpsi.
 // The ray is cut at its crossings of the web's outer edges where the light may step (not at a
-// dark edge, 0 cd all along); on each piece inside them:
-// - a piece shorter than SLICE_SHORT_STEPS fine steps, or one that crosses a dark edge in its
-//   end region, is walked through the web (cell_walk);
+// dark edge, where a trimmed web's light ends: Profile::dark_sides); on each piece inside them:
+// - a piece shorter than SLICE_SHORT_STEPS fine steps is walked through the web (cell_walk),
+//   and so is an end region that a dark edge crosses;
 // - up to psi_lim (short of the ray's end by a margin), the running integral N of the tables,
 //   bilinear in (phi, gamma), plus the partial panel (the kernel's Legendre coefficients times
 //   the fine moments of I); from the eye, the weighted mean of I times the exact weight of the
@@ -182,6 +182,20 @@ vec3 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
     return vec3(f, w);
 }
 
+// W-hat alone (slice_body's third value): the running integral of w from the eye to psi.
+float slice_w_hat(SliceLampGpu L, SlicePlace p, int ch, float psi) {
+    float dpsi = PI / float(SLICE_M);
+    int m = min(int(floor(psi / dpsi)), SLICE_M - 1);
+    uint wb = L.w_hat_offset[ch];
+    float w = mix(slice_f(wb + uint(p.k0 * SLICE_M + m)), slice_f(wb + uint((p.k0 + 1) * SLICE_M + m)), p.wk);
+    float x = clamp(2.0 * (psi / dpsi - float(m)) - 1.0, -1.0, 1.0);
+    vec3 unit = vec3(x + 1.0, 0.5 * (x * x - 1.0), 0.5 * (x * x * x - x)) * (0.5 * dpsi);
+    uint cb = L.coef_offset[ch];
+    for (int l = 0; l < 3; ++l)
+        w += mix(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l)), p.wk) * unit[l];
+    return w;
+}
+
 // The panel totals of I's moments on slice j (the last fine node of panel m).
 vec3 slice_panel_total(SliceLampGpu L, int j, int m) {
     return slice_f4(L.fine_offset + uint(((j * SLICE_M + m) * (SLICE_F + 1) + SLICE_F) * SLICE_FINE_VALUES)).xyz;
@@ -292,16 +306,48 @@ float slice_dark[SLICE_MAX_CUTS];
 int slice_n_dark;
 
 // Whether the piece [a, b] of a ray is walked rather than read from the tables: a short piece,
-// a ray wholly in the end region (no body at all: the fitted end cells, interpolated between
-// slices, missed by up to 8 % where the whole arc is short and I turns fast along it, a lamp
-// behind the eye looked away from, issue 15's property test), or a piece that crosses a dark
-// edge (slice_dark[1 .. slice_n_dark)) in its end region, where the light ends or begins in a
-// sliver that the end cells' fits misplace (the sharp spot's 10.5° edge, 5.9 % off).
+// or any piece of a ray wholly in the end region (no body at all). The fitted end cells,
+// interpolated between slices, missed by up to 8 % where the whole arc is short and I turns
+// fast along it (a lamp behind the eye, looked away from: issue 15's property test).
 bool slice_walks(SlicePlace p, float a, float b) {
-    bool walks = b - a < SLICE_SHORT_STEPS * PI / float(SLICE_M * SLICE_F) || p.psi_lim <= 0.0;
+    return b - a < SLICE_SHORT_STEPS * PI / float(SLICE_M * SLICE_F) || p.psi_lim <= 0.0;
+}
+
+// Whether a dark crossing (slice_dark[1 .. slice_n_dark)) lies in the end region of the piece
+// [a, b]: there the light ends (or begins) in a sliver that the end cells' fits misplace (the
+// sharp spot's 10.5° edge, 5.9 % off), so that part is walked instead.
+bool slice_walks_end(SlicePlace p, float a, float b) {
+    bool walks = false;
+#ifdef SLICE_DARK_EDGES
     float from = max(a, p.psi_lim);
     for (int k = 1; k < slice_n_dark; ++k) walks = walks || (slice_dark[k] > from && slice_dark[k] < b);
+#endif
     return walks;
+}
+
+// Whether a piece (its midpoint w) lies inside the edges where the light may step.
+bool slice_piece_inside(int profile, vec3 w) {
+#ifdef SLICE_DARK_EDGES
+    return profile_within_stepping_edges(profile, w);
+#else
+    return profile_inside(profile, w);
+#endif
+}
+
+// Where the light of the piece [0, b] from the eye ends: the end of its last part between dark
+// crossings that lies inside the web (b when it crosses none). The exact weight of the medium is
+// matched to the tables' there: beyond, the kernel has weight but no light.
+float slice_light_end(int profile, ProfileRay g, float theta0, float b) {
+    if (slice_n_dark == 1) return b;
+    float lo = 0.0, end = -1.0;
+    for (int k = 1; k <= slice_n_dark; ++k) {
+        float hi = k < slice_n_dark ? slice_dark[k] : b;
+        if (!(hi > lo && hi <= b)) continue;
+        float mid = theta0 + 0.5 * (lo + hi);
+        if (profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) end = hi;
+        lo = hi;
+    }
+    return end < 0.0 ? b : end;
 }
 
 // The airlight of profile light i (see airlight.glsl for g).
@@ -328,9 +374,12 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, false, cuts, n_cuts, SLICE_MAX_CUTS - 1);
     cuts[n_cuts++] = psi1;
     slice_n_dark = 1;
-    // (Skipped for a web without dark edges: the same for every invocation of the light loop.)
+#ifdef SLICE_DARK_EDGES
+    // (SLICE_DARK_EDGES: compiled in where a profile of the scene has a dark edge; skipped for a
+    // web without, the same for every invocation of the light loop.)
     if (profile_dir.data[profile].dark != 0u)
         profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, true, slice_dark, slice_n_dark, SLICE_MAX_CUTS);
+#endif
     float T0 = eye_T(g.tp, g.h, g.r0);
     // The ray's integral from each of its two neighbouring slices' tables (walked pieces below).
     vec3 from_j0 = vec3(0.0), from_j1 = vec3(0.0);
@@ -338,24 +387,33 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
         float a = cuts[k], b = cuts[k + 1];
         if (!(b > a) || slice_walks(p, a, b)) continue;
         float mid = theta0 + 0.5 * (a + b);
-        if (!profile_within_stepping_edges(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
+        if (!slice_piece_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
+        float b_body = min(b, p.psi_lim);
+        float a_cells = max(a, p.psi_lim);
+        // The end region is walked below where a dark edge crosses it.
+        bool walk_end = slice_walks_end(p, a, b);
+        float light_end = b_body;
+#ifdef SLICE_DARK_EDGES
+        if (a == 0.0 && slice_n_dark > 1) light_end = slice_light_end(profile, g, theta0, b_body);
+#endif
         for (int ch = 0; ch < channels; ++ch) {
             vec2 part = vec2(0.0);
-            float b_body = min(b, p.psi_lim);
             if (b_body > a) {
                 vec3 fw = slice_body(L, p, ch, b_body);
                 if (a == 0.0) {
-                    // From the eye: the weighted mean of I times the exact weight.
+                    // From the eye: the weighted mean of I times the exact weight, both taken
+                    // where the light ends.
+                    float wx = fw.z;
+                    if (light_end < b_body) wx = slice_w_hat(L, p, ch, light_end);
                     float ah = sigma_t[ch] * g.h;
-                    float alpha = gamma + b_body;
+                    float alpha = gamma + light_end;
                     float Tb = alpha < PI ? tan(0.5 * alpha) : INF;
-                    if (fw.z > 0.0) part += fw.xy / fw.z * slice_weight_to(ah, T0, Tb);
+                    if (wx > 0.0) part += fw.xy / wx * slice_weight_to(ah, T0, Tb);
                 } else {
                     part += fw.xy - slice_body(L, p, ch, a).xy;
                 }
             }
-            float a_cells = max(a, p.psi_lim);
-            if (b > a_cells) part += slice_cells(L, p, ch, a_cells, b);
+            if (b > a_cells && !walk_end) part += slice_cells(L, p, ch, a_cells, b);
             from_j0[ch] += part.x;
             from_j1[ch] += part.y;
         }
@@ -368,11 +426,16 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];
-        if (!(b > a) || !(walk_all || slice_walks(p, a, b))) continue;
-        // (cell_walk passes through what lies outside the web.)
+        if (!(b > a)) continue;
+        // The whole piece, or only its end region (slice_walks_end: not part of the two slices'
+        // integrals above, so it does not enter their disagreement).
+        bool whole = walk_all || slice_walks(p, a, b);
+        if (!whole && !slice_walks_end(p, a, b)) continue;
         float mid = theta0 + 0.5 * (a + b);
-        if (!profile_within_stepping_edges(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
-        total += cell_walk(theta0 + a, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
+        if (!slice_piece_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
+        // (cell_walk passes through what lies outside the web.)
+        float from = whole ? a : max(a, p.psi_lim);
+        total += cell_walk(theta0 + from, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
     }
 #ifdef GREY_MEDIUM
     total = vec3(total[0]);

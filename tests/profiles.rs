@@ -57,9 +57,9 @@ fn the_demo_scene_matches_the_integrator() {
 }
 
 /// A sharp-edged spot beside the eye whose cone edge the view rays run along.
-/// Known failure (issue 10): the slice tables are 1.0e-2 off at worst, p99 7.9e-4 (5.9e-2 and
-/// 2.0e-3 before the web was trimmed to its light and pieces crossing its dark edge in their end
-/// region were walked; 6.2 before the rays whose neighbouring slices disagree were walked; the
+/// Known failure (issue 10): the slice tables are 1.0e-2 off at worst, p99 9.7e-4 (5.9e-2 and
+/// 2.0e-3 before the web was trimmed to its light and the end regions that its dark edge crosses
+/// were walked; 6.2 before the rays whose neighbouring slices disagree were walked; the
 /// f64 mirror 1.0e-2, so the tables, not f32), and `cells` 6.9e-4 (lavapipe, 2026-12-18). Kept
 /// as the reproduction; run with `cargo test --release --test profiles -- --ignored`.
 #[test]
@@ -200,7 +200,7 @@ fn rays_whose_slices_disagree_are_walked_and_only_there() {
     let worst = spot.iter().map(|(e, _)| *e).fold(0.0, f64::max);
     assert!(!walked.is_empty(), "no ray of the sharp spot was walked");
     // 179 of the 3295 lit pixels before the web was trimmed to its light (1.4 % of all 14 400;
-    // the f64 mirror's example now walks 255 lamp-and-channel rays against 624): the fallback is rare.
+    // the f64 mirror's example now walks 375 lamp-and-channel rays against 624): the fallback is rare.
     assert!(walked.len() * 10 < spot.len(), "{} of {} lit pixels walked", walked.len(), spot.len());
     assert!(worst_walked < 1e-3, "walked rays {worst_walked:.3e} off the integrator");
     // Before the fallback the mirror was 46 off here, and 5.9e-2 before the web was trimmed to

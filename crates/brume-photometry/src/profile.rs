@@ -55,6 +55,9 @@ pub struct Profile {
     pub v: Vec<f64>,
     /// Candela at the nodes, `cd[ih * v.len() + iv]`.
     pub cd: Vec<f64>,
+    /// The sides where the file measured 0 cd beyond the web's last line (see
+    /// [`Profile::dark_sides`]).
+    pub dark: DarkSides,
 }
 
 /// Sorted, de-duplicated union of angle lists, kept within `[lo, hi]`.
@@ -117,12 +120,12 @@ impl Profile {
 
     /// The same intensity `cd` in every direction (type C, one plane).
     pub fn constant(cd: f64) -> Profile {
-        Profile { system: System::C, h: vec![0.0, 360.0], v: vec![0.0, 180.0], cd: vec![cd; 4] }
+        Profile { system: System::C, h: vec![0.0, 360.0], v: vec![0.0, 180.0], cd: vec![cd; 4], dark: DarkSides::default() }
     }
 
     fn from_nodes(system: System, h: Vec<f64>, v: Vec<f64>, at: impl Fn(f64, f64) -> f64) -> Profile {
         let cd = h.iter().flat_map(|&a| v.iter().map(move |&b| (a, b))).map(|(a, b)| at(a, b)).collect();
-        Profile { system, h, v, cd }.trimmed_to_support()
+        Profile { system, h, v, cd, dark: DarkSides::default() }.trimmed_to_support()
     }
 
     /// The web without the runs of all-zero lines at the ends of its angle lists, keeping the
@@ -151,7 +154,8 @@ impl Profile {
             return self;
         }
         let cd = (h_lo..=h_hi).flat_map(|ih| (v_lo..=v_hi).map(move |iv| (ih, iv))).map(|(ih, iv)| self.cd[ih * nv + iv]).collect();
-        Profile { system: self.system, h: self.h[h_lo..=h_hi].to_vec(), v: self.v[v_lo..=v_hi].to_vec(), cd }
+        let dark = DarkSides { h: [h_lo > 0, h_hi < nh - 1], v: [v_lo > 0, v_hi < nv - 1] };
+        Profile { system: self.system, h: self.h[h_lo..=h_hi].to_vec(), v: self.v[v_lo..=v_hi].to_vec(), cd, dark }
     }
 
     pub fn from_ies(f: &IesFile) -> Profile {
@@ -275,14 +279,16 @@ impl Profile {
         self.crossings_of(&planes, &cones, v, h_hat, theta0, theta1)
     }
 
-    /// Which of the web's four boundary lines are dark (0 cd all along them, so that the light
-    /// fades to 0 there and does not step): the first and last H (or C) line, the first and
-    /// last V (or γ) line. Only those that are outer edges ([`Profile::edge_lines`]) matter.
+    /// Which of the web's four boundary lines are dark: those next to which the trim
+    /// ([`Profile::trimmed_to_support`]) dropped lines of 0 cd, so that the light ends inside the
+    /// measured range (a spot dark from its 10.5° edge to 90°): the first and last H (or C)
+    /// line, the first and last V (or γ) line. The slice tables read through a dark edge and
+    /// walk the rays that cross it near their end (docs/method.md). A web whose measured range
+    /// simply ends at a zero line (a full cut-off street light's γ = 90°) keeps the cut there:
+    /// that measured as accurate, and walking the end regions that cross it doubled the demo
+    /// scene's scatter pass.
     pub fn dark_sides(&self) -> DarkSides {
-        let (nh, nv) = (self.h.len(), self.v.len());
-        let h_line = |ih: usize| (0..nv).all(|iv| self.cd[ih * nv + iv] == 0.0);
-        let v_line = |iv: usize| (0..nh).all(|ih| self.cd[ih * nv + iv] == 0.0);
-        DarkSides { h: [h_line(0), h_line(nh - 1)], v: [v_line(0), v_line(nv - 1)] }
+        self.dark
     }
 
     /// The outer edges split into those where `I` may step (`.0`) and the dark ones (`.1`),

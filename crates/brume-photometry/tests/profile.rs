@@ -286,7 +286,7 @@ fn zero_lines_at_the_ends_of_a_web_are_trimmed_and_the_light_is_unchanged() {
 
 /// A web trimmed to its light ends in dark lines: its edges there are dark (no step), and the
 /// directions beyond them are outside the web but within its stepping edges; a web whose edges
-/// carry light has no dark edge.
+/// carry light, or that ends at its one zero line, has no dark edge.
 #[test]
 fn dark_edges_are_told_apart_from_the_edges_where_the_light_steps() {
     let gamma = [0.0, 5.0, 10.0, 10.5, 20.0, 90.0];
@@ -307,8 +307,13 @@ fn dark_edges_are_told_apart_from_the_edges_where_the_light_steps() {
     assert!(stepping.is_empty());
     assert_eq!(dark_crossings.len(), 1);
     assert!((dark_crossings[0] - 79.5f64.to_radians()).abs() < 1e-12);
-    // The type A test web is lit up to its edges.
+    // The type A test web is lit up to its edges; a web whose measured range ends at its one
+    // zero line (a full cut-off street light at γ = 90°) keeps that edge as it is.
     let a = Profile::from_ies(&ies::parse(TYPE_A).unwrap());
     assert_eq!(a.dark_sides(), DarkSides::default());
     assert_eq!(a.edge_lines_by_kind().0, a.edge_lines());
+    let cut_off = |_: f64, v: f64| if v < 90.0 { 500.0 } else { 0.0 };
+    let street = Profile::from_ies(&ies::parse(&ies_text(1, &[0.0, 45.0, 90.0], &[0.0], &cut_off)).unwrap());
+    assert_eq!(street.v, [0.0, 45.0, 90.0]);
+    assert_eq!(street.dark_sides(), DarkSides::default());
 }

@@ -73,7 +73,7 @@ impl AirlightMethod for Table {
             d.push(("CELL_MAX_PIECES".into(), cell_max_pieces(inputs.profiles).to_string()));
         }
         if !self.walk && inputs.kinds.contains(&LightKind::Profile) {
-            d.extend(super::slices::defines());
+            d.extend(super::slices::defines(inputs.profiles));
         }
         d
     }

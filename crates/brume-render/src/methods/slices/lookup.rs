@@ -285,19 +285,35 @@ impl LampSlices<'_> {
         sum
     }
 
-    /// Whether the piece [a, b] is walked rather than read from the tables: short, a ray wholly
-    /// in the end region, or a piece that crosses a dark edge (`dark`) in its end region, where
-    /// the light ends (or begins) in a sliver that the end cells' fits misplace.
-    fn is_walked(&self, p: &Place, a: f64, b: f64, dark: &[f64]) -> bool {
-        let short = b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64;
-        short || p.psi_lim <= 0.0 || dark.iter().any(|&x| x > p.psi_lim.max(a) && x < b)
+    /// Whether the piece [a, b] is walked rather than read from the tables: short, or a ray
+    /// wholly in the end region.
+    fn is_walked(&self, p: &Place, a: f64, b: f64) -> bool {
+        b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64 || p.psi_lim <= 0.0
+    }
+
+    /// Whether a dark crossing (`dark`) lies in the end region of the piece [a, b]: there the
+    /// light ends (or begins) in a sliver that the end cells' fits misplace, so that part is
+    /// walked instead.
+    fn walks_its_end(&self, p: &Place, a: f64, b: f64, dark: &[f64]) -> bool {
+        dark.iter().any(|&x| x > p.psi_lim.max(a) && x < b)
+    }
+
+    /// Where the light of the piece [0, b] from the eye ends: the end of its last part between
+    /// dark crossings that lies inside the web (b when it crosses none). The exact weight is
+    /// matched to the tables' there: beyond, the kernel has weight but no light.
+    fn light_end(&self, p: &Place, b: f64, dark: &[f64]) -> f64 {
+        let dir = |psi: f64| self.light.to_local(add(scale(self.frame.e, psi.cos()), scale(p.f, psi.sin())));
+        let mut ends = vec![0.0];
+        ends.extend(dark.iter().copied().filter(|&x| x > 0.0 && x < b));
+        ends.push(b);
+        ends.windows(2).filter(|w| self.profile.is_inside(dir(0.5 * (w[0] + w[1])))).map(|w| w[1]).last().unwrap_or(b)
     }
 
     /// ∫_a^b w I dψ along the ray in two shares, the body's and the end cells' (`exact_w(x)`
     /// giving ∫_0^x w exactly, the tail table); a walked piece is all cells' share.
     fn interval_parts(&self, p: &Place, a: f64, b: f64, dark: &[f64], exact_w: &dyn Fn(f64) -> f64) -> (f64, f64) {
         // Walked as the shader walks it (is_walked).
-        if self.is_walked(p, a, b, dark) {
+        if self.is_walked(p, a, b) {
             return (0.0, self.walk(p, a, b));
         }
         let mut out = 0.0;
@@ -305,16 +321,20 @@ impl LampSlices<'_> {
         if b_body > a {
             let (fb, wb) = self.body(p, b_body);
             if a == 0.0 {
-                // From the eye: the weighted mean of I times the exact weight.
-                if wb > 0.0 {
-                    out += fb / wb * exact_w(b_body);
+                // From the eye: the weighted mean of I times the exact weight (both taken where
+                // the light ends).
+                let x = self.light_end(p, b_body, dark);
+                let wx = if x < b_body { self.body(p, x).1 } else { wb };
+                if wx > 0.0 {
+                    out += fb / wx * exact_w(x);
                 }
             } else {
                 out += fb - self.body(p, a).0;
             }
         }
+        // (An end region that a dark edge crosses is walked by the caller.)
         let a_cells = a.max(p.psi_lim);
-        let cells = if b > a_cells { self.cells(p, a_cells, b) } else { 0.0 };
+        let cells = if b > a_cells && !self.walks_its_end(p, a, b, dark) { self.cells(p, a_cells, b) } else { 0.0 };
         (out, cells)
     }
 
@@ -360,7 +380,10 @@ impl LampSlices<'_> {
         pieces
             .into_iter()
             .map(|(a, b)| {
-                let (body, cells) = self.interval_parts(&place, a, b, &dark, &exact_w);
+                let (body, mut cells) = self.interval_parts(&place, a, b, &dark, &exact_w);
+                if !self.is_walked(&place, a, b) && self.walks_its_end(&place, a, b, &dark) {
+                    cells += self.walk(&place, a.max(place.psi_lim), b);
+                }
                 (a, b, place.psi_lim, body, cells)
             })
             .collect()
@@ -379,7 +402,7 @@ impl LampSlices<'_> {
         let (place, gamma, pieces, dark) = self.inside_pieces(v, d, eye, lamp);
         let h = (self.frame.r0 * gamma.sin()).max(1e-12 * self.frame.r0);
         let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
-        let (walked, read): (Vec<(f64, f64)>, Vec<(f64, f64)>) = pieces.iter().partition(|&&(a, b)| self.is_walked(&place, a, b, &dark));
+        let (walked, read): (Vec<(f64, f64)>, Vec<(f64, f64)>) = pieces.iter().partition(|&&(a, b)| self.is_walked(&place, a, b));
         // The integral read from each of the two slices' tables alone.
         let on_slice = |wj: f64| {
             let p = Place { wj, ..place };
@@ -395,7 +418,12 @@ impl LampSlices<'_> {
         let total = if disagree {
             pieces.iter().map(|&(a, b)| self.walk(&place, a, b)).sum()
         } else {
-            walked.iter().map(|&(a, b)| self.walk(&place, a, b)).sum::<f64>() + (1.0 - place.wj) * from_j0 + place.wj * from_j1
+            let end_walks: f64 = read
+                .iter()
+                .filter(|&&(a, b)| self.walks_its_end(&place, a, b, &dark))
+                .map(|&(a, b)| self.walk(&place, a.max(place.psi_lim), b))
+                .sum();
+            walked.iter().map(|&(a, b)| self.walk(&place, a, b)).sum::<f64>() + end_walks + (1.0 - place.wj) * from_j0 + place.wj * from_j1
         };
         (total * (-self.c).exp() / h, disagree)
     }

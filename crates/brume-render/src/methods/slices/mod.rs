@@ -39,10 +39,14 @@ pub struct LampTables {
 }
 
 /// The macro definitions of `shaders/profile_slices.glsl`.
-pub fn defines() -> Vec<(String, String)> {
+pub fn defines(profiles: &[crate::scene::ProfileRef]) -> Vec<(String, String)> {
     let l = SliceLayout::DEFAULT;
     let f = |x: f64| format!("{x:.9e}");
-    vec![
+    // The code for dark edges (where a trimmed web's light ends) only where a profile has one:
+    // on lavapipe it costs the headlamp pair about 5 % even where it does nothing.
+    let dark = profiles.iter().any(|p| p.profile.dark_sides() != brume_photometry::DarkSides::default());
+    let dark_define = dark.then(|| ("SLICE_DARK_EDGES".to_string(), "1".to_string()));
+    dark_define.into_iter().chain([
         ("PROFILE_RAY_METHOD".into(), "1".into()),
         ("SLICE_BASE".into(), l.base_slices.to_string()),
         ("SLICE_K".into(), l.gammas.to_string()),
@@ -59,7 +63,8 @@ pub fn defines() -> Vec<(String, String)> {
         ("SLICE_MOMENTS".into(), build::MOMENTS.to_string()),
         ("SLICE_FINE_VALUES".into(), build::FINE_VALUES.to_string()),
         ("SLICE_END_VALUES".into(), build::END_VALUES.to_string()),
-    ]
+    ])
+    .collect()
 }
 
 /// The range of γ (angle from the lamp's direction, seen from the eye) over the image's
