@@ -17,7 +17,8 @@
 // - from psi_lim on, SLICE_END_CELLS cells graded towards the ray's end: on each, I's Legendre
 //   expansion to degree 2 (from its moments) against the kernel's moments (the end table).
 // Each is evaluated on both slices around the ray; where they disagree by more than
-// SLICE_DISAGREEMENT, the ray is walked instead.
+// SLICE_DISAGREEMENT, or the two gamma rows around it disagree on the weighted mean of I from
+// the eye by more than SLICE_ROW_DISAGREEMENT, the ray is walked instead.
 // slice_lamps, slice_floats and slice_uints are declared in the generated interface.glsl.
 #include "tail.glsl"
 #include "profile_cells.glsl"
@@ -157,43 +158,50 @@ vec3 slice_moments_at(SliceLampGpu L, int j, int m, float psi) {
     return h00 * va.xyz + h10 * pa + h01 * vb.xyz + h11 * pb;
 }
 
-// (F on slice j0, F on slice j1, W-hat) at psi <= psi_lim: the running integrals of w I and of w
-// from the eye, channel ch.
-vec3 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
-    float dpsi = PI / float(SLICE_M);
-    int m = min(int(floor(psi / dpsi)), SLICE_M - 1);
-    uint nb = L.n_offset[ch];
-    float n00 = slice_f(nb + uint((p.j0 * SLICE_K + p.k0) * SLICE_M + m));
-    float n01 = slice_f(nb + uint((p.j0 * SLICE_K + p.k0 + 1) * SLICE_M + m));
-    float n10 = slice_f(nb + uint((p.j1 * SLICE_K + p.k0) * SLICE_M + m));
-    float n11 = slice_f(nb + uint((p.j1 * SLICE_K + p.k0 + 1) * SLICE_M + m));
-    vec2 f = vec2(mix(n00, n01, p.wk), mix(n10, n11, p.wk));
-    uint wb = L.w_hat_offset[ch];
-    float w = mix(slice_f(wb + uint(p.k0 * SLICE_M + m)), slice_f(wb + uint((p.k0 + 1) * SLICE_M + m)), p.wk);
-    vec3 d0 = slice_moments_at(L, p.j0, m, psi), d1 = slice_moments_at(L, p.j1, m, psi);
-    float x = clamp(2.0 * (psi / dpsi - float(m)) - 1.0, -1.0, 1.0);
-    vec3 unit = vec3(x + 1.0, 0.5 * (x * x - 1.0), 0.5 * (x * x * x - x)) * (0.5 * dpsi);
-    uint cb = L.coef_offset[ch];
-    for (int l = 0; l < 3; ++l) {
-        float c = mix(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l)), p.wk);
-        f += c * vec2(d0[l], d1[l]);
-        w += c * unit[l];
-    }
-    return vec3(f, w);
-}
-
-// W-hat alone (slice_body's third value): the running integral of w from the eye to psi.
-float slice_w_hat(SliceLampGpu L, SlicePlace p, int ch, float psi) {
+// W-hat on the two gamma rows around the ray: the running integral of w from the eye to psi.
+vec2 slice_w_hat_rows(SliceLampGpu L, SlicePlace p, int ch, float psi) {
     float dpsi = PI / float(SLICE_M);
     int m = min(int(floor(psi / dpsi)), SLICE_M - 1);
     uint wb = L.w_hat_offset[ch];
-    float w = mix(slice_f(wb + uint(p.k0 * SLICE_M + m)), slice_f(wb + uint((p.k0 + 1) * SLICE_M + m)), p.wk);
+    vec2 w = vec2(slice_f(wb + uint(p.k0 * SLICE_M + m)), slice_f(wb + uint((p.k0 + 1) * SLICE_M + m)));
     float x = clamp(2.0 * (psi / dpsi - float(m)) - 1.0, -1.0, 1.0);
     vec3 unit = vec3(x + 1.0, 0.5 * (x * x - 1.0), 0.5 * (x * x * x - x)) * (0.5 * dpsi);
     uint cb = L.coef_offset[ch];
     for (int l = 0; l < 3; ++l)
-        w += mix(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l)), p.wk) * unit[l];
+        w += vec2(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l))) * unit[l];
     return w;
+}
+
+// The running integrals from the eye to psi <= psi_lim, channel ch, on each of the two gamma
+// rows around the ray: F (of w I) on slices j0 and j1, and W-hat (of w).
+struct SliceRows {
+    vec2 f0;  // F on slice j0: rows k0, k0 + 1
+    vec2 f1;  // F on slice j1
+    vec2 w;   // W-hat
+};
+
+SliceRows slice_body_rows(SliceLampGpu L, SlicePlace p, int ch, float psi) {
+    float dpsi = PI / float(SLICE_M);
+    int m = min(int(floor(psi / dpsi)), SLICE_M - 1);
+    uint nb = L.n_offset[ch];
+    SliceRows r;
+    r.f0 = vec2(slice_f(nb + uint((p.j0 * SLICE_K + p.k0) * SLICE_M + m)), slice_f(nb + uint((p.j0 * SLICE_K + p.k0 + 1) * SLICE_M + m)));
+    r.f1 = vec2(slice_f(nb + uint((p.j1 * SLICE_K + p.k0) * SLICE_M + m)), slice_f(nb + uint((p.j1 * SLICE_K + p.k0 + 1) * SLICE_M + m)));
+    r.w = slice_w_hat_rows(L, p, ch, psi);
+    vec3 d0 = slice_moments_at(L, p.j0, m, psi), d1 = slice_moments_at(L, p.j1, m, psi);
+    uint cb = L.coef_offset[ch];
+    for (int l = 0; l < 3; ++l) {
+        vec2 c = vec2(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l)));
+        r.f0 += c * d0[l];
+        r.f1 += c * d1[l];
+    }
+    return r;
+}
+
+// (F on slice j0, F on slice j1, W-hat) at psi <= psi_lim, blended between the gamma rows.
+vec3 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
+    SliceRows r = slice_body_rows(L, p, ch, psi);
+    return vec3(mix(r.f0.x, r.f0.y, p.wk), mix(r.f1.x, r.f1.y, p.wk), mix(r.w.x, r.w.y, p.wk));
 }
 
 // The panel totals of I's moments on slice j (the last fine node of panel m).
@@ -383,6 +391,9 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     float T0 = eye_T(g.tp, g.h, g.r0);
     // The ray's integral from each of its two neighbouring slices' tables (walked pieces below).
     vec3 from_j0 = vec3(0.0), from_j1 = vec3(0.0);
+    // Whether the weighted mean of I on the piece from the eye differs between the two gamma
+    // rows around the ray by more than SLICE_ROW_DISAGREEMENT (see below).
+    bool rows_disagree = false;
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];
         if (!(b > a) || slice_walks(p, a, b)) continue;
@@ -399,16 +410,21 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
         for (int ch = 0; ch < channels; ++ch) {
             vec2 part = vec2(0.0);
             if (b_body > a) {
-                vec3 fw = slice_body(L, p, ch, b_body);
+                SliceRows r = slice_body_rows(L, p, ch, b_body);
+                vec3 fw = vec3(mix(r.f0.x, r.f0.y, p.wk), mix(r.f1.x, r.f1.y, p.wk), mix(r.w.x, r.w.y, p.wk));
                 if (a == 0.0) {
                     // From the eye: the weighted mean of I times the exact weight, both taken
                     // where the light ends.
-                    float wx = fw.z;
-                    if (light_end < b_body) wx = slice_w_hat(L, p, ch, light_end);
+                    vec2 w_rows = light_end < b_body ? slice_w_hat_rows(L, p, ch, light_end) : r.w;
+                    float wx = mix(w_rows.x, w_rows.y, p.wk);
                     float ah = sigma_t[ch] * g.h;
                     float alpha = gamma + light_end;
                     float Tb = alpha < PI ? tan(0.5 * alpha) : INF;
                     if (wx > 0.0) part += fw.xy / wx * slice_weight_to(ah, T0, Tb);
+                    // The weighted mean of I on each gamma row (blended between the slices).
+                    vec2 mean = mix(r.f0, r.f1, p.wj) / w_rows;
+                    if (all(greaterThan(w_rows, vec2(0.0))))
+                        rows_disagree = rows_disagree || abs(mean.x - mean.y) > SLICE_ROW_DISAGREEMENT * max(abs(mean.x), abs(mean.y));
                 } else {
                     part += fw.xy - slice_body(L, p, ch, a).xy;
                 }
@@ -422,7 +438,10 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // ray's slice grazes a cone edge of the beam, so that one neighbour sees light and the other
     // hardly any): the whole ray is walked instead (docs/method.md, "Rays that are walked
     // because their slices disagree").
-    bool walk_all = any(greaterThan(abs(from_j0 - from_j1), SLICE_DISAGREEMENT * max(abs(from_j0), abs(from_j1))));
+    // So too where the two gamma rows disagree on the weighted mean of I from the eye: the
+    // kernel's weight has moved along the ray between them (dense fog, sigma_t h >> 1), and
+    // their blend no longer follows it ("Rays that are walked because their rows disagree").
+    bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), SLICE_DISAGREEMENT * max(abs(from_j0), abs(from_j1))));
     vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];

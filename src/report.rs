@@ -39,7 +39,17 @@ struct Measure {
     mean: f64,
 }
 
-fn measure(scene: &Scene, reference: &brume_render::FrameImages, method: Method, frames: usize) -> Result<Measure> {
+/// The variant's median scatter time and error on one scene; `None` where the renderer could not
+/// finish every pixel (lavapipe's loop budget: `brume_render::Error::Unfinished`), which the
+/// report records rather than stopping.
+fn measure(scene: &Scene, reference: &brume_render::FrameImages, method: Method, frames: usize) -> Result<Option<Measure>> {
+    match measure_finished(scene, reference, method, frames) {
+        Err(e) if matches!(e.downcast_ref(), Some(brume_render::Error::Unfinished { .. })) => Ok(None),
+        r => r.map(Some),
+    }
+}
+
+fn measure_finished(scene: &Scene, reference: &brume_render::FrameImages, method: Method, frames: usize) -> Result<Measure> {
     let mut renderer = Renderer::new(scene, &RendererOptions { method, ..Default::default() })?;
     let state = FrameState::of_scene(scene);
     renderer.render(&state)?; // warm-up
@@ -55,6 +65,9 @@ fn measure(scene: &Scene, reference: &brume_render::FrameImages, method: Method,
     let rgb = c.layer("RGB").expect("radiance layer");
     Ok(Measure { scatter_ms: times[times.len() / 2], max: rgb.max, p99: rgb.p99, mean: rgb.mean })
 }
+
+/// What the report says of a variant that could not finish a scene.
+const UNFINISHED: &str = "did not finish (lavapipe's loop budget: no image)";
 
 fn fmt_e(x: f64) -> String {
     if x.is_finite() {
@@ -74,7 +87,7 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
     scenes.sort();
     let methods = &group.methods;
     // results[method][scene]
-    let mut results: Vec<Vec<Measure>> = methods.iter().map(|_| Vec::new()).collect();
+    let mut results: Vec<Vec<Option<Measure>>> = methods.iter().map(|_| Vec::new()).collect();
     let mut device = String::new();
     for path in &scenes {
         let scene = Scene::load(path)?;
@@ -84,7 +97,10 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
         bar.finish_and_clear();
         for (i, m) in methods.iter().enumerate() {
             let r = measure(&scene, &reference, m.clone(), frames)?;
-            eprintln!("  {m:<16} scatter {:>9.2} ms  max {}  p99 {}", r.scatter_ms, fmt_e(r.max), fmt_e(r.p99));
+            match &r {
+                Some(r) => eprintln!("  {m:<16} scatter {:>9.2} ms  max {}  p99 {}", r.scatter_ms, fmt_e(r.max), fmt_e(r.p99)),
+                None => eprintln!("  {m:<16} {UNFINISHED}"),
+            }
             results[i].push(r);
         }
         if device.is_empty() {
@@ -93,14 +109,18 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
             device = format!("{} ({}), Vulkan {}", info.name, info.kind_name(), info.api_string());
         }
     }
-    // Summary per variant: mean of the scenes' median times; worst max and p99; mean of means.
+    // Summary per variant: mean of the scenes' median times; worst max and p99; mean of means
+    // (all NaN for a variant that did not finish every scene: it has no worst case).
     let summary: Vec<(Method, f64, f64, f64, f64)> = methods
         .iter()
         .zip(&results)
         .map(|(m, r)| {
+            let Some(r) = r.iter().map(|x| x.as_ref()).collect::<Option<Vec<&Measure>>>() else {
+                return (m.clone(), f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+            };
             let n = r.len() as f64;
             let worst = |f: &dyn Fn(&Measure) -> f64| {
-                r.iter().map(f).fold(0.0, |a: f64, b| if b.is_nan() || a.is_nan() { f64::NAN } else { a.max(b) })
+                r.iter().map(|x| f(x)).fold(0.0, |a: f64, b| if b.is_nan() || a.is_nan() { f64::NAN } else { a.max(b) })
             };
             (
                 m.clone(),
@@ -128,7 +148,11 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
     writeln!(md, "## Summary over the scenes\n")?;
     writeln!(md, "| method | scatter pass, mean of medians (ms) | max rel. error (worst scene) | p99 (worst scene) | mean (over scenes) |\n|---|---|---|---|---|")?;
     for (m, t, max, p99, mean) in &summary {
-        writeln!(md, "| `{m}` | {t:.2} | {} | {} | {} |", fmt_e(*max), fmt_e(*p99), fmt_e(*mean))?;
+        if t.is_nan() {
+            writeln!(md, "| `{m}` | {UNFINISHED} on a scene (below) | | | |")?;
+        } else {
+            writeln!(md, "| `{m}` | {t:.2} | {} | {} | {} |", fmt_e(*max), fmt_e(*p99), fmt_e(*mean))?;
+        }
     }
     writeln!(md, "\n## Conclusion (computed from the table above)\n")?;
     for target in [1e-2, 1e-3, 1e-4] {
@@ -159,8 +183,10 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
             path.file_name().unwrap().to_string_lossy()
         )?;
         for (m, r) in methods.iter().zip(&results) {
-            let x = &r[s];
-            writeln!(md, "| `{m}` | {:.2} | {} | {} | {} |", x.scatter_ms, fmt_e(x.max), fmt_e(x.p99), fmt_e(x.mean))?;
+            match &r[s] {
+                Some(x) => writeln!(md, "| `{m}` | {:.2} | {} | {} | {} |", x.scatter_ms, fmt_e(x.max), fmt_e(x.p99), fmt_e(x.mean))?,
+                None => writeln!(md, "| `{m}` | {UNFINISHED} | | | |")?,
+            }
         }
         writeln!(md)?;
     }

@@ -542,14 +542,15 @@ aim = [1.0, 0.2, 0.0]
 /// Scenes the property test (`tests/render_property.rs`) found, each against the integrator
 /// with the methods that meet the bound there. Before their fixes: the slice tables 7.8e-2 off
 /// on `behind-eye` (a lamp behind the eye, looked away from: the whole arc in the end region,
-/// now walked), the cell walk 0.42 off on `dense-coarse` (σt = 1: pieces now at most one
-/// attenuation length) and 2.4e-3 on `quadrant-coarse` (45° planes, one cone: pieces now at most
+/// now walked), the slice tables 0.16 off on `dense-coarse` (σt = 1: rays whose γ rows disagree
+/// now walked) and the cell walk 0.42 there (pieces now at most one attenuation length), and
+/// the cell walk 2.4e-3 on `quadrant-coarse` (45° planes, one cone: pieces now at most
 /// 0.1 rad).
 #[test]
 fn scenes_the_property_test_found_match_the_integrator() {
     for (name, methods) in [
         ("found/behind-eye.toml", &["table", "cells"][..]),
-        ("found/dense-coarse.toml", &["cells"][..]),
+        ("found/dense-coarse.toml", &["table", "cells"][..]),
         ("found/quadrant-coarse.toml", &["table", "cells"][..]),
         ("found/slices-seam.toml", &["cells"][..]),
     ] {
@@ -566,13 +567,13 @@ fn scenes_the_property_test_found_match_the_integrator() {
     }
 }
 
-/// Known failures of the slice tables (issue 10), found by the property test: `dense-coarse`
-/// (0.16 off at σt = 1) and `slices-seam` (2.5e-3, along a line of pixels where neighbouring
-/// slices disagree). The cell walk meets the bound on both (above).
+/// A known failure of the slice tables (issue 10), found by the property test: `slices-seam`
+/// (2.5e-3, along a line of pixels where neighbouring slices disagree). The cell walk meets the
+/// bound (above).
 #[test]
-#[ignore = "known failure, issue 10: slice tables off on dense-coarse and slices-seam"]
+#[ignore = "known failure, issue 10: slice tables off on slices-seam"]
 fn slice_tables_on_the_found_scenes() {
-    for name in ["found/dense-coarse.toml", "found/slices-seam.toml"] {
+    for name in ["found/slices-seam.toml"] {
         let scene = scene(name);
         let state = brume_render::FrameState::of_scene(&scene);
         let mut renderer = brume_render::Renderer::new(&scene, &options()).unwrap();
@@ -602,5 +603,33 @@ fn running_out_of_lavapipes_loop_budget_is_an_error() {
         assert!(e.contains("128 pixel(s)") && e.contains("65535"), "{e}");
     } else {
         assert!(result.is_ok(), "a GPU has no loop budget");
+    }
+}
+
+/// `brume report` records a variant that cannot finish a scene (lavapipe's loop budget: 80
+/// point lights marched in 1024 steps) and goes on with the others, instead of stopping with no
+/// report at all (the profile report stopped so on the demo scene's `march:256`).
+#[test]
+fn the_report_records_a_variant_that_cannot_finish() {
+    let dir = temp_dir("report-unfinished");
+    let scenes = dir.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let mut text = String::from(
+        "[output]\nwidth = 16\nheight = 8\n[camera]\nposition = [0.0, 1.2, 0.0]\nlook_at = [0.0, 1.0, -50.0]\nvfov_deg = 45.0\n[medium]\nextinction = 0.03\n",
+    );
+    for k in 0..80 {
+        text += &format!("[[light]]\nkind = \"point\"\nposition = [{}, 5.0, {}]\nintensity_cd = 1000.0\n", k % 5 - 2, -5 - 3 * k);
+    }
+    write(&scenes, "many.toml", &text);
+    let out = dir.join("out");
+    let o = brume()
+        .args(["report", "--only", "points", "--frames", "1", "--scenes", scenes.to_str().unwrap(), "--output", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("error-vs-runtime.md")).unwrap();
+    assert!(md.contains("| `table` |"), "the variants that finish are reported:\n{md}");
+    if md.contains("llvmpipe") {
+        assert!(md.contains("| `march:1024` | did not finish"), "{md}");
     }
 }

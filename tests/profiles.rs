@@ -209,3 +209,18 @@ fn rays_whose_slices_disagree_are_walked_and_only_there() {
     let lamps = mirror_against_integrator("headlamps.toml");
     assert!(lamps.iter().all(|(_, w)| !w), "a headlamp ray was walked");
 }
+
+/// In dense fog (σt = 1, the lamp 16 m away: `found/dense-coarse.toml`) the kernel's weight
+/// moves along the ray between neighbouring γ rows, so that their blend was 16 % off; such rays
+/// are told by the rows' disagreement on the weighted mean of I from the eye, and walked. In the
+/// headlamps' and the demo's fog no ray is (above and below).
+#[test]
+fn rays_whose_rows_disagree_are_walked() {
+    let dense = mirror_against_integrator("found/dense-coarse.toml");
+    let walked = dense.iter().filter(|(_, w)| *w).count();
+    assert!(walked * 2 > dense.len(), "{walked} of {} lit pixels walked", dense.len());
+    let worst = dense.iter().map(|(e, _)| *e).fold(0.0, f64::max);
+    assert!(worst < 1e-3, "dense-coarse: mirror {worst:.3e} off the integrator");
+    let demo = mirror_against_integrator("night-road-fog-small.toml");
+    assert!(demo.iter().all(|(_, w)| !w), "a ray of the demo scene was walked");
+}

@@ -146,7 +146,7 @@ fn main() {
     errs.sort_by(|a, b| a.0.total_cmp(&b.0));
     let n = errs.len();
     println!(
-        "{}: max {:.3e}, p99 {:.3e}, p90 {:.3e} ({n} samples); {slices_total} slices, {} KiB, built in {seconds:.2} s; {walked_rays} rays (per lamp and channel) walked where their slices disagree",
+        "{}: max {:.3e}, p99 {:.3e}, p90 {:.3e} ({n} samples); {slices_total} slices, {} KiB, built in {seconds:.2} s; {walked_rays} rays (per lamp and channel) walked where their slices or rows disagree",
         args[1],
         errs[n - 1].0,
         errs[(n - 1) * 99 / 100].0,

@@ -20,6 +20,15 @@ pub enum Error {
     /// An output that may not be written, or could not be.
     #[error("{path}: {message}")]
     Output { path: PathBuf, message: String },
+    /// Pixels whose shader ran out of loop iterations (lavapipe's budget) or whose cell walk
+    /// reached its cap: no image was made.
+    #[error(
+        "{pixels} pixel(s) could not be finished: their shader ran out of loop iterations (lavapipe ends every loop of an \
+         invocation after 65535 iterations in all, LP_MAX_TGSI_LOOP_ITERATIONS) or a cell walk reached its cap; no image was \
+         made rather than a wrong one. Use --method table (the default) for profile lights, a coarser profile web, fewer \
+         lights, or a GPU"
+    )]
+    Unfinished { pixels: usize },
     #[error(transparent)]
     Vulkan(#[from] brume_vk::Error),
     #[error("{0}")]

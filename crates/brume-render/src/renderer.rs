@@ -421,7 +421,7 @@ impl Renderer {
             let first_channel = |px: &[u8]| f32::from_le_bytes([px[0], px[1], px[2], px[3]]);
             let marked = buffer.mapped_bytes()?.chunks_exact(16).filter(|px| first_channel(px) == LOOP_BUDGET_MARK).count();
             if marked > 0 {
-                return Err(unfinished_pixels(marked));
+                return Err(Error::Unfinished { pixels: marked });
             }
         }
         Ok(times)
@@ -473,7 +473,7 @@ impl Renderer {
         }
         let marked = frame.radiance.iter().filter(|p| p[0] == LOOP_BUDGET_MARK).count();
         if marked > 0 {
-            return Err(unfinished_pixels(marked));
+            return Err(Error::Unfinished { pixels: marked });
         }
         if self.engine.scatter.is_none() {
             // No scattering: the fogged surface is the whole image and the airlight is zero.
@@ -555,15 +555,6 @@ fn check_light(i: usize, light: &Light, e: &Engine) -> Result<()> {
         )));
     }
     Ok(())
-}
-
-fn unfinished_pixels(marked: usize) -> Error {
-    Error::Other(format!(
-        "{marked} pixel(s) could not be finished: their shader ran out of loop iterations (lavapipe ends every loop of an \
-         invocation after 65535 iterations in all, LP_MAX_TGSI_LOOP_ITERATIONS) or a cell walk reached its cap; no image was \
-         made rather than a wrong one. Use --method table (the default) for profile lights, a coarser profile web, fewer \
-         lights, or a GPU"
-    ))
 }
 
 impl Drop for Renderer {

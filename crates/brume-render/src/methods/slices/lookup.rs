@@ -19,6 +19,9 @@ pub const END_CELLS: usize = 8;
 /// A ray whose integral from its two neighbouring slices' tables differs by more than this
 /// fraction of the larger is walked through the web instead (in any channel).
 pub const DISAGREEMENT: f64 = 0.2;
+/// A ray whose weighted mean of I over its piece from the eye differs by more than this fraction
+/// of the larger between the two γ rows around it is walked too (`rows_disagree`).
+pub const ROW_DISAGREEMENT: f64 = 0.1;
 
 /// One lamp's tables as the GPU holds them (f32), with what the lookup needs besides.
 pub struct LampSlices<'a> {
@@ -309,6 +312,26 @@ impl LampSlices<'_> {
         ends.windows(2).filter(|w| self.profile.is_inside(dir(0.5 * (w[0] + w[1])))).map(|w| w[1]).last().unwrap_or(b)
     }
 
+    /// Whether the weighted mean of I over the piece from the eye to `b_body` (the body's share
+    /// of it, as `interval_parts` takes it) differs between the two γ rows around the ray by
+    /// more than ROW_DISAGREEMENT of the larger. In dense fog (σt h ≫ 1) the kernel's weight
+    /// moves along the ray from one row to the next, and the rows' blend does not follow it.
+    fn rows_disagree(&self, place: &Place, b_body: f64, dark: &[f64]) -> bool {
+        if !(b_body > 0.0) {
+            return false;
+        }
+        let x = self.light_end(place, b_body, dark);
+        let mean = |wk: f64| {
+            let p = Place { wk, ..*place };
+            let wx = self.body(&p, x).1;
+            (wx > 0.0).then(|| self.body(&p, b_body).0 / wx)
+        };
+        match (mean(0.0), mean(1.0)) {
+            (Some(m0), Some(m1)) => (m0 - m1).abs() > ROW_DISAGREEMENT * m0.abs().max(m1.abs()),
+            _ => false,
+        }
+    }
+
     /// ∫_a^b w I dψ along the ray in two shares, the body's and the end cells' (`exact_w(x)`
     /// giving ∫_0^x w exactly, the tail table); a walked piece is all cells' share.
     fn interval_parts(&self, p: &Place, a: f64, b: f64, dark: &[f64], exact_w: &dyn Fn(f64) -> f64) -> (f64, f64) {
@@ -404,8 +427,8 @@ impl LampSlices<'_> {
         let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
         let (walked, read): (Vec<(f64, f64)>, Vec<(f64, f64)>) = pieces.iter().partition(|&&(a, b)| self.is_walked(&place, a, b));
         // The integral read from each of the two slices' tables alone.
-        let on_slice = |wj: f64| {
-            let p = Place { wj, ..place };
+        let on_corner = |wj: f64, wk: f64| {
+            let p = Place { wj, wk, ..place };
             read.iter()
                 .map(|&(a, b)| {
                     let (body, cells) = self.interval_parts(&p, a, b, &dark, &exact_w);
@@ -413,8 +436,10 @@ impl LampSlices<'_> {
                 })
                 .sum::<f64>()
         };
-        let (from_j0, from_j1) = (on_slice(0.0), on_slice(1.0));
-        let disagree = (from_j0 - from_j1).abs() > DISAGREEMENT * from_j0.abs().max(from_j1.abs());
+        let (from_j0, from_j1) = (on_corner(0.0, place.wk), on_corner(1.0, place.wk));
+        let slices_disagree = (from_j0 - from_j1).abs() > DISAGREEMENT * from_j0.abs().max(from_j1.abs());
+        let rows_disagree = read.iter().any(|&(a, b)| a == 0.0 && self.rows_disagree(&place, b.min(place.psi_lim), &dark));
+        let disagree = slices_disagree || rows_disagree;
         let total = if disagree {
             pieces.iter().map(|&(a, b)| self.walk(&place, a, b)).sum()
         } else {
