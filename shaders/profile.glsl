@@ -61,11 +61,17 @@ float profile_bilinear(int base, int nh, int nv, ivec2 cell, vec2 hv) {
     return mix(lo, hi, fh);
 }
 
-// Whether the angles hv lie within the web at base (nh by nv angles): its measured range.
-bool profile_covers(int base, int nh, int nv, vec2 hv) {
+// Whether the angles hv lie within the web at base (nh by nv angles), the sides whose bits are
+// set in `open` not bounding it (1, 2: first and last h line; 4, 8: first and last v line).
+bool profile_covers_open(int base, int nh, int nv, vec2 hv, uint open) {
     int vbase = base + nh;
-    return hv.x >= profile_data.data[base] && hv.x <= profile_data.data[vbase - 1] && hv.y >= profile_data.data[vbase] &&
-           hv.y <= profile_data.data[vbase + nv - 1];
+    return (hv.x >= profile_data.data[base] || (open & 1u) != 0u) && (hv.x <= profile_data.data[vbase - 1] || (open & 2u) != 0u) &&
+           (hv.y >= profile_data.data[vbase] || (open & 4u) != 0u) && (hv.y <= profile_data.data[vbase + nv - 1] || (open & 8u) != 0u);
+}
+
+// Whether the angles hv lie within the web at base: its measured range.
+bool profile_covers(int base, int nh, int nv, vec2 hv) {
+    return profile_covers_open(base, nh, nv, hv, 0u);
 }
 
 // Candela of profile `index` towards the direction `w` of the light's frame (any length).
@@ -113,10 +119,5 @@ bool profile_inside(int index, vec3 w) {
 // direction lies within the edges where the light may step.
 bool profile_within_stepping_edges(int index, vec3 w) {
     ProfileEntry e = profile_dir.data[index];
-    int base = int(e.offset), nh = int(e.nh), nv = int(e.nv);
-    uint dark = e.dark;
-    vec2 hv = profile_angles(int(e.system), w);
-    int vbase = base + nh;
-    return (hv.x >= profile_data.data[base] || (dark & 1u) != 0u) && (hv.x <= profile_data.data[vbase - 1] || (dark & 2u) != 0u) &&
-           (hv.y >= profile_data.data[vbase] || (dark & 4u) != 0u) && (hv.y <= profile_data.data[vbase + nv - 1] || (dark & 8u) != 0u);
+    return profile_covers_open(int(e.offset), int(e.nh), int(e.nv), profile_angles(int(e.system), w), e.dark);
 }

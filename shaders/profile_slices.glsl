@@ -158,17 +158,37 @@ vec3 slice_moments_at(SliceLampGpu L, int j, int m, float psi) {
     return h00 * va.xyz + h10 * pa + h01 * vb.xyz + h11 * pb;
 }
 
+// The panel that holds psi.
+int slice_panel(float psi) {
+    return min(int(floor(psi / (PI / float(SLICE_M)))), SLICE_M - 1);
+}
+
+// The integrals over panel m up to psi of its Legendre polynomials P_0..P_2 (the running
+// integral of w within the panel is the kernel's coefficients times these).
+vec3 slice_unit(float psi, int m) {
+    float dpsi = PI / float(SLICE_M);
+    float x = clamp(2.0 * (psi / dpsi - float(m)) - 1.0, -1.0, 1.0);
+    return vec3(x + 1.0, 0.5 * (x * x - 1.0), 0.5 * (x * x * x - x)) * (0.5 * dpsi);
+}
+
+// The kernel's Legendre coefficient l in panel m on the two gamma rows around the ray.
+vec2 slice_coef_rows(SliceLampGpu L, SlicePlace p, int ch, int m, int l) {
+    uint cb = L.coef_offset[ch];
+    return vec2(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l)));
+}
+
+// The tabulated W-hat at the start of panel m on the two gamma rows.
+vec2 slice_w_hat_start(SliceLampGpu L, SlicePlace p, int ch, int m) {
+    uint wb = L.w_hat_offset[ch];
+    return vec2(slice_f(wb + uint(p.k0 * SLICE_M + m)), slice_f(wb + uint((p.k0 + 1) * SLICE_M + m)));
+}
+
 // W-hat on the two gamma rows around the ray: the running integral of w from the eye to psi.
 vec2 slice_w_hat_rows(SliceLampGpu L, SlicePlace p, int ch, float psi) {
-    float dpsi = PI / float(SLICE_M);
-    int m = min(int(floor(psi / dpsi)), SLICE_M - 1);
-    uint wb = L.w_hat_offset[ch];
-    vec2 w = vec2(slice_f(wb + uint(p.k0 * SLICE_M + m)), slice_f(wb + uint((p.k0 + 1) * SLICE_M + m)));
-    float x = clamp(2.0 * (psi / dpsi - float(m)) - 1.0, -1.0, 1.0);
-    vec3 unit = vec3(x + 1.0, 0.5 * (x * x - 1.0), 0.5 * (x * x * x - x)) * (0.5 * dpsi);
-    uint cb = L.coef_offset[ch];
-    for (int l = 0; l < 3; ++l)
-        w += vec2(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l))) * unit[l];
+    int m = slice_panel(psi);
+    vec2 w = slice_w_hat_start(L, p, ch, m);
+    vec3 unit = slice_unit(psi, m);
+    for (int l = 0; l < 3; ++l) w += slice_coef_rows(L, p, ch, m, l) * unit[l];
     return w;
 }
 
@@ -180,28 +200,33 @@ struct SliceRows {
     vec2 w;   // W-hat
 };
 
+// (The kernel's coefficients are loaded once, for F and W-hat both.)
 SliceRows slice_body_rows(SliceLampGpu L, SlicePlace p, int ch, float psi) {
-    float dpsi = PI / float(SLICE_M);
-    int m = min(int(floor(psi / dpsi)), SLICE_M - 1);
+    int m = slice_panel(psi);
     uint nb = L.n_offset[ch];
     SliceRows r;
     r.f0 = vec2(slice_f(nb + uint((p.j0 * SLICE_K + p.k0) * SLICE_M + m)), slice_f(nb + uint((p.j0 * SLICE_K + p.k0 + 1) * SLICE_M + m)));
     r.f1 = vec2(slice_f(nb + uint((p.j1 * SLICE_K + p.k0) * SLICE_M + m)), slice_f(nb + uint((p.j1 * SLICE_K + p.k0 + 1) * SLICE_M + m)));
-    r.w = slice_w_hat_rows(L, p, ch, psi);
+    r.w = slice_w_hat_start(L, p, ch, m);
     vec3 d0 = slice_moments_at(L, p.j0, m, psi), d1 = slice_moments_at(L, p.j1, m, psi);
-    uint cb = L.coef_offset[ch];
+    vec3 unit = slice_unit(psi, m);
     for (int l = 0; l < 3; ++l) {
-        vec2 c = vec2(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l)));
+        vec2 c = slice_coef_rows(L, p, ch, m, l);
         r.f0 += c * d0[l];
         r.f1 += c * d1[l];
+        r.w += c * unit[l];
     }
     return r;
 }
 
-// (F on slice j0, F on slice j1, W-hat) at psi <= psi_lim, blended between the gamma rows.
-vec3 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
-    SliceRows r = slice_body_rows(L, p, ch, psi);
+// (F on slice j0, F on slice j1, W-hat) blended between the gamma rows.
+vec3 slice_rows_blend(SliceRows r, SlicePlace p) {
     return vec3(mix(r.f0.x, r.f0.y, p.wk), mix(r.f1.x, r.f1.y, p.wk), mix(r.w.x, r.w.y, p.wk));
+}
+
+// (F on slice j0, F on slice j1, W-hat) at psi <= psi_lim.
+vec3 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
+    return slice_rows_blend(slice_body_rows(L, p, ch, psi), p);
 }
 
 // The panel totals of I's moments on slice j (the last fine node of panel m).
@@ -411,7 +436,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
             vec2 part = vec2(0.0);
             if (b_body > a) {
                 SliceRows r = slice_body_rows(L, p, ch, b_body);
-                vec3 fw = vec3(mix(r.f0.x, r.f0.y, p.wk), mix(r.f1.x, r.f1.y, p.wk), mix(r.w.x, r.w.y, p.wk));
+                vec3 fw = slice_rows_blend(r, p);
                 if (a == 0.0) {
                     // From the eye: the weighted mean of I times the exact weight, both taken
                     // where the light ends.

@@ -378,9 +378,7 @@ impl Profile {
 
     /// Whether a direction of the light's frame lies within the measured angles.
     pub fn is_inside(&self, local: [f64; 3]) -> bool {
-        let (h, v) = self.angles_of(local);
-        let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
-        h >= self.h[0] && h <= *self.h.last().unwrap() && v >= self.v[0] && v <= *self.v.last().unwrap()
+        self.is_within_stepping_edges(local, DarkSides::default())
     }
 
     /// The web continued beyond its measured angles without a step: outside, the value at the

@@ -46,26 +46,28 @@ pub fn defines(profiles: &[crate::scene::ProfileRef]) -> Vec<(String, String)> {
     // on lavapipe it costs the headlamp pair about 5 % even where it does nothing.
     let dark = profiles.iter().any(|p| p.profile.dark_sides() != brume_photometry::DarkSides::default());
     let dark_define = dark.then(|| ("SLICE_DARK_EDGES".to_string(), "1".to_string()));
-    dark_define.into_iter().chain([
-        ("PROFILE_RAY_METHOD".into(), "1".into()),
-        ("SLICE_BASE".into(), l.base_slices.to_string()),
-        ("SLICE_K".into(), l.gammas.to_string()),
-        ("SLICE_M".into(), l.panels.to_string()),
-        ("SLICE_F".into(), l.fine.to_string()),
-        ("SLICE_END_NODES".into(), l.end_nodes.to_string()),
-        ("SLICE_END_GAMMAS".into(), l.end_gammas.to_string()),
-        ("SLICE_GRADING".into(), f(build::GAMMA_GRADING)),
-        ("SLICE_MARGIN_STEPS".into(), f(lookup::MARGIN_STEPS)),
-        ("SLICE_MIN_MARGIN".into(), f(lookup::MIN_MARGIN)),
-        ("SLICE_SHORT_STEPS".into(), f(lookup::SHORT_STEPS)),
-        ("SLICE_END_CELLS".into(), lookup::END_CELLS.to_string()),
-        ("SLICE_DISAGREEMENT".into(), f(lookup::DISAGREEMENT)),
-        ("SLICE_ROW_DISAGREEMENT".into(), f(lookup::ROW_DISAGREEMENT)),
-        ("SLICE_MOMENTS".into(), build::MOMENTS.to_string()),
-        ("SLICE_FINE_VALUES".into(), build::FINE_VALUES.to_string()),
-        ("SLICE_END_VALUES".into(), build::END_VALUES.to_string()),
-    ])
-    .collect()
+    dark_define
+        .into_iter()
+        .chain([
+            ("PROFILE_RAY_METHOD".into(), "1".into()),
+            ("SLICE_BASE".into(), l.base_slices.to_string()),
+            ("SLICE_K".into(), l.gammas.to_string()),
+            ("SLICE_M".into(), l.panels.to_string()),
+            ("SLICE_F".into(), l.fine.to_string()),
+            ("SLICE_END_NODES".into(), l.end_nodes.to_string()),
+            ("SLICE_END_GAMMAS".into(), l.end_gammas.to_string()),
+            ("SLICE_GRADING".into(), f(build::GAMMA_GRADING)),
+            ("SLICE_MARGIN_STEPS".into(), f(lookup::MARGIN_STEPS)),
+            ("SLICE_MIN_MARGIN".into(), f(lookup::MIN_MARGIN)),
+            ("SLICE_SHORT_STEPS".into(), f(lookup::SHORT_STEPS)),
+            ("SLICE_END_CELLS".into(), lookup::END_CELLS.to_string()),
+            ("SLICE_DISAGREEMENT".into(), f(lookup::DISAGREEMENT)),
+            ("SLICE_ROW_DISAGREEMENT".into(), f(lookup::ROW_DISAGREEMENT)),
+            ("SLICE_MOMENTS".into(), build::MOMENTS.to_string()),
+            ("SLICE_FINE_VALUES".into(), build::FINE_VALUES.to_string()),
+            ("SLICE_END_VALUES".into(), build::END_VALUES.to_string()),
+        ])
+        .collect()
 }
 
 /// The range of γ (angle from the lamp's direction, seen from the eye) over the image's
