@@ -17,8 +17,9 @@
 // - from psi_lim on, SLICE_END_CELLS cells graded towards the ray's end: on each, I's Legendre
 //   expansion to degree 2 (from its moments) against the kernel's moments (the end table).
 // Each is evaluated on both slices around the ray; where they disagree by more than
-// SLICE_DISAGREEMENT, or the two gamma rows around it disagree on the weighted mean of I from
-// the eye by more than SLICE_ROW_DISAGREEMENT, the ray is walked instead.
+// SLICE_DISAGREEMENT (SLICE_DARK_DISAGREEMENT where a dark crossing lies in the ray's body), or
+// the two gamma rows around it disagree on the weighted mean of I from the eye by more than
+// SLICE_ROW_DISAGREEMENT, the ray is walked instead.
 // slice_lamps, slice_floats and slice_uints are declared in the generated interface.glsl.
 #include "tail.glsl"
 #include "profile_cells.glsl"
@@ -358,6 +359,17 @@ bool slice_walks_end(SlicePlace p, float a, float b) {
     return walks;
 }
 
+// How far apart the ray's two slices may be before it is walked: SLICE_DARK_DISAGREEMENT where
+// a dark crossing lies in its body (from the eye to psi_lim), where each slice's light ends
+// moves faster than linearly with phi near a grazing crossing; SLICE_DISAGREEMENT elsewhere.
+float slice_disagreement(SlicePlace p) {
+    bool dark_in_body = false;
+#ifdef SLICE_DARK_EDGES
+    for (int k = 1; k < slice_n_dark; ++k) dark_in_body = dark_in_body || (slice_dark[k] > 0.0 && slice_dark[k] < p.psi_lim);
+#endif
+    return dark_in_body ? SLICE_DARK_DISAGREEMENT : SLICE_DISAGREEMENT;
+}
+
 // Whether a piece (its midpoint w) lies inside the edges where the light may step.
 bool slice_piece_inside(int profile, vec3 w) {
 #ifdef SLICE_DARK_EDGES
@@ -466,7 +478,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // So too where the two gamma rows disagree on the weighted mean of I from the eye: the
     // kernel's weight has moved along the ray between them (dense fog, sigma_t h >> 1), and
     // their blend no longer follows it ("Rays that are walked because their rows disagree").
-    bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), SLICE_DISAGREEMENT * max(abs(from_j0), abs(from_j1))));
+    bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), slice_disagreement(p) * max(abs(from_j0), abs(from_j1))));
     vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];

@@ -545,14 +545,15 @@ aim = [1.0, 0.2, 0.0]
 /// now walked), the slice tables 0.16 off on `dense-coarse` (σt = 1: rays whose γ rows disagree
 /// now walked) and the cell walk 0.42 there (pieces now at most one attenuation length), and
 /// the cell walk 2.4e-3 on `quadrant-coarse` (45° planes, one cone: pieces now at most
-/// 0.1 rad).
+/// 0.1 rad), and the slice tables 2.5e-3 on `slices-seam` (a lamp behind the eye: the end
+/// table's rows too far apart in γ there, now 256 rows instead of 128: 4.3e-4).
 #[test]
 fn scenes_the_property_test_found_match_the_integrator() {
     for (name, methods) in [
         ("found/behind-eye.toml", &["table", "cells"][..]),
         ("found/dense-coarse.toml", &["table", "cells"][..]),
         ("found/quadrant-coarse.toml", &["table", "cells"][..]),
-        ("found/slices-seam.toml", &["cells"][..]),
+        ("found/slices-seam.toml", &["table", "cells"][..]),
     ] {
         let scene = scene(name);
         let state = brume_render::FrameState::of_scene(&scene);
@@ -564,21 +565,6 @@ fn scenes_the_property_test_found_match_the_integrator() {
             let l = c.layer("RGB").unwrap();
             assert!(l.max < 1e-3, "{name}, {method}: max relative error {:.3e}", l.max);
         }
-    }
-}
-
-/// A known failure of the slice tables (issue 10), found by the property test: `slices-seam`
-/// (2.5e-3, along a line of pixels where neighbouring slices disagree). The cell walk meets the
-/// bound (above).
-#[test]
-#[ignore = "known failure, issue 10: slice tables off on slices-seam"]
-fn slice_tables_on_the_found_scenes() {
-    for name in ["found/slices-seam.toml"] {
-        let scene = scene(name);
-        let state = brume_render::FrameState::of_scene(&scene);
-        let mut renderer = brume_render::Renderer::new(&scene, &options()).unwrap();
-        let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, name);
-        assert!(c.layer("RGB").unwrap().max < 1e-3, "{name}");
     }
 }
 

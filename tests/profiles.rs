@@ -56,17 +56,23 @@ fn the_demo_scene_matches_the_integrator() {
     assert_within_1e_3(&c, "night road in fog");
 }
 
-/// A sharp-edged spot beside the eye whose cone edge the view rays run along.
-/// Known failure (issue 10): the slice tables are 1.0e-2 off at worst, p99 9.7e-4 (5.9e-2 and
-/// 2.0e-3 before the web was trimmed to its light and the end regions that its dark edge crosses
-/// were walked; 6.2 before the rays whose neighbouring slices disagree were walked; the
-/// f64 mirror 1.0e-2, so the tables, not f32), and `cells` 6.9e-4 (lavapipe, 2026-12-18). Kept
-/// as the reproduction; run with `cargo test --release --test profiles -- --ignored`.
+/// A sharp-edged spot beside the eye whose cone edge the view rays run along (issue 10). The
+/// slice tables: 6.9e-4 at worst, p99 4.7e-4 on lavapipe (2026-12-18) since rays whose body
+/// crosses the dark edge are walked where their slices are 2 % apart; 1.0e-2 before that, 5.9e-2
+/// before the web was trimmed to its light, 6.2 before any ray was walked. `cells`: 6.9e-4.
+///
+/// The airlight layer alone is held to 1.5e-3, not 1e-3: at one road pixel just inside the cone
+/// edge (pixel 10323) both methods are 1.217e-3 off, `cells` (the exact walk) to the same four
+/// digits. There the surface is 6.9e-4 off: the f32 depth puts the point a hair off the f64
+/// one, where I falls to 0 across 0.5°, and the airlight, which comes from the sliver of the ray
+/// inside the edge, grows with the square of the distance to it (twice the relative error). The
+/// f64 mirror of the tables is 7.7e-4 from the integrator's 1e-6 there.
 #[test]
-#[ignore = "known failure, issue 10: slice tables 1.0e-2 off on the sharp spot"]
 fn sharp_edged_spot_matches_the_integrator() {
     let c = with_method("sharp-spot.toml", "table");
-    assert_within_1e_3(&c, "sharp spot");
+    assert_layers_within_1e_3(&c, "sharp spot", &["RGB", "surface"]);
+    let airlight = max_of(&c, "airlight");
+    assert!(airlight < 1.5e-3, "sharp spot: airlight max relative error {airlight:.3e}");
 }
 
 /// Stiff cases with profiles: a low beam 3 cm beside the view rays and aimed along them, a
@@ -199,13 +205,14 @@ fn rays_whose_slices_disagree_are_walked_and_only_there() {
     let worst_walked = walked.iter().copied().fold(0.0, f64::max);
     let worst = spot.iter().map(|(e, _)| *e).fold(0.0, f64::max);
     assert!(!walked.is_empty(), "no ray of the sharp spot was walked");
-    // 179 of the 3295 lit pixels before the web was trimmed to its light (1.4 % of all 14 400;
-    // the f64 mirror's example now walks 375 lamp-and-channel rays against 624): the fallback is rare.
-    assert!(walked.len() * 10 < spot.len(), "{} of {} lit pixels walked", walked.len(), spot.len());
+    // 411 of the 3295 lit pixels (2.9 % of all 14 400) since rays whose body crosses the dark
+    // edge are walked where their slices are 2 % apart (DARK_DISAGREEMENT; 20 % elsewhere): 179
+    // before that (and before the web was trimmed to its light). The fallback stays a minority.
+    assert!(walked.len() * 5 < spot.len(), "{} of {} lit pixels walked", walked.len(), spot.len());
     assert!(worst_walked < 1e-3, "walked rays {worst_walked:.3e} off the integrator");
-    // Before the fallback the mirror was 46 off here, and 5.9e-2 before the web was trimmed to
-    // its light (1.0e-2 now); what is left is not in the walked rays.
-    assert!(worst < 0.02, "sharp spot: mirror {worst:.3e} off the integrator");
+    // Before the fallback the mirror was 46 off here; 5.9e-2 before the web was trimmed to its
+    // light, 1.0e-2 before DARK_DISAGREEMENT, 6.7e-4 now.
+    assert!(worst < 1e-3, "sharp spot: mirror {worst:.3e} off the integrator");
     let lamps = mirror_against_integrator("headlamps.toml");
     assert!(lamps.iter().all(|(_, w)| !w), "a headlamp ray was walked");
 }

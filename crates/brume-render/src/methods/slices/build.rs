@@ -84,7 +84,7 @@ impl SliceLayout {
         panels: 64,
         fine: 8,
         end_nodes: 128,
-        end_gammas: 128,
+        end_gammas: 256,
     };
 
     pub fn panel_width(&self) -> f64 {

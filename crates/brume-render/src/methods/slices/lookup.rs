@@ -19,6 +19,11 @@ pub const END_CELLS: usize = 8;
 /// A ray whose integral from its two neighbouring slices' tables differs by more than this
 /// fraction of the larger is walked through the web instead (in any channel).
 pub const DISAGREEMENT: f64 = 0.2;
+/// The same for a ray whose body crosses a dark edge: near a grazing crossing, where each
+/// slice's light ends moves faster than linearly with φ, and a 1 % gap between the slices put
+/// the sharp spot 1 % off (the f64 mirror's worst there: 1.0e-2 at 20 %, 1.2e-3 at 5 %,
+/// 6.7e-4 at 2 % and 1 %).
+pub const DARK_DISAGREEMENT: f64 = 0.02;
 /// A ray whose weighted mean of I over its piece from the eye differs by more than this fraction
 /// of the larger between the two γ rows around it is walked too (`rows_disagree`).
 pub const ROW_DISAGREEMENT: f64 = 0.1;
@@ -312,6 +317,16 @@ impl LampSlices<'_> {
         ends.windows(2).filter(|w| self.profile.is_inside(dir(0.5 * (w[0] + w[1])))).map(|w| w[1]).last().unwrap_or(b)
     }
 
+    /// How far apart the ray's two slices may be before it is walked: DARK_DISAGREEMENT where a
+    /// dark crossing lies in its body (from the eye to psi_lim), DISAGREEMENT elsewhere.
+    fn disagreement(&self, p: &Place, dark: &[f64]) -> f64 {
+        if dark.iter().any(|&x| x > 0.0 && x < p.psi_lim) {
+            DARK_DISAGREEMENT
+        } else {
+            DISAGREEMENT
+        }
+    }
+
     /// Whether the weighted mean of I over the piece from the eye to `b_body` (the body's share
     /// of it, as `interval_parts` takes it) differs between the two γ rows around the ray by
     /// more than ROW_DISAGREEMENT of the larger. In dense fog (σt h ≫ 1) the kernel's weight
@@ -437,7 +452,7 @@ impl LampSlices<'_> {
                 .sum::<f64>()
         };
         let (from_j0, from_j1) = (on_corner(0.0, place.wk), on_corner(1.0, place.wk));
-        let slices_disagree = (from_j0 - from_j1).abs() > DISAGREEMENT * from_j0.abs().max(from_j1.abs());
+        let slices_disagree = (from_j0 - from_j1).abs() > self.disagreement(&place, &dark) * from_j0.abs().max(from_j1.abs());
         let rows_disagree = read.iter().any(|&(a, b)| a == 0.0 && self.rows_disagree(&place, b.min(place.psi_lim), &dark));
         let disagree = slices_disagree || rows_disagree;
         let total = if disagree {

@@ -62,6 +62,7 @@ pub fn defines(profiles: &[crate::scene::ProfileRef]) -> Vec<(String, String)> {
             ("SLICE_SHORT_STEPS".into(), f(lookup::SHORT_STEPS)),
             ("SLICE_END_CELLS".into(), lookup::END_CELLS.to_string()),
             ("SLICE_DISAGREEMENT".into(), f(lookup::DISAGREEMENT)),
+            ("SLICE_DARK_DISAGREEMENT".into(), f(lookup::DARK_DISAGREEMENT)),
             ("SLICE_ROW_DISAGREEMENT".into(), f(lookup::ROW_DISAGREEMENT)),
             ("SLICE_MOMENTS".into(), build::MOMENTS.to_string()),
             ("SLICE_FINE_VALUES".into(), build::FINE_VALUES.to_string()),
