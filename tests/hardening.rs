@@ -546,7 +546,9 @@ aim = [1.0, 0.2, 0.0]
 /// now walked) and the cell walk 0.42 there (pieces now at most one attenuation length), and
 /// the cell walk 2.4e-3 on `quadrant-coarse` (45° planes, one cone: pieces now at most
 /// 0.1 rad), and the slice tables 2.5e-3 on `slices-seam` (a lamp behind the eye: the end
-/// table's rows too far apart in γ there, now 256 rows instead of 128: 4.3e-4).
+/// table's rows too far apart in γ there, now 256 rows instead of 128: 4.3e-4), and the slice
+/// tables 0.17 on `antipode-in-view` (a lamp behind the eye with the point opposite it in view:
+/// the tables' γ range, taken from the image's border, stopped short of π).
 #[test]
 fn scenes_the_property_test_found_match_the_integrator() {
     for (name, methods) in [
@@ -554,6 +556,7 @@ fn scenes_the_property_test_found_match_the_integrator() {
         ("found/dense-coarse.toml", &["table", "cells"][..]),
         ("found/quadrant-coarse.toml", &["table", "cells"][..]),
         ("found/slices-seam.toml", &["table", "cells"][..]),
+        ("found/antipode-in-view.toml", &["table", "cells"][..]),
     ] {
         let scene = scene(name);
         let state = brume_render::FrameState::of_scene(&scene);

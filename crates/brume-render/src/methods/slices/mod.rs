@@ -10,7 +10,7 @@ use crate::gpu::layout::SliceLampGpu;
 use crate::methods::{FrameBinding, FrameBuffer, FrameElement, FrameInputs, FrameTables, MethodInputs};
 use crate::scene::{Emitter, Light};
 use brume_photometry::{LightFrame, Profile};
-use brume_tables::vec3::{dot, normalize, sub, Vec3};
+use brume_tables::vec3::{dot, normalize, scale, sub, Vec3};
 use brume_tables::Phase;
 use build::{SliceFrame, SliceLayout};
 use std::f64::consts::PI;
@@ -72,7 +72,8 @@ pub fn defines(profiles: &[crate::scene::ProfileRef]) -> Vec<(String, String)> {
 }
 
 /// The range of γ (angle from the lamp's direction, seen from the eye) over the image's
-/// rays, with a margin: [0, max] when the lamp is in view.
+/// rays, with a margin: [0, max] when the lamp is in view, [min, π] when the point opposite it
+/// is (a lamp behind the eye: the image's border alone misses that γ peaks inside it).
 pub fn gamma_range(camera: &CameraBasis, eye_to_lamp: [f64; 3]) -> (f64, f64) {
     let to_lamp = normalize(eye_to_lamp);
     let (w, h) = (camera.width, camera.height);
@@ -89,14 +90,16 @@ pub fn gamma_range(camera: &CameraBasis, eye_to_lamp: [f64; 3]) -> (f64, f64) {
             hi = hi.max(g);
         }
     }
-    // The lamp in view: rays at every γ down to 0.
-    let f = dot(to_lamp, camera.forward);
-    if f > 0.0 {
-        let x = dot(to_lamp, camera.right) / f / camera.tan_half_h;
-        let y = dot(to_lamp, camera.up) / f / camera.tan_half_v;
-        if x.abs() <= 1.0 && y.abs() <= 1.0 {
-            lo = 0.0;
-        }
+    // The lamp in view: rays at every γ down to 0; the point opposite it in view: up to π.
+    let in_view = |d: [f64; 3]| {
+        let f = dot(d, camera.forward);
+        f > 0.0 && (dot(d, camera.right) / f / camera.tan_half_h).abs() <= 1.0 && (dot(d, camera.up) / f / camera.tan_half_v).abs() <= 1.0
+    };
+    if in_view(to_lamp) {
+        lo = 0.0;
+    }
+    if in_view(scale(to_lamp, -1.0)) {
+        hi = PI;
     }
     let pad = 0.02 * (hi - lo) + 1e-3;
     ((lo - pad).max(0.0), (hi + pad).min(PI))
