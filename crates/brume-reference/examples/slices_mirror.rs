@@ -25,8 +25,11 @@ fn main() {
         ..d
     };
     let state = FrameState::of_scene(&scene);
-    let cpu = reference::render(&scene, &state, &|| {});
     let camera = CameraBasis::new(&state.camera, scene.width, scene.height);
+    if let Some(n) = std::env::var("BUILD_ONLY").ok().and_then(|s| s.parse::<usize>().ok()) {
+        return build_only(&scene, &state, &camera, layout, n);
+    }
+    let cpu = reference::render(&scene, &state, &|| {});
     let n_pix = (scene.width * scene.height) as usize;
     let mut air = vec![[0.0f64; 3]; n_pix];
     let (mut bytes, mut slices_total, mut seconds, mut walked_rays) = (0, 0, 0.0, 0);
@@ -156,4 +159,20 @@ fn main() {
     for (e, k) in errs.iter().rev().take(5) {
         println!("  pixel ({}, {}) error {e:.3e}, depth {}", *k as u32 % scene.width, *k as u32 / scene.width, cpu.depth[*k]);
     }
+}
+
+/// `BUILD_ONLY=N`: builds every lamp's tables N times and prints the host time per build of
+/// all lamps (for profiling the build alone).
+fn build_only(scene: &Scene, state: &FrameState, camera: &CameraBasis, layout: SliceLayout, n: usize) {
+    let t = std::time::Instant::now();
+    for _ in 0..n {
+        for light in &state.lights {
+            let Emitter::Profile { profile, frame } = &light.emitter else { panic!("profile lights only") };
+            let gammas = slices::gamma_range(camera, sub(light.position, camera.eye));
+            let prof = &scene.profiles[*profile].profile;
+            let (e, p) = (&scene.medium.phase, scene.medium.extinction);
+            std::hint::black_box(slices::build_lamp(prof, frame, e, p, camera.eye, light.position, camera.up, gammas, layout));
+        }
+    }
+    println!("{} lamps: {:.3} s per build of all lamps ({n} builds)", state.lights.len(), t.elapsed().as_secs_f64() / n as f64);
 }
