@@ -119,7 +119,15 @@ float slice_ungraded(SliceLampGpu L, float gamma) {
     return slice_log1p(f * slice_expm1(SLICE_GRADING)) / SLICE_GRADING;
 }
 
-SlicePlace slice_place(SliceLampGpu L, float gamma, float phi) {
+// The psi at which the kernel has fallen by e^-SLICE_NEGLIGIBLE_LOG from its value at the eye
+// (a = sigma_t h): T(gamma + psi) = T(gamma) + L / a, written without the tangent's pole.
+float slice_kernel_end(float gamma, float a) {
+    float s = sin(gamma), c = 1.0 + cos(gamma);
+    return 2.0 * safe_atan(a * s + SLICE_NEGLIGIBLE_LOG * c, a * c) - gamma;
+}
+
+// c_min: sigma_t r0 of the channel with the thinnest fog (one psi_lim serves every channel).
+SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     SlicePlace p;
     float fc = phi / (2.0 * PI) * float(SLICE_BASE);
     int cell = int(floor(fc)) % SLICE_BASE;
@@ -135,6 +143,13 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi) {
     float gamma_up = slice_graded(L, float(p.k0 + 1) / float(SLICE_K - 1));
     float dg = gamma_up - slice_graded(L, float(p.k0) / float(SLICE_K - 1));
     p.psi_lim = max(PI - gamma_up - max(SLICE_MARGIN_STEPS * dg, SLICE_MIN_MARGIN), 0.0);
+    // In dense fog the body runs on to where the kernel has died out, on the ray and on both rows
+    // around it, where that lies clear of the upper row's end (methods/slices/lookup.rs,
+    // LampSlices::place).
+    float gamma_lo = gamma_up - dg;
+    float dies_out = max(slice_kernel_end(gamma, c_min * sin(gamma)),
+                         max(slice_kernel_end(gamma_lo, c_min * sin(gamma_lo)), slice_kernel_end(gamma_up, c_min * sin(gamma_up))));
+    if (p.psi_lim > 0.0 && dies_out > p.psi_lim && dies_out < PI - gamma_up - SLICE_MIN_MARGIN) p.psi_lim = dies_out;
     float fr = slice_ungraded(L, gamma) * float(SLICE_END_GAMMAS - 1);
     p.r0 = min(int(floor(fr)), SLICE_END_GAMMAS - 2);
     p.wr = fr - float(p.r0);
@@ -406,7 +421,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     if (phi < 0.0) phi += 2.0 * PI;
     vec3 x1 = eye + g.d * v - frame.lights[i].position;
     float psi1 = g.d < INF ? safe_atan(length(cross(L.e, x1)), dot(L.e, x1)) : PI - gamma;
-    SlicePlace p = slice_place(L, gamma, phi);
+    SlicePlace p = slice_place(L, gamma, phi, min(min(sigma_t.x, sigma_t.y), sigma_t.z) * g.r0);
     int profile = int(frame.lights[i].profile);
     // The ray's crossings of the web's outer edges (theta = psi + theta0).
     float theta0 = safe_atan(-g.tp, g.h);

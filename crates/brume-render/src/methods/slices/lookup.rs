@@ -12,6 +12,10 @@ use std::f64::consts::PI;
 pub const MARGIN_STEPS: f64 = 8.0;
 /// ... and at least this far (radians).
 pub const MIN_MARGIN: f64 = 0.02;
+/// The body runs on to where the kernel has fallen by e^-NEGLIGIBLE_LOG from its value at the eye
+/// when that lies inside the end region (`kernel_end`): ln 10^12, and ln 7.9e6 for the largest
+/// ratio of a phase function's values (HG at |g| = 0.99).
+pub const NEGLIGIBLE_LOG: f64 = 43.5;
 /// Intervals shorter than this many fine steps are walked through the web instead.
 pub const SHORT_STEPS: f64 = 3.0;
 /// Cells of the end region (each no longer than about 1/8 of the margin).
@@ -50,6 +54,16 @@ pub struct LampSlices<'a> {
     pub end: &'a [f32],
     pub profile: &'a Profile,
     pub light: &'a LightFrame,
+    /// σt r0 of the channel with the thinnest fog (the GPU shares one `psi_lim` between channels).
+    pub c_min: f64,
+}
+
+/// The ψ at which the kernel has fallen by e^-NEGLIGIBLE_LOG from its value at the eye, for a
+/// ray at γ with `a = σt h`: `T(γ + ψ) = T(γ) + L / a` with `T(α) = tan(α/2)`, written without
+/// the tangent's pole (π - γ, the ray's end, where the fog is too thin for it to fall so far).
+pub fn kernel_end(gamma: f64, a: f64) -> f64 {
+    let (s, c) = gamma.sin_cos();
+    2.0 * (a * s + NEGLIGIBLE_LOG * (1.0 + c)).atan2(a * (1.0 + c)) - gamma
 }
 
 /// Where a ray falls in the tables.
@@ -84,7 +98,18 @@ impl LampSlices<'_> {
         let k0 = (fk.floor() as usize).min(l.gammas - 2);
         let gamma_up = self.frame.gamma_at(l, k0 + 1);
         let dg = gamma_up - self.frame.gamma_at(l, k0);
-        let psi_lim = (PI - gamma_up - (MARGIN_STEPS * dg).max(MIN_MARGIN)).max(0.0);
+        let mut psi_lim = (PI - gamma_up - (MARGIN_STEPS * dg).max(MIN_MARGIN)).max(0.0);
+        // In dense fog the kernel can have died out well before the ray's end: the body runs on to
+        // there, rather than leave that stretch to the end cells, whose two γ rows can differ by a
+        // factor of 2 or more there (σt h ≫ 1 and a wide step of γ: a lamp behind the eye;
+        // `found/dense-behind*.toml`). That point is taken on the ray and on both rows around it
+        // (the latest of the three), and the body runs on only where it lies clear of the upper
+        // row's end: in thin fog the kernel dies only in the end layer itself, which is what the
+        // cells are for. A ray with no body at all is still walked.
+        let dies_out = [self.frame.gamma_at(l, k0), gamma, gamma_up].map(|g| kernel_end(g, self.c_min * g.sin())).into_iter().fold(0.0, f64::max);
+        if psi_lim > 0.0 && dies_out > psi_lim && dies_out < PI - gamma_up - MIN_MARGIN {
+            psi_lim = dies_out;
+        }
         let fr = self.frame.end_row(l, gamma);
         let r0 = (fr.floor() as usize).min(l.end_gammas - 2);
         Place { j0, j1, wj: fsub - sub as f64, k0, wk: fk - k0 as f64, gamma, psi_lim, r0, wr: fr - r0 as f64, f }

@@ -64,6 +64,7 @@ pub fn defines(profiles: &[crate::scene::ProfileRef]) -> Vec<(String, String)> {
             ("SLICE_DISAGREEMENT".into(), f(lookup::DISAGREEMENT)),
             ("SLICE_DARK_DISAGREEMENT".into(), f(lookup::DARK_DISAGREEMENT)),
             ("SLICE_ROW_DISAGREEMENT".into(), f(lookup::ROW_DISAGREEMENT)),
+            ("SLICE_NEGLIGIBLE_LOG".into(), f(lookup::NEGLIGIBLE_LOG)),
             ("SLICE_MOMENTS".into(), build::MOMENTS.to_string()),
             ("SLICE_FINE_VALUES".into(), build::FINE_VALUES.to_string()),
             ("SLICE_END_VALUES".into(), build::END_VALUES.to_string()),
@@ -169,6 +170,7 @@ impl LampTables {
             end: &k.end,
             profile,
             light,
+            c_min: self.kernels.iter().map(|k| k.c).fold(f64::INFINITY, f64::min),
         }
     }
 
