@@ -70,3 +70,20 @@ fn paper_coefficients_stay_within_their_documented_bounds() {
     let fit = |n| paper::coefficient_error(&Phase::Isotropic, Expansion::Fit, n, 1.0);
     assert!(fit(8) < fit(4) && fit(4) < fit(2) && fit(2) < fit(0));
 }
+
+/// Every method that has a form for profile lights builds and renders a scene with point and
+/// profile lights together. `dn` did not: its `GL4_X` macro (its own quadrature) renamed the tail
+/// table's array of that name, so its scatter shader failed to compile wherever a point light
+/// brought the tail table in (`report-profiles/street-light-and-point.toml`; found 2026-12-18).
+#[test]
+fn every_profile_method_renders_point_and_profile_lights_together() {
+    let mut scene = scene("dynamic-lights.toml");
+    (scene.width, scene.height) = (32, 18);
+    for name in ["table", "cells", "march:16", "quad:4", "dn:8"] {
+        let method: Method = name.parse().unwrap();
+        let mut renderer = Renderer::new(&scene, &RendererOptions { method, ..options() }).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let (gpu, _) = renderer.render(&FrameState::of_scene(&scene)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(renderer.context().validation_errors(), 0, "{name}: {:?}", renderer.context().validation_messages());
+        assert!(gpu.all_finite(), "{name}: non-finite values");
+    }
+}
