@@ -235,7 +235,10 @@ pub const FAMILIES: &[Family] = &[
         usage: "march:N",
         parse: march::parse,
         report_points: &["march:16", "march:64", "march:256", "march:1024"],
-        report_profiles: &["march:64", "march:256", "march:1024"],
+        // On the profile scenes only march:64: on lavapipe, march:256 ran about 11 minutes on
+        // the demo scene before the loop budget ended the pass (8 lamps × 256 steps), and
+        // march:1024 longer, so that the profile report could not be made in one run.
+        report_profiles: &["march:64"],
     },
     Family {
         name: "quad",

@@ -106,7 +106,8 @@ impl LampSlices<'_> {
         // (the latest of the three), and the body runs on only where it lies clear of the upper
         // row's end: in thin fog the kernel dies only in the end layer itself, which is what the
         // cells are for. A ray with no body at all is still walked.
-        let dies_out = [self.frame.gamma_at(l, k0), gamma, gamma_up].map(|g| kernel_end(g, self.c_min * g.sin())).into_iter().fold(0.0, f64::max);
+        let dies_out =
+            [self.frame.gamma_at(l, k0), gamma, gamma_up].map(|g| kernel_end(g, self.c_min * g.sin())).into_iter().fold(0.0, f64::max);
         if psi_lim > 0.0 && dies_out > psi_lim && dies_out < PI - gamma_up - MIN_MARGIN {
             psi_lim = dies_out;
         }
