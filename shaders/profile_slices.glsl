@@ -120,10 +120,12 @@ float slice_ungraded(SliceLampGpu L, float gamma) {
 }
 
 // The psi at which the kernel has fallen by e^-SLICE_NEGLIGIBLE_LOG from its value at the eye
-// (a = sigma_t h): T(gamma + psi) = T(gamma) + L / a, written without the tangent's pole.
-float slice_kernel_end(float gamma, float a) {
-    float s = sin(gamma), c = 1.0 + cos(gamma);
-    return 2.0 * safe_atan(a * s + SLICE_NEGLIGIBLE_LOG * c, a * c) - gamma;
+// (c = sigma_t r0, a = sigma_t h = c sin gamma): T(gamma + psi) = T(gamma) + L / a, written
+// without the tangent's pole.
+float slice_kernel_end(float gamma, float c) {
+    float s = sin(gamma), k = 1.0 + cos(gamma);
+    float a = c * s;
+    return 2.0 * safe_atan(a * s + SLICE_NEGLIGIBLE_LOG * k, a * k) - gamma;
 }
 
 // c_min: sigma_t r0 of the channel with the thinnest fog (one psi_lim serves every channel).
@@ -141,14 +143,13 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     p.k0 = min(int(floor(fk)), SLICE_K - 2);
     p.wk = fk - float(p.k0);
     float gamma_up = slice_graded(L, float(p.k0 + 1) / float(SLICE_K - 1));
-    float dg = gamma_up - slice_graded(L, float(p.k0) / float(SLICE_K - 1));
+    float gamma_lo = slice_graded(L, float(p.k0) / float(SLICE_K - 1));
+    float dg = gamma_up - gamma_lo;
     p.psi_lim = max(PI - gamma_up - max(SLICE_MARGIN_STEPS * dg, SLICE_MIN_MARGIN), 0.0);
     // In dense fog the body runs on to where the kernel has died out, on the ray and on both rows
     // around it, where that lies clear of the upper row's end (methods/slices/lookup.rs,
     // LampSlices::place).
-    float gamma_lo = gamma_up - dg;
-    float dies_out = max(slice_kernel_end(gamma, c_min * sin(gamma)),
-                         max(slice_kernel_end(gamma_lo, c_min * sin(gamma_lo)), slice_kernel_end(gamma_up, c_min * sin(gamma_up))));
+    float dies_out = max(slice_kernel_end(gamma, c_min), max(slice_kernel_end(gamma_lo, c_min), slice_kernel_end(gamma_up, c_min)));
     if (p.psi_lim > 0.0 && dies_out > p.psi_lim && dies_out < PI - gamma_up - SLICE_MIN_MARGIN) p.psi_lim = dies_out;
     float fr = slice_ungraded(L, gamma) * float(SLICE_END_GAMMAS - 1);
     p.r0 = min(int(floor(fr)), SLICE_END_GAMMAS - 2);

@@ -6,7 +6,7 @@
 use brume_reference::reference;
 use brume_render::camera::CameraBasis;
 use brume_render::methods::slices::{self, build::SliceLayout};
-use brume_render::scene::{Emitter, Scene};
+use brume_render::scene::{Emitter, Light, Scene};
 use brume_render::FrameState;
 use brume_tables::vec3::*;
 
@@ -37,18 +37,7 @@ fn main() {
         let Emitter::Profile { profile, frame } = &light.emitter else { panic!("profile lights only") };
         let prof = &scene.profiles[*profile].profile;
         let t = std::time::Instant::now();
-        let gammas = slices::gamma_range(&camera, sub(light.position, camera.eye));
-        let tables = slices::build_lamp(
-            prof,
-            frame,
-            &scene.medium.phase,
-            scene.medium.extinction,
-            camera.eye,
-            light.position,
-            camera.up,
-            gammas,
-            layout,
-        );
+        let tables = build(&scene, &camera, light, layout);
         seconds += t.elapsed().as_secs_f64();
         if std::env::var("DIAG").is_ok() {
             use brume_render::methods::slices::build::*;
@@ -161,17 +150,21 @@ fn main() {
     }
 }
 
+/// One profile light's tables for this camera.
+fn build(scene: &Scene, camera: &CameraBasis, light: &Light, layout: SliceLayout) -> slices::LampTables {
+    let Emitter::Profile { profile, frame } = &light.emitter else { panic!("profile lights only") };
+    let gammas = slices::gamma_range(camera, sub(light.position, camera.eye));
+    let (phase, sigma_t) = (&scene.medium.phase, scene.medium.extinction);
+    slices::build_lamp(&scene.profiles[*profile].profile, frame, phase, sigma_t, camera.eye, light.position, camera.up, gammas, layout)
+}
+
 /// `BUILD_ONLY=N`: builds every lamp's tables N times and prints the host time per build of
 /// all lamps (for profiling the build alone).
 fn build_only(scene: &Scene, state: &FrameState, camera: &CameraBasis, layout: SliceLayout, n: usize) {
     let t = std::time::Instant::now();
     for _ in 0..n {
         for light in &state.lights {
-            let Emitter::Profile { profile, frame } = &light.emitter else { panic!("profile lights only") };
-            let gammas = slices::gamma_range(camera, sub(light.position, camera.eye));
-            let prof = &scene.profiles[*profile].profile;
-            let (e, p) = (&scene.medium.phase, scene.medium.extinction);
-            std::hint::black_box(slices::build_lamp(prof, frame, e, p, camera.eye, light.position, camera.up, gammas, layout));
+            std::hint::black_box(build(scene, camera, light, layout));
         }
     }
     println!("{} lamps: {:.3} s per build of all lamps ({n} builds)", state.lights.len(), t.elapsed().as_secs_f64() / n as f64);

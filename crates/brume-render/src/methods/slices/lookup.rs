@@ -59,11 +59,13 @@ pub struct LampSlices<'a> {
 }
 
 /// The ψ at which the kernel has fallen by e^-NEGLIGIBLE_LOG from its value at the eye, for a
-/// ray at γ with `a = σt h`: `T(γ + ψ) = T(γ) + L / a` with `T(α) = tan(α/2)`, written without
-/// the tangent's pole (π - γ, the ray's end, where the fog is too thin for it to fall so far).
-pub fn kernel_end(gamma: f64, a: f64) -> f64 {
-    let (s, c) = gamma.sin_cos();
-    2.0 * (a * s + NEGLIGIBLE_LOG * (1.0 + c)).atan2(a * (1.0 + c)) - gamma
+/// ray at γ with `c = σt r0` (so `a = σt h = c sin γ`): `T(γ + ψ) = T(γ) + L / a` with
+/// `T(α) = tan(α/2)`, written without the tangent's pole (π - γ, the ray's end, where the fog is
+/// too thin for it to fall so far).
+pub fn kernel_end(gamma: f64, c: f64) -> f64 {
+    let (s, cos) = gamma.sin_cos();
+    let a = c * s;
+    2.0 * (a * s + NEGLIGIBLE_LOG * (1.0 + cos)).atan2(a * (1.0 + cos)) - gamma
 }
 
 /// Where a ray falls in the tables.
@@ -106,8 +108,7 @@ impl LampSlices<'_> {
         // (the latest of the three), and the body runs on only where it lies clear of the upper
         // row's end: in thin fog the kernel dies only in the end layer itself, which is what the
         // cells are for. A ray with no body at all is still walked.
-        let dies_out =
-            [self.frame.gamma_at(l, k0), gamma, gamma_up].map(|g| kernel_end(g, self.c_min * g.sin())).into_iter().fold(0.0, f64::max);
+        let dies_out = [self.frame.gamma_at(l, k0), gamma, gamma_up].map(|g| kernel_end(g, self.c_min)).into_iter().fold(0.0, f64::max);
         if psi_lim > 0.0 && dies_out > psi_lim && dies_out < PI - gamma_up - MIN_MARGIN {
             psi_lim = dies_out;
         }
