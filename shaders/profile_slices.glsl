@@ -13,13 +13,15 @@
 // - up to psi_lim (short of the ray's end by a margin), the running integral N of the tables,
 //   bilinear in (phi, gamma), plus the partial panel (the kernel's Legendre coefficients times
 //   the fine moments of I); from the eye, the weighted mean of I times the exact weight of the
-//   medium (tail.glsl);
+//   medium (tail.glsl); past the eye, each gamma row's integral scaled by the ratio of the ray's
+//   kernel to the row's before the blend (slice_later_piece);
 // - from psi_lim on, SLICE_END_CELLS cells graded towards the ray's end: on each, I's Legendre
 //   expansion to degree 2 (from its moments) against the kernel's moments (the end table).
 // Each is evaluated on both slices around the ray; where they disagree by more than
 // SLICE_DISAGREEMENT (SLICE_DARK_DISAGREEMENT where a dark crossing lies in the ray's body), or
 // the two gamma rows around it disagree on the weighted mean of I from the eye by more than
-// SLICE_ROW_DISAGREEMENT, the ray is walked instead.
+// SLICE_ROW_DISAGREEMENT, or the kernel falls by more than SLICE_STEEP_E_FOLDS over a panel where
+// a piece past the eye begins, the ray is walked instead.
 // slice_lamps, slice_floats and slice_uints are declared in the generated interface.glsl.
 #include "tail.glsl"
 #include "profile_cells.glsl"
@@ -82,6 +84,7 @@ struct SlicePlace {
     int r0;         // the end table's rows
     float wr;
     float gamma;
+    float gamma_k0, gamma_k1;  // gamma of rows k0 and k0 + 1
     float psi_lim;  // the body serves psi <= psi_lim
 };
 
@@ -155,6 +158,8 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     p.r0 = min(int(floor(fr)), SLICE_END_GAMMAS - 2);
     p.wr = fr - float(p.r0);
     p.gamma = gamma;
+    p.gamma_k0 = gamma_lo;
+    p.gamma_k1 = gamma_up;
     return p;
 }
 
@@ -241,9 +246,48 @@ vec3 slice_rows_blend(SliceRows r, SlicePlace p) {
     return vec3(mix(r.f0.x, r.f0.y, p.wk), mix(r.f1.x, r.f1.y, p.wk), mix(r.w.x, r.w.y, p.wk));
 }
 
-// (F on slice j0, F on slice j1, W-hat) at psi <= psi_lim.
-vec3 slice_body(SliceLampGpu L, SlicePlace p, int ch, float psi) {
-    return slice_rows_blend(slice_body_rows(L, p, ch, psi), p);
+// sigma_t h (T(g + psi) - T(g)) / c at angle g (c = sigma_t r0), without cancellation, and the
+// phase function there.
+vec2 slice_exponent_and_phase(float g, float psi) {
+    float half_alpha = 0.5 * (g + psi);
+    float s = sin(half_alpha), co = cos(half_alpha);
+    float e = sin(g) * sin(0.5 * psi) / (co * cos(0.5 * g));
+    return vec2(e, phase(cos(g + psi), 2.0 * s * s, 2.0 * co * co));
+}
+
+// w(psi; gamma) / w(psi; gamma_row) on the two rows around the ray (lookup.rs, kernel_ratio):
+// the exponents' difference is taken before the exponential, held within +-80.
+vec2 slice_kernel_ratios(SlicePlace p, float c, float psi) {
+    vec2 ray = slice_exponent_and_phase(p.gamma, psi);
+    vec2 k0 = slice_exponent_and_phase(p.gamma_k0, psi), k1 = slice_exponent_and_phase(p.gamma_k1, psi);
+    vec2 x = clamp(c * (vec2(k0.x, k1.x) - ray.x), -80.0, 80.0);
+    return exp(x) * ray.y / vec2(k0.y, k1.y);
+}
+
+// One part [lo, hi] of a piece past the eye, on slices j0 and j1: each row's integral scaled by
+// its kernel ratio at the part's middle, then blended between the rows.
+vec2 slice_later_part(SlicePlace p, SliceRows lo, SliceRows hi, vec2 ratio) {
+    vec2 d0 = (hi.f0 - lo.f0) * ratio, d1 = (hi.f1 - lo.f1) * ratio;
+    return vec2(mix(d0.x, d0.y, p.wk), mix(d1.x, d1.y, p.wk));
+}
+
+// int_a^b w I dpsi from the body for a piece that begins past the eye (0 < a < b <= psi_lim),
+// on slices j0 and j1, in SLICE_LATER_PARTS parts, each with the kernel's change in gamma
+// factored out at its middle (lookup.rs, LampSlices::later_piece: far along the ray the kernel
+// changes by a quarter or more from one row to the next, and a linear blend misses its curve).
+// at_b: the rows at b; c = sigma_t r0 of the channel.
+vec2 slice_later_piece(SliceLampGpu L, SlicePlace p, int ch, float a, float b, SliceRows at_b, float c) {
+    SliceRows prev = slice_body_rows(L, p, ch, a);
+    float lo = a;
+    vec2 total = vec2(0.0);
+    for (int q = 1; q < SLICE_LATER_PARTS; ++q) {
+        float hi = a + (b - a) * float(q) / float(SLICE_LATER_PARTS);
+        SliceRows here = slice_body_rows(L, p, ch, hi);
+        total += slice_later_part(p, prev, here, slice_kernel_ratios(p, c, 0.5 * (lo + hi)));
+        prev = here;
+        lo = hi;
+    }
+    return total + slice_later_part(p, prev, at_b, slice_kernel_ratios(p, c, 0.5 * (lo + b)));
 }
 
 // The panel totals of I's moments on slice j (the last fine node of panel m).
@@ -445,7 +489,8 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // The ray's integral from each of its two neighbouring slices' tables (walked pieces below).
     vec3 from_j0 = vec3(0.0), from_j1 = vec3(0.0);
     // Whether the weighted mean of I on the piece from the eye differs between the two gamma
-    // rows around the ray by more than SLICE_ROW_DISAGREEMENT (see below).
+    // rows around the ray by more than SLICE_ROW_DISAGREEMENT, or the kernel is too steep for
+    // the body at the start of a piece past the eye (see below).
     bool rows_disagree = false;
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];
@@ -479,7 +524,12 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
                     if (all(greaterThan(w_rows, vec2(0.0))))
                         rows_disagree = rows_disagree || abs(mean.x - mean.y) > SLICE_ROW_DISAGREEMENT * max(abs(mean.x), abs(mean.y));
                 } else {
-                    part += fw.xy - slice_body(L, p, ch, a).xy;
+                    part += slice_later_piece(L, p, ch, a, b_body, r, sigma_t[ch] * g.r0);
+                    // Where the kernel falls by more than SLICE_STEEP_E_FOLDS over a panel at the
+                    // piece's start, neither the body's fit nor the kernel ratios follow it (dense
+                    // fog: lookup.rs, kernel_too_steep): the ray is walked.
+                    float Ta = tan(0.5 * (gamma + a));
+                    rows_disagree = rows_disagree || sigma_t[ch] * g.h * 0.5 * (1.0 + Ta * Ta) * (PI / float(SLICE_M)) > SLICE_STEEP_E_FOLDS;
                 }
             }
             if (b > a_cells && !walk_end) part += slice_cells(L, p, ch, a_cells, b);
@@ -493,7 +543,8 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // because their slices disagree").
     // So too where the two gamma rows disagree on the weighted mean of I from the eye: the
     // kernel's weight has moved along the ray between them (dense fog, sigma_t h >> 1), and
-    // their blend no longer follows it ("Rays that are walked because their rows disagree").
+    // their blend no longer follows it ("Rays that are walked because their rows disagree");
+    // and where the kernel is too steep for the body at the start of a piece past the eye.
     bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), slice_disagreement(p) * max(abs(from_j0), abs(from_j1))));
     vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
     for (int k = 0; k + 1 < n_cuts; ++k) {

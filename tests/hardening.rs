@@ -551,7 +551,12 @@ aim = [1.0, 0.2, 0.0]
 /// the tables' γ range, taken from the image's border, stopped short of π), and 4.6e-3 and
 /// 2.2e-3 on `dense-behind` and `dense-behind-2` (σt = 1, a lamp behind the eye: the end
 /// table's γ rows differ by a factor of 2 or more: the body now runs on to where the kernel has
-/// died out). `corner-lit` is a known failure of the slice tables (below).
+/// died out), and 7.7e-3 on `corner-lit` (a type A web lit in one corner only, σt = 0.1: far
+/// along the ray the kernel changes by a quarter from one γ row to the next, and a piece past
+/// the eye blended the rows' integrals linearly; each row's is now scaled by the ratio of the
+/// ray's kernel to the row's first) and 0.67 on `dense-far` (σt = 1, a lamp 27 m to the side:
+/// the kernel falls by several e-folds over one panel where a piece begins, and such rays are
+/// now walked).
 #[test]
 fn scenes_the_property_test_found_match_the_integrator() {
     for (name, methods) in [
@@ -560,7 +565,8 @@ fn scenes_the_property_test_found_match_the_integrator() {
         ("found/quadrant-coarse.toml", &["table", "cells"][..]),
         ("found/slices-seam.toml", &["table", "cells"][..]),
         ("found/antipode-in-view.toml", &["table", "cells"][..]),
-        ("found/corner-lit.toml", &["cells"][..]),
+        ("found/corner-lit.toml", &["table", "cells"][..]),
+        ("found/dense-far.toml", &["table", "cells"][..]),
         ("found/dense-behind.toml", &["table", "cells"][..]),
         ("found/dense-behind-2.toml", &["table", "cells"][..]),
     ] {
@@ -575,20 +581,6 @@ fn scenes_the_property_test_found_match_the_integrator() {
             assert!(l.max < 1e-3, "{name}, {method}: max relative error {:.3e}", l.max);
         }
     }
-}
-
-/// A known failure of the slice tables (issue 10), found by the property test run with them:
-/// `corner-lit` (a type A web lit in one corner only, σt = 0.1), 7.7e-3 off, its body 1 % high
-/// far along the ray, where the kernel changes by about a quarter from one γ row to the next
-/// (64 rows instead of 32: 9.6e-4). The cell walk meets the bound (above).
-#[test]
-#[ignore = "known failure, issue 10: slice tables 7.7e-3 off on corner-lit"]
-fn slice_tables_on_a_web_lit_in_one_corner() {
-    let scene = scene("found/corner-lit.toml");
-    let state = brume_render::FrameState::of_scene(&scene);
-    let mut renderer = brume_render::Renderer::new(&scene, &options()).unwrap();
-    let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, "corner-lit");
-    assert!(c.layer("RGB").unwrap().max < 1e-3, "corner-lit");
 }
 
 /// lavapipe's shared loop budget (65535 iterations per invocation, all loops together) is

@@ -28,6 +28,12 @@ pub const DISAGREEMENT: f64 = 0.2;
 /// the sharp spot 1 % off (the f64 mirror's worst there: 1.0e-2 at 20 %, 1.2e-3 at 5 %,
 /// 6.7e-4 at 2 % and 1 %).
 pub const DARK_DISAGREEMENT: f64 = 0.02;
+/// A piece that begins past the eye is read from the body in this many equal parts, each with
+/// the kernel's change in γ factored out at its middle (`LampSlices::later_piece`).
+pub const LATER_PIECE_PARTS: usize = 2;
+/// A ray with a piece past the eye where the kernel falls by more than this many e-folds over
+/// one panel is walked (`LampSlices::kernel_too_steep`).
+pub const STEEP_KERNEL_E_FOLDS: f64 = 1.0;
 /// A ray whose weighted mean of I over its piece from the eye differs by more than this fraction
 /// of the larger between the two γ rows around it is walked too (`rows_disagree`).
 pub const ROW_DISAGREEMENT: f64 = 0.1;
@@ -374,6 +380,41 @@ impl LampSlices<'_> {
         }
     }
 
+    /// ∫_a^b w I dψ from the body for a piece that begins past the eye (0 < a < b ≤ psi_lim).
+    /// Its two γ rows' integrals are not blended as they are: far along the ray the kernel
+    /// changes with γ like e^{-σt h (T(γ + ψ) - T(γ))}, by a quarter or more from one row to
+    /// the next (`found/corner-lit.toml`: 7.7e-3 off), and a linear blend misses its curve.
+    /// Each row's integral over each of LATER_PIECE_PARTS parts is first scaled by the ratio of
+    /// the ray's kernel to the row's at the part's middle (`kernel_ratio`), which takes that
+    /// change out, and then blended (one part: 9.5e-4 there; two: 1.2e-4; four: 2.7e-5).
+    fn later_piece(&self, p: &Place, a: f64, b: f64) -> f64 {
+        let l = &self.layout;
+        let (g0, g1) = (self.frame.gamma_at(l, p.k0), self.frame.gamma_at(l, p.k0 + 1));
+        let on_row = |wk: f64, psi: f64| self.body(&Place { wk, ..*p }, psi).0;
+        let n = LATER_PIECE_PARTS as f64;
+        let mut total = 0.0;
+        let mut lo = a;
+        for q in 1..=LATER_PIECE_PARTS {
+            let hi = a + (b - a) * q as f64 / n;
+            let mid = 0.5 * (lo + hi);
+            let row0 = (on_row(0.0, hi) - on_row(0.0, lo)) * kernel_ratio(&self.phase, self.c, p.gamma, g0, mid);
+            let row1 = (on_row(1.0, hi) - on_row(1.0, lo)) * kernel_ratio(&self.phase, self.c, p.gamma, g1, mid);
+            total += (1.0 - p.wk) * row0 + p.wk * row1;
+            lo = hi;
+        }
+        total
+    }
+
+    /// Whether the kernel falls by more than STEEP_KERNEL_E_FOLDS over one panel where a piece
+    /// past the eye begins (at ψ = a): the rate is σt h (1 + T²) / 2 with T = tan((γ + a) / 2).
+    /// There the body's quadratic fit of the kernel in its partial panels, and the kernel ratio
+    /// at a part's middle (`later_piece`), no longer follow it: dense fog with a lamp far to
+    /// the side (`found/dense-far.toml`, σt = 1: 0.67 off). Such a ray is walked.
+    fn kernel_too_steep(&self, gamma: f64, a: f64) -> bool {
+        let t = (0.5 * (gamma + a)).tan();
+        self.c * gamma.sin() * 0.5 * (1.0 + t * t) * self.layout.panel_width() > STEEP_KERNEL_E_FOLDS
+    }
+
     /// ∫_a^b w I dψ along the ray in two shares, the body's and the end cells' (`exact_w(x)`
     /// giving ∫_0^x w exactly, the tail table); a walked piece is all cells' share.
     fn interval_parts(&self, p: &Place, a: f64, b: f64, dark: &[f64], exact_w: &dyn Fn(f64) -> f64) -> (f64, f64) {
@@ -394,7 +435,7 @@ impl LampSlices<'_> {
                     out += fb / wx * exact_w(x);
                 }
             } else {
-                out += fb - self.body(p, a).0;
+                out += self.later_piece(p, a, b_body);
             }
         }
         // (An end region that a dark edge crosses is walked by the caller.)
@@ -481,7 +522,8 @@ impl LampSlices<'_> {
         let (from_j0, from_j1) = (on_corner(0.0, place.wk), on_corner(1.0, place.wk));
         let slices_disagree = (from_j0 - from_j1).abs() > self.disagreement(&place, &dark) * from_j0.abs().max(from_j1.abs());
         let rows_disagree = read.iter().any(|&(a, b)| a == 0.0 && self.rows_disagree(&place, b.min(place.psi_lim), &dark));
-        let disagree = slices_disagree || rows_disagree;
+        let steep = read.iter().any(|&(a, b)| a > 0.0 && b.min(place.psi_lim) > a && self.kernel_too_steep(gamma, a));
+        let disagree = slices_disagree || rows_disagree || steep;
         let total = if disagree {
             pieces.iter().map(|&(a, b)| self.walk(&place, a, b)).sum()
         } else {
@@ -494,6 +536,16 @@ impl LampSlices<'_> {
         };
         (total * (-self.c).exp() / h, disagree)
     }
+}
+
+/// w(ψ; γ) / w(ψ; γ_row) for `c = σt r0` (`kernel`), with the exponents' difference taken
+/// before the exponential (and held within ±80) so that a kernel that underflows on its own
+/// still gives its ratio. Both angles' ends lie past ψ (γ + ψ < π, as in the body).
+pub fn kernel_ratio(phase: &Phase, c: f64, gamma: f64, gamma_row: f64, psi: f64) -> f64 {
+    // σt h (T(γ + ψ) - T(γ)) / c, written without cancellation.
+    let exponent = |g: f64| g.sin() * (0.5 * psi).sin() / ((0.5 * (g + psi)).cos() * (0.5 * g).cos());
+    let x = (c * (exponent(gamma_row) - exponent(gamma))).clamp(-80.0, 80.0);
+    x.exp() * phase.eval((gamma + psi).cos()) / phase.eval((gamma_row + psi).cos())
 }
 
 /// ∫_a^b w(ψ; γ) dψ by 64 panels of 16-point Gauss–Legendre (the mirror's stand-in for the

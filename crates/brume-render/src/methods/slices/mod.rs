@@ -64,6 +64,8 @@ pub fn defines(profiles: &[crate::scene::ProfileRef]) -> Vec<(String, String)> {
             ("SLICE_DISAGREEMENT".into(), f(lookup::DISAGREEMENT)),
             ("SLICE_DARK_DISAGREEMENT".into(), f(lookup::DARK_DISAGREEMENT)),
             ("SLICE_ROW_DISAGREEMENT".into(), f(lookup::ROW_DISAGREEMENT)),
+            ("SLICE_LATER_PARTS".into(), lookup::LATER_PIECE_PARTS.to_string()),
+            ("SLICE_STEEP_E_FOLDS".into(), f(lookup::STEEP_KERNEL_E_FOLDS)),
             ("SLICE_NEGLIGIBLE_LOG".into(), f(lookup::NEGLIGIBLE_LOG)),
             ("SLICE_MOMENTS".into(), build::MOMENTS.to_string()),
             ("SLICE_FINE_VALUES".into(), build::FINE_VALUES.to_string()),
