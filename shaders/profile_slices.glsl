@@ -84,7 +84,9 @@ struct SlicePlace {
     int r0;         // the end table's rows
     float wr;
     float gamma;
-    float gamma_k0, gamma_k1;  // gamma of rows k0 and k0 + 1
+    // sin(g / 2), cos(g / 2) and sin(g) for g = gamma and the gammas of rows k0, k0 + 1
+    // (slice_kernel_ratios).
+    vec3 half_sin, half_cos, sin_g;
     float psi_lim;  // the body serves psi <= psi_lim
 };
 
@@ -158,8 +160,10 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     p.r0 = min(int(floor(fr)), SLICE_END_GAMMAS - 2);
     p.wr = fr - float(p.r0);
     p.gamma = gamma;
-    p.gamma_k0 = gamma_lo;
-    p.gamma_k1 = gamma_up;
+    vec3 g3 = 0.5 * vec3(gamma, gamma_lo, gamma_up);
+    p.half_sin = sin(g3);
+    p.half_cos = cos(g3);
+    p.sin_g = 2.0 * p.half_sin * p.half_cos;
     return p;
 }
 
@@ -246,22 +250,19 @@ vec3 slice_rows_blend(SliceRows r, SlicePlace p) {
     return vec3(mix(r.f0.x, r.f0.y, p.wk), mix(r.f1.x, r.f1.y, p.wk), mix(r.w.x, r.w.y, p.wk));
 }
 
-// sigma_t h (T(g + psi) - T(g)) / c at angle g (c = sigma_t r0), without cancellation, and the
-// phase function there.
-vec2 slice_exponent_and_phase(float g, float psi) {
-    float half_alpha = 0.5 * (g + psi);
-    float s = sin(half_alpha), co = cos(half_alpha);
-    float e = sin(g) * sin(0.5 * psi) / (co * cos(0.5 * g));
-    return vec2(e, phase(cos(g + psi), 2.0 * s * s, 2.0 * co * co));
-}
-
 // w(psi; gamma) / w(psi; gamma_row) on the two rows around the ray (lookup.rs, kernel_ratio):
-// the exponents' difference is taken before the exponential, held within +-80.
+// the exponent sigma_t h (T(g + psi) - T(g)) = c sin(g) sin(psi/2) / (cos((g + psi)/2) cos(g/2))
+// for each of the three angles, their differences taken before the exponential, held within
+// +-60; the half angles' sines and cosines by the addition formulas (two sin/cos per call).
 vec2 slice_kernel_ratios(SlicePlace p, float c, float psi) {
-    vec2 ray = slice_exponent_and_phase(p.gamma, psi);
-    vec2 k0 = slice_exponent_and_phase(p.gamma_k0, psi), k1 = slice_exponent_and_phase(p.gamma_k1, psi);
-    vec2 x = clamp(c * (vec2(k0.x, k1.x) - ray.x), -80.0, 80.0);
-    return exp(x) * ray.y / vec2(k0.y, k1.y);
+    float sp = sin(0.5 * psi), cp = cos(0.5 * psi);
+    vec3 s = p.half_sin * cp + p.half_cos * sp;  // sin((g + psi) / 2)
+    vec3 co = p.half_cos * cp - p.half_sin * sp; // cos((g + psi) / 2)
+    vec3 e = p.sin_g * sp / (co * p.half_cos);
+    vec3 ph;
+    for (int k = 0; k < 3; ++k) ph[k] = phase(co[k] * co[k] - s[k] * s[k], 2.0 * s[k] * s[k], 2.0 * co[k] * co[k]);
+    vec2 x = clamp(c * (e.yz - e.x), -60.0, 60.0);
+    return exp(x) * ph.x / ph.yz;
 }
 
 // One part [lo, hi] of a piece past the eye, on slices j0 and j1: each row's integral scaled by
@@ -272,16 +273,22 @@ vec2 slice_later_part(SlicePlace p, SliceRows lo, SliceRows hi, vec2 ratio) {
 }
 
 // int_a^b w I dpsi from the body for a piece that begins past the eye (0 < a < b <= psi_lim),
-// on slices j0 and j1, in SLICE_LATER_PARTS parts, each with the kernel's change in gamma
-// factored out at its middle (lookup.rs, LampSlices::later_piece: far along the ray the kernel
-// changes by a quarter or more from one row to the next, and a linear blend misses its curve).
-// at_b: the rows at b; c = sigma_t r0 of the channel.
-vec2 slice_later_piece(SliceLampGpu L, SlicePlace p, int ch, float a, float b, SliceRows at_b, float c) {
+// on slices j0 and j1 (lookup.rs, LampSlices::later_piece: far along the ray the kernel changes
+// by a quarter or more from one gamma row to the next, and a linear blend misses its curve).
+// In equal parts, one per SLICE_LATER_PART_SPREAD of the spread of ln(kernel ratio) over the
+// piece, each with the ratio factored out at its middle; where that would take more than
+// SLICE_LATER_MAX_PARTS, `walk` is set (the ray is walked). at_b: the rows at b; c = sigma_t r0
+// of the channel.
+vec2 slice_later_piece(SliceLampGpu L, SlicePlace p, int ch, float a, float b, SliceRows at_b, float c, inout bool walk) {
+    vec2 spread = abs(log(slice_kernel_ratios(p, c, b) / slice_kernel_ratios(p, c, a)));
+    float want = ceil(max(spread.x, spread.y) / SLICE_LATER_PART_SPREAD);
+    walk = walk || !(want <= float(SLICE_LATER_MAX_PARTS));
+    int parts = int(clamp(want, 1.0, float(SLICE_LATER_MAX_PARTS)));
     SliceRows prev = slice_body_rows(L, p, ch, a);
     float lo = a;
     vec2 total = vec2(0.0);
-    for (int q = 1; q < SLICE_LATER_PARTS; ++q) {
-        float hi = a + (b - a) * float(q) / float(SLICE_LATER_PARTS);
+    for (int q = 1; q < parts; ++q) {
+        float hi = a + (b - a) * float(q) / float(parts);
         SliceRows here = slice_body_rows(L, p, ch, hi);
         total += slice_later_part(p, prev, here, slice_kernel_ratios(p, c, 0.5 * (lo + hi)));
         prev = here;
@@ -524,7 +531,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
                     if (all(greaterThan(w_rows, vec2(0.0))))
                         rows_disagree = rows_disagree || abs(mean.x - mean.y) > SLICE_ROW_DISAGREEMENT * max(abs(mean.x), abs(mean.y));
                 } else {
-                    part += slice_later_piece(L, p, ch, a, b_body, r, sigma_t[ch] * g.r0);
+                    part += slice_later_piece(L, p, ch, a, b_body, r, sigma_t[ch] * g.r0, rows_disagree);
                     // Where the kernel falls by more than SLICE_STEEP_E_FOLDS over a panel at the
                     // piece's start, neither the body's fit nor the kernel ratios follow it (dense
                     // fog: lookup.rs, kernel_too_steep): the ray is walked.

@@ -21,22 +21,29 @@ pub const SHORT_STEPS: f64 = 3.0;
 /// Cells of the end region (each no longer than about 1/8 of the margin).
 pub const END_CELLS: usize = 8;
 /// A ray whose integral from its two neighbouring slices' tables differs by more than this
-/// fraction of the larger is walked through the web instead (in any channel).
-pub const DISAGREEMENT: f64 = 0.2;
+/// fraction of the larger is walked through the web instead (in any channel). At 0.2 a coarse
+/// type A web's slices 16 % apart blended 4e-3 off (`found/end-window.toml`).
+pub const DISAGREEMENT: f64 = 0.1;
 /// The same for a ray whose body crosses a dark edge: near a grazing crossing, where each
 /// slice's light ends moves faster than linearly with φ, and a 1 % gap between the slices put
 /// the sharp spot 1 % off (the f64 mirror's worst there: 1.0e-2 at 20 %, 1.2e-3 at 5 %,
 /// 6.7e-4 at 2 % and 1 %).
 pub const DARK_DISAGREEMENT: f64 = 0.02;
-/// A piece that begins past the eye is read from the body in this many equal parts, each with
-/// the kernel's change in γ factored out at its middle (`LampSlices::later_piece`).
-pub const LATER_PIECE_PARTS: usize = 2;
+/// A piece that begins past the eye is read from the body in equal parts, each with the
+/// kernel's change in γ factored out at its middle (`LampSlices::later_piece`): one part per
+/// this much spread of ln(kernel ratio) over the piece, ...
+pub const LATER_PART_SPREAD: f64 = 0.1;
+/// ... and at most this many; a ray that would need more is walked.
+pub const LATER_MAX_PARTS: usize = 8;
 /// A ray with a piece past the eye where the kernel falls by more than this many e-folds over
 /// one panel is walked (`LampSlices::kernel_too_steep`).
 pub const STEEP_KERNEL_E_FOLDS: f64 = 1.0;
 /// A ray whose weighted mean of I over its piece from the eye differs by more than this fraction
-/// of the larger between the two γ rows around it is walked too (`rows_disagree`).
-pub const ROW_DISAGREEMENT: f64 = 0.1;
+/// of the larger between the two γ rows around it is walked too (`rows_disagree`). At 0.1 a
+/// coarse full-sphere web's rows 5 % apart blended 1.4e-3 off (`found/coarse-sphere.toml`); at
+/// 0.03 the sharp spot walks 4 times as many rays (its scatter pass 14 % slower on lavapipe),
+/// the headlamps and the demo none.
+pub const ROW_DISAGREEMENT: f64 = 0.03;
 
 /// One lamp's tables as the GPU holds them (f32), with what the lookup needs besides.
 pub struct LampSlices<'a> {
@@ -380,22 +387,34 @@ impl LampSlices<'_> {
         }
     }
 
+    /// How many parts `later_piece` reads the piece past the eye [a, b] in: one per
+    /// LATER_PART_SPREAD of the spread of ln(kernel ratio) over it (the larger of the two rows'),
+    /// or None where that would take more than LATER_MAX_PARTS (the ray is walked).
+    fn later_parts(&self, p: &Place, a: f64, b: f64) -> Option<usize> {
+        let l = &self.layout;
+        let spread =
+            |g: f64| (kernel_ratio(&self.phase, self.c, p.gamma, g, b) / kernel_ratio(&self.phase, self.c, p.gamma, g, a)).ln().abs();
+        let s = spread(self.frame.gamma_at(l, p.k0)).max(spread(self.frame.gamma_at(l, p.k0 + 1)));
+        let parts = (s / LATER_PART_SPREAD).ceil().max(1.0);
+        (parts <= LATER_MAX_PARTS as f64).then_some(parts as usize)
+    }
+
     /// ∫_a^b w I dψ from the body for a piece that begins past the eye (0 < a < b ≤ psi_lim).
     /// Its two γ rows' integrals are not blended as they are: far along the ray the kernel
     /// changes with γ like e^{-σt h (T(γ + ψ) - T(γ))}, by a quarter or more from one row to
     /// the next (`found/corner-lit.toml`: 7.7e-3 off), and a linear blend misses its curve.
-    /// Each row's integral over each of LATER_PIECE_PARTS parts is first scaled by the ratio of
-    /// the ray's kernel to the row's at the part's middle (`kernel_ratio`), which takes that
-    /// change out, and then blended (one part: 9.5e-4 there; two: 1.2e-4; four: 2.7e-5).
+    /// Each row's integral over each of `later_parts` equal parts is first scaled by the ratio
+    /// of the ray's kernel to the row's at the part's middle (`kernel_ratio`), which takes that
+    /// change out, and then blended.
     fn later_piece(&self, p: &Place, a: f64, b: f64) -> f64 {
         let l = &self.layout;
         let (g0, g1) = (self.frame.gamma_at(l, p.k0), self.frame.gamma_at(l, p.k0 + 1));
         let on_row = |wk: f64, psi: f64| self.body(&Place { wk, ..*p }, psi).0;
-        let n = LATER_PIECE_PARTS as f64;
+        let parts = self.later_parts(p, a, b).unwrap_or(LATER_MAX_PARTS);
         let mut total = 0.0;
         let mut lo = a;
-        for q in 1..=LATER_PIECE_PARTS {
-            let hi = a + (b - a) * q as f64 / n;
+        for q in 1..=parts {
+            let hi = if q == parts { b } else { a + (b - a) * q as f64 / parts as f64 };
             let mid = 0.5 * (lo + hi);
             let row0 = (on_row(0.0, hi) - on_row(0.0, lo)) * kernel_ratio(&self.phase, self.c, p.gamma, g0, mid);
             let row1 = (on_row(1.0, hi) - on_row(1.0, lo)) * kernel_ratio(&self.phase, self.c, p.gamma, g1, mid);
@@ -522,7 +541,10 @@ impl LampSlices<'_> {
         let (from_j0, from_j1) = (on_corner(0.0, place.wk), on_corner(1.0, place.wk));
         let slices_disagree = (from_j0 - from_j1).abs() > self.disagreement(&place, &dark) * from_j0.abs().max(from_j1.abs());
         let rows_disagree = read.iter().any(|&(a, b)| a == 0.0 && self.rows_disagree(&place, b.min(place.psi_lim), &dark));
-        let steep = read.iter().any(|&(a, b)| a > 0.0 && b.min(place.psi_lim) > a && self.kernel_too_steep(gamma, a));
+        let steep = read.iter().any(|&(a, b)| {
+            let b_body = b.min(place.psi_lim);
+            a > 0.0 && b_body > a && (self.kernel_too_steep(gamma, a) || self.later_parts(&place, a, b_body).is_none())
+        });
         let disagree = slices_disagree || rows_disagree || steep;
         let total = if disagree {
             pieces.iter().map(|&(a, b)| self.walk(&place, a, b)).sum()
@@ -539,12 +561,13 @@ impl LampSlices<'_> {
 }
 
 /// w(ψ; γ) / w(ψ; γ_row) for `c = σt r0` (`kernel`), with the exponents' difference taken
-/// before the exponential (and held within ±80) so that a kernel that underflows on its own
-/// still gives its ratio. Both angles' ends lie past ψ (γ + ψ < π, as in the body).
+/// before the exponential, so that a kernel that underflows on its own still gives its ratio,
+/// and held within ±60, so that the ratio times the largest ratio of a phase function's values
+/// stays finite in f32. Both angles' ends lie past ψ (γ + ψ < π, as in the body).
 pub fn kernel_ratio(phase: &Phase, c: f64, gamma: f64, gamma_row: f64, psi: f64) -> f64 {
     // σt h (T(γ + ψ) - T(γ)) / c, written without cancellation.
     let exponent = |g: f64| g.sin() * (0.5 * psi).sin() / ((0.5 * (g + psi)).cos() * (0.5 * g).cos());
-    let x = (c * (exponent(gamma_row) - exponent(gamma))).clamp(-80.0, 80.0);
+    let x = (c * (exponent(gamma_row) - exponent(gamma))).clamp(-60.0, 60.0);
     x.exp() * phase.eval((gamma + psi).cos()) / phase.eval((gamma_row + psi).cos())
 }
 
