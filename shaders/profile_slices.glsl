@@ -320,8 +320,9 @@ vec3 slice_intensity_over(SliceLampGpu L, int j, float lo, int ma, vec3 ga, floa
     return out_m;
 }
 
-// The end table at s: int_0^s w s'^k ds', k = 0, 1, 2 (Hermite in s), linear in gamma.
-vec3 slice_end_at(SliceLampGpu L, SlicePlace p, int ch, float s) {
+// The end table at s on its two gamma rows around the ray: int_0^s w s'^k ds', k = 0, 1, 2
+// (Hermite in s), as the columns of a 2x3 matrix (slice_end_cell blends them).
+mat2x3 slice_end_at(SliceLampGpu L, SlicePlace p, int ch, float s) {
     const int n = SLICE_END_NODES;
     float span = L.end_span;
     float u = min(sqrt(max(s / span, 0.0)) * float(n - 1), float(n - 1));
@@ -331,7 +332,7 @@ vec3 slice_end_at(SliceLampGpu L, SlicePlace p, int ch, float s) {
     float t = clamp((s - sa) / (sb - sa), 0.0, 1.0);
     float step = sb - sa;
     float h00 = (2.0 * t - 3.0) * t * t + 1.0, h10 = ((t - 2.0) * t + 1.0) * t, h01 = (3.0 - 2.0 * t) * t * t, h11 = (t - 1.0) * t * t;
-    vec3 rows[2];
+    mat2x3 rows;
     for (int r = 0; r < 2; ++r) {
         uint a = L.end_offset[ch] + uint(((p.r0 + r) * n + i) * SLICE_END_VALUES);
         vec4 va = slice_f4(a), vb = slice_f4(a + uint(SLICE_END_VALUES));
@@ -340,7 +341,19 @@ vec3 slice_end_at(SliceLampGpu L, SlicePlace p, int ch, float s) {
                        h00 * va.z + h10 * wa * sa + h01 * vb.z + h11 * wb * sb,
                        h00 * va.w + h10 * wa * sa * sa + h01 * vb.w + h11 * wb * sb * sb);
     }
-    return mix(rows[0], rows[1], p.wr);
+    return rows;
+}
+
+// The kernel's moments int w s^k ds over one end cell from the end table at its near and far
+// edges, the two gamma rows blended (lookup.rs, end_cell_moments): the weight int w
+// geometrically (near the ray's end the kernel changes with gamma like an exponential, and a
+// linear blend was 1e-3 high), the higher moments with the linear blend's shape; linearly where
+// either row's weight is not positive.
+vec3 slice_end_cell(mat2x3 near, mat2x3 far, float wr) {
+    vec3 a = near[0] - far[0], b = near[1] - far[1];
+    vec3 linear = mix(a, b, wr);
+    if (!(a.x > 0.0 && b.x > 0.0 && linear.x > 0.0)) return linear;
+    return linear * (a.x * exp(wr * log(b.x / a.x)) / linear.x);
 }
 
 // int w I dpsi over one end cell of one slice, I fitted to degree 2 (its raw moments ii over
@@ -367,18 +380,18 @@ vec2 slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
     float dpsi = PI / float(SLICE_M);
     vec2 total = vec2(0.0);
     float s_prev = sa;
-    vec3 w_prev = slice_end_at(L, p, ch, sa);
+    mat2x3 w_prev = slice_end_at(L, p, ch, sa);
     int m_prev = min(int(floor(a / dpsi)), SLICE_M - 1);
     vec3 g0_prev = slice_moments_at(L, p.j0, m_prev, a), g1_prev = slice_moments_at(L, p.j1, m_prev, a);
     for (int c = 1; c <= SLICE_END_CELLS; ++c) {
         float f = 1.0 - float(c) / float(SLICE_END_CELLS);
         float s = sb + (sa - sb) * f * f;
         float hi = end - s, lo = end - s_prev;
-        vec3 w_here = slice_end_at(L, p, ch, s);
+        mat2x3 w_here = slice_end_at(L, p, ch, s);
         int m_here = min(int(floor(hi / dpsi)), SLICE_M - 1);
         vec3 g0 = slice_moments_at(L, p.j0, m_here, hi), g1 = slice_moments_at(L, p.j1, m_here, hi);
         if (hi > lo) {
-            vec3 dw = w_prev - w_here;
+            vec3 dw = slice_end_cell(w_prev, w_here, p.wr);
             float sc = 0.5 * (s_prev + s);
             total.x += slice_cell(slice_intensity_over(L, p.j0, lo, m_prev, g0_prev, hi, m_here, g0), dw, lo, hi, sc);
             total.y += slice_cell(slice_intensity_over(L, p.j1, lo, m_prev, g1_prev, hi, m_here, g1), dw, lo, hi, sc);

@@ -558,9 +558,9 @@ aim = [1.0, 0.2, 0.0]
 /// the kernel falls by several e-folds over one panel where a piece begins, and such rays are
 /// now walked), and 1.4e-3 on `coarse-sphere` (a coarse type C web: a piece from the eye
 /// blended γ rows 5 % apart; rays whose rows differ by more than 3 % are now walked), and
-/// 4.0e-3 on `end-window` (a coarse type A web: slices 16 % apart blended; rays whose slices
-/// differ by more than 10 % are now walked; the slice tables are still 1.3e-3 off there, the
-/// ignored test below).
+/// 4.0e-3 on `end-window` (a coarse type A web seen only near the rays' ends: slices 16 %
+/// apart blended, now walked at 10 %; and the end table's γ rows, 10 % apart, blended linearly
+/// where the kernel changes like an exponential: 1.3e-3, now blended geometrically).
 #[test]
 fn scenes_the_property_test_found_match_the_integrator() {
     for (name, methods) in [
@@ -574,7 +574,7 @@ fn scenes_the_property_test_found_match_the_integrator() {
         ("found/dense-behind.toml", &["table", "cells"][..]),
         ("found/dense-behind-2.toml", &["table", "cells"][..]),
         ("found/coarse-sphere.toml", &["table", "cells"][..]),
-        ("found/end-window.toml", &["cells"][..]),
+        ("found/end-window.toml", &["table", "cells"][..]),
     ] {
         let scene = scene(name);
         let state = brume_render::FrameState::of_scene(&scene);
@@ -587,23 +587,6 @@ fn scenes_the_property_test_found_match_the_integrator() {
             assert!(l.max < 1e-3, "{name}, {method}: max relative error {:.3e}", l.max);
         }
     }
-}
-
-/// A known failure of the slice tables (issue 10): on `found/end-window.toml` one ray sees the
-/// web only in the end region of its tables, its two slices agree to 2 %, and the end cells
-/// read it 1.3e-3 high (the f64 mirror, `slices_mirror`, agrees). `cells` meets the bound there
-/// (the test above).
-#[test]
-#[ignore = "known failure of the slice tables, issue 10: 1.3e-3 on found/end-window.toml"]
-fn slice_tables_on_a_web_seen_only_in_the_rays_end_region() {
-    let name = "found/end-window.toml";
-    let scene = scene(name);
-    let state = brume_render::FrameState::of_scene(&scene);
-    let cpu = brume_reference::reference::render(&scene, &state, &|| {});
-    let mut renderer = brume_render::Renderer::new(&scene, &options()).unwrap();
-    let (_, c) = gpu_against_image(&mut renderer, &state, &cpu, name);
-    let l = c.layer("RGB").unwrap();
-    assert!(l.max < 1e-3, "{name}, table: max relative error {:.3e}", l.max);
 }
 
 /// lavapipe's shared loop budget (65535 iterations per invocation, all loops together) is

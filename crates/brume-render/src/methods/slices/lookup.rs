@@ -214,9 +214,9 @@ impl LampSlices<'_> {
         out
     }
 
-    /// The end table at s: ∫_0^s w s'^k ds', k = 0, 1, 2 (Hermite in s: the derivative of
-    /// each is w s^k), linear in γ between its rows.
-    fn end_at(&self, p: &Place, s: f64) -> [f64; 3] {
+    /// The end table at s on its two γ rows around the ray: ∫_0^s w s'^k ds', k = 0, 1, 2
+    /// (Hermite in s: the derivative of each is w s^k). `end_cell_moments` blends them.
+    fn end_at(&self, p: &Place, s: f64) -> [[f64; 3]; 2] {
         let l = &self.layout;
         let n = l.end_nodes;
         let span = self.frame.end_span;
@@ -233,8 +233,7 @@ impl LampSlices<'_> {
                 |q: usize, pa: f64, pb: f64| h00 * v(i, q) + h10 * step * v(i, 1) * pa + h01 * v(i + 1, q) + h11 * step * v(i + 1, 1) * pb;
             [column(0, 1.0, 1.0), column(2, sa, sb), column(3, sa * sa, sb * sb)]
         };
-        let (a, b) = (one(p.r0), one(p.r0 + 1));
-        [0, 1, 2].map(|k| (1.0 - p.wr) * a[k] + p.wr * b[k])
+        [one(p.r0), one(p.r0 + 1)]
     }
 
     /// ∫_a^b w I dψ cell by cell (a ≥ psi_lim), the cells graded towards the ray's end.
@@ -247,22 +246,21 @@ impl LampSlices<'_> {
             let f = 1.0 - c as f64 / END_CELLS as f64;
             let s = sb + (sa - sb) * f * f;
             let here = (s, self.end_at(p, s));
-            total += self.cell(p, end, prev, here);
+            total += self.cell(p, end, (prev.0, end_cell_moments(&prev.1, &here.1, p.wr)), here.0);
             prev = here;
         }
         total
     }
 
-    /// One end cell between its near edge and its far edge (s, the kernel's moments from the
-    /// end there): I is fitted by its Legendre expansion to degree 2 (from its moments), which
+    /// One end cell from s_hi (its near edge) to s_lo (its far edge), with the kernel's moments
+    /// over it (`end_cell_moments`): I is fitted by its Legendre expansion to degree 2 (from its moments), which
     /// is integrated exactly against w (from the kernel's moments).
-    fn cell(&self, p: &Place, end: f64, near: (f64, [f64; 3]), far: (f64, [f64; 3])) -> f64 {
-        let (s_hi, s_lo) = (near.0, far.0);
+    fn cell(&self, p: &Place, end: f64, near: (f64, [f64; 3]), s_lo: f64) -> f64 {
+        let (s_hi, dw) = near;
         let (lo, hi) = (end - s_hi, end - s_lo);
         if !(hi > lo) {
             return 0.0;
         }
-        let dw = [0, 1, 2].map(|k| near.1[k] - far.1[k]);
         let ii = self.intensity_over(p, lo, hi);
         let hl = 0.5 * (hi - lo);
         let sc = 0.5 * (s_hi + s_lo);
@@ -558,6 +556,24 @@ impl LampSlices<'_> {
         };
         (total * (-self.c).exp() / h, disagree)
     }
+}
+
+/// The kernel's moments ∫ w s^k ds over one end cell, from the end table's running integrals at
+/// its near and far edges on the two γ rows around the ray, blended with weight `wr`. Near the
+/// ray's end the kernel changes with γ like an exponential, by 10 % or more from one row to the
+/// next, and a linear blend of the rows was 1e-3 high (`found/end-window.toml`): the cell's
+/// weight ∫ w is blended geometrically, and its higher moments keep the linear blend's shape
+/// (scaled by the same factor). Where either row's weight is not positive (underflow, f32
+/// noise) the blend stays linear.
+pub fn end_cell_moments(near: &[[f64; 3]; 2], far: &[[f64; 3]; 2], wr: f64) -> [f64; 3] {
+    let row = |r: usize| [0, 1, 2].map(|k| near[r][k] - far[r][k]);
+    let (a, b) = (row(0), row(1));
+    let linear = [0, 1, 2].map(|k| (1.0 - wr) * a[k] + wr * b[k]);
+    if !(a[0] > 0.0 && b[0] > 0.0 && linear[0] > 0.0) {
+        return linear;
+    }
+    let geometric = a[0] * (wr * (b[0] / a[0]).ln()).exp();
+    linear.map(|x| x * (geometric / linear[0]))
 }
 
 /// w(ψ; γ) / w(ψ; γ_row) for `c = σt r0` (`kernel`), with the exponents' difference taken
