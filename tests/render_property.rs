@@ -222,15 +222,14 @@ fn write_case(dir: &Path, c: &Case) -> std::path::PathBuf {
     dir.join("scene.toml")
 }
 
-/// What `brume render` does, in process: load, check the output, render, write. Profile
-/// lights use `--method cells`, whose bound (1e-3) holds for every web; the default slice tables
-/// have known failures, which issue 10 tracks (tests/scenes/slices-*.toml).
+/// What `brume render` does, in process: load, check the output, render, write, with the
+/// default method (`table`: the slice tables for profile lights). Until 2026-12-20 profile
+/// lights took `--method cells` here; the scenes where the slice tables then failed are
+/// `tests/scenes/found/` (tests/hardening.rs).
 fn render_path(scene_path: &Path, out: &Path) -> anyhow::Result<(brume_render::Scene, brume_render::FrameImages)> {
     let scene = brume_render::Scene::load(scene_path)?;
     let target = brume_render::output::check(out, &scene.inputs)?;
-    let method = if scene.profiles.is_empty() { "table" } else { "cells" };
-    let options = brume_render::RendererOptions { method: method.parse().unwrap(), ..options() };
-    let frame = brume_cli::render_gpu(&scene, &options, &|_| {})?;
+    let frame = brume_cli::render_gpu(&scene, &options(), &|_| {})?;
     brume_render::exr_io::write(&target, &frame)?;
     Ok((scene, frame))
 }
