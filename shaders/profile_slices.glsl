@@ -265,6 +265,15 @@ vec2 slice_kernel_ratios(SlicePlace p, float c, float psi) {
     return exp(x) * ph.x / ph.yz;
 }
 
+// The medium's part of slice_kernel_ratios, its log (the phase functions' ratio left out):
+// what sets how many parts a piece past the eye is read in.
+vec2 slice_kernel_gaps(SlicePlace p, float c, float psi) {
+    float sp = sin(0.5 * psi), cp = cos(0.5 * psi);
+    vec3 co = p.half_cos * cp - p.half_sin * sp;
+    vec3 e = p.sin_g * sp / (co * p.half_cos);
+    return clamp(c * (e.yz - e.x), -60.0, 60.0);
+}
+
 // One part [lo, hi] of a piece past the eye, on slices j0 and j1: each row's integral scaled by
 // its kernel ratio at the part's middle, then blended between the rows.
 vec2 slice_later_part(SlicePlace p, SliceRows lo, SliceRows hi, vec2 ratio) {
@@ -276,11 +285,11 @@ vec2 slice_later_part(SlicePlace p, SliceRows lo, SliceRows hi, vec2 ratio) {
 // on slices j0 and j1 (lookup.rs, LampSlices::later_piece: far along the ray the kernel changes
 // by a quarter or more from one gamma row to the next, and a linear blend misses its curve).
 // In equal parts, one per SLICE_LATER_PART_SPREAD of the spread of ln(kernel ratio) over the
-// piece, each with the ratio factored out at its middle; where that would take more than
+// piece (its medium's part, slice_kernel_gaps), each with the ratio factored out at its middle; where that would take more than
 // SLICE_LATER_MAX_PARTS, `walk` is set (the ray is walked). at_b: the rows at b; c = sigma_t r0
 // of the channel.
 vec2 slice_later_piece(SliceLampGpu L, SlicePlace p, int ch, float a, float b, SliceRows at_b, float c, inout bool walk) {
-    vec2 spread = abs(log(slice_kernel_ratios(p, c, b) / slice_kernel_ratios(p, c, a)));
+    vec2 spread = abs(slice_kernel_gaps(p, c, b) - slice_kernel_gaps(p, c, a));
     float want = ceil(max(spread.x, spread.y) / SLICE_LATER_PART_SPREAD);
     walk = walk || !(want <= float(SLICE_LATER_MAX_PARTS));
     int parts = int(clamp(want, 1.0, float(SLICE_LATER_MAX_PARTS)));
@@ -534,15 +543,21 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
                     // From the eye: the weighted mean of I times the exact weight, both taken
                     // where the light ends.
                     vec2 w_rows = light_end < b_body ? slice_w_hat_rows(L, p, ch, light_end) : r.w;
-                    float wx = mix(w_rows.x, w_rows.y, p.wk);
                     float ah = sigma_t[ch] * g.h;
                     float alpha = gamma + light_end;
                     float Tb = alpha < PI ? tan(0.5 * alpha) : INF;
-                    if (wx > 0.0) part += fw.xy / wx * slice_weight_to(ah, T0, Tb);
-                    // The weighted mean of I on each gamma row (blended between the slices).
-                    vec2 mean = mix(r.f0, r.f1, p.wj) / w_rows;
-                    if (all(greaterThan(w_rows, vec2(0.0))))
+                    float weight = slice_weight_to(ah, T0, Tb);
+                    if (all(greaterThan(w_rows, vec2(0.0)))) {
+                        // The mean blended between the gamma rows, not its numerator and
+                        // denominator apart (lookup.rs, interval_parts: found/coarse-sphere.toml).
+                        part += vec2(mix(r.f0.x / w_rows.x, r.f0.y / w_rows.y, p.wk), mix(r.f1.x / w_rows.x, r.f1.y / w_rows.y, p.wk)) * weight;
+                        // The weighted mean of I on each gamma row (blended between the slices).
+                        vec2 mean = mix(r.f0, r.f1, p.wj) / w_rows;
                         rows_disagree = rows_disagree || abs(mean.x - mean.y) > SLICE_ROW_DISAGREEMENT * max(abs(mean.x), abs(mean.y));
+                    } else {
+                        float wx = mix(w_rows.x, w_rows.y, p.wk);
+                        if (wx > 0.0) part += fw.xy / wx * weight;
+                    }
                 } else {
                     part += slice_later_piece(L, p, ch, a, b_body, r, sigma_t[ch] * g.r0, rows_disagree);
                     // Where the kernel falls by more than SLICE_STEEP_E_FOLDS over a panel at the

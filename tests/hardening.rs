@@ -557,7 +557,7 @@ aim = [1.0, 0.2, 0.0]
 /// ray's kernel to the row's first) and 0.67 on `dense-far` (σt = 1, a lamp 27 m to the side:
 /// the kernel falls by several e-folds over one panel where a piece begins, and such rays are
 /// now walked), and 1.4e-3 on `coarse-sphere` (a coarse type C web: a piece from the eye
-/// blended γ rows 5 % apart; rays whose rows differ by more than 3 % are now walked), and
+/// blended the mean's numerator and denominator between γ rows apart; now the rows' means), and
 /// 4.0e-3 on `end-window` (a coarse type A web seen only near the rays' ends: slices 16 %
 /// apart blended, now walked at 10 %; and the end table's γ rows, 10 % apart, blended linearly
 /// where the kernel changes like an exponential: 1.3e-3, now blended geometrically).

@@ -31,7 +31,8 @@ pub const DISAGREEMENT: f64 = 0.1;
 pub const DARK_DISAGREEMENT: f64 = 0.02;
 /// A piece that begins past the eye is read from the body in equal parts, each with the
 /// kernel's change in γ factored out at its middle (`LampSlices::later_piece`): one part per
-/// this much spread of ln(kernel ratio) over the piece, ...
+/// this much spread of ln(kernel ratio) over the piece (its medium's part,
+/// `kernel_exponent_gap`: leaving the phase functions' ratio out changed no figure), ...
 pub const LATER_PART_SPREAD: f64 = 0.1;
 /// ... and at most this many; a ray that would need more is walked.
 pub const LATER_MAX_PARTS: usize = 8;
@@ -39,11 +40,12 @@ pub const LATER_MAX_PARTS: usize = 8;
 /// one panel is walked (`LampSlices::kernel_too_steep`).
 pub const STEEP_KERNEL_E_FOLDS: f64 = 1.0;
 /// A ray whose weighted mean of I over its piece from the eye differs by more than this fraction
-/// of the larger between the two γ rows around it is walked too (`rows_disagree`). At 0.1 a
-/// coarse full-sphere web's rows 5 % apart blended 1.4e-3 off (`found/coarse-sphere.toml`); at
-/// 0.03 the sharp spot walks 4 times as many rays (its scatter pass 14 % slower on lavapipe),
-/// the headlamps and the demo none.
-pub const ROW_DISAGREEMENT: f64 = 0.03;
+/// of the larger between the two γ rows around it is walked too (`rows_disagree`). 0.03 fixed
+/// `found/coarse-sphere.toml` (rows 5 % apart, 1.4e-3 off), but walked 4 times as many of the
+/// sharp spot's rays and ran lavapipe out of its loop budget on the unculled city
+/// (`tests/culling.rs`); blending the rows' means instead of their numerators and denominators
+/// apart fixed it (`interval_parts`).
+pub const ROW_DISAGREEMENT: f64 = 0.1;
 
 /// One lamp's tables as the GPU holds them (f32), with what the lookup needs besides.
 pub struct LampSlices<'a> {
@@ -386,12 +388,12 @@ impl LampSlices<'_> {
     }
 
     /// How many parts `later_piece` reads the piece past the eye [a, b] in: one per
-    /// LATER_PART_SPREAD of the spread of ln(kernel ratio) over it (the larger of the two rows'),
+    /// LATER_PART_SPREAD of the spread of ln(kernel ratio)'s medium part over it (the larger of
+    /// the two rows'),
     /// or None where that would take more than LATER_MAX_PARTS (the ray is walked).
     fn later_parts(&self, p: &Place, a: f64, b: f64) -> Option<usize> {
         let l = &self.layout;
-        let spread =
-            |g: f64| (kernel_ratio(&self.phase, self.c, p.gamma, g, b) / kernel_ratio(&self.phase, self.c, p.gamma, g, a)).ln().abs();
+        let spread = |g: f64| (kernel_exponent_gap(self.c, p.gamma, g, b) - kernel_exponent_gap(self.c, p.gamma, g, a)).abs();
         let s = spread(self.frame.gamma_at(l, p.k0)).max(spread(self.frame.gamma_at(l, p.k0 + 1)));
         let parts = (s / LATER_PART_SPREAD).ceil().max(1.0);
         (parts <= LATER_MAX_PARTS as f64).then_some(parts as usize)
@@ -447,9 +449,22 @@ impl LampSlices<'_> {
                 // From the eye: the weighted mean of I times the exact weight (both taken where
                 // the light ends).
                 let x = self.light_end(p, b_body, dark);
-                let wx = if x < b_body { self.body(p, x).1 } else { wb };
-                if wx > 0.0 {
-                    out += fb / wx * exact_w(x);
+                // The mean is blended between the two γ rows, not its numerator and denominator
+                // apart, which would weight each row's mean by its row's weight of the kernel
+                // (`found/coarse-sphere.toml`: 1.4e-3 that way, 2.4e-4 this way).
+                let weight_at_end = |q: &Place| if x < b_body { self.body(q, x).1 } else { self.body(q, b_body).1 };
+                let rows = [0.0, 1.0].map(|wk| {
+                    let q = Place { wk, ..*p };
+                    (self.body(&q, b_body).0, weight_at_end(&q))
+                });
+                if rows.iter().all(|&(_, w)| w > 0.0) {
+                    let mean = (1.0 - p.wk) * rows[0].0 / rows[0].1 + p.wk * rows[1].0 / rows[1].1;
+                    out += mean * exact_w(x);
+                } else {
+                    let wx = if x < b_body { self.body(p, x).1 } else { wb };
+                    if wx > 0.0 {
+                        out += fb / wx * exact_w(x);
+                    }
                 }
             } else {
                 out += self.later_piece(p, a, b_body);
@@ -581,10 +596,14 @@ pub fn end_cell_moments(near: &[[f64; 3]; 2], far: &[[f64; 3]; 2], wr: f64) -> [
 /// and held within ±60, so that the ratio times the largest ratio of a phase function's values
 /// stays finite in f32. Both angles' ends lie past ψ (γ + ψ < π, as in the body).
 pub fn kernel_ratio(phase: &Phase, c: f64, gamma: f64, gamma_row: f64, psi: f64) -> f64 {
-    // σt h (T(γ + ψ) - T(γ)) / c, written without cancellation.
+    kernel_exponent_gap(c, gamma, gamma_row, psi).exp() * phase.eval((gamma + psi).cos()) / phase.eval((gamma_row + psi).cos())
+}
+
+/// ln of the medium's part of `kernel_ratio` (the phase functions' ratio left out), held within
+/// ±60: c (e(γ_row) - e(γ)) with e(g) = σt h (T(g + ψ) - T(g)) / c, written without cancellation.
+pub fn kernel_exponent_gap(c: f64, gamma: f64, gamma_row: f64, psi: f64) -> f64 {
     let exponent = |g: f64| g.sin() * (0.5 * psi).sin() / ((0.5 * (g + psi)).cos() * (0.5 * g).cos());
-    let x = (c * (exponent(gamma_row) - exponent(gamma))).clamp(-60.0, 60.0);
-    x.exp() * phase.eval((gamma + psi).cos()) / phase.eval((gamma_row + psi).cos())
+    (c * (exponent(gamma_row) - exponent(gamma))).clamp(-60.0, 60.0)
 }
 
 /// ∫_a^b w(ψ; γ) dψ by 64 panels of 16-point Gauss–Legendre (the mirror's stand-in for the
