@@ -250,6 +250,16 @@ vec3 slice_rows_blend(SliceRows r, SlicePlace p) {
     return vec3(mix(r.f0.x, r.f0.y, p.wk), mix(r.f1.x, r.f1.y, p.wk), mix(r.w.x, r.w.y, p.wk));
 }
 
+// The log of the medium's part of slice_kernel_ratios (the phase functions' ratio left out;
+// lookup.rs, kernel_exponent_gap), which alone sets how many parts a piece past the eye is read
+// in.
+vec2 slice_kernel_gaps(SlicePlace p, float c, float psi) {
+    float sp = sin(0.5 * psi), cp = cos(0.5 * psi);
+    vec3 co = p.half_cos * cp - p.half_sin * sp; // cos((g + psi) / 2)
+    vec3 e = p.sin_g * sp / (co * p.half_cos);
+    return clamp(c * (e.yz - e.x), -60.0, 60.0);
+}
+
 // w(psi; gamma) / w(psi; gamma_row) on the two rows around the ray (lookup.rs, kernel_ratio):
 // the exponent sigma_t h (T(g + psi) - T(g)) = c sin(g) sin(psi/2) / (cos((g + psi)/2) cos(g/2))
 // for each of the three angles, their differences taken before the exponential, held within
@@ -258,20 +268,9 @@ vec2 slice_kernel_ratios(SlicePlace p, float c, float psi) {
     float sp = sin(0.5 * psi), cp = cos(0.5 * psi);
     vec3 s = p.half_sin * cp + p.half_cos * sp;  // sin((g + psi) / 2)
     vec3 co = p.half_cos * cp - p.half_sin * sp; // cos((g + psi) / 2)
-    vec3 e = p.sin_g * sp / (co * p.half_cos);
     vec3 ph;
     for (int k = 0; k < 3; ++k) ph[k] = phase(co[k] * co[k] - s[k] * s[k], 2.0 * s[k] * s[k], 2.0 * co[k] * co[k]);
-    vec2 x = clamp(c * (e.yz - e.x), -60.0, 60.0);
-    return exp(x) * ph.x / ph.yz;
-}
-
-// The medium's part of slice_kernel_ratios, its log (the phase functions' ratio left out):
-// what sets how many parts a piece past the eye is read in.
-vec2 slice_kernel_gaps(SlicePlace p, float c, float psi) {
-    float sp = sin(0.5 * psi), cp = cos(0.5 * psi);
-    vec3 co = p.half_cos * cp - p.half_sin * sp;
-    vec3 e = p.sin_g * sp / (co * p.half_cos);
-    return clamp(c * (e.yz - e.x), -60.0, 60.0);
+    return exp(slice_kernel_gaps(p, c, psi)) * ph.x / ph.yz;
 }
 
 // One part [lo, hi] of a piece past the eye, on slices j0 and j1: each row's integral scaled by
@@ -285,9 +284,9 @@ vec2 slice_later_part(SlicePlace p, SliceRows lo, SliceRows hi, vec2 ratio) {
 // on slices j0 and j1 (lookup.rs, LampSlices::later_piece: far along the ray the kernel changes
 // by a quarter or more from one gamma row to the next, and a linear blend misses its curve).
 // In equal parts, one per SLICE_LATER_PART_SPREAD of the spread of ln(kernel ratio) over the
-// piece (its medium's part, slice_kernel_gaps), each with the ratio factored out at its middle; where that would take more than
-// SLICE_LATER_MAX_PARTS, `walk` is set (the ray is walked). at_b: the rows at b; c = sigma_t r0
-// of the channel.
+// piece (its medium's part, slice_kernel_gaps), each with the ratio factored out at its middle;
+// where that would take more than SLICE_LATER_MAX_PARTS, `walk` is set (the ray is walked).
+// at_b: the rows at b; c = sigma_t r0 of the channel.
 vec2 slice_later_piece(SliceLampGpu L, SlicePlace p, int ch, float a, float b, SliceRows at_b, float c, inout bool walk) {
     vec2 spread = abs(slice_kernel_gaps(p, c, b) - slice_kernel_gaps(p, c, a));
     float want = ceil(max(spread.x, spread.y) / SLICE_LATER_PART_SPREAD);
@@ -538,7 +537,6 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
             vec2 part = vec2(0.0);
             if (b_body > a) {
                 SliceRows r = slice_body_rows(L, p, ch, b_body);
-                vec3 fw = slice_rows_blend(r, p);
                 if (a == 0.0) {
                     // From the eye: the weighted mean of I times the exact weight, both taken
                     // where the light ends.
@@ -548,15 +546,16 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
                     float Tb = alpha < PI ? tan(0.5 * alpha) : INF;
                     float weight = slice_weight_to(ah, T0, Tb);
                     if (all(greaterThan(w_rows, vec2(0.0)))) {
-                        // The mean blended between the gamma rows, not its numerator and
-                        // denominator apart (lookup.rs, interval_parts: found/coarse-sphere.toml).
-                        part += vec2(mix(r.f0.x / w_rows.x, r.f0.y / w_rows.y, p.wk), mix(r.f1.x / w_rows.x, r.f1.y / w_rows.y, p.wk)) * weight;
-                        // The weighted mean of I on each gamma row (blended between the slices).
-                        vec2 mean = mix(r.f0, r.f1, p.wj) / w_rows;
+                        // The weighted mean of I on each gamma row, for slices j0 and j1. It is
+                        // blended between the rows, not its numerator and denominator apart
+                        // (lookup.rs, interval_parts: found/coarse-sphere.toml).
+                        vec2 m0 = r.f0 / w_rows, m1 = r.f1 / w_rows;
+                        part += vec2(mix(m0.x, m0.y, p.wk), mix(m1.x, m1.y, p.wk)) * weight;
+                        vec2 mean = mix(m0, m1, p.wj);
                         rows_disagree = rows_disagree || abs(mean.x - mean.y) > SLICE_ROW_DISAGREEMENT * max(abs(mean.x), abs(mean.y));
                     } else {
                         float wx = mix(w_rows.x, w_rows.y, p.wk);
-                        if (wx > 0.0) part += fw.xy / wx * weight;
+                        if (wx > 0.0) part += slice_rows_blend(r, p).xy / wx * weight;
                     }
                 } else {
                     part += slice_later_piece(L, p, ch, a, b_body, r, sigma_t[ch] * g.r0, rows_disagree);

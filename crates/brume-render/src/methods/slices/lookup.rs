@@ -248,17 +248,16 @@ impl LampSlices<'_> {
             let f = 1.0 - c as f64 / END_CELLS as f64;
             let s = sb + (sa - sb) * f * f;
             let here = (s, self.end_at(p, s));
-            total += self.cell(p, end, (prev.0, end_cell_moments(&prev.1, &here.1, p.wr)), here.0);
+            total += self.cell(p, end, prev.0, here.0, end_cell_moments(&prev.1, &here.1, p.wr));
             prev = here;
         }
         total
     }
 
     /// One end cell from s_hi (its near edge) to s_lo (its far edge), with the kernel's moments
-    /// over it (`end_cell_moments`): I is fitted by its Legendre expansion to degree 2 (from its moments), which
-    /// is integrated exactly against w (from the kernel's moments).
-    fn cell(&self, p: &Place, end: f64, near: (f64, [f64; 3]), s_lo: f64) -> f64 {
-        let (s_hi, dw) = near;
+    /// over it, dw (`end_cell_moments`): I is fitted by its Legendre expansion to degree 2 (from
+    /// its moments), which is integrated exactly against w (from the kernel's moments).
+    fn cell(&self, p: &Place, end: f64, s_hi: f64, s_lo: f64, dw: [f64; 3]) -> f64 {
         let (lo, hi) = (end - s_hi, end - s_lo);
         if !(hi > lo) {
             return 0.0;
@@ -375,22 +374,28 @@ impl LampSlices<'_> {
         if !(b_body > 0.0) {
             return false;
         }
-        let x = self.light_end(place, b_body, dark);
+        match self.row_means(place, b_body, self.light_end(place, b_body, dark)) {
+            Some([m0, m1]) => (m0 - m1).abs() > ROW_DISAGREEMENT * m0.abs().max(m1.abs()),
+            None => false,
+        }
+    }
+
+    /// The weighted mean of I over the piece from the eye to `b_body` on each of the two γ rows
+    /// around the ray (blended between the slices as `place` says): ∫_0^b_body w I over ∫_0^x w,
+    /// x where the light ends (`light_end`). None where either row's weight is not positive.
+    fn row_means(&self, place: &Place, b_body: f64, x: f64) -> Option<[f64; 2]> {
         let mean = |wk: f64| {
             let p = Place { wk, ..*place };
             let wx = self.body(&p, x).1;
             (wx > 0.0).then(|| self.body(&p, b_body).0 / wx)
         };
-        match (mean(0.0), mean(1.0)) {
-            (Some(m0), Some(m1)) => (m0 - m1).abs() > ROW_DISAGREEMENT * m0.abs().max(m1.abs()),
-            _ => false,
-        }
+        Some([mean(0.0)?, mean(1.0)?])
     }
 
     /// How many parts `later_piece` reads the piece past the eye [a, b] in: one per
     /// LATER_PART_SPREAD of the spread of ln(kernel ratio)'s medium part over it (the larger of
-    /// the two rows'),
-    /// or None where that would take more than LATER_MAX_PARTS (the ray is walked).
+    /// the two rows'), or None where that would take more than LATER_MAX_PARTS (the ray is
+    /// walked).
     fn later_parts(&self, p: &Place, a: f64, b: f64) -> Option<usize> {
         let l = &self.layout;
         let spread = |g: f64| (kernel_exponent_gap(self.c, p.gamma, g, b) - kernel_exponent_gap(self.c, p.gamma, g, a)).abs();
@@ -444,24 +449,16 @@ impl LampSlices<'_> {
         let mut out = 0.0;
         let b_body = b.min(p.psi_lim);
         if b_body > a {
-            let (fb, wb) = self.body(p, b_body);
             if a == 0.0 {
                 // From the eye: the weighted mean of I times the exact weight (both taken where
-                // the light ends).
+                // the light ends). The mean is blended between the two γ rows, not its numerator
+                // and denominator apart, which would weight each row's mean by its row's weight
+                // of the kernel (`found/coarse-sphere.toml`: 1.4e-3 that way, 2.4e-4 this way).
                 let x = self.light_end(p, b_body, dark);
-                // The mean is blended between the two γ rows, not its numerator and denominator
-                // apart, which would weight each row's mean by its row's weight of the kernel
-                // (`found/coarse-sphere.toml`: 1.4e-3 that way, 2.4e-4 this way).
-                let weight_at_end = |q: &Place| if x < b_body { self.body(q, x).1 } else { self.body(q, b_body).1 };
-                let rows = [0.0, 1.0].map(|wk| {
-                    let q = Place { wk, ..*p };
-                    (self.body(&q, b_body).0, weight_at_end(&q))
-                });
-                if rows.iter().all(|&(_, w)| w > 0.0) {
-                    let mean = (1.0 - p.wk) * rows[0].0 / rows[0].1 + p.wk * rows[1].0 / rows[1].1;
-                    out += mean * exact_w(x);
+                if let Some([m0, m1]) = self.row_means(p, b_body, x) {
+                    out += ((1.0 - p.wk) * m0 + p.wk * m1) * exact_w(x);
                 } else {
-                    let wx = if x < b_body { self.body(p, x).1 } else { wb };
+                    let (fb, wx) = (self.body(p, b_body).0, self.body(p, x).1);
                     if wx > 0.0 {
                         out += fb / wx * exact_w(x);
                     }
