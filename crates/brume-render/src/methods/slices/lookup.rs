@@ -16,7 +16,10 @@ pub const MIN_MARGIN: f64 = 0.02;
 /// when that lies inside the end region (`kernel_end`): ln 10^12, and ln 7.9e6 for the largest
 /// ratio of a phase function's values (HG at |g| = 0.99).
 pub const NEGLIGIBLE_LOG: f64 = 43.5;
-/// Intervals shorter than this many fine steps are walked through the web instead.
+/// A piece shorter than this many fine steps that begins before psi_lim is walked through the
+/// web instead: the tables' I over so short a stretch at the web's edge was 0.4 % off (the
+/// headlamp pair: 2.8e-3 at one pixel when such pieces were read from the tables). A short
+/// piece wholly in the end region is read by the end cells, as accurately as a walk.
 pub const SHORT_STEPS: f64 = 3.0;
 /// Cells of the end region (each no longer than about 1/8 of the margin).
 pub const END_CELLS: usize = 8;
@@ -332,10 +335,10 @@ impl LampSlices<'_> {
         sum
     }
 
-    /// Whether the piece [a, b] is walked rather than read from the tables: short, or a ray
-    /// wholly in the end region.
+    /// Whether the piece [a, b] is walked rather than read from the tables: short with a body
+    /// (it begins before psi_lim), or any piece of a ray wholly in the end region.
     fn is_walked(&self, p: &Place, a: f64, b: f64) -> bool {
-        b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64 || p.psi_lim <= 0.0
+        p.psi_lim <= 0.0 || (a < p.psi_lim && b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64)
     }
 
     /// Whether a dark crossing (`dark`) lies in the end region of the piece [a, b]: there the
