@@ -484,8 +484,15 @@ float slice_light_end(int profile, ProfileRay g, float theta0, float b) {
     return end < 0.0 ? b : end;
 }
 
-// The airlight of profile light i (see airlight.glsl for g).
-vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
+// Set by slice_ray(.., false) where the ray has a piece to walk; scatter.comp collects it per
+// light and walks those lights after its light loop (slice_ray(.., true)).
+bool slice_walk_wanted = false;
+
+// The airlight of profile light i (see airlight.glsl for g): with walks = false, all but its
+// walked pieces (slice_walk_wanted is set if it has any); with walks = true, its walked pieces
+// alone. The walks run after the light loop, apart (scatter.comp): the cell walk's code inside
+// the loop, run or not, cost the headlamp pair's scatter pass 30 % on lavapipe.
+vec3 slice_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s, bool walks) {
     SliceLampGpu L = slice_lamps.data[i];
     slice_buffer = L.float_buffer;
     float gamma = safe_atan(length(cross(v, L.e)), -dot(v, L.e));
@@ -581,7 +588,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // their blend no longer follows it ("Rays that are walked because their rows disagree");
     // and where the kernel is too steep for the body at the start of a piece past the eye.
     bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), slice_disagreement(p) * max(abs(from_j0), abs(from_j1))));
-    vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
+    vec3 total = walk_all || walks ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
     for (int k = 0; k + 1 < n_cuts; ++k) {
         float a = cuts[k], b = cuts[k + 1];
         if (!(b > a)) continue;
@@ -593,10 +600,20 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
         if (!slice_piece_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
         // (cell_walk passes through what lies outside the web.)
         float from = whole ? a : max(a, p.psi_lim);
-        total += cell_walk(theta0 + from, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
+        if (walks) total += cell_walk(theta0 + from, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
+        else slice_walk_wanted = true;
     }
 #ifdef GREY_MEDIUM
     total = vec3(total[0]);
 #endif
     return sigma_s * frame.lights[i].intensity / g.h * exp(-sigma_t * g.r0) * total;
+}
+
+vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
+    return slice_ray(i, eye, v, g, sigma_t, sigma_s, false);
+}
+
+// The walked pieces of profile light i along the ray eye + u v, u in [0, d] (scatter.comp).
+vec3 method_profile_walks(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
+    return slice_ray(i, eye, v, g, sigma_t, sigma_s, true);
 }
