@@ -495,6 +495,8 @@ bool slice_walk_wanted = false;
 vec3 slice_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s, bool walks) {
     SliceLampGpu L = slice_lamps.data[i];
     slice_buffer = L.float_buffer;
+    // 1, but not a constant the compiler could fold (a loop of 0 or 1 trips must stay a loop).
+    int slice_one = 1 + min(int(frame.light_count), 0);
     float gamma = safe_atan(length(cross(v, L.e)), -dot(v, L.e));
     vec3 along = v + cos(gamma) * L.e;
     vec3 f = length(along) > 0.0 ? normalize(along) : L.b1;
@@ -522,17 +524,28 @@ vec3 slice_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s
         profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, true, slice_dark, slice_n_dark, SLICE_MAX_CUTS);
 #endif
     float T0 = eye_T(g.tp, g.h, g.r0);
+    // The pieces inside the web's stepping edges, gathered first: most rays have 3 or 5 pieces
+    // of which one is inside (the headlamp pair), and llvmpipe runs a loop's whole body for a
+    // group of pixels as long as any of them is in it, skipped pieces too.
+    float inside_a[SLICE_MAX_CUTS - 1], inside_b[SLICE_MAX_CUTS - 1];
+    int n_inside = 0;
+    for (int k = 0; k + 1 < n_cuts; ++k) {
+        float a = cuts[k], b = cuts[k + 1];
+        float mid = theta0 + 0.5 * (a + b);
+        if (b > a && slice_piece_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) {
+            inside_a[n_inside] = a;
+            inside_b[n_inside++] = b;
+        }
+    }
     // The ray's integral from each of its two neighbouring slices' tables (walked pieces below).
     vec3 from_j0 = vec3(0.0), from_j1 = vec3(0.0);
     // Whether the weighted mean of I on the piece from the eye differs between the two gamma
     // rows around the ray by more than SLICE_ROW_DISAGREEMENT, or the kernel is too steep for
     // the body at the start of a piece past the eye (see below).
     bool rows_disagree = false;
-    for (int k = 0; k + 1 < n_cuts; ++k) {
-        float a = cuts[k], b = cuts[k + 1];
-        if (!(b > a) || slice_walks(p, a, b)) continue;
-        float mid = theta0 + 0.5 * (a + b);
-        if (!slice_piece_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
+    for (int k = 0; k < n_inside; ++k) {
+        float a = inside_a[k], b = inside_b[k];
+        if (slice_walks(p, a, b)) continue;
         float b_body = min(b, p.psi_lim);
         float a_cells = max(a, p.psi_lim);
         // The end region is walked below where a dark edge crosses it.
@@ -565,7 +578,10 @@ vec3 slice_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s
                         float wx = mix(w_rows.x, w_rows.y, p.wk);
                         if (wx > 0.0) part += slice_rows_blend(r, p).xy / wx * weight;
                     }
-                } else {
+                }
+                // A piece past the eye, as a loop of 0 or 1 trips (slice_one): llvmpipe runs both
+                // sides of every `if` (masked), but skips a loop that no lane of a group enters.
+                for (int trips = a > 0.0 ? slice_one : 0; trips > 0; --trips) {
                     part += slice_later_piece(L, p, ch, a, b_body, r, sigma_t[ch] * g.r0, rows_disagree);
                     // Where the kernel falls by more than SLICE_STEEP_E_FOLDS over a panel at the
                     // piece's start, neither the body's fit nor the kernel ratios follow it (dense
@@ -589,15 +605,12 @@ vec3 slice_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s
     // and where the kernel is too steep for the body at the start of a piece past the eye.
     bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), slice_disagreement(p) * max(abs(from_j0), abs(from_j1))));
     vec3 total = walk_all || walks ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
-    for (int k = 0; k + 1 < n_cuts; ++k) {
-        float a = cuts[k], b = cuts[k + 1];
-        if (!(b > a)) continue;
+    for (int k = 0; k < n_inside; ++k) {
+        float a = inside_a[k], b = inside_b[k];
         // The whole piece, or only its end region (slice_walks_end: not part of the two slices'
         // integrals above, so it does not enter their disagreement).
         bool whole = walk_all || slice_walks(p, a, b);
         if (!whole && !slice_walks_end(p, a, b)) continue;
-        float mid = theta0 + 0.5 * (a + b);
-        if (!slice_piece_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) continue;
         // (cell_walk passes through what lies outside the web.)
         float from = whole ? a : max(a, p.psi_lim);
         if (walks) total += cell_walk(theta0 + from, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
