@@ -154,8 +154,15 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     // In dense fog the body runs on to where the kernel has died out, on the ray and on both rows
     // around it, where that lies clear of the upper row's end (methods/slices/lookup.rs,
     // LampSlices::place).
-    float dies_out = max(slice_kernel_end(gamma, c_min), max(slice_kernel_end(gamma_lo, c_min), slice_kernel_end(gamma_up, c_min)));
-    if (p.psi_lim > 0.0 && dies_out > p.psi_lim && dies_out < PI - gamma_up - SLICE_MIN_MARGIN) p.psi_lim = dies_out;
+    // That point lies before pi - gamma_up - SLICE_MIN_MARGIN only if T(gamma_lo) + L / a <
+    // cot(SLICE_MIN_MARGIN / 2) on the lower row, a = c_min sin(gamma_lo), which needs a >
+    // L tan(SLICE_MIN_MARGIN / 2): dense fog. As a loop of 0 or 1 trips, which llvmpipe skips in
+    // thin fog (three atan; it runs both sides of an if).
+    int trips = c_min * sin(gamma_lo) >= SLICE_NEGLIGIBLE_LOG * tan(0.5 * SLICE_MIN_MARGIN) ? 1 + min(int(frame.light_count), 0) : 0;
+    for (; trips > 0; --trips) {
+        float dies_out = max(slice_kernel_end(gamma, c_min), max(slice_kernel_end(gamma_lo, c_min), slice_kernel_end(gamma_up, c_min)));
+        if (p.psi_lim > 0.0 && dies_out > p.psi_lim && dies_out < PI - gamma_up - SLICE_MIN_MARGIN) p.psi_lim = dies_out;
+    }
     float fr = slice_ungraded(L, gamma) * float(SLICE_END_GAMMAS - 1);
     p.r0 = min(int(floor(fr)), SLICE_END_GAMMAS - 2);
     p.wr = fr - float(p.r0);
