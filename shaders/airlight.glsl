@@ -107,10 +107,3 @@ vec3 profile_airlight(int i, vec3 eye, vec3 v, float d, vec3 sigma_t, vec3 sigma
 #endif
 }
 #endif
-
-#ifdef PROFILE_RAY_METHOD
-// The pieces of profile light i that the method walks apart, after the light loop (scatter.comp).
-vec3 profile_airlight_walks(int i, vec3 eye, vec3 v, float d, vec3 sigma_t, vec3 sigma_s) {
-    return method_profile_walks(i, eye, v, profile_ray(i, eye, v, d), sigma_t, sigma_s);
-}
-#endif

@@ -491,15 +491,8 @@ float slice_light_end(int profile, ProfileRay g, float theta0, float b) {
     return end < 0.0 ? b : end;
 }
 
-// Set by slice_ray(.., false) where the ray has a piece to walk; scatter.comp collects it per
-// light and walks those lights after its light loop (slice_ray(.., true)).
-bool slice_walk_wanted = false;
-
-// The airlight of profile light i (see airlight.glsl for g): with walks = false, all but its
-// walked pieces (slice_walk_wanted is set if it has any); with walks = true, its walked pieces
-// alone. The walks run after the light loop, apart (scatter.comp): the cell walk's code inside
-// the loop, run or not, cost the headlamp pair's scatter pass 30 % on lavapipe.
-vec3 slice_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s, bool walks) {
+// The airlight of profile light i (see airlight.glsl for g).
+vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
     SliceLampGpu L = slice_lamps.data[i];
     slice_buffer = L.float_buffer;
     // 1, but not a constant the compiler could fold (a loop of 0 or 1 trips must stay a loop).
@@ -611,7 +604,7 @@ vec3 slice_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s
     // their blend no longer follows it ("Rays that are walked because their rows disagree");
     // and where the kernel is too steep for the body at the start of a piece past the eye.
     bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), slice_disagreement(p) * max(abs(from_j0), abs(from_j1))));
-    vec3 total = walk_all || walks ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
+    vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
     for (int k = 0; k < n_inside; ++k) {
         float a = inside_a[k], b = inside_b[k];
         // The whole piece, or only its end region (slice_walks_end: not part of the two slices'
@@ -620,20 +613,10 @@ vec3 slice_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s
         if (!whole && !slice_walks_end(p, a, b)) continue;
         // (cell_walk passes through what lies outside the web.)
         float from = whole ? a : max(a, p.psi_lim);
-        if (walks) total += cell_walk(theta0 + from, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
-        else slice_walk_wanted = true;
+        total += cell_walk(theta0 + from, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
     }
 #ifdef GREY_MEDIUM
     total = vec3(total[0]);
 #endif
     return sigma_s * frame.lights[i].intensity / g.h * exp(-sigma_t * g.r0) * total;
-}
-
-vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
-    return slice_ray(i, eye, v, g, sigma_t, sigma_s, false);
-}
-
-// The walked pieces of profile light i along the ray eye + u v, u in [0, d] (scatter.comp).
-vec3 method_profile_walks(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
-    return slice_ray(i, eye, v, g, sigma_t, sigma_s, true);
 }

@@ -53,15 +53,6 @@ void main() {
     vec3 air = vec3(0.0);
     int i = 0;
     bool lights_done;
-#ifdef PROFILE_RAY_METHOD
-    // The light loop's positions whose profile light has pieces to walk (slice_walk_wanted):
-    // positions 0..31 by bit, any later one by walk_later. They are walked after the loop.
-    uint walk_mask = 0u;
-    bool walk_later = false;
-#define COLLECT_WALKS(k) if (slice_walk_wanted) { if ((k) < 32) walk_mask |= 1u << uint(k); else walk_later = true; slice_walk_wanted = false; }
-#else
-#define COLLECT_WALKS(k)
-#endif
 #ifdef CULL
     // The tile's lights, the largest bound on their airlight first; stop once the bound of what
     // is left is at most CULL_EPSILON of what the pixel has (crates/brume-render/src/cull.rs).
@@ -76,7 +67,6 @@ void main() {
     for (; i < count; ++i) {
         uint entry = base + 2u * uint(i);
         air += airlight_of(int(tile_lights.data[entry]), v, d);
-        COLLECT_WALKS(i)
         vec3 total = surface + air;
         if (uintBitsToFloat(tile_lights.data[entry + 1u]) <= CULL_EPSILON * min(total.r, min(total.g, total.b))) {
             stopped = true;
@@ -84,29 +74,12 @@ void main() {
         }
     }
     lights_done = stopped || i == count;
-    int positions = stopped ? i + 1 : i;
-#define LIGHT_AT(k) int(tile_lights.data[base + 2u * uint(k)])
+    float evaluated = float(stopped ? i + 1 : i);
 #else
     int count = int(frame.light_count);
-    for (; i < count; ++i) {
-        air += airlight_of(i, v, d);
-        COLLECT_WALKS(i)
-    }
+    for (; i < count; ++i) air += airlight_of(i, v, d);
     lights_done = i == count;
-    int positions = i;
-#define LIGHT_AT(k) (k)
-#endif
-    float evaluated = float(positions);
-#ifdef PROFILE_RAY_METHOD
-    // The walked pieces, out of the light loop (profile_slices.glsl, slice_ray). The culling
-    // above stopped on a total without them: at most later than with them.
-    for (uint m = walk_mask; m != 0u; m &= m - 1u)
-        air += profile_airlight_walks(LIGHT_AT(findLSB(m)), frame.eye.xyz, v, d, frame.sigma_t.rgb, frame.sigma_s.rgb);
-    for (int k = 32; walk_later && k < positions; ++k) {
-        int light = LIGHT_AT(k);
-        if (frame.lights[light].kind == LIGHT_PROFILE)
-            air += profile_airlight_walks(light, frame.eye.xyz, v, d, frame.sigma_t.rgb, frame.sigma_s.rgb);
-    }
+    float evaluated = float(i);
 #endif
     // lavapipe (llvmpipe) ends every loop of an invocation silently once all its loops together
     // have run 65535 iterations (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop). A loop
