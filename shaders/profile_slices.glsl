@@ -434,11 +434,11 @@ float slice_weight_to(float a, float T0, float Tx) {
 float slice_dark[SLICE_MAX_CUTS];
 int slice_n_dark;
 
-// Whether the piece [a, b] of a ray is walked rather than read from the tables: a piece whose
-// body (up to psi_lim) is short, or any piece of a ray wholly in the end region (no body at
-// all). The fitted end cells, interpolated between slices, missed by up to 8 % where the whole
-// arc is short and I turns fast along it (a lamp behind the eye, looked away from: issue 15's
-// property test). A short piece wholly in the end region is read by the end cells.
+// Whether the piece [a, b] of a ray is walked rather than read from the tables: a short piece
+// that begins before psi_lim (a short piece wholly in the end region is read by the end cells),
+// or any piece of a ray wholly in the end region (no body at all). The fitted end cells,
+// interpolated between slices, missed by up to 8 % where the whole arc is short and I turns
+// fast along it (a lamp behind the eye, looked away from: issue 15's property test).
 bool slice_walks(SlicePlace p, float a, float b) {
     return p.psi_lim <= 0.0 || (a < p.psi_lim && b - a < SLICE_SHORT_STEPS * PI / float(SLICE_M * SLICE_F));
 }
