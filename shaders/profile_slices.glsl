@@ -133,6 +133,13 @@ float slice_kernel_end(float gamma, float c) {
     return 2.0 * safe_atan(a * s + SLICE_NEGLIGIBLE_LOG * k, a * k) - gamma;
 }
 
+// A trip count of 1 where `taken`, else 0, that the compiler cannot fold: a loop of 0 or 1 trips
+// must stay a loop, as llvmpipe runs both sides of every `if` (masked) but skips a loop that no
+// lane of a group enters.
+int slice_trips(bool taken) {
+    return taken ? 1 + min(int(frame.light_count), 0) : 0;
+}
+
 // c_min: sigma_t r0 of the channel with the thinnest fog (one psi_lim serves every channel).
 SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     SlicePlace p;
@@ -156,10 +163,9 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     // LampSlices::place).
     // That point lies before pi - gamma_up - SLICE_MIN_MARGIN only if T(gamma_lo) + L / a <
     // cot(SLICE_MIN_MARGIN / 2) on the lower row, a = c_min sin(gamma_lo), which needs a >
-    // L tan(SLICE_MIN_MARGIN / 2): dense fog. As a loop of 0 or 1 trips, which llvmpipe skips in
-    // thin fog (three atan; it runs both sides of an if).
-    int trips = c_min * sin(gamma_lo) >= SLICE_NEGLIGIBLE_LOG * tan(0.5 * SLICE_MIN_MARGIN) ? 1 + min(int(frame.light_count), 0) : 0;
-    for (; trips > 0; --trips) {
+    // L tan(SLICE_MIN_MARGIN / 2): dense fog. As a loop of 0 or 1 trips (slice_trips), skipped
+    // in thin fog (three atan).
+    for (int trips = slice_trips(c_min * sin(gamma_lo) >= SLICE_NEGLIGIBLE_LOG * tan(0.5 * SLICE_MIN_MARGIN)); trips > 0; --trips) {
         float dies_out = max(slice_kernel_end(gamma, c_min), max(slice_kernel_end(gamma_lo, c_min), slice_kernel_end(gamma_up, c_min)));
         if (p.psi_lim > 0.0 && dies_out > p.psi_lim && dies_out < PI - gamma_up - SLICE_MIN_MARGIN) p.psi_lim = dies_out;
     }
@@ -495,8 +501,6 @@ float slice_light_end(int profile, ProfileRay g, float theta0, float b) {
 vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
     SliceLampGpu L = slice_lamps.data[i];
     slice_buffer = L.float_buffer;
-    // 1, but not a constant the compiler could fold (a loop of 0 or 1 trips must stay a loop).
-    int slice_one = 1 + min(int(frame.light_count), 0);
     float gamma = safe_atan(length(cross(v, L.e)), -dot(v, L.e));
     vec3 along = v + cos(gamma) * L.e;
     vec3 f = length(along) > 0.0 ? normalize(along) : L.b1;
@@ -579,9 +583,8 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
                         if (wx > 0.0) part += slice_rows_blend(r, p).xy / wx * weight;
                     }
                 }
-                // A piece past the eye, as a loop of 0 or 1 trips (slice_one): llvmpipe runs both
-                // sides of every `if` (masked), but skips a loop that no lane of a group enters.
-                for (int trips = a > 0.0 ? slice_one : 0; trips > 0; --trips) {
+                // A piece past the eye, as a loop of 0 or 1 trips (slice_trips).
+                for (int trips = slice_trips(a > 0.0); trips > 0; --trips) {
                     part += slice_later_piece(L, p, ch, a, b_body, r, sigma_t[ch] * g.r0, rows_disagree);
                     // Where the kernel falls by more than SLICE_STEEP_E_FOLDS over a panel at the
                     // piece's start, neither the body's fit nor the kernel ratios follow it (dense
