@@ -40,12 +40,48 @@ float safe_atan(float y, float x) {
     return y < 0.0 ? -r : r;
 }
 
+// The web systems compiled in: PROFILE_WEB_A, _B, _C, defined by the renderer for the systems of
+// the scene's profiles (variant.rs, web_systems); all three where none is defined.
+#if !defined(PROFILE_WEB_A) && !defined(PROFILE_WEB_B) && !defined(PROFILE_WEB_C)
+#define PROFILE_WEB_A 1
+#define PROFILE_WEB_B 1
+#define PROFILE_WEB_C 1
+#endif
+
+// The web system of a profile (0: type A, 1: B, 2: C): a constant where the scene's profiles
+// share one, so that the other systems' code folds away (llvmpipe runs both sides of every
+// `if`, masked, whichever side the lanes take).
+int profile_system(ProfileEntry e) {
+#if defined(PROFILE_WEB_A) && !defined(PROFILE_WEB_B) && !defined(PROFILE_WEB_C)
+    return 0;
+#elif !defined(PROFILE_WEB_A) && defined(PROFILE_WEB_B) && !defined(PROFILE_WEB_C)
+    return 1;
+#elif !defined(PROFILE_WEB_A) && !defined(PROFILE_WEB_B) && defined(PROFILE_WEB_C)
+    return 2;
+#else
+    return int(e.system);
+#endif
+}
+
 // The profile's angles (h, v) of a direction w in the light's frame, radians (as Profile::angles_of).
+// Only the systems compiled in are tested for (the last one compiled in needs no test).
 vec2 profile_angles(int system, vec3 w) {
-    if (system == 0) return vec2(safe_atan(w.x, w.z), safe_atan(w.y, length(w.xz)));  // type A: H about up, V elevation
-    if (system == 1) return vec2(safe_atan(w.x, length(w.yz)), safe_atan(w.y, w.z));  // type B: V about right
-    float c = safe_atan(w.x, w.y);                                                     // type C: C from up towards right,
-    return vec2(c < 0.0 ? c + 2.0 * PI : c, safe_atan(length(w.xy), w.z));              // gamma from the aim
+#if defined(PROFILE_WEB_A) && (defined(PROFILE_WEB_B) || defined(PROFILE_WEB_C))
+    if (system == 0)
+#endif
+#ifdef PROFILE_WEB_A
+        return vec2(safe_atan(w.x, w.z), safe_atan(w.y, length(w.xz)));  // type A: H about up, V elevation
+#endif
+#if defined(PROFILE_WEB_B) && defined(PROFILE_WEB_C)
+    if (system == 1)
+#endif
+#ifdef PROFILE_WEB_B
+        return vec2(safe_atan(w.x, length(w.yz)), safe_atan(w.y, w.z));  // type B: V about right
+#endif
+#ifdef PROFILE_WEB_C
+    float c = safe_atan(w.x, w.y);                                         // type C: C from up towards right,
+    return vec2(c < 0.0 ? c + 2.0 * PI : c, safe_atan(length(w.xy), w.z));  // gamma from the aim
+#endif
 }
 
 // Bilinear candela in the cell (ih, iv) of the web at base (fractions clamped to the cell).
@@ -80,7 +116,7 @@ float profile_at(int index, vec3 w) {
     int base = int(e.offset);
     int nh = int(e.nh);
     int nv = int(e.nv);
-    vec2 hv = profile_angles(int(e.system), w);
+    vec2 hv = profile_angles(profile_system(e), w);
     if (!profile_covers(base, nh, nv, hv)) return 0.0;
     float f;
     ivec2 cell = ivec2(profile_cell(base, nh, hv.x, f), profile_cell(base + nh, nv, hv.y, f));
@@ -94,7 +130,7 @@ float profile_in_cell(int index, ivec2 cell, vec3 w) {
     int base = int(e.offset);
     int nh = int(e.nh);
     int nv = int(e.nv);
-    vec2 hv = profile_angles(int(e.system), w);
+    vec2 hv = profile_angles(profile_system(e), w);
     int vbase = base + nh;
     bool in_cell = hv.x >= profile_data.data[base + cell.x] && hv.x <= profile_data.data[base + cell.x + 1] &&
                    hv.y >= profile_data.data[vbase + cell.y] && hv.y <= profile_data.data[vbase + cell.y + 1];
@@ -112,12 +148,12 @@ vec3 light_local(int i, vec3 w) {
 // (Profile::is_inside).
 bool profile_inside(int index, vec3 w) {
     ProfileEntry e = profile_dir.data[index];
-    return profile_covers(int(e.offset), int(e.nh), int(e.nv), profile_angles(int(e.system), w));
+    return profile_covers(int(e.offset), int(e.nh), int(e.nv), profile_angles(profile_system(e), w));
 }
 
 // The same with the web's dark sides left open (Profile::is_within_stepping_edges): whether a
 // direction lies within the edges where the light may step.
 bool profile_within_stepping_edges(int index, vec3 w) {
     ProfileEntry e = profile_dir.data[index];
-    return profile_covers_open(int(e.offset), int(e.nh), int(e.nv), profile_angles(int(e.system), w), e.dark);
+    return profile_covers_open(int(e.offset), int(e.nh), int(e.nv), profile_angles(profile_system(e), w), e.dark);
 }

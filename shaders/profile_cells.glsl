@@ -93,7 +93,7 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
     int base = int(entry.offset);
     int nh = int(entry.nh);
     int nv = int(entry.nv);
-    int system = int(entry.system);
+    int system = profile_system(entry);
     vec3 axis;
     int plane_list;
     web_geometry(system, axis, plane_list);

@@ -28,17 +28,54 @@
 
 const int SLICE_MAX_CUTS = 10;
 
-// Appends to cuts (from index n, at most cap entries) every theta - origin in (theta_a, theta_b)
-// where the arc sin(theta) vl - cos(theta) hl crosses an outer edge of profile `index`'s web,
-// the dark edges (`dark`) or the others (Profile::edge_crossings_by_kind), then sorts
-// cuts[1 .. n).
-void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float theta_b, float origin, bool dark,
-                            inout float cuts[SLICE_MAX_CUTS], inout int n, int cap) {
+// The ray's crossings of the web's dark edges, from index 1 (global, as slice_buffer: GLSL
+// passes arrays by value).
+float slice_dark[SLICE_MAX_CUTS];
+int slice_n_dark;
+
+// Insertion sort of a[from .. n).
+void slice_sort(inout float a[SLICE_MAX_CUTS], int from, int n) {
+    for (int i = from + 1; i < n; ++i) {
+        float v = a[i];
+        int j = i - 1;
+        while (j >= from && a[j] > v) { a[j + 1] = a[j]; --j; }
+        a[j + 1] = v;
+    }
+}
+
+// Appends root - origin for each of a line's two next crossings (ascending) below theta_b: to
+// slice_dark where the line is a dark edge (`dark`), else to cuts (from index n, at most
+// SLICE_MAX_CUTS - 1 entries: room is left for the ray's end).
+void slice_add_crossings(vec2 roots, bool dark, float theta_b, float origin, inout float cuts[SLICE_MAX_CUTS], inout int n) {
+    for (int r = 0; r < 2; ++r) {
+        if (!(roots[r] < theta_b)) break;
+#ifdef SLICE_DARK_EDGES
+        if (dark) {
+            if (slice_n_dark >= SLICE_MAX_CUTS) break;
+            slice_dark[slice_n_dark++] = roots[r] - origin;
+            continue;
+        }
+#else
+        if (dark) break;  // (no profile of the scene has a dark edge: never taken)
+#endif
+        if (n >= SLICE_MAX_CUTS - 1) break;
+        cuts[n++] = roots[r] - origin;
+    }
+}
+
+// Every theta - origin in (theta_a, theta_b) where the arc sin(theta) vl - cos(theta) hl crosses
+// an outer edge of profile `index`'s web (Profile::edge_crossings_by_kind): the crossings of the
+// edges where the light may step are appended to cuts (from index n), those of the dark edges to
+// slice_dark (SLICE_DARK_EDGES; from slice_n_dark), each list sorted. The plane lines and the
+// cone lines are separate loops, each root found once per line: llvmpipe would run both kinds'
+// root finding for every line, masked.
+void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float theta_b, float origin,
+                            inout float cuts[SLICE_MAX_CUTS], inout int n) {
     ProfileEntry e = profile_dir.data[index];
     int base = int(e.offset);
     int nh = int(e.nh);
     int nv = int(e.nv);
-    int system = int(e.system);
+    int system = profile_system(e);
     vec3 axis;
     int plane_list;
     web_geometry(system, axis, plane_list);
@@ -46,33 +83,38 @@ void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float th
     vec2 vs = vec2(profile_data.data[base + nh], profile_data.data[base + nh + nv - 1]);
     vec2 planes = plane_list == 0 ? hs : vs;
     vec2 cones = plane_list == 0 ? vs : hs;
+    // The lines' bits in e.dark (1, 2: first and last h line; 4, 8: first and last v line).
+    int plane_bit = plane_list == 0 ? 0 : 2, cone_bit = 2 - plane_bit;
+    int from_cuts = n, from_dark = slice_n_dark;
+    // Planes through the axis: roots base + pi k of (vl . m) sin(theta) - (hl . m) cos(theta) = 0.
     bool full_turn = planes.y - planes.x >= 2.0 * PI - 1e-5;
+    for (int k = 0; k < (full_turn ? 0 : 2); ++k) {
+        vec3 m = plane_normal(system, planes[k]);
+        float A = dot(vl, m), B = dot(hl, m);
+        if (A == 0.0 && B == 0.0) continue;
+        float first = next_member(safe_atan(B, A), PI, theta_a);
+        slice_add_crossings(vec2(first, first + PI), ((e.dark >> uint(plane_bit + k)) & 1u) != 0u, theta_b, origin, cuts, n);
+    }
+    // Cones about the axis: omega . axis = R sin(theta - phi) = c, two roots a turn apart each.
     float A_axis = dot(vl, axis), B_axis = dot(hl, axis);
     float R_axis = length(vec2(A_axis, B_axis));
     float phi_axis = safe_atan(B_axis, A_axis);
-    for (int k = 0; k < 4; ++k) {
-        bool is_plane = k < 2;
-        float x = is_plane ? planes[k] : cones[k - 2];
-        // The line's bit in e.dark (1, 2: first and last h line; 4, 8: first and last v line).
-        int bit = (is_plane == (plane_list == 0)) ? (k & 1) : 2 + (k & 1);
-        if ((((e.dark >> uint(bit)) & 1u) != 0u) != dark) continue;
-        if (is_plane && full_turn) continue;
+    for (int k = 0; k < 2; ++k) {
+        float x = cones[k];
         bool pole = system == 2 ? (x <= 0.0 || x >= PI - 1e-6) : abs(x) >= 0.5 * PI - 1e-6;
-        if (!is_plane && pole) continue;
-        float after = theta_a;
-        for (int r = 0; r < 2; ++r) {
-            float root = is_plane ? next_plane_root(plane_normal(system, x), vl, hl, after) : next_root(R_axis, phi_axis, cone_value(system, x), after);
-            if (!(root < theta_b) || n >= cap) break;
-            cuts[n++] = root - origin;
-            after = root;
-        }
+        float c = cone_value(system, x);
+        if (pole || !(R_axis > 0.0) || abs(c) > R_axis) continue;
+        float q = clamp(c / R_axis, -1.0, 1.0);
+        float sq = safe_atan(q, sqrt(max(1.0 - q * q, 0.0)));  // asin(q)
+        float m1 = next_member(phi_axis + sq, 2.0 * PI, theta_a), m2 = next_member(phi_axis + PI - sq, 2.0 * PI, theta_a);
+        // (A tangent cone, m1 = m2, is crossed once.)
+        vec2 roots = m1 == m2 ? vec2(m1, INF) : vec2(min(m1, m2), max(m1, m2));
+        slice_add_crossings(roots, ((e.dark >> uint(cone_bit + k)) & 1u) != 0u, theta_b, origin, cuts, n);
     }
-    for (int i = 2; i < n; ++i) {
-        float v = cuts[i];
-        int j = i - 1;
-        while (j >= 1 && cuts[j] > v) { cuts[j + 1] = cuts[j]; --j; }
-        cuts[j + 1] = v;
-    }
+    slice_sort(cuts, from_cuts, n);
+#ifdef SLICE_DARK_EDGES
+    slice_sort(slice_dark, from_dark, slice_n_dark);
+#endif
 }
 
 // Where a ray falls in one lamp's tables.
@@ -435,11 +477,6 @@ float slice_weight_to(float a, float T0, float Tx) {
     return second > 0.5 * first ? segment_integral(a, T0, Tx - T0) : first - second;
 }
 
-// The ray's crossings of the web's dark edges, from index 1 (global, as slice_buffer: GLSL
-// passes arrays by value).
-float slice_dark[SLICE_MAX_CUTS];
-int slice_n_dark;
-
 // Whether the piece [a, b] of a ray is walked rather than read from the tables: a short piece
 // that begins before psi_lim (a short piece wholly in the end region is read by the end cells),
 // or any piece of a ray wholly in the end region (no body at all). The fitted end cells,
@@ -518,15 +555,11 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     float cuts[SLICE_MAX_CUTS];
     int n_cuts = 0;
     cuts[n_cuts++] = 0.0;
-    profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, false, cuts, n_cuts, SLICE_MAX_CUTS - 1);
-    cuts[n_cuts++] = psi1;
+    // (The dark edges' crossings: only where SLICE_DARK_EDGES is compiled in, for a scene with
+    // a profile that has dark edges.)
     slice_n_dark = 1;
-#ifdef SLICE_DARK_EDGES
-    // (SLICE_DARK_EDGES: compiled in where a profile of the scene has a dark edge; skipped for a
-    // web without, the same for every invocation of the light loop.)
-    if (profile_dir.data[profile].dark != 0u)
-        profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, true, slice_dark, slice_n_dark, SLICE_MAX_CUTS);
-#endif
+    profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, cuts, n_cuts);
+    cuts[n_cuts++] = psi1;
     float T0 = eye_T(g.tp, g.h, g.r0);
     // The pieces inside the web's stepping edges, gathered first: most rays have 3 or 5 pieces
     // of which one is inside (the headlamp pair), and llvmpipe runs a loop's whole body for a

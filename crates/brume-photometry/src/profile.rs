@@ -28,6 +28,15 @@ pub enum System {
 }
 
 impl System {
+    /// The photometric type's letter.
+    pub fn name(self) -> &'static str {
+        match self {
+            System::A => "A",
+            System::B => "B",
+            System::C => "C",
+        }
+    }
+
     /// The id the shaders use.
     pub fn id(self) -> u32 {
         match self {

@@ -212,6 +212,7 @@ impl Probe {
             grey: true,
             light_kinds: vec![LightKind::Point],
             profiles: 0,
+            web_systems: Vec::new(),
             layers: Layers::ALL,
             no_scatter_reason: None,
             method: method.clone(),

@@ -7,6 +7,7 @@
 
 use crate::methods::Method;
 use crate::scene::{LightKind, Scene};
+use brume_photometry::System;
 use brume_tables::Phase;
 
 /// Output layers besides the final radiance.
@@ -29,6 +30,8 @@ impl Layers {
     }
 }
 
+const ALL_SYSTEMS: [System; 3] = [System::A, System::B, System::C];
+
 /// The asymmetry compiled into the all-features variant when the scene has no HG medium.
 pub const UNPRUNED_DEFAULT_G: f64 = 0.85;
 
@@ -47,6 +50,10 @@ pub struct Variant {
     pub light_kinds: Vec<LightKind>,
     /// Profiles (intensity distributions) uploaded.
     pub profiles: usize,
+    /// The web systems (types A, B, C) whose code is compiled in: those of the scene's
+    /// profiles, or all three without pruning. The shaders fold the others away
+    /// (`PROFILE_WEB_A`, `_B`, `_C`; shaders/profile.glsl, `profile_system`).
+    pub web_systems: Vec<System>,
     pub layers: Layers,
     /// Why the scatter pass is left out, when it is.
     pub no_scatter_reason: Option<String>,
@@ -80,6 +87,7 @@ impl Variant {
                 grey: false,
                 light_kinds: LightKind::ALL.to_vec(),
                 profiles: scene.profiles.len(),
+                web_systems: ALL_SYSTEMS.to_vec(),
                 layers,
                 no_scatter_reason: None,
                 method: Method::default(),
@@ -103,6 +111,7 @@ impl Variant {
             grey: e[0] == e[1] && e[1] == e[2],
             light_kinds: LightKind::ALL.into_iter().filter(|k| scene.lights.iter().any(|l| l.kind() == *k)).collect(),
             profiles: scene.profiles.len(),
+            web_systems: ALL_SYSTEMS.into_iter().filter(|s| scene.profiles.iter().any(|p| p.profile.system == *s)).collect(),
             layers,
             no_scatter_reason,
             method: Method::default(),
@@ -169,6 +178,16 @@ impl Variant {
         }
         if self.has_kind(LightKind::Profile) {
             lines.push(format!("compiled in: {} intensity distribution(s)", self.profiles));
+            let names = |want: bool| -> Vec<&str> {
+                ALL_SYSTEMS.iter().filter(|s| self.web_systems.contains(s) == want).map(|s| s.name()).collect()
+            };
+            lines.push(format!("compiled in: the code of web type(s) {}", names(true).join(", ")));
+            if !names(false).is_empty() {
+                lines.push(format!(
+                    "left out: the code of web type(s) {}, because no profile of the scene uses them",
+                    names(false).join(", ")
+                ));
+            }
         }
         if self.scatter {
             lines.push(match &self.cull {

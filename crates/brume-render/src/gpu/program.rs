@@ -72,6 +72,7 @@ pub fn variant_defines(variant: &Variant) -> Vec<(String, String)> {
         ("TAIL_LAYER".into(), layer),
     ];
     d.extend(variant.light_kinds.iter().map(|k| (k.define().to_string(), "1".to_string())));
+    d.extend(variant.web_systems.iter().map(|s| (format!("PROFILE_WEB_{}", s.name()), "1".to_string())));
     if variant.grey {
         d.push(("GREY_MEDIUM".into(), "1".into()));
     }
