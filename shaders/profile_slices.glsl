@@ -498,15 +498,24 @@ bool slice_walks_end(SlicePlace p, float a, float b) {
     return walks;
 }
 
+// Whether the piece [a, b] is short and wholly in the end region, where the end cells read it
+// (slice_walks).
+bool slice_short_end_piece(SlicePlace p, float a, float b) {
+    return a >= p.psi_lim && b - a < SLICE_SHORT_STEPS * PI / float(SLICE_M * SLICE_F);
+}
+
 // How far apart the ray's two slices may be before it is walked: SLICE_DARK_DISAGREEMENT where
 // a dark crossing lies in its body (from the eye to psi_lim), where each slice's light ends
-// moves faster than linearly with phi near a grazing crossing; SLICE_DISAGREEMENT elsewhere.
-float slice_disagreement(SlicePlace p) {
+// moves faster than linearly with phi near a grazing crossing, or where a short piece is read
+// by the end cells (`short_end`: it begins at the ray's crossing of an edge and each slice's
+// light at its own, a sliver that is a large share of so short a piece; lookup.rs,
+// disagreement); SLICE_DISAGREEMENT elsewhere.
+float slice_disagreement(SlicePlace p, bool short_end) {
     bool dark_in_body = false;
 #ifdef SLICE_DARK_EDGES
     for (int k = 1; k < slice_n_dark; ++k) dark_in_body = dark_in_body || (slice_dark[k] > 0.0 && slice_dark[k] < p.psi_lim);
 #endif
-    return dark_in_body ? SLICE_DARK_DISAGREEMENT : SLICE_DISAGREEMENT;
+    return dark_in_body || short_end ? SLICE_DARK_DISAGREEMENT : SLICE_DISAGREEMENT;
 }
 
 // Whether a piece (its midpoint w) lies inside the edges where the light may step.
@@ -580,9 +589,11 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // rows around the ray by more than SLICE_ROW_DISAGREEMENT, or the kernel is too steep for
     // the body at the start of a piece past the eye (see below).
     bool rows_disagree = false;
+    bool short_end = false;  // a short piece read by the end cells (slice_disagreement)
     for (int k = 0; k < n_inside; ++k) {
         float a = inside_a[k], b = inside_b[k];
         if (slice_walks(p, a, b)) continue;
+        short_end = short_end || slice_short_end_piece(p, a, b);
         float b_body = min(b, p.psi_lim);
         float a_cells = max(a, p.psi_lim);
         // The end region is walked below where a dark edge crosses it.
@@ -639,7 +650,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // kernel's weight has moved along the ray between them (dense fog, sigma_t h >> 1), and
     // their blend no longer follows it ("Rays that are walked because their rows disagree");
     // and where the kernel is too steep for the body at the start of a piece past the eye.
-    bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), slice_disagreement(p) * max(abs(from_j0), abs(from_j1))));
+    bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), slice_disagreement(p, short_end) * max(abs(from_j0), abs(from_j1))));
     vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
     for (int k = 0; k < n_inside; ++k) {
         float a = inside_a[k], b = inside_b[k];

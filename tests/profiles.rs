@@ -75,6 +75,32 @@ fn sharp_edged_spot_matches_the_integrator() {
     assert!(airlight < 1.5e-3, "sharp spot: airlight max relative error {airlight:.3e}");
 }
 
+/// The only type B web committed, a floodlight on a mast beside the road (its shaders hold the
+/// type B code alone). Slice tables 7.7e-3 off before 2026-12-20, at sky pixels beside the lamp
+/// whose only light is a piece in the end region that begins at the web's edge (docs/method.md,
+/// "A type B floodlight"). Now 1.18e-3 at worst on lavapipe (f64 mirror 1.16e-3): the RGB and
+/// airlight layers are held to 1.5e-3, not 1e-3, at that one sky pixel, where each slice's own
+/// table is 0.6 % off over the first end cell (the piece starts within a fine step of each
+/// slice's own crossing of the edge). `cells` is 5.4e-4 there.
+#[test]
+fn type_b_floodlight_matches_the_integrator() {
+    let c = with_method("floodlight.toml", "table");
+    assert_layers_within_1e_3(&c, "floodlight", &["surface"]);
+    for layer in ["RGB", "airlight"] {
+        let worst = max_of(&c, layer);
+        assert!(worst < 1.5e-3, "floodlight: {layer} max relative error {worst:.3e}");
+    }
+    let walked = with_method("floodlight.toml", "cells");
+    assert_within_1e_3(&walked, "floodlight, cells");
+}
+
+/// A lamp of each web system in one scene (types A, B and C: the shaders choose per lamp).
+#[test]
+fn three_web_systems_in_one_scene_match_the_integrator() {
+    let c = with_method("three-webs.toml", "table");
+    assert_within_1e_3(&c, "three webs");
+}
+
 /// Stiff cases with profiles: a low beam 3 cm beside the view rays and aimed along them, a
 /// high beam 2 km behind the camera in 50 m fog, a street light 2 cm above the eye, HG 0.9, sky.
 #[test]
@@ -213,14 +239,19 @@ fn rays_whose_slices_disagree_are_walked_and_only_there() {
     // Before the fallback the mirror was 46 off here; 5.9e-2 before the web was trimmed to its
     // light, 1.0e-2 before DARK_DISAGREEMENT, 6.7e-4 now.
     assert!(worst < 1e-3, "sharp spot: mirror {worst:.3e} off the integrator");
+    // On the headlamps few rays are: none before 2026-12-20, since then the rays with a short
+    // piece read by the end cells whose slices are more than 2 % apart (LampSlices::disagreement;
+    // 56 of 13 440 lit pixels, 0.4 %: the headlamp pair's scatter pass showed no change).
     let lamps = mirror_against_integrator("headlamps.toml");
-    assert!(lamps.iter().all(|(_, w)| !w), "a headlamp ray was walked");
+    let walked = lamps.iter().filter(|(_, w)| *w).count();
+    println!("headlamps: {walked} of {} lit pixels walked", lamps.len());
+    assert!(walked * 100 < lamps.len(), "{walked} of {} headlamp pixels walked", lamps.len());
 }
 
 /// In dense fog (σt = 1, the lamp 16 m away: `found/dense-coarse.toml`) the kernel's weight
 /// moves along the ray between neighbouring γ rows, so that their blend was 16 % off; such rays
 /// are told by the rows' disagreement on the weighted mean of I from the eye, and walked. In the
-/// headlamps' and the demo's fog no ray is (above and below).
+/// headlamps' and the demo's fog few rays are walked, none for this (above and below).
 #[test]
 fn rays_whose_rows_disagree_are_walked() {
     let dense = mirror_against_integrator("found/dense-coarse.toml");
@@ -228,6 +259,10 @@ fn rays_whose_rows_disagree_are_walked() {
     assert!(walked * 2 > dense.len(), "{walked} of {} lit pixels walked", dense.len());
     let worst = dense.iter().map(|(e, _)| *e).fold(0.0, f64::max);
     assert!(worst < 1e-3, "dense-coarse: mirror {worst:.3e} off the integrator");
+    // In the demo's fog only the few rays with a short end piece whose slices are 2 % apart
+    // (above: 99 of 14 400 pixels).
     let demo = mirror_against_integrator("night-road-fog-small.toml");
-    assert!(demo.iter().all(|(_, w)| !w), "a ray of the demo scene was walked");
+    let walked = demo.iter().filter(|(_, w)| *w).count();
+    println!("demo: {walked} of {} lit pixels walked", demo.len());
+    assert!(walked * 100 < demo.len(), "{walked} of {} pixels of the demo scene walked", demo.len());
 }

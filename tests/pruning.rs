@@ -40,6 +40,8 @@ const EXPECTED: &[Expected] = &[
     ("tests/scenes/constant-profile.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/profile-extreme.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/sharp-spot.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
+    ("tests/scenes/floodlight.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
+    ("tests/scenes/three-webs.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/constant-point.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
     ("tests/scenes/many-lamps.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
     ("tests/scenes/cull-adversarial.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point"]),
@@ -127,6 +129,19 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
     let points = Renderer::new(&scene("light-ahead.toml"), &options()).unwrap();
     // The profile sampling adds SPIR-V only where it is compiled in.
     assert!(renderer.scatter_spirv_bytes() > points.scatter_spirv_bytes());
+    // Only the web systems of the scene's profiles: type A (the low beams); B and C (the
+    // floodlight, the street light) only where a profile has them.
+    assert!(has(&profile, "PROFILE_WEB_A") && !has(&profile, "PROFILE_WEB_B") && !has(&profile, "PROFILE_WEB_C"));
+    let (flood, _) = plan("floodlight.toml", "table");
+    assert!(has(&flood, "PROFILE_WEB_B") && !has(&flood, "PROFILE_WEB_A") && !has(&flood, "PROFILE_WEB_C"));
+    let (three, _) = plan("three-webs.toml", "table");
+    assert!(["PROFILE_WEB_A", "PROFILE_WEB_B", "PROFILE_WEB_C"].iter().all(|d| has(&three, d)));
+    let explained = Variant::for_scene(&scene("floodlight.toml"), true).explain().join("\n");
+    assert!(explained.contains("left out: the code of web type(s) A, C"), "{explained}");
+    // One system's code is smaller than all three's.
+    let one = Renderer::new(&scene("floodlight.toml"), &options()).unwrap();
+    let all = Renderer::new(&scene("three-webs.toml"), &options()).unwrap();
+    assert!(one.scatter_spirv_bytes() < all.scatter_spirv_bytes());
 }
 
 #[test]

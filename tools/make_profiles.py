@@ -21,6 +21,11 @@ streetlight.ies (LM-63-2002, type C, quadrant symmetric, C 0..90° by 15°, γ 0
 a full cut-off road luminaire aimed at nadir: I(C, γ) = k (1 + 2.2 sin⁴γ (0.6 + 0.4 cos²C))
 cos^0.3 γ for γ < 80°, fading to 0 at γ = 90°; wider along the road (C = 0/180) than across.
 k is chosen for 6 000 lm. streetlight.ldt is the same luminaire as EULUMDAT (symmetry 4).
+
+floodlight.ies (LM-63-2002, type B, H -40..40° by 2.5°, V -30..30° by 2°): a rectangular
+floodlight beam, 12 000 cd on the axis (a Gaussian 15° wide in H, 8° in V) on a 1 500 cd
+spread, fading to 0 at the web's H and V edges (the only type B web committed:
+tests/scenes/floodlight.toml).
 """
 import math
 import os
@@ -124,3 +129,12 @@ def write_ldt(name, luminaire, isym, c_all, gamma, stored, flux_lm):
 # The same street light as EULUMDAT (symmetry 4: planes C0..C90 stored of 24).
 write_ldt("streetlight.ldt", "full cut-off road luminaire, 6000 lm", 4, frange(0, 345, 15), G,
           [[k * street_shape(c, g) for g in G] for c in frange(0, 90, 15)], 6000)
+
+def floodlight(h, v):
+    fade = smoothstep((40 - abs(h)) / 10) * smoothstep((30 - abs(v)) / 8)
+    return fade * (12000 * math.exp(-(h / 15) ** 2 - (v / 8) ** 2) + 1500)
+
+FH = frange(-40, 40, 2.5)
+FV = frange(-30, 30, 2)
+write_ies("floodlight.ies", ["[TEST] synthetic", "[LUMINAIRE] rectangular floodlight (type B)"], 2,
+          FV, FH, [[floodlight(h, v) for v in FV] for h in FH])

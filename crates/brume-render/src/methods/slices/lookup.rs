@@ -26,19 +26,21 @@ pub const END_CELLS: usize = 8;
 /// A ray whose integral from its two neighbouring slices' tables differs by more than this
 /// fraction of the larger is walked through the web instead (in any channel). At 0.2 a coarse
 /// type A web's slices 16 % apart blended 4e-3 off (`found/end-window.toml`).
-pub const DISAGREEMENT: f64 = 0.1;
+pub const DISAGREEMENT: f64 = 0.05;
 /// The same for a ray whose body crosses a dark edge: near a grazing crossing, where each
 /// slice's light ends moves faster than linearly with φ, and a 1 % gap between the slices put
 /// the sharp spot 1 % off (the f64 mirror's worst there: 1.0e-2 at 20 %, 1.2e-3 at 5 %,
 /// 6.7e-4 at 2 % and 1 %).
 pub const DARK_DISAGREEMENT: f64 = 0.02;
+// (DARK_DISAGREEMENT serves also a ray with a short piece read by the end cells: see
+// `LampSlices::disagreement`.)
 /// A piece that begins past the eye is read from the body in equal parts, each with the
 /// kernel's change in γ factored out at its middle (`LampSlices::later_piece`): one part per
 /// this much spread of ln(kernel ratio) over the piece (its medium's part,
 /// `kernel_exponent_gap`: leaving the phase functions' ratio out changed no figure), ...
-pub const LATER_PART_SPREAD: f64 = 0.1;
+pub const LATER_PART_SPREAD: f64 = 0.05;
 /// ... and at most this many; a ray that would need more is walked.
-pub const LATER_MAX_PARTS: usize = 8;
+pub const LATER_MAX_PARTS: usize = 16;
 /// A ray with a piece past the eye where the kernel falls by more than this many e-folds over
 /// one panel is walked (`LampSlices::kernel_too_steep`).
 pub const STEEP_KERNEL_E_FOLDS: f64 = 1.0;
@@ -359,10 +361,21 @@ impl LampSlices<'_> {
         ends.windows(2).filter(|w| self.profile.is_inside(dir(0.5 * (w[0] + w[1])))).map(|w| w[1]).last().unwrap_or(b)
     }
 
+    /// Whether the piece [a, b] is short and wholly in the end region, where the end cells read
+    /// it (`is_walked`).
+    fn is_short_end_piece(&self, p: &Place, a: f64, b: f64) -> bool {
+        a >= p.psi_lim && b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64
+    }
+
     /// How far apart the ray's two slices may be before it is walked: DARK_DISAGREEMENT where a
-    /// dark crossing lies in its body (from the eye to psi_lim), DISAGREEMENT elsewhere.
-    fn disagreement(&self, p: &Place, dark: &[f64]) -> f64 {
-        if dark.iter().any(|&x| x > 0.0 && x < p.psi_lim) {
+    /// dark crossing lies in its body (from the eye to psi_lim) or where a piece read (`read`)
+    /// is short and wholly in the end region, DISAGREEMENT elsewhere. Such a piece begins at the
+    /// ray's crossing of an edge, and each slice's light at its own: the sliver between them is
+    /// a large share of so short a piece, and it does not move linearly with φ (a type B
+    /// floodlight's beam edge seen past the lamp, `tests/scenes/floodlight.toml`: slices 6 %
+    /// apart blended 7.7e-3 off).
+    fn disagreement(&self, p: &Place, dark: &[f64], read: &[(f64, f64)]) -> f64 {
+        if dark.iter().any(|&x| x > 0.0 && x < p.psi_lim) || read.iter().any(|&(a, b)| self.is_short_end_piece(p, a, b)) {
             DARK_DISAGREEMENT
         } else {
             DISAGREEMENT
@@ -552,7 +565,7 @@ impl LampSlices<'_> {
                 .sum::<f64>()
         };
         let (from_j0, from_j1) = (on_corner(0.0, place.wk), on_corner(1.0, place.wk));
-        let slices_disagree = (from_j0 - from_j1).abs() > self.disagreement(&place, &dark) * from_j0.abs().max(from_j1.abs());
+        let slices_disagree = (from_j0 - from_j1).abs() > self.disagreement(&place, &dark, &read) * from_j0.abs().max(from_j1.abs());
         let rows_disagree = read.iter().any(|&(a, b)| a == 0.0 && self.rows_disagree(&place, b.min(place.psi_lim), &dark));
         let steep = read.iter().any(|&(a, b)| {
             let b_body = b.min(place.psi_lim);
