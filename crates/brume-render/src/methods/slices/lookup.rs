@@ -25,7 +25,10 @@ pub const SHORT_STEPS: f64 = 3.0;
 pub const END_CELLS: usize = 8;
 /// A ray whose integral from its two neighbouring slices' tables differs by more than this
 /// fraction of the larger is walked through the web instead (in any channel). At 0.2 a coarse
-/// type A web's slices 16 % apart blended 4e-3 off (`found/end-window.toml`).
+/// type A web's slices 16 % apart blended 4e-3 off (`found/end-window.toml`); at 0.1 a
+/// floodlight's, 6 % apart where its edge runs almost along them in the end region, 3.5e-3
+/// (`tests/scenes/floodlight.toml`; 0.05 costs a scene of high beams about 70 % of its scatter
+/// pass: docs/method.md, "A type B floodlight").
 pub const DISAGREEMENT: f64 = 0.05;
 /// The same for a ray whose body crosses a dark edge: near a grazing crossing, where each
 /// slice's light ends moves faster than linearly with φ, and a 1 % gap between the slices put
