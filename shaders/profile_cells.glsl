@@ -33,13 +33,20 @@ float next_member(float root, float period, float after) {
     return r <= after ? r + period : r;
 }
 
-// The smallest root of A sin(theta) - B cos(theta) = R sin(theta - phi) = c above `after`
-// (INF if none), given R and phi.
-float next_root(float R, float phi, float c, float after) {
-    if (!(R > 0.0) || abs(c) > R) return INF;
+// The two smallest roots of A sin(theta) - B cos(theta) = R sin(theta - phi) = c above `after`,
+// ascending, given R and phi (INF where there is none; a tangent, whose two families meet, is
+// one root).
+vec2 next_roots(float R, float phi, float c, float after) {
+    if (!(R > 0.0) || abs(c) > R) return vec2(INF);
     float q = clamp(c / R, -1.0, 1.0);
     float s = safe_atan(q, sqrt(max(1.0 - q * q, 0.0)));  // asin(q)
-    return min(next_member(phi + s, 2.0 * PI, after), next_member(phi + PI - s, 2.0 * PI, after));
+    float m1 = next_member(phi + s, 2.0 * PI, after), m2 = next_member(phi + PI - s, 2.0 * PI, after);
+    return m1 == m2 ? vec2(m1, INF) : vec2(min(m1, m2), max(m1, m2));
+}
+
+// The smallest of them (INF if none).
+float next_root(float R, float phi, float c, float after) {
+    return next_roots(R, phi, c, after).x;
 }
 
 // The same for c = 0 (a plane through the axis): roots phi + pi n.

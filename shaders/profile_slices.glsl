@@ -88,11 +88,9 @@ void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float th
     int from_cuts = n, from_dark = slice_n_dark;
     // Planes through the axis: roots base + pi k of (vl . m) sin(theta) - (hl . m) cos(theta) = 0.
     bool full_turn = planes.y - planes.x >= 2.0 * PI - 1e-5;
+    // (next_plane_root is INF where the arc lies in the plane: no crossing is added.)
     for (int k = 0; k < (full_turn ? 0 : 2); ++k) {
-        vec3 m = plane_normal(system, planes[k]);
-        float A = dot(vl, m), B = dot(hl, m);
-        if (A == 0.0 && B == 0.0) continue;
-        float first = next_member(safe_atan(B, A), PI, theta_a);
+        float first = next_plane_root(plane_normal(system, planes[k]), vl, hl, theta_a);
         slice_add_crossings(vec2(first, first + PI), ((e.dark >> uint(plane_bit + k)) & 1u) != 0u, theta_b, origin, cuts, n);
     }
     // Cones about the axis: omega . axis = R sin(theta - phi) = c, two roots a turn apart each.
@@ -102,13 +100,8 @@ void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float th
     for (int k = 0; k < 2; ++k) {
         float x = cones[k];
         bool pole = system == 2 ? (x <= 0.0 || x >= PI - 1e-6) : abs(x) >= 0.5 * PI - 1e-6;
-        float c = cone_value(system, x);
-        if (pole || !(R_axis > 0.0) || abs(c) > R_axis) continue;
-        float q = clamp(c / R_axis, -1.0, 1.0);
-        float sq = safe_atan(q, sqrt(max(1.0 - q * q, 0.0)));  // asin(q)
-        float m1 = next_member(phi_axis + sq, 2.0 * PI, theta_a), m2 = next_member(phi_axis + PI - sq, 2.0 * PI, theta_a);
-        // (A tangent cone, m1 = m2, is crossed once.)
-        vec2 roots = m1 == m2 ? vec2(m1, INF) : vec2(min(m1, m2), max(m1, m2));
+        if (pole) continue;
+        vec2 roots = next_roots(R_axis, phi_axis, cone_value(system, x), theta_a);
         slice_add_crossings(roots, ((e.dark >> uint(cone_bit + k)) & 1u) != 0u, theta_b, origin, cuts, n);
     }
     slice_sort(cuts, from_cuts, n);
@@ -477,13 +470,18 @@ float slice_weight_to(float a, float T0, float Tx) {
     return second > 0.5 * first ? segment_integral(a, T0, Tx - T0) : first - second;
 }
 
+// Whether the piece [a, b] is shorter than SLICE_SHORT_STEPS fine steps.
+bool slice_short(float a, float b) {
+    return b - a < SLICE_SHORT_STEPS * PI / float(SLICE_M * SLICE_F);
+}
+
 // Whether the piece [a, b] of a ray is walked rather than read from the tables: a short piece
 // that begins before psi_lim (a short piece wholly in the end region is read by the end cells),
 // or any piece of a ray wholly in the end region (no body at all). The fitted end cells,
 // interpolated between slices, missed by up to 8 % where the whole arc is short and I turns
 // fast along it (a lamp behind the eye, looked away from: issue 15's property test).
 bool slice_walks(SlicePlace p, float a, float b) {
-    return p.psi_lim <= 0.0 || (a < p.psi_lim && b - a < SLICE_SHORT_STEPS * PI / float(SLICE_M * SLICE_F));
+    return p.psi_lim <= 0.0 || (a < p.psi_lim && slice_short(a, b));
 }
 
 // Whether a dark crossing (slice_dark[1 .. slice_n_dark)) lies in the end region of the piece
@@ -501,7 +499,7 @@ bool slice_walks_end(SlicePlace p, float a, float b) {
 // Whether the piece [a, b] is short and wholly in the end region, where the end cells read it
 // (slice_walks).
 bool slice_short_end_piece(SlicePlace p, float a, float b) {
-    return a >= p.psi_lim && b - a < SLICE_SHORT_STEPS * PI / float(SLICE_M * SLICE_F);
+    return a >= p.psi_lim && slice_short(a, b);
 }
 
 // How far apart the ray's two slices may be before it is walked: SLICE_DARK_DISAGREEMENT where

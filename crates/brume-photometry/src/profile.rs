@@ -28,6 +28,8 @@ pub enum System {
 }
 
 impl System {
+    pub const ALL: [System; 3] = [System::A, System::B, System::C];
+
     /// The photometric type's letter.
     pub fn name(self) -> &'static str {
         match self {

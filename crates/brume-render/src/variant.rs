@@ -30,8 +30,6 @@ impl Layers {
     }
 }
 
-const ALL_SYSTEMS: [System; 3] = [System::A, System::B, System::C];
-
 /// The asymmetry compiled into the all-features variant when the scene has no HG medium.
 pub const UNPRUNED_DEFAULT_G: f64 = 0.85;
 
@@ -87,7 +85,7 @@ impl Variant {
                 grey: false,
                 light_kinds: LightKind::ALL.to_vec(),
                 profiles: scene.profiles.len(),
-                web_systems: ALL_SYSTEMS.to_vec(),
+                web_systems: System::ALL.to_vec(),
                 layers,
                 no_scatter_reason: None,
                 method: Method::default(),
@@ -111,7 +109,7 @@ impl Variant {
             grey: e[0] == e[1] && e[1] == e[2],
             light_kinds: LightKind::ALL.into_iter().filter(|k| scene.lights.iter().any(|l| l.kind() == *k)).collect(),
             profiles: scene.profiles.len(),
-            web_systems: ALL_SYSTEMS.into_iter().filter(|s| scene.profiles.iter().any(|p| p.profile.system == *s)).collect(),
+            web_systems: System::ALL.into_iter().filter(|s| scene.profiles.iter().any(|p| p.profile.system == *s)).collect(),
             layers,
             no_scatter_reason,
             method: Method::default(),
@@ -179,7 +177,7 @@ impl Variant {
         if self.has_kind(LightKind::Profile) {
             lines.push(format!("compiled in: {} intensity distribution(s)", self.profiles));
             let names = |want: bool| -> Vec<&str> {
-                ALL_SYSTEMS.iter().filter(|s| self.web_systems.contains(s) == want).map(|s| s.name()).collect()
+                System::ALL.iter().filter(|s| self.web_systems.contains(s) == want).map(|s| s.name()).collect()
             };
             lines.push(format!("compiled in: the code of web type(s) {}", names(true).join(", ")));
             if !names(false).is_empty() {

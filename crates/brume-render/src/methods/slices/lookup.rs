@@ -343,7 +343,12 @@ impl LampSlices<'_> {
     /// Whether the piece [a, b] is walked rather than read from the tables: short with a body
     /// (it begins before psi_lim), or any piece of a ray wholly in the end region.
     fn is_walked(&self, p: &Place, a: f64, b: f64) -> bool {
-        p.psi_lim <= 0.0 || (a < p.psi_lim && b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64)
+        p.psi_lim <= 0.0 || (a < p.psi_lim && self.is_short(a, b))
+    }
+
+    /// Whether the piece [a, b] is shorter than SHORT_STEPS fine steps.
+    fn is_short(&self, a: f64, b: f64) -> bool {
+        b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64
     }
 
     /// Whether a dark crossing (`dark`) lies in the end region of the piece [a, b]: there the
@@ -367,7 +372,7 @@ impl LampSlices<'_> {
     /// Whether the piece [a, b] is short and wholly in the end region, where the end cells read
     /// it (`is_walked`).
     fn is_short_end_piece(&self, p: &Place, a: f64, b: f64) -> bool {
-        a >= p.psi_lim && b - a < SHORT_STEPS * self.layout.panel_width() / self.layout.fine as f64
+        a >= p.psi_lim && self.is_short(a, b)
     }
 
     /// How far apart the ray's two slices may be before it is walked: DARK_DISAGREEMENT where a
