@@ -395,7 +395,8 @@ impl Profile {
     /// The web continued beyond its measured angles without a step: outside, the value at the
     /// nearest edge, faded linearly to 0 over `fade_deg` of each angle (never past a pole).
     /// Inside it is [`Profile::at_angles`]. Tables of smooth functions are built from it; the
-    /// step at the edge is put back by cutting rays at [`Profile::edge_crossings`].
+    /// step at the edge is put back by cutting rays at [`Profile::edge_crossings`]. The slice
+    /// tables add the edge cell's slope ([`Profile::extended_with_carry`]).
     pub fn extended_at_direction(&self, local: [f64; 3], fade_deg: f64) -> f64 {
         self.extended_and_inside(local, fade_deg).0
     }
@@ -410,6 +411,26 @@ impl Profile {
     /// computation of the direction's angles.
     pub fn extended_and_within(&self, local: [f64; 3], fade_deg: f64, open: DarkSides) -> (f64, bool) {
         let (h, v) = self.angles_of(local);
+        self.extended_and_within_angles(h, v, fade_deg, open, 0.0)
+    }
+
+    /// [`Profile::extended_and_within`] plus, past an edge where the light may step, the edge
+    /// cell's own slope across it (its bilinear patch carried on, less the edge value) times
+    /// `carry`. With `carry` 1 at the edge and faded out smoothly, value and slope match across
+    /// the edge, so that a slice table read between the slice's own crossing and a ray's sees no
+    /// kink (docs/method.md, "A type B floodlight"). Past a dark side nothing is carried: the
+    /// light is 0 there (its edge line is), and the tables read through it uncut.
+    pub fn extended_with_carry(&self, local: [f64; 3], fade_deg: f64, open: DarkSides, carry: f64) -> (f64, bool) {
+        let (h, v) = self.angles_of(local);
+        self.extended_and_within_angles(h, v, fade_deg, open, carry)
+    }
+
+    /// [`Profile::extended_at_direction`] at the profile's angles (degrees).
+    pub fn extended_at_angles(&self, h: f64, v: f64, fade_deg: f64) -> f64 {
+        self.extended_and_within_angles(h, v, fade_deg, DarkSides::default(), 0.0).0
+    }
+
+    fn extended_and_within_angles(&self, h: f64, v: f64, fade_deg: f64, open: DarkSides, carry: f64) -> (f64, bool) {
         let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
         let (h0, h1) = (self.h[0], *self.h.last().unwrap());
         let (v0, v1) = (self.v[0], *self.v.last().unwrap());
@@ -428,7 +449,23 @@ impl Profile {
         if f == 0.0 {
             return (0.0, inside);
         }
-        (self.at_angles(h.clamp(h0, h1), v.clamp(v0, v1)) * f, inside)
+        let edge = self.at_angles(h.clamp(h0, h1), v.clamp(v0, v1));
+        if out_h == 0.0 && out_v == 0.0 {
+            return (edge, inside);
+        }
+        let side = |x: f64, lo: f64| usize::from(x > lo);
+        let (carry_h, carry_v) = (out_h > 0.0 && !open.h[side(h, h0)], out_v > 0.0 && !open.v[side(v, v0)]);
+        if carry == 0.0 || (!carry_h && !carry_v) {
+            return (edge * f, inside);
+        }
+        let (hi, hf) = edge_cell(&self.h, if carry_h { h } else { h.clamp(h0, h1) });
+        let (vi, vf) = edge_cell(&self.v, if carry_v { v } else { v.clamp(v0, v1) });
+        let nv = self.v.len();
+        let at = |i: usize, j: usize| self.cd[i.min(self.h.len() - 1) * nv + j.min(nv - 1)];
+        let lo = at(hi, vi) * (1.0 - vf) + at(hi, vi + 1) * vf;
+        let up = at(hi + 1, vi) * (1.0 - vf) + at(hi + 1, vi + 1) * vf;
+        let patch = lo * (1.0 - hf) + up * hf;
+        ((edge + (patch - edge) * carry) * f, inside)
     }
 
     pub fn max_candela(&self) -> f64 {
@@ -449,6 +486,22 @@ impl Profile {
         }
         sum * std::f64::consts::PI / n_theta as f64 * std::f64::consts::TAU / n_phi as f64
     }
+}
+
+/// The cell of `grid` holding `x` and the fraction across it, the fraction below 0 or above 1
+/// beyond the grid's ends (the end cell carried on); a grid of one line has no cells.
+fn edge_cell(grid: &[f64], x: f64) -> (usize, f64) {
+    let n = grid.len();
+    if n == 1 {
+        return (0, 0.0);
+    }
+    if x < grid[0] {
+        return (0, (x - grid[0]) / (grid[1] - grid[0]));
+    }
+    if x > grid[n - 1] {
+        return (n - 2, (x - grid[n - 2]) / (grid[n - 1] - grid[n - 2]));
+    }
+    crate::locate(grid, x)
 }
 
 /// Which boundary lines of a web are dark ([`Profile::dark_sides`]): `h` its first and last H

@@ -300,6 +300,9 @@ fn dark_edges_are_told_apart_from_the_edges_where_the_light_steps() {
         assert_eq!(p.is_inside(towards(g)), inside, "γ {g}");
         assert!(p.is_within_stepping_edges(towards(g), dark), "γ {g}: the only edge is dark");
         assert_eq!(p.extended_and_within(towards(g), 10.0, dark), (p.extended_at_direction(towards(g), 10.0), true));
+        // The tables read through a dark edge uncut, so what they hold there is the light: 0
+        // beyond it, and no slope carried past it.
+        assert_eq!(p.extended_with_carry(towards(g), 10.0, dark, 1.0), (p.at_direction(towards(g)), true), "γ {g}");
     }
     // The arc (0, cos θ, sin θ) from γ = 32.7° to 4.1° crosses the dark cone once, at
     // θ = 79.5°, and no stepping edge.
@@ -316,4 +319,36 @@ fn dark_edges_are_told_apart_from_the_edges_where_the_light_steps() {
     let street = Profile::from_ies(&ies::parse(&ies_text(1, &[0.0, 45.0, 90.0], &[0.0], &cut_off)).unwrap());
     assert_eq!(street.v, [0.0, 45.0, 90.0]);
     assert_eq!(street.dark_sides(), DarkSides::default());
+}
+
+/// Past an edge where the light may step, the slice tables' continuation adds the edge cell's
+/// slope times a weight: with weight 1 value and slope match across the edge (a slice's table
+/// read between its own crossing and the ray's sees no kink), with 0 it is the plain
+/// continuation. On a web that rises from 0 at its edge (the floodlight's kind) the carried
+/// continuation is negative beyond it.
+#[test]
+fn the_carried_continuation_has_no_kink_at_a_stepping_edge() {
+    let vertical = steps(-30.0, 30.0, 5.0);
+    let horizontal = steps(-40.0, 40.0, 10.0);
+    let ramp = |h: f64, v: f64| (40.0 - h.abs()) * (100.0 + v);
+    let p = Profile::from_ies(&ies::parse(&ies_text(2, &vertical, &horizontal, &ramp)).unwrap());
+    assert_eq!(p.dark_sides(), DarkSides::default(), "lit next to its zero edges: no dark side");
+    // Type B: H = atan2(x, hypot(y, z)), V = atan2(y, z); along H at V = 10° across the edge at
+    // H = 40°, where the slope inside is -110 cd per degree.
+    let towards = |h: f64| {
+        let (h, v) = (h.to_radians(), 10f64.to_radians());
+        [h.sin(), h.cos() * v.sin(), h.cos() * v.cos()]
+    };
+    let at = |h: f64, carry: f64| p.extended_with_carry(towards(h), 10.0, DarkSides::default(), carry).0;
+    let slope_in = (at(40.0, 1.0) - at(39.99, 1.0)) / 0.01;
+    let slope_out = (at(40.01, 1.0) - at(40.0, 1.0)) / 0.01;
+    assert!((slope_in + 110.0).abs() < 1e-3, "{slope_in}");
+    assert!((slope_out - slope_in).abs() < 1.0, "{slope_in} inside, {slope_out} outside");
+    assert!(at(40.5, 1.0) < 0.0, "the ramp carried past its zero");
+    // Without the carry, the plain continuation: the edge's value (0), faded.
+    assert_eq!(at(40.5, 0.0), p.extended_at_direction(towards(40.5), 10.0));
+    assert_eq!(at(40.5, 0.0), 0.0);
+    assert!((at(40.5, 0.5) - 0.5 * at(40.5, 1.0)).abs() < 1e-9);
+    // Inside the web the weight changes nothing.
+    assert_eq!(at(35.0, 1.0), p.at_direction(towards(35.0)));
 }

@@ -113,6 +113,35 @@ fn main() {
                         exact(0.0, std::f64::consts::PI - gamma),
                         exact(0.0, std::f64::consts::PI - gamma) * scale_f
                     );
+                    let slice_phi = |j: usize| {
+                        let c = tables.cell_offset.partition_point(|&o| o as usize <= j) - 1;
+                        let step = 2.0 * std::f64::consts::PI / layout.base_slices as f64;
+                        step * (c as f64 + (j - tables.cell_offset[c] as usize) as f64 / (1u64 << tables.cell_level[c]) as f64)
+                    };
+                    let (j0, j1, wj, readings) = lk.slice_readings(v, cpu.depth[k] as f64, camera.eye, light.position);
+                    for (a, b, r0, r1) in readings {
+                        let exact_on = |j: usize| {
+                            let fj = fr.slice_direction(slice_phi(j));
+                            let n = 20000;
+                            (0..n)
+                                .map(|q| {
+                                    let psi = a + (b - a) * (q as f64 + 0.5) / n as f64;
+                                    let dir = add(scale(fr.e, psi.cos()), scale(fj, psi.sin()));
+                                    slices::build::kernel(&scene.medium.phase, tables.kernels[0].c, gamma, psi)
+                                        * prof.extended_at_direction(frame.to_local(dir), slices::build::FADE_DEG)
+                                        * (b - a)
+                                        / n as f64
+                                })
+                                .sum::<f64>()
+                        };
+                        eprintln!(
+                            "  slices {j0} (phi {:.5}) and {j1} (phi {:.5}), wj {wj:.3}: [{a:.4}, {b:.4}] read {r0:.6e} {r1:.6e}, exact (the plain continuation past the edge; the tables add the carried slope, CARRY_DEG) {:.6e} {:.6e}",
+                            slice_phi(j0),
+                            slice_phi(j1),
+                            exact_on(j0),
+                            exact_on(j1)
+                        );
+                    }
                     for (a, b, lim, body, cells) in lk.breakdown(v, cpu.depth[k] as f64, camera.eye, light.position) {
                         let (bb, aa) = (b.min(lim), a.max(lim));
                         eprintln!(

@@ -42,6 +42,16 @@ pub const SLICE_GAUSS_POINTS: usize = 3;
 pub const DIM_PANEL: f64 = 1e-2;
 /// The web is continued this many degrees beyond its edges (faded to 0).
 pub const FADE_DEG: f64 = 10.0;
+/// Past a slice's crossing of an edge where the light may step, the edge cell's slope is
+/// carried over this many degrees of the slice's arc (`Profile::extended_with_carry`), so that
+/// the table has no kink where a ray's crossing lies a fine step (0.35°) or less from the
+/// slice's. f64 mirror on the floodlight (whose web rises from 0 at its edges): 1.16e-3 without
+/// it, 1.04e-3 with it (at another pixel: docs/method.md, "A type B floodlight"). Over 2° and 4°
+/// the demo scene walked 2.5× and 11× as many rays as over 1°, and over 0.5° of the web's own
+/// angles instead of the arc 2.5× (its scatter pass at 640×360 about 10 % slower): a slice that
+/// grazes an edge then carries the slope over a long sliver, and the slices around such rays
+/// disagree. Over 0.25° and 0.1° of the web's angles the floodlight was 1.8e-3 and 2.5e-3.
+pub const CARRY_DEG: f64 = 1.0;
 /// Legendre moments per panel (degree 2).
 pub const MOMENTS: usize = 3;
 /// Values per fine node: the panel-local running moments l = 0, 1, 2 and `I` itself.
@@ -223,7 +233,19 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
     // Within the edges where I may step: a dark edge (the light fading to 0, as at a trimmed
     // web's end) is no edge for the tables, so the refinement treats the light there as inside.
     let dark = profile.dark_sides();
-    let at = |psi: f64| profile.extended_and_within(local(psi), FADE_DEG, dark);
+    // Past the slice's own crossings of the edges where the light may step, the edge cell's
+    // slope is carried over CARRY_DEG of the arc (Profile::extended_with_carry).
+    let stepping: Vec<f64> = profile
+        .edge_crossings_by_kind(light.to_local(scale(frame.e, -1.0)), light.to_local(scale(f, -1.0)), -0.5 * PI, 0.5 * PI)
+        .0
+        .into_iter()
+        .map(|t| t + 0.5 * PI)
+        .collect();
+    let at = |psi: f64| {
+        let t = (stepping.iter().map(|&c| (psi - c).abs()).fold(f64::INFINITY, f64::min) / CARRY_DEG.to_radians()).min(1.0);
+        // A smoothstep: 1 with zero slope at the crossing, 0 from CARRY_DEG on.
+        profile.extended_with_carry(local(psi), FADE_DEG, dark, (1.0 - t) * (1.0 - t) * (1.0 + 2.0 * t))
+    };
     // ω(ψ) = cos ψ e + sin ψ f is the arc of `arc_crossings` with v = -e, ĥ = -f, θ = ψ - π/2.
     let breaks: Vec<f64> = profile
         .arc_crossings(light.to_local(scale(frame.e, -1.0)), light.to_local(scale(f, -1.0)), -0.5 * PI, 0.5 * PI)

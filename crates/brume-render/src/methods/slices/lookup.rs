@@ -548,6 +548,25 @@ impl LampSlices<'_> {
             .collect()
     }
 
+    /// Diagnostics: for each inside piece (a, b), each of the two slices' own reading (body +
+    /// cells) and the indices of the slices.
+    pub fn slice_readings(&self, v: Vec3, d: f64, eye: Vec3, lamp: Vec3) -> (usize, usize, f64, Vec<(f64, f64, f64, f64)>) {
+        let (place, gamma, pieces, dark) = self.inside_pieces(v, d, eye, lamp);
+        let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
+        let out = pieces
+            .into_iter()
+            .map(|(a, b)| {
+                let read = |wj: f64| {
+                    let p = Place { wj, ..place };
+                    let (body, cells) = self.interval_parts(&p, a, b, &dark, &exact_w);
+                    body + cells
+                };
+                (a, b, read(0.0), read(1.0))
+            })
+            .collect();
+        (place.j0, place.j1, place.wj, out)
+    }
+
     /// Airlight per unit `σs · scale` of the lamp at `lamp` for the ray `eye + u v`, u ∈ [0, d]:
     /// `1/h e^{-σt r0} ∫ w I dψ`.
     pub fn airlight(&self, eye: Vec3, v: Vec3, d: f64, lamp: Vec3) -> f64 {
