@@ -222,6 +222,12 @@ impl Profile {
         }
         let (hi, hf) = crate::locate(&self.h, h);
         let (vi, vf) = crate::locate(&self.v, v);
+        self.bilinear(hi, hf, vi, vf)
+    }
+
+    /// The bilinear patch of web cell (hi, vi) at fractions (hf, vf) across it (outside [0, 1]
+    /// the patch carried on); an index past the last line reads the last line.
+    fn bilinear(&self, hi: usize, hf: f64, vi: usize, vf: f64) -> f64 {
         let nv = self.v.len();
         let at = |i: usize, j: usize| self.cd[i.min(self.h.len() - 1) * nv + j.min(nv - 1)];
         let lo = at(hi, vi) * (1.0 - vf) + at(hi, vi + 1) * vf;
@@ -425,11 +431,6 @@ impl Profile {
         self.extended_and_within_angles(h, v, fade_deg, open, carry)
     }
 
-    /// [`Profile::extended_at_direction`] at the profile's angles (degrees).
-    pub fn extended_at_angles(&self, h: f64, v: f64, fade_deg: f64) -> f64 {
-        self.extended_and_within_angles(h, v, fade_deg, DarkSides::default(), 0.0).0
-    }
-
     fn extended_and_within_angles(&self, h: f64, v: f64, fade_deg: f64, open: DarkSides, carry: f64) -> (f64, bool) {
         let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
         let (h0, h1) = (self.h[0], *self.h.last().unwrap());
@@ -460,11 +461,7 @@ impl Profile {
         }
         let (hi, hf) = edge_cell(&self.h, if carry_h { h } else { h.clamp(h0, h1) });
         let (vi, vf) = edge_cell(&self.v, if carry_v { v } else { v.clamp(v0, v1) });
-        let nv = self.v.len();
-        let at = |i: usize, j: usize| self.cd[i.min(self.h.len() - 1) * nv + j.min(nv - 1)];
-        let lo = at(hi, vi) * (1.0 - vf) + at(hi, vi + 1) * vf;
-        let up = at(hi + 1, vi) * (1.0 - vf) + at(hi + 1, vi + 1) * vf;
-        let patch = lo * (1.0 - hf) + up * hf;
+        let patch = self.bilinear(hi, hf, vi, vf);
         ((edge + (patch - edge) * carry) * f, inside)
     }
 

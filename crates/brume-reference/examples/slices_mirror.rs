@@ -82,19 +82,24 @@ fn main() {
                     let lk = tables.lookup(0, prof, frame, scene.medium.phase);
                     let (gamma, phi, f) = slices::build::ray_slice(&tables.frame, v);
                     let fr = &tables.frame;
-                    let exact = |a: f64, b: f64| {
+                    // ∫_a^b w I dψ along the arc in slice direction `fs`, I from `light` (the web or
+                    // its continuation), by the midpoint rule.
+                    let exact_along = |fs: Vec3, light: &dyn Fn([f64; 3]) -> f64, a: f64, b: f64| {
                         let n = 20000;
-                        let mut acc = 0.0;
-                        for q in 0..n {
-                            let psi = a + (b - a) * (q as f64 + 0.5) / n as f64;
-                            let dir = add(scale(fr.e, psi.cos()), scale(f, psi.sin()));
-                            acc += slices::build::kernel(&scene.medium.phase, tables.kernels[0].c, gamma, psi)
-                                * prof.at_direction(frame.to_local(dir))
-                                * (b - a)
-                                / n as f64;
-                        }
-                        acc
+                        (0..n)
+                            .map(|q| {
+                                let psi = a + (b - a) * (q as f64 + 0.5) / n as f64;
+                                let dir = add(scale(fr.e, psi.cos()), scale(fs, psi.sin()));
+                                slices::build::kernel(&scene.medium.phase, tables.kernels[0].c, gamma, psi)
+                                    * light(frame.to_local(dir))
+                                    * (b - a)
+                                    / n as f64
+                            })
+                            .sum::<f64>()
                     };
+                    let web = |d: [f64; 3]| prof.at_direction(d);
+                    let continued = |d: [f64; 3]| prof.extended_at_direction(d, slices::build::FADE_DEG);
+                    let exact = |a: f64, b: f64| exact_along(f, &web, a, b);
                     let (aw, walked) = lk.airlight_and_walked(camera.eye, v, cpu.depth[k] as f64, light.position);
                     eprintln!(
                         "mirror {aw:.6e} walked {walked}; reference {:.6e} (per unit σs·scale: {:.6e})",
@@ -120,20 +125,7 @@ fn main() {
                     };
                     let (j0, j1, wj, readings) = lk.slice_readings(v, cpu.depth[k] as f64, camera.eye, light.position);
                     for (a, b, r0, r1) in readings {
-                        let exact_on = |j: usize| {
-                            let fj = fr.slice_direction(slice_phi(j));
-                            let n = 20000;
-                            (0..n)
-                                .map(|q| {
-                                    let psi = a + (b - a) * (q as f64 + 0.5) / n as f64;
-                                    let dir = add(scale(fr.e, psi.cos()), scale(fj, psi.sin()));
-                                    slices::build::kernel(&scene.medium.phase, tables.kernels[0].c, gamma, psi)
-                                        * prof.extended_at_direction(frame.to_local(dir), slices::build::FADE_DEG)
-                                        * (b - a)
-                                        / n as f64
-                                })
-                                .sum::<f64>()
-                        };
+                        let exact_on = |j: usize| exact_along(fr.slice_direction(slice_phi(j)), &continued, a, b);
                         eprintln!(
                             "  slices {j0} (phi {:.5}) and {j1} (phi {:.5}), wj {wj:.3}: [{a:.4}, {b:.4}] read {r0:.6e} {r1:.6e}, exact (the plain continuation past the edge; the tables add the carried slope, CARRY_DEG) {:.6e} {:.6e}",
                             slice_phi(j0),

@@ -235,23 +235,17 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
     let dark = profile.dark_sides();
     // Past the slice's own crossings of the edges where the light may step, the edge cell's
     // slope is carried over CARRY_DEG of the arc (Profile::extended_with_carry).
-    let stepping: Vec<f64> = profile
-        .edge_crossings_by_kind(light.to_local(scale(frame.e, -1.0)), light.to_local(scale(f, -1.0)), -0.5 * PI, 0.5 * PI)
-        .0
-        .into_iter()
-        .map(|t| t + 0.5 * PI)
-        .collect();
+    // ω(ψ) = cos ψ e + sin ψ f is the arc of `arc_crossings` and `edge_crossings_by_kind` with
+    // v = -e, ĥ = -f, θ = ψ - π/2.
+    let (arc_v, arc_h) = (light.to_local(scale(frame.e, -1.0)), light.to_local(scale(f, -1.0)));
+    let stepping: Vec<f64> =
+        profile.edge_crossings_by_kind(arc_v, arc_h, -0.5 * PI, 0.5 * PI).0.into_iter().map(|t| t + 0.5 * PI).collect();
     let at = |psi: f64| {
         let t = (stepping.iter().map(|&c| (psi - c).abs()).fold(f64::INFINITY, f64::min) / CARRY_DEG.to_radians()).min(1.0);
         // A smoothstep: 1 with zero slope at the crossing, 0 from CARRY_DEG on.
         profile.extended_with_carry(local(psi), FADE_DEG, dark, (1.0 - t) * (1.0 - t) * (1.0 + 2.0 * t))
     };
-    // ω(ψ) = cos ψ e + sin ψ f is the arc of `arc_crossings` with v = -e, ĥ = -f, θ = ψ - π/2.
-    let breaks: Vec<f64> = profile
-        .arc_crossings(light.to_local(scale(frame.e, -1.0)), light.to_local(scale(f, -1.0)), -0.5 * PI, 0.5 * PI)
-        .into_iter()
-        .map(|t| t + 0.5 * PI)
-        .collect();
+    let breaks: Vec<f64> = profile.arc_crossings(arc_v, arc_h, -0.5 * PI, 0.5 * PI).into_iter().map(|t| t + 0.5 * PI).collect();
     let mut mu = vec![0.0; m_count * MOMENTS];
     let mut fine_values = vec![0.0; m_count * (fine + 1) * FINE_VALUES];
     let mut inside = vec![0u8; m_count * fine];

@@ -548,6 +548,13 @@ impl LampSlices<'_> {
             .collect()
     }
 
+    /// The piece [a, b] read from the tables of one of the ray's two slices alone (`wj` 0: j0,
+    /// 1: j1), body and end cells.
+    fn on_slice(&self, place: &Place, wj: f64, a: f64, b: f64, dark: &[f64], exact_w: &dyn Fn(f64) -> f64) -> f64 {
+        let (body, cells) = self.interval_parts(&Place { wj, ..*place }, a, b, dark, exact_w);
+        body + cells
+    }
+
     /// Diagnostics: for each inside piece (a, b), each of the two slices' own reading (body +
     /// cells) and the indices of the slices.
     pub fn slice_readings(&self, v: Vec3, d: f64, eye: Vec3, lamp: Vec3) -> (usize, usize, f64, Vec<(f64, f64, f64, f64)>) {
@@ -555,14 +562,7 @@ impl LampSlices<'_> {
         let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
         let out = pieces
             .into_iter()
-            .map(|(a, b)| {
-                let read = |wj: f64| {
-                    let p = Place { wj, ..place };
-                    let (body, cells) = self.interval_parts(&p, a, b, &dark, &exact_w);
-                    body + cells
-                };
-                (a, b, read(0.0), read(1.0))
-            })
+            .map(|(a, b)| (a, b, self.on_slice(&place, 0.0, a, b, &dark, &exact_w), self.on_slice(&place, 1.0, a, b, &dark, &exact_w)))
             .collect();
         (place.j0, place.j1, place.wj, out)
     }
@@ -582,16 +582,8 @@ impl LampSlices<'_> {
         let exact_w = |x: f64| kernel_integral(&self.phase, self.c, gamma, 0.0, x);
         let (walked, read): (Vec<(f64, f64)>, Vec<(f64, f64)>) = pieces.iter().partition(|&&(a, b)| self.is_walked(&place, a, b));
         // The integral read from each of the two slices' tables alone.
-        let on_corner = |wj: f64, wk: f64| {
-            let p = Place { wj, wk, ..place };
-            read.iter()
-                .map(|&(a, b)| {
-                    let (body, cells) = self.interval_parts(&p, a, b, &dark, &exact_w);
-                    body + cells
-                })
-                .sum::<f64>()
-        };
-        let (from_j0, from_j1) = (on_corner(0.0, place.wk), on_corner(1.0, place.wk));
+        let on_corner = |wj: f64| read.iter().map(|&(a, b)| self.on_slice(&place, wj, a, b, &dark, &exact_w)).sum::<f64>();
+        let (from_j0, from_j1) = (on_corner(0.0), on_corner(1.0));
         let slices_disagree = (from_j0 - from_j1).abs() > self.disagreement(&place, &dark, &read) * from_j0.abs().max(from_j1.abs());
         let rows_disagree = read.iter().any(|&(a, b)| a == 0.0 && self.rows_disagree(&place, b.min(place.psi_lim), &dark));
         let steep = read.iter().any(|&(a, b)| {
