@@ -19,6 +19,22 @@ layout(location = 2) flat in vec3 albedo;
 
 layout(location = 0) out vec4 out_colour;
 
+// The light that light i brings to the point p of normal n (I cos(beta) / r^2 e^{-sigma_t r}).
+vec3 surface_light(int i, vec3 p, vec3 n) {
+    vec3 l = frame.lights[i].position - p;
+    float r = length(l);
+    float cos_beta = max(dot(n, l) / r, 0.0);
+    vec3 I = frame.lights[i].intensity;
+#ifdef PROFILE_LIGHTS
+    // A profile light's candela towards this point (light to point: -l).
+#ifdef POINT_LIGHTS
+    if (frame.lights[i].kind == LIGHT_PROFILE)
+#endif
+        I *= profile_at(int(frame.lights[i].profile), light_local(i, -l));
+#endif
+    return I * (cos_beta / (r * r)) * exp(-frame.sigma_t.rgb * r);
+}
+
 void main() {
     vec3 dir = ray_through(gl_FragCoord.xy);
     float facing = dot(normal, dir);
@@ -31,21 +47,32 @@ void main() {
     vec3 n = normalize(normal);
     if (dot(n, to_eye) < 0.0) n = -n;
     vec3 radiance = vec3(0.0);
-    int count = int(frame.light_count);
-    for (int i = 0; i < count; ++i) {
-        vec3 l = frame.lights[i].position - world_position;
-        float r = length(l);
-        float cos_beta = max(dot(n, l) / r, 0.0);
-        vec3 I = frame.lights[i].intensity;
-#ifdef PROFILE_LIGHTS
-        // A profile light's candela towards this point (light to point: -l).
-#ifdef POINT_LIGHTS
-        if (frame.lights[i].kind == LIGHT_PROFILE)
-#endif
-            I *= profile_at(int(frame.lights[i].profile), light_local(i, -l));
-#endif
-        radiance += I * (cos_beta / (r * r)) * exp(-frame.sigma_t.rgb * r);
+    vec3 to_eye_attenuation = exp(-frame.sigma_t.rgb * length(to_eye));
+#ifdef CULL
+    // The tile's lights, the largest bound on the light they bring to a surface first; stop once
+    // the bound of what is left is at most CULL_SURFACE_EPSILON of what this point sends to the
+    // eye so far (crates/brume-render/src/cull.rs). Its depth bucket is the scatter pass's.
+    float d = view_distance;
+    uvec2 px = uvec2(gl_FragCoord.xy);
+    uint bucket = CULL_BUCKET_OF_D;
+    uint list = CULL_SURFACE_HEADS + ((px.y / CULL_TILE) * CULL_TILES_X + px.x / CULL_TILE) * CULL_BUCKETS + bucket;
+    uint base = tile_lights.data[2u * list];
+    int count = int(tile_lights.data[2u * list + 1u]);
+    int evaluated = count;
+    for (int j = 0; j < count; ++j) {
+        uint entry = base + 2u * uint(j);
+        radiance += surface_light(int(tile_lights.data[entry]), world_position, n);
+        vec3 seen = radiance * to_eye_attenuation;
+        if (uintBitsToFloat(tile_lights.data[entry + 1u]) <= CULL_SURFACE_EPSILON * min(seen.r, min(seen.g, seen.b))) {
+            evaluated = j + 1;
+            break;
+        }
     }
+#else
+    int evaluated = int(frame.light_count);
+    for (int i = 0; i < evaluated; ++i) radiance += surface_light(i, world_position, n);
+#endif
     radiance *= albedo / PI;
-    out_colour = vec4(radiance * exp(-frame.sigma_t.rgb * length(to_eye)), 1.0);
+    // Alpha: how many lights lit this point (the scatter pass reads only the colour).
+    out_colour = vec4(radiance * to_eye_attenuation, float(evaluated));
 }

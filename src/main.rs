@@ -342,6 +342,15 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
             first.cull_ns / 1e6,
             median(cull_build.clone()) / 1e6
         );
+        let lit: Vec<f64> = last.surface_lights_evaluated.iter().filter(|&&x| x > 0.0).map(|&x| x as f64).collect();
+        if !lit.is_empty() {
+            println!(
+                "           surface lighting (raster pass): lights evaluated per surface pixel mean {:.2}, max {} of {}",
+                lit.iter().sum::<f64>() / lit.len() as f64,
+                lit.iter().copied().fold(0.0, f64::max),
+                scene.lights.len()
+            );
+        }
     }
     println!("median GPU time over {frames} frames (timestamp queries):");
     println!("  raster   {:>9.3} ms", median(raster) / 1e6);

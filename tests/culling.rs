@@ -1,5 +1,6 @@
-//! Light culling (issue 13, item 1): the light it leaves out is below ε of each pixel's total,
-//! on a street of 40 lamps and on a scene built to catch a culling that is not conservative;
+//! Light culling (issue 13, item 1): the light it leaves out is below ε of each pixel's total
+//! (and the surfaces' share of it below its share of ε), on a street of 40 lamps and on a scene
+//! built to catch a culling that is not conservative;
 //! and the culled image is within 1e-3 of the integrator.
 
 mod common;
@@ -35,6 +36,7 @@ fn check(name: &str) {
         // ε, and f32's rounding of sums taken in another order.
         assert!(diff <= e + 1e-6, "{name}: culling with ε = {e:e} left out {diff:e} of a pixel");
         evaluated.push(m);
+        check_surface(name, &culled, &all, e);
         if e == 1e-4 {
             let cpu = brume_reference::reference::render(&scene, &FrameState::of_scene(&scene), &|| {});
             let c = brume_reference::compare::compare(&culled, &cpu).expect("same size");
@@ -43,6 +45,22 @@ fn check(name: &str) {
     }
     assert!(mean(&all.lights_evaluated) == scene.lights.len() as f64, "without culling every light is evaluated");
     assert!(evaluated[1] < evaluated[0], "a larger ε leaves out more lights: {evaluated:?}");
+}
+
+/// The raster pass's share of ε: what it leaves out of a surface is at most
+/// `SURFACE_SHARE` · ε of that surface's light, and it does leave lights out.
+fn check_surface(name: &str, culled: &FrameImages, all: &FrameImages, e: f64) {
+    let share = brume_render::cull::SURFACE_SHARE * e;
+    let (diff, at) = common::max_relative(&culled.surface, &all.surface);
+    let lit = |v: &[f32]| {
+        let lit: Vec<f32> = v.iter().copied().filter(|&x| x > 0.0).collect();
+        (mean(&lit), lit.len())
+    };
+    let ((m, n), (m_all, n_all)) = (lit(&culled.surface_lights_evaluated), lit(&all.surface_lights_evaluated));
+    println!("{name}: ε = {e:e}: surfaces: max relative difference to --no-cull {diff:.2e} at pixel {at}; lights per surface pixel {m:.2} (all: {m_all:.2})");
+    assert!(diff <= share + 1e-6, "{name}: the raster pass left out {diff:e} of pixel {at}'s surface light (share of ε: {share:e})");
+    assert!(n > 0 && n == n_all, "the same surface pixels are lit ({n} against {n_all})");
+    assert!(m < m_all, "{name}: culling the surfaces' lighting evaluates {m} lights per pixel against {m_all}");
 }
 
 #[test]
@@ -75,6 +93,7 @@ fn culling_the_city_leaves_out_less_than_epsilon() {
     let max = culled.lights_evaluated.iter().copied().fold(0.0f32, f32::max);
     println!("city-small.toml: max relative difference to --no-cull {diff:.2e} at pixel {at}; lights evaluated per pixel {m:.2} (max {max}) of {}", scene.lights.len());
     assert!(diff <= brume_render::cull::DEFAULT_EPSILON + 1e-6, "culling left out {diff:e} of pixel {at}");
+    check_surface("city-small.toml", &culled, &all, brume_render::cull::DEFAULT_EPSILON);
     assert!(culled.all_finite() && all.all_finite());
     assert!(m < scene.lights.len() as f64 / 3.0, "culling the city evaluates {m} lights per pixel");
 }

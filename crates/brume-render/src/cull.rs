@@ -5,6 +5,10 @@
 //! and stops as soon as what is left is at most ε times what the pixel already has, so that
 //! the light it leaves out is below ε of the pixel's total, in every pixel, by construction.
 //!
+//! The raster pass culls the surfaces' lighting the same way, from lists of its own (ordered by
+//! `LightFromTile::surface_bound`): ε is shared, `SURFACE_SHARE` of it to the surfaces and the
+//! rest to the airlight, so that what both leave out together stays below ε of the pixel.
+//!
 //! The bound is computed in f64 and stored rounded up to f32. The tile's depths are not known
 //! before the frame runs, so each tile has one list per depth bucket (`DEPTH_BUCKETS`): a pixel
 //! whose surface is at most D metres away uses the list made for rays of length D, in which a
@@ -29,6 +33,11 @@ pub const DEFAULT_EPSILON: f64 = 1e-4;
 pub const DEFAULT_TILE: u32 = 16;
 /// Fewer lights than this are not worth a list: culling is left out of the shader.
 pub const MIN_LIGHTS: usize = 4;
+/// The part of ε that the raster pass may leave out of a pixel's surface light; the scatter
+/// pass leaves out at most the rest of ε of the pixel's total. A surface light costs the
+/// raster pass far less than a light's airlight costs the scatter pass, so it takes the
+/// smaller share.
+pub const SURFACE_SHARE: f64 = 0.1;
 
 impl Default for CullSettings {
     fn default() -> Self {
@@ -40,13 +49,18 @@ impl Default for CullSettings {
 pub const TILE_LISTS: crate::methods::FrameBinding =
     crate::methods::FrameBinding { name: "tile_lights", element: crate::methods::FrameElement::Uint, array: false, count: 1 };
 
-/// The scatter pass's macro definitions for culling an image `width` pixels wide.
-pub fn defines(settings: &CullSettings, width: u32) -> Vec<(String, String)> {
+/// The macro definitions, for the scatter pass and the raster pass, of culling an image
+/// `width` × `height` pixels.
+pub fn defines(settings: &CullSettings, width: u32, height: u32) -> Vec<(String, String)> {
+    let (nx, ny) = tile_counts(width, height, settings.tile);
     vec![
         ("CULL".into(), "1".into()),
         ("CULL_TILE".into(), format!("{}u", settings.tile)),
-        ("CULL_TILES_X".into(), format!("{}u", width.div_ceil(settings.tile))),
-        ("CULL_EPSILON".into(), format!("{:e}", settings.epsilon)),
+        ("CULL_TILES_X".into(), format!("{nx}u")),
+        ("CULL_EPSILON".into(), format!("{:e}", settings.epsilon * (1.0 - SURFACE_SHARE))),
+        ("CULL_SURFACE_EPSILON".into(), format!("{:e}", settings.epsilon * SURFACE_SHARE)),
+        // The surface lists' heads follow the airlight lists' (`build`).
+        ("CULL_SURFACE_HEADS".into(), format!("{}u", nx * ny * DEPTH_BUCKETS.len() as u32)),
         ("CULL_BUCKETS".into(), format!("{}u", DEPTH_BUCKETS.len())),
         ("CULL_BUCKET_OF_D".into(), bucket_expression()),
     ]
@@ -110,9 +124,9 @@ fn f32_up(x: f64) -> f32 {
     }
 }
 
-/// One frame's tile lists, as the scatter pass reads them (`uint` words): per tile and depth
-/// bucket its list's first word and length, then per entry the light's index and the bits of the
-/// f32 bound of the lights after it.
+/// One frame's tile lists, as the two passes read them (`uint` words): per tile and depth
+/// bucket the airlight list's first word and length, then the same for the surface lists, then
+/// the lists, each entry the light's index and the bits of the f32 bound of the lights after it.
 pub struct TileLists {
     pub words: Vec<u32>,
     /// Per tile, the lights whose bound is not 0 (a light of zero intensity, or in a medium
@@ -126,7 +140,7 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
     let buckets = DEPTH_BUCKETS.len();
     let maxima: Vec<[f64; 3]> = lights.iter().map(|l| l.max_intensity(profiles)).collect();
     let scattering = medium.scattering();
-    let mut words = vec![0u32; 2 * tiles * buckets];
+    let mut words = vec![0u32; 4 * tiles * buckets];
     let mut listed = Vec::with_capacity(tiles);
     let mut bounds: Vec<(f64, u32)> = Vec::with_capacity(lights.len());
     let mut seen = Vec::with_capacity(lights.len());
@@ -157,27 +171,40 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
                         bounds.push((factor * s.inverse_square_bound(depth), i as u32));
                     }
                 }
-                // Largest first (+∞ before all); ties by index, so that the order is reproducible.
-                bounds.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-                let head = 2 * (k * buckets + b);
-                words[head] = words.len() as u32;
-                words[head + 1] = bounds.len() as u32;
+                push_list(&mut words, 2 * (k * buckets + b), &mut bounds);
                 if depth == f64::INFINITY {
                     listed.push(bounds.len() as u32);
                 }
-                // Each entry holds the sum of the bounds after it, summed from the end (the
-                // smallest first).
-                let first = words.len();
-                words.extend(bounds.iter().flat_map(|&(_, i)| [i, 0]));
-                let mut rest = 0.0;
-                for (j, &(b, _)) in bounds.iter().enumerate().rev() {
-                    words[first + 2 * j + 1] = f32_up(rest).to_bits();
-                    rest += b;
+                // A surface in this bucket is beyond the bucket before's depth.
+                let near = if b == 0 { 0.0 } else { DEPTH_BUCKETS[b - 1] };
+                bounds.clear();
+                for (i, ((s, _), max)) in seen.iter().zip(&maxima).enumerate() {
+                    let bound = (0..3).map(|c| s.surface_bound(max[c], medium.extinction[c], near, depth)).fold(0.0, f64::max);
+                    if bound > 0.0 {
+                        bounds.push((bound, i as u32));
+                    }
                 }
+                push_list(&mut words, 2 * ((tiles + k) * buckets + b), &mut bounds);
             }
         }
     }
     TileLists { words, listed }
+}
+
+/// Appends one list to `words` and writes its head (first word, length) at `head`: the lights
+/// of `bounds` largest first (+∞ before all; ties by index, so that the order is reproducible),
+/// each with the sum of the bounds after it, summed from the end (the smallest first).
+fn push_list(words: &mut Vec<u32>, head: usize, bounds: &mut [(f64, u32)]) {
+    bounds.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    words[head] = words.len() as u32;
+    words[head + 1] = bounds.len() as u32;
+    let first = words.len();
+    words.extend(bounds.iter().flat_map(|&(_, i)| [i, 0]));
+    let mut rest = 0.0;
+    for (j, &(b, _)) in bounds.iter().enumerate().rev() {
+        words[first + 2 * j + 1] = f32_up(rest).to_bits();
+        rest += b;
+    }
 }
 
 #[cfg(test)]
@@ -242,7 +269,8 @@ mod tests {
         let lists = build(&cam, &lights, &[], &medium, &CullSettings::default());
         let (nx, ny) = tile_counts(100, 60, 16);
         assert_eq!(lists.listed.len(), (nx * ny) as usize);
-        for k in 0..(nx * ny) as usize * DEPTH_BUCKETS.len() {
+        // The airlight lists, then the surface lists (the same three lights).
+        for k in 0..2 * (nx * ny) as usize * DEPTH_BUCKETS.len() {
             let (base, n) = (lists.words[2 * k] as usize, lists.words[2 * k + 1] as usize);
             assert_eq!(n, 3, "the dark light is left out, every other one listed");
             let rests: Vec<f32> = (0..n).map(|j| f32::from_bits(lists.words[base + 2 * j + 1])).collect();

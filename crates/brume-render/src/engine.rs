@@ -166,14 +166,15 @@ impl Engine {
             frame_buffers.push(crate::cull::TILE_LISTS);
         }
         let profiles = variant.has_kind(LightKind::Profile);
-        let raster_interface = RasterPass::interface(profiles, capacity);
-        let raster_shaders = RasterShaders::compile(&program::plain_program(&variant, &raster_interface))?;
+        let cull_defines = variant.cull.map(|c| crate::cull::defines(&c, scene.width, scene.height)).unwrap_or_default();
+        let raster_interface = RasterPass::interface(profiles, capacity, variant.cull.is_some());
+        let mut raster_program = program::plain_program(&variant, &raster_interface);
+        raster_program.defines.extend(cull_defines.iter().cloned());
+        let raster_shaders = RasterShaders::compile(&raster_program)?;
         let scatter_parts = if variant.scatter {
             let interface = ScatterPass::interface(profiles, capacity, &resources, &frame_buffers);
             let mut program = program::scatter_program(&variant, &inputs, &interface);
-            if let Some(c) = &variant.cull {
-                program.defines.extend(crate::cull::defines(c, scene.width));
-            }
+            program.defines.extend(cull_defines);
             let shaders = ScatterShaders::compile(&program)?;
             Some((interface, shaders))
         } else {

@@ -105,5 +105,6 @@ pub fn read(path: &Path) -> Result<FrameImages> {
         depth: channel("depth.Z").unwrap_or_default(),
         ambiguous: channel("reference.ambiguous").map(|v| v.iter().map(|&e| e > 0.5).collect()),
         lights_evaluated: Vec::new(),
+        surface_lights_evaluated: Vec::new(),
     })
 }

@@ -19,6 +19,9 @@ pub struct FrameImages {
     /// GPU only, with the airlight layer: how many lights the scatter pass evaluated at each
     /// pixel (all of them without culling).
     pub lights_evaluated: Vec<f32>,
+    /// GPU only, with the surface layer: how many lights the raster pass evaluated at each
+    /// pixel's surface (0 for the sky).
+    pub surface_lights_evaluated: Vec<f32>,
 }
 
 impl FrameImages {
@@ -33,6 +36,7 @@ impl FrameImages {
             depth: vec![0.0; n],
             ambiguous: None,
             lights_evaluated: Vec::new(),
+            surface_lights_evaluated: Vec::new(),
         }
     }
 

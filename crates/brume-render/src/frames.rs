@@ -138,6 +138,11 @@ impl FrameSlot {
         }
         let profiles = engine.profile_buffers.as_ref().map(|(d, w)| (d, w));
         let raster_set = engine.raster.set(ctx, &frame_data, profiles)?;
+        for (b, array) in engine.frame_buffers.iter().zip(&frame_tables) {
+            if let Some(binding) = engine.raster.binding_of(b.name) {
+                raster_set.write_buffer(binding, array[0].raw());
+            }
+        }
         let scatter = match &engine.scatter {
             None => None,
             Some(pass) => {
@@ -243,6 +248,9 @@ impl FrameSlot {
                 *buffer = Buffer::new(&engine.ctx, t.name, size, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
                 if let (Some(pass), Some(s)) = (&engine.scatter, &self.scatter) {
                     s.set.write_buffer_at(pass.binding(t.name), t.index, buffer.raw());
+                }
+                if let Some(binding) = engine.raster.binding_of(t.name) {
+                    self.raster_set.write_buffer(binding, buffer.raw());
                 }
                 replaced = true;
             }

@@ -451,7 +451,11 @@ impl Renderer {
                     frame.airlight = v.iter().map(rgb).collect();
                     frame.lights_evaluated = v.iter().map(|p| p[3]).collect();
                 }
-                Readout::Surface => frame.surface = buffer.read::<[f32; 4]>(n)?.iter().map(rgb).collect(),
+                Readout::Surface => {
+                    let v: Vec<[f32; 4]> = buffer.read(n)?;
+                    frame.surface = v.iter().map(rgb).collect();
+                    frame.surface_lights_evaluated = v.iter().map(|p| p[3]).collect();
+                }
                 Readout::Depth => {
                     // Infinite reversed-z: view distance = NEAR / depth; 0 is the sky.
                     let z: Vec<f32> = buffer.read(n)?;

@@ -190,7 +190,7 @@ impl Variant {
         if self.scatter {
             lines.push(match &self.cull {
                 Some(c) => format!(
-                    "compiled in: light culling per {0}×{0} tile, leaving out at most {1:e} of each pixel's total",
+                    "compiled in: light culling per {0}×{0} tile, of the airlight and the surfaces' lighting, leaving out at most {1:e} of each pixel's total",
                     c.tile, c.epsilon
                 ),
                 None => {

@@ -62,6 +62,40 @@ impl LightFromTile {
         whole_ray.min(segment)
     }
 
+    /// A lower bound on the distance from the light to any point of the tile's rays at
+    /// distances `near` to `far` from the eye. For a ray at angle γ from the light,
+    /// r²(t) = (t − R0 cos γ)² + (R0 sin γ)², which grows with γ at every t ≥ 0: its least value
+    /// over t ∈ [near, far] at γ_min is the bound (less 1e-9 for rounding; 1e-6 of slack on
+    /// `near` and `far`, for the shader's f32 distances).
+    pub fn nearest_distance(&self, near: f64, far: f64) -> f64 {
+        let LightFromTile { r0, gamma } = *self;
+        let along = r0 * gamma.cos();
+        let t = along.clamp(near * (1.0 - 1e-6), far * (1.0 + 1e-6));
+        let across = r0 * gamma.sin();
+        let r = ((t - along).powi(2) + across * across).sqrt();
+        if r.is_finite() {
+            r * (1.0 - 1e-9)
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// An upper bound on the light one light of at most `max_intensity` candela brings to a
+    /// surface point on the tile's rays at `near` to `far` metres, as the eye sees it before the
+    /// surface's reflectance: I cos β / r² · e^{-σt (r + t)} ≤ I_max e^{-σt R0} / r_min²
+    /// (t + r ≥ R0, cos β ≤ 1; r_min from [`LightFromTile::nearest_distance`]); +∞ when a
+    /// point of those rays may be at the light.
+    pub fn surface_bound(&self, max_intensity: f64, sigma_t: f64, near: f64, far: f64) -> f64 {
+        if max_intensity == 0.0 {
+            return 0.0;
+        }
+        let r_min = self.nearest_distance(near, far);
+        if !(r_min > 0.0) {
+            return f64::INFINITY;
+        }
+        max_intensity * (-sigma_t * self.r0).exp() / (r_min * r_min) * (1.0 + 1e-9)
+    }
+
     /// What multiplies the inverse-square bound: σs · p_max · I_max · e^{-σt R0}, with the
     /// slack that covers the rounding of these few operations.
     pub fn medium_factor(&self, max_intensity: f64, sigma_t: f64, sigma_s: f64, phase: &Phase) -> f64 {
@@ -296,6 +330,70 @@ mod tests {
         }
         println!("{checked} grid rays checked; {finite} of 2000 grids had a finite bound; tightest bound / truth {tightest:.3}");
         assert!(finite > 1500, "lights between the rays must get a finite bound ({finite})");
+    }
+
+    /// The surface bound never under-estimates the light a Lambertian point on a tile's ray
+    /// receives from a light and sends back through the medium (any normal: cos β ≤ 1 is what
+    /// it assumes): 3000 random tiles and depth ranges, 16 points each.
+    #[test]
+    fn the_surface_bound_never_underestimates_a_lit_point() {
+        let mut rng = Rng(2026_12_21);
+        let (mut checked, mut finite, mut tightest) = (0, 0, f64::INFINITY);
+        for _ in 0..3000 {
+            let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
+            let axis = rng.unit();
+            let half_angle = rng.log_range(1e-4, 0.4);
+            let near = if rng.next() < 0.2 { 0.0 } else { rng.log_range(0.5, 1000.0) };
+            let far = if rng.next() < 0.2 { f64::INFINITY } else { near + rng.log_range(0.01, 2000.0) };
+            let tile = TileCone { eye, axis, half_angle, max_distance: far };
+            let light = if rng.next() < 0.5 {
+                add(eye, scale(rng.unit(), rng.log_range(0.01, 3000.0)))
+            } else {
+                let widened = half_angle * rng.range(1.0, 1.5);
+                let edge = in_cone(&mut rng, axis, widened);
+                add(eye, scale(edge, rng.log_range(0.01, 3000.0)))
+            };
+            let sigma_t = rng.log_range(1e-4, 0.5);
+            let intensity = rng.log_range(1.0, 1e6);
+            let seen = LightFromTile::new(&tile, light);
+            let bound = seen.surface_bound(intensity, sigma_t, near, far);
+            if bound.is_finite() {
+                finite += 1;
+            }
+            for _ in 0..16 {
+                let v = in_cone(&mut rng, axis, half_angle);
+                let t = if far.is_finite() { near + (far - near) * rng.next() } else { near + rng.log_range(0.01, 5000.0) };
+                let point = add(eye, scale(v, t));
+                let r = norm(sub(light, point));
+                // The most a point can get: its normal facing the light (cos β = 1).
+                let truth = intensity / (r * r) * (-sigma_t * (r + t)).exp();
+                assert!(truth <= bound, "under-estimate: {truth:e} > bound {bound:e} (tile {tile:?}, light {light:?}, t {t}, near {near})");
+                if truth > 0.0 && bound.is_finite() {
+                    tightest = tightest.min(bound / truth);
+                }
+                checked += 1;
+            }
+        }
+        println!("{checked} points checked; {finite} of 3000 tiles had a finite bound; tightest bound / truth {tightest:.4}");
+        assert!(finite > 2000, "the bound must be finite for most tiles ({finite})");
+        assert!(tightest < 1.01, "at its tightest the bound should be close to the truth ({tightest})");
+    }
+
+    #[test]
+    fn the_surface_bound_is_exact_at_its_nearest_point() {
+        // A light 3 m beside a thin cone's axis, 4 m along it; points 2 to 10 m out: the nearest
+        // is at t = 4, 3 m away; points 5 to 10 m out: at t = 5, √10 m away.
+        let tile = TileCone { eye: [0.0; 3], axis: [0.0, 0.0, -1.0], half_angle: 1e-9, max_distance: f64::INFINITY };
+        let seen = LightFromTile::new(&tile, [3.0, 0.0, -4.0]);
+        assert!((seen.nearest_distance(2.0, 10.0) / 3.0 - 1.0).abs() < 1e-6);
+        assert!((seen.nearest_distance(5.0, 10.0) / 10f64.sqrt() - 1.0).abs() < 1e-6);
+        assert!((seen.nearest_distance(0.0, 1.0) / 18f64.sqrt() - 1.0).abs() < 1e-6);
+        let b = seen.surface_bound(100.0, 0.0, 2.0, 10.0);
+        assert!((b / (100.0 / 9.0) - 1.0).abs() < 1e-6, "{b}");
+        // Through the light: no bound; a dark light: 0.
+        let through = TileCone { half_angle: 0.8, ..tile };
+        assert_eq!(LightFromTile::new(&through, [3.0, 0.0, -4.0]).surface_bound(100.0, 0.03, 0.0, 10.0), f64::INFINITY);
+        assert_eq!(seen.surface_bound(0.0, 0.03, 0.0, 10.0), 0.0);
     }
 
     #[test]

@@ -97,8 +97,9 @@ impl RasterShaders {
 }
 
 impl RasterPass {
-    /// What the raster shaders read: the frame data and, with profile lights, the webs.
-    pub fn interface(profiles: bool, light_capacity: usize) -> Interface {
+    /// What the raster shaders read: the frame data, with profile lights the webs, and when
+    /// culled the tile lists (`cull::TILE_LISTS`, the slot's buffer that the scatter pass reads).
+    pub fn interface(profiles: bool, light_capacity: usize, culled: bool) -> Interface {
         let mut i = Interface::new();
         i.add(
             "frame",
@@ -113,7 +114,15 @@ impl RasterPass {
                 fs,
             );
         }
+        if culled {
+            i.add(crate::cull::TILE_LISTS.name, Slot::ReadBuffer { element: "uint" }, vk::ShaderStageFlags::FRAGMENT);
+        }
         i
+    }
+
+    /// The binding of `name`, if the pass reads it.
+    pub fn binding_of(&self, name: &str) -> Option<u32> {
+        self.interface.binding_of(name)
     }
 
     pub fn new(
