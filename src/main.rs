@@ -317,8 +317,9 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     println!("tables     {} KiB; scatter SPIR-V {} bytes", renderer.table_bytes() / 1024, renderer.scatter_spirv_bytes());
     if let Some(s) = first_stats {
         println!(
-            "slices     {} lamp(s), {} slices, {} KiB; host build per frame (f64): {:.3} s when the camera moves (first frame), {:.3} s kept (still camera, or lamps fixed to it)",
+            "slices     {} lamp(s){}, {} slices, {} KiB; host build per frame (f64): {:.3} s when the camera moves (first frame), {:.3} s kept (still camera, or lamps fixed to it)",
             s.built + s.kept,
+            if s.skipped > 0 { format!(" ({} more culled from every pixel: no tables)", s.skipped) } else { String::new() },
             s.slices,
             s.bytes / 1024,
             first.tables_ns / 1e9,

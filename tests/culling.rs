@@ -6,15 +6,22 @@
 mod common;
 
 use brume_render::cull::CullSettings;
+use brume_render::methods::FrameTableStats;
 use brume_render::{FrameImages, FrameState, Renderer, RendererOptions};
 
 fn render(name: &str, cull: Option<CullSettings>) -> (FrameImages, brume_render::Scene) {
+    let (image, scene, _) = render_with_stats(name, cull);
+    (image, scene)
+}
+
+/// The frame, and its slice tables' stats (profile scenes).
+fn render_with_stats(name: &str, cull: Option<CullSettings>) -> (FrameImages, brume_render::Scene, Option<FrameTableStats>) {
     let scene = common::scene(name);
     let mut r = Renderer::new(&scene, &RendererOptions { cull, ..common::options() }).expect("renderer");
     assert_eq!(r.variant().cull, cull, "culling compiled in as asked");
     let (image, _) = r.render(&FrameState::of_scene(&scene)).expect("frame");
     assert_eq!(r.context().validation_errors(), 0, "{:#?}", r.context().validation_messages());
-    (image, scene)
+    (image, scene, r.frame_table_stats())
 }
 
 fn mean(v: &[f32]) -> f64 {
@@ -86,8 +93,15 @@ fn scenes_with_few_lights_are_not_culled() {
 /// the culling bound are checked against it above and in brume-tables.
 #[test]
 fn culling_the_city_leaves_out_less_than_epsilon() {
-    let (all, scene) = render("city-small.toml", None);
-    let (culled, _) = render("city-small.toml", Some(CullSettings::default()));
+    let (all, scene, all_stats) = render_with_stats("city-small.toml", None);
+    let (culled, _, stats) = render_with_stats("city-small.toml", Some(CullSettings::default()));
+    // The lamps far down the road are in no pixel's list: they get no slice tables.
+    let (stats, all_stats) = (stats.expect("slice tables"), all_stats.expect("slice tables"));
+    println!(
+        "city-small.toml: slice tables for {} lamps, {} culled from every pixel (without culling: {})",
+        stats.built, stats.skipped, all_stats.built
+    );
+    assert!(stats.skipped > 0 && all_stats.skipped == 0 && stats.built + stats.skipped == all_stats.built);
     let (diff, at) = common::max_relative(&culled.radiance, &all.radiance);
     let m = mean(&culled.lights_evaluated);
     let max = culled.lights_evaluated.iter().copied().fold(0.0f32, f32::max);

@@ -9,14 +9,18 @@
 //! `LightFromTile::surface_bound`): ε is shared, `SURFACE_SHARE` of it to the surfaces and the
 //! rest to the airlight, so that what both leave out together stays below ε of the pixel.
 //!
+//! A list is cut after the entry at which every pixel is sure to stop (`LOWER_BOUND_MARGIN`):
+//! the lights after it are never evaluated, and a profile lamp in no list needs no slice tables
+//! this frame (`TileLists::needed`), so the host's work too grows with the lights that matter.
+//!
 //! The bound is computed in f64 and stored rounded up to f32. The tile's depths are not known
 //! before the frame runs, so each tile has one list per depth bucket (`DEPTH_BUCKETS`): a pixel
 //! whose surface is at most D metres away uses the list made for rays of length D, in which a
 //! light far beyond the surface has a small bound. The last bucket is the sky (+∞).
 
 use crate::camera::CameraBasis;
-use crate::scene::{Light, Medium, ProfileRef};
-use brume_tables::cull::{LightFromTile, RayGrid, TileCone};
+use crate::scene::{Emitter, Light, Medium, ProfileRef};
+use brume_tables::cull::{airlight_lower_bound, LightFromTile, RayGrid, TileCone};
 use brume_tables::vec3::{angle, normalize, sub};
 
 /// Culling's settings, fixed when a renderer is built.
@@ -44,6 +48,11 @@ impl Default for CullSettings {
         CullSettings { epsilon: DEFAULT_EPSILON, tile: DEFAULT_TILE }
     }
 }
+
+/// How much of a light's lower bound on its airlight (`cull::airlight_lower_bound`) the host
+/// counts on when it cuts a list: a pixel's f32 airlight may fall short of the exact value by
+/// its method's error (at most 1e-3), and this leaves 50 %.
+pub const LOWER_BOUND_MARGIN: f64 = 0.5;
 
 /// The per-frame buffer of the tile lists, bound in the scatter pass.
 pub const TILE_LISTS: crate::methods::FrameBinding =
@@ -129,12 +138,24 @@ fn f32_up(x: f64) -> f32 {
 /// the lists, each entry the light's index and the bits of the f32 bound of the lights after it.
 pub struct TileLists {
     pub words: Vec<u32>,
-    /// Per tile, the lights whose bound is not 0 (a light of zero intensity, or in a medium
-    /// that does not scatter, is left out of the list).
+    /// Per tile, the lights of its sky list: those whose bound is not 0 (a light of zero
+    /// intensity, or in a medium that does not scatter, is left out) up to where every pixel
+    /// stops.
     pub listed: Vec<u32>,
+    /// Per light: whether any airlight list holds it (whether a pixel may evaluate it).
+    pub needed: Vec<bool>,
 }
 
-pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], medium: &Medium, settings: &CullSettings) -> TileLists {
+/// The tile lists of one frame. `nearest`: the least distance of any pixel's surface (the near
+/// plane's, `camera::NEAR`; 0 when the host gives the distances, in compositor mode).
+pub fn build(
+    camera: &CameraBasis,
+    lights: &[Light],
+    profiles: &[ProfileRef],
+    medium: &Medium,
+    settings: &CullSettings,
+    nearest: f64,
+) -> TileLists {
     let (nx, ny) = tile_counts(camera.width, camera.height, settings.tile);
     let tiles = (nx * ny) as usize;
     let buckets = DEPTH_BUCKETS.len();
@@ -142,6 +163,26 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
     let scattering = medium.scattering();
     let mut words = vec![0u32; 4 * tiles * buckets];
     let mut listed = Vec::with_capacity(tiles);
+    let mut needed = vec![false; lights.len()];
+    // Per light and bucket, per channel, the least airlight it adds to a ray at least as long as
+    // the bucket before's depth (0 for profile lights, which may be dark in any direction).
+    let lower: Vec<Vec<[f64; 3]>> = lights
+        .iter()
+        .zip(&maxima)
+        .map(|(light, max)| {
+            let r0 = brume_tables::vec3::norm(sub(light.position, camera.eye));
+            (0..buckets)
+                .map(|b| match light.emitter {
+                    Emitter::Point => {
+                        let length = if b == 0 { nearest } else { DEPTH_BUCKETS[b - 1] };
+                        [0, 1, 2].map(|c| airlight_lower_bound(r0, length, max[c], medium.extinction[c], scattering[c], &medium.phase))
+                    }
+                    Emitter::Profile { .. } => [0.0; 3],
+                })
+                .collect()
+        })
+        .collect();
+    let cut_epsilon = settings.epsilon * (1.0 - SURFACE_SHARE) * LOWER_BOUND_MARGIN;
     let mut bounds: Vec<(f64, u32)> = Vec::with_capacity(lights.len());
     let mut seen = Vec::with_capacity(lights.len());
     for ty in 0..ny {
@@ -171,9 +212,12 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
                         bounds.push((factor * s.inverse_square_bound(depth), i as u32));
                     }
                 }
-                push_list(&mut words, 2 * (k * buckets + b), &mut bounds);
+                let kept = push_list(&mut words, 2 * (k * buckets + b), &mut bounds, cut_epsilon, |i| lower[i as usize][b]);
+                for &(_, i) in &bounds[..kept] {
+                    needed[i as usize] = true;
+                }
                 if depth == f64::INFINITY {
-                    listed.push(bounds.len() as u32);
+                    listed.push(kept as u32);
                 }
                 // A surface in this bucket is beyond the bucket before's depth.
                 let near = if b == 0 { 0.0 } else { DEPTH_BUCKETS[b - 1] };
@@ -184,27 +228,44 @@ pub fn build(camera: &CameraBasis, lights: &[Light], profiles: &[ProfileRef], me
                         bounds.push((bound, i as u32));
                     }
                 }
-                push_list(&mut words, 2 * ((tiles + k) * buckets + b), &mut bounds);
+                push_list(&mut words, 2 * ((tiles + k) * buckets + b), &mut bounds, 0.0, |_| [0.0; 3]);
             }
         }
     }
-    TileLists { words, listed }
+    TileLists { words, listed, needed }
 }
 
 /// Appends one list to `words` and writes its head (first word, length) at `head`: the lights
 /// of `bounds` largest first (+∞ before all; ties by index, so that the order is reproducible),
-/// each with the sum of the bounds after it, summed from the end (the smallest first).
-fn push_list(words: &mut Vec<u32>, head: usize, bounds: &mut [(f64, u32)]) {
+/// each with the sum of the bounds after it, summed from the end (the smallest first). `lower`
+/// gives, per channel, the least light that light i adds to every pixel that reads the list:
+/// the list is cut after the first entry whose rest is at most `cut_epsilon` times the sum of
+/// those up to it, where every pixel stops (the rests stay those of the whole list, so the
+/// pixels stop where they did). Returns how many entries it kept.
+fn push_list(words: &mut Vec<u32>, head: usize, bounds: &mut [(f64, u32)], cut_epsilon: f64, lower: impl Fn(u32) -> [f64; 3]) -> usize {
     bounds.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    words[head] = words.len() as u32;
-    words[head + 1] = bounds.len() as u32;
-    let first = words.len();
-    words.extend(bounds.iter().flat_map(|&(_, i)| [i, 0]));
+    let mut rests = vec![0.0; bounds.len()];
     let mut rest = 0.0;
     for (j, &(b, _)) in bounds.iter().enumerate().rev() {
-        words[first + 2 * j + 1] = f32_up(rest).to_bits();
+        rests[j] = rest;
         rest += b;
     }
+    let mut kept = bounds.len();
+    let mut least = [0.0; 3];
+    for (j, &(_, i)) in bounds.iter().enumerate() {
+        let l = lower(i);
+        least = [0, 1, 2].map(|c| least[c] + l[c]);
+        if rests[j] > 0.0 && rests[j] <= cut_epsilon * least[0].min(least[1]).min(least[2]) {
+            kept = j + 1;
+            break;
+        }
+    }
+    words[head] = words.len() as u32;
+    words[head + 1] = kept as u32;
+    for (&(_, i), &rest) in bounds.iter().zip(&rests).take(kept) {
+        words.extend([i, f32_up(rest).to_bits()]);
+    }
+    kept
 }
 
 #[cfg(test)]
@@ -266,16 +327,61 @@ mod tests {
         let medium = Medium { extinction: [0.03; 3], albedo: [0.9; 3], phase: brume_tables::Phase::Isotropic };
         let light = |z: f64, cd: f64| Light { position: [3.0, 5.0, z], intensity: [cd; 3], emitter: Emitter::Point };
         let lights = vec![light(-300.0, 5000.0), light(-20.0, 5000.0), light(-60.0, 0.0), light(30.0, 3000.0)];
-        let lists = build(&cam, &lights, &[], &medium, &CullSettings::default());
+        let lists = build(&cam, &lights, &[], &medium, &CullSettings::default(), crate::camera::NEAR);
         let (nx, ny) = tile_counts(100, 60, 16);
         assert_eq!(lists.listed.len(), (nx * ny) as usize);
-        // The airlight lists, then the surface lists (the same three lights).
-        for k in 0..2 * (nx * ny) as usize * DEPTH_BUCKETS.len() {
+        // The airlight lists, then the surface lists (the same three lights, never cut).
+        let airlight_lists = (nx * ny) as usize * DEPTH_BUCKETS.len();
+        for k in 0..2 * airlight_lists {
             let (base, n) = (lists.words[2 * k] as usize, lists.words[2 * k + 1] as usize);
-            assert_eq!(n, 3, "the dark light is left out, every other one listed");
+            let entries: Vec<u32> = (0..n).map(|j| lists.words[base + 2 * j]).collect();
             let rests: Vec<f32> = (0..n).map(|j| f32::from_bits(lists.words[base + 2 * j + 1])).collect();
-            assert!(rests.windows(2).all(|w| w[0] >= w[1]) && rests[n - 1] == 0.0, "{rests:?}");
-            assert!(!(0..n).any(|j| lists.words[base + 2 * j] == 2));
+            assert!(rests.windows(2).all(|w| w[0] >= w[1]), "{rests:?}");
+            assert!(!entries.contains(&2), "the dark light is left out");
+            assert!(entries.contains(&1) && entries.contains(&3), "the near lights are always listed: {entries:?}");
+            // A whole list ends with nothing after it; a cut one (the far light left out) with
+            // the far light's bound.
+            assert_eq!(n == 3, rests[n - 1] == 0.0, "{entries:?} {rests:?}");
+            assert!(n == 3 || k < airlight_lists, "surface lists are not cut");
         }
+        assert_eq!(lists.needed, vec![true, true, false, true]);
+    }
+
+    /// A list is cut only where every pixel stops: after its entry j, the bound of the rest is
+    /// at most the cut's ε times the lower bounds (recomputed here) of the lights up to j. A
+    /// street lamp 4 km out is in no list, and the near ones are in every one.
+    #[test]
+    fn lists_are_cut_only_where_every_pixel_stops() {
+        let cam = camera();
+        let medium = Medium { extinction: [0.03; 3], albedo: [0.9; 3], phase: brume_tables::Phase::HenyeyGreenstein { g: 0.8 } };
+        let mut lights: Vec<Light> = (0..40)
+            .map(|k| Light { position: [3.9, 5.9, -10.0 - 50.0 * k as f64], intensity: [3000.0; 3], emitter: Emitter::Point })
+            .collect();
+        lights.push(Light { position: [3.9, 5.9, -4000.0], intensity: [1e6; 3], emitter: Emitter::Point });
+        let settings = CullSettings::default();
+        let lists = build(&cam, &lights, &[], &medium, &settings, crate::camera::NEAR);
+        let (nx, ny) = tile_counts(100, 60, 16);
+        let mut cut = 0;
+        for k in 0..(nx * ny) as usize * DEPTH_BUCKETS.len() {
+            let b = k % DEPTH_BUCKETS.len();
+            let length = if b == 0 { crate::camera::NEAR } else { DEPTH_BUCKETS[b - 1] };
+            let (base, n) = (lists.words[2 * k] as usize, lists.words[2 * k + 1] as usize);
+            let rest = f32::from_bits(lists.words[base + 2 * (n - 1) + 1]) as f64;
+            let least: f64 = (0..n)
+                .map(|j| {
+                    let l = &lights[lists.words[base + 2 * j] as usize];
+                    let r0 = brume_tables::vec3::norm(sub(l.position, cam.eye));
+                    airlight_lower_bound(r0, length, l.intensity[0], 0.03, 0.027, &medium.phase)
+                })
+                .sum();
+            let eps = settings.epsilon * (1.0 - SURFACE_SHARE) * LOWER_BOUND_MARGIN;
+            assert!(rest == 0.0 || rest <= eps * least * (1.0 + 1e-6), "list {k}: rest {rest:e} against {:e}", eps * least);
+            if n < lights.len() {
+                cut += 1;
+            }
+        }
+        assert!(cut > 0, "some lists are cut");
+        assert!(!lists.needed[40], "the lamp 4 km out is in no list");
+        assert!(lists.needed[..8].iter().all(|&n| n), "the near lamps are needed: {:?}", lists.needed);
     }
 }

@@ -111,7 +111,16 @@ pub struct Renderer {
     shared: Vec<SharedFrame>,
     /// The last frame's tile lists (culling) and the state they were built for: a frame of the
     /// same camera, lights and medium reuses them (and the slot that holds them skips the write).
-    cull_lists: Option<(FrameState, std::sync::Arc<Vec<u8>>, Vec<u32>)>,
+    cull_lists: Option<CullLists>,
+}
+
+/// One frame's tile lists as the renderer keeps them: the state they were built for, their
+/// bytes (shared with the slots that hold them), and `cull::TileLists`' `listed` and `needed`.
+struct CullLists {
+    state: FrameState,
+    bytes: std::sync::Arc<Vec<u8>>,
+    listed: Vec<u32>,
+    needed: Vec<bool>,
 }
 
 /// Host memory imported with [`Renderer::import_host_memory`].
@@ -206,7 +215,7 @@ impl Renderer {
 
     /// The lights listed per tile by the last submitted frame's culling (none without it).
     pub fn cull_listed(&self) -> &[u32] {
-        self.cull_lists.as_ref().map(|(_, _, listed)| listed.as_slice()).unwrap_or_default()
+        self.cull_lists.as_ref().map(|c| c.listed.as_slice()).unwrap_or_default()
     }
 
     /// Each table the method uses and where it came from.
@@ -334,30 +343,36 @@ impl Renderer {
         }
         let e = &self.engine;
         let camera = CameraBasis::new(&state.camera, e.extent.width, e.extent.height);
-        let mut tables_ns = 0.0;
-        if let Some(t) = &mut self.frame_tables {
-            let start = std::time::Instant::now();
-            let inputs =
-                crate::methods::FrameInputs { camera: &camera, lights: &state.lights, profiles: &e.profiles, medium: &state.medium };
-            let data = t.prepare(&inputs)?;
-            slot.write_frame_tables(e, &data)?;
-            tables_ns = start.elapsed().as_secs_f64() * 1e9;
-        }
+        // The tile lists first: a profile lamp that no list holds needs no slice tables.
         let mut cull_ns = 0.0;
         if let Some(settings) = &e.variant.cull {
             let start = std::time::Instant::now();
-            let kept = self.cull_lists.as_ref().filter(|(built_for, _, _)| built_for == state);
-            let bytes = match kept {
-                Some((_, bytes, _)) => bytes.clone(),
-                None => {
-                    let lists = crate::cull::build(&camera, &state.lights, &e.profiles, &state.medium, settings);
-                    let bytes = std::sync::Arc::new(bytemuck::cast_slice::<u32, u8>(&lists.words).to_vec());
-                    self.cull_lists = Some((state.clone(), bytes.clone(), lists.listed));
-                    bytes
-                }
-            };
+            if !self.cull_lists.as_ref().is_some_and(|c| &c.state == state) {
+                // The host's distances may be anything from 0; a raster pass's are at least the near plane's.
+                let nearest = if e.variant.compositor { 0.0 } else { crate::camera::NEAR * (1.0 - 1e-6) };
+                let lists = crate::cull::build(&camera, &state.lights, &e.profiles, &state.medium, settings, nearest);
+                let bytes = std::sync::Arc::new(bytemuck::cast_slice::<u32, u8>(&lists.words).to_vec());
+                self.cull_lists = Some(CullLists { state: state.clone(), bytes, listed: lists.listed, needed: lists.needed });
+            }
+            let lists = self.cull_lists.as_ref().expect("built above");
+            let bytes = lists.bytes.clone();
             slot.write_frame_tables(e, &[crate::methods::FrameBuffer { name: crate::cull::TILE_LISTS.name, index: 0, bytes }])?;
             cull_ns = start.elapsed().as_secs_f64() * 1e9;
+        }
+        let mut tables_ns = 0.0;
+        if let Some(t) = &mut self.frame_tables {
+            let start = std::time::Instant::now();
+            let needed = e.variant.cull.and(self.cull_lists.as_ref()).map(|c| c.needed.as_slice());
+            let inputs = crate::methods::FrameInputs {
+                camera: &camera,
+                lights: &state.lights,
+                profiles: &e.profiles,
+                medium: &state.medium,
+                needed,
+            };
+            let data = t.prepare(&inputs)?;
+            slot.write_frame_tables(e, &data)?;
+            tables_ns = start.elapsed().as_secs_f64() * 1e9;
         }
         if let (Some(host), Some(upload)) = (host, &mut slot.host) {
             upload.surface.write(host.surface)?;

@@ -31,6 +31,42 @@ pub fn phase_max(phase: &Phase) -> f64 {
     phase.eval(1.0).max(phase.eval(-1.0))
 }
 
+/// The smallest value of a phase function: at α = 0 or π for those monotone in cos α
+/// (isotropic, Henyey–Greenstein, Nishita's), at α = π/2 for Rayleigh's 1 + cos²α.
+pub fn phase_min(phase: &Phase) -> f64 {
+    phase.eval(1.0).min(phase.eval(-1.0)).min(phase.eval(0.0))
+}
+
+/// Pieces of the Riemann sum in [`airlight_lower_bound`].
+const LOWER_BOUND_PIECES: usize = 24;
+
+/// A lower bound on the airlight (cd/m²) that a point light of `intensity` candela at distance
+/// `r0` from the eye adds to every ray from the eye at least `length` metres long, whatever its
+/// direction: along any ray r ≤ r0 + t and t + r ≤ r0 + 2t (the triangle inequality), and
+/// p ≥ p_min, so
+///
+///   A ≥ σs · p_min · I ∫_0^L e^{-σt (r0 + 2t)} / (r0 + t)² dt,
+///
+/// whose integrand decreases with t: on each piece it is at least its value at the piece's far
+/// end (pieces graded towards the eye, where it changes fastest). It is the airlight of a ray
+/// pointing straight away from the light, where the light is scattered back at α = π.
+pub fn airlight_lower_bound(r0: f64, length: f64, intensity: f64, sigma_t: f64, sigma_s: f64, phase: &Phase) -> f64 {
+    if !(length > 0.0) || sigma_s == 0.0 || intensity == 0.0 {
+        return 0.0;
+    }
+    let length = length.min(r0 + 50.0 / sigma_t.max(1e-300));
+    let n = LOWER_BOUND_PIECES as f64;
+    let mut sum = 0.0;
+    let mut t0 = 0.0;
+    for k in 1..=LOWER_BOUND_PIECES {
+        let t1 = length * (k as f64 / n).powi(2);
+        let r = r0 + t1;
+        sum += (t1 - t0) * (-sigma_t * (r0 + 2.0 * t1)).exp() / (r * r);
+        t0 = t1;
+    }
+    sigma_s * phase_min(phase) * intensity * sum * (1.0 - 1e-9)
+}
+
 /// Where a light is seen from a tile: its distance from the eye and the smallest angle between
 /// it and any ray of the tile.
 #[derive(Clone, Copy, Debug)]
@@ -394,6 +430,48 @@ mod tests {
         let through = TileCone { half_angle: 0.8, ..tile };
         assert_eq!(LightFromTile::new(&through, [3.0, 0.0, -4.0]).surface_bound(100.0, 0.03, 0.0, 10.0), f64::INFINITY);
         assert_eq!(seen.surface_bound(0.0, 0.03, 0.0, 10.0), 0.0);
+    }
+
+    /// The lower bound is never above the airlight of any ray at least that long: 3000 random
+    /// lights, media and lengths, 16 rays each in any direction; at its tightest (a ray straight
+    /// away from the light) it is close to the truth.
+    #[test]
+    fn the_lower_bound_never_overestimates_the_integrator() {
+        let mut rng = Rng(2026_12_22);
+        let (mut checked, mut tightest) = (0, 0.0f64);
+        for _ in 0..3000 {
+            let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
+            let light = add(eye, scale(rng.unit(), rng.log_range(0.01, 800.0)));
+            let r0 = norm(sub(light, eye));
+            let length = rng.log_range(0.5, 3000.0);
+            let sigma_t = rng.log_range(1e-4, 0.5);
+            let sigma_s = sigma_t * rng.range(0.01, 1.0);
+            let phase = phase(&mut rng);
+            let intensity = rng.log_range(1.0, 1e6);
+            let lower = airlight_lower_bound(r0, length, intensity, sigma_t, sigma_s, &phase);
+            assert!(lower > 0.0 || (-sigma_t * r0).exp() < 1e-300, "a lit medium has a positive lower bound");
+            for k in 0..16 {
+                // The first ray points straight away from the light, where the bound is tightest.
+                let v = if k == 0 { normalize(sub(eye, light)) } else { rng.unit() };
+                let d = match k {
+                    0 => length,
+                    _ if rng.next() < 0.25 => f64::INFINITY,
+                    _ => length * rng.range(1.0, 3.0),
+                };
+                let a = point_airlight(&RayLight::new(eye, v, d, light), sigma_t, sigma_s, intensity, &phase);
+                let truth = a.value - a.error.abs();
+                assert!(
+                    lower <= truth,
+                    "over-estimate: {lower:e} > {truth:e} (light {light:?}, length {length}, ray {v:?}, d {d}, {phase:?})"
+                );
+                if k == 0 && phase == Phase::Isotropic {
+                    tightest = tightest.max(lower / truth);
+                }
+                checked += 1;
+            }
+        }
+        println!("{checked} rays checked; tightest lower bound / truth {tightest:.3}");
+        assert!(tightest > 0.8, "straight away from an isotropic light the bound should be near the truth ({tightest})");
     }
 
     #[test]

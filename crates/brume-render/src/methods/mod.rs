@@ -72,6 +72,9 @@ pub struct FrameInputs<'a> {
     pub lights: &'a [crate::scene::Light],
     pub profiles: &'a [ProfileRef],
     pub medium: &'a crate::scene::Medium,
+    /// With culling, per light: whether any pixel may evaluate it (`cull::TileLists::needed`);
+    /// a light that none may needs no tables this frame.
+    pub needed: Option<&'a [bool]>,
 }
 
 /// The element type of a per-frame buffer.
@@ -122,6 +125,8 @@ pub struct FrameTableStats {
     /// Slices over all lamps, and the bytes of all tables.
     pub slices: usize,
     pub bytes: usize,
+    /// Lamps left without tables: no pixel of the frame may evaluate them (culling).
+    pub skipped: usize,
 }
 
 /// An airlight method.

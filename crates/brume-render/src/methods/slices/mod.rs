@@ -343,11 +343,18 @@ impl FrameTables for SliceTables {
         let mut built = 0;
         let mut cache: Vec<(PoseKey, std::sync::Arc<LampTables>, PackedFloats)> = Vec::new();
         let mut tables: Vec<Option<(std::sync::Arc<LampTables>, PackedFloats)>> = Vec::with_capacity(frame.lights.len());
-        for light in frame.lights {
+        let mut skipped = 0;
+        for (i, light) in frame.lights.iter().enumerate() {
             let Emitter::Profile { profile, frame: light_frame } = &light.emitter else {
                 tables.push(None);
                 continue;
             };
+            // Culled from every pixel's list: the shader never reads its tables.
+            if frame.needed.is_some_and(|n| !n[i]) {
+                tables.push(None);
+                skipped += 1;
+                continue;
+            }
             let key = PoseKey::new(camera, light, sigma_t);
             // A lamp that shares another's pose and profile in this frame shares its tables.
             if let Some((_, t, packed)) = cache.iter().find(|(k, _, _)| k.matches(&key)) {
@@ -437,6 +444,7 @@ impl FrameTables for SliceTables {
             kept: self.cache.len() - built,
             slices: self.cache.iter().map(|(_, t, _)| t.slices()).sum(),
             bytes: self.cache.iter().map(|(_, t, _)| t.bytes()).sum(),
+            skipped,
         };
         let mut out = vec![
             FrameBuffer { name: "slice_lamps", index: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&lamps).to_vec()) },
