@@ -246,6 +246,33 @@ mod tests {
         }
     }
 
+    /// What a test of an upper bound has checked: samples, finite bounds, the tightest ratio.
+    struct Tally {
+        checked: usize,
+        finite: usize,
+        tightest: f64,
+    }
+
+    impl Tally {
+        fn new() -> Tally {
+            Tally { checked: 0, finite: 0, tightest: f64::INFINITY }
+        }
+        /// One bound, before its samples.
+        fn bound(&mut self, bound: f64) {
+            if bound.is_finite() {
+                self.finite += 1;
+            }
+        }
+        /// One sample: `truth` must not exceed `bound` (`what` says where, when it does).
+        fn sample(&mut self, truth: f64, bound: f64, what: impl Fn() -> String) {
+            assert!(truth <= bound, "under-estimate: {truth:e} > bound {bound:e} ({})", what());
+            if truth > 0.0 && bound.is_finite() {
+                self.tightest = self.tightest.min(bound / truth);
+            }
+            self.checked += 1;
+        }
+    }
+
     /// A direction within `half_angle` of `axis`, uniform in solid angle.
     fn in_cone(rng: &mut Rng, axis: Vec3, half_angle: f64) -> Vec3 {
         let helper = if axis[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
@@ -273,7 +300,7 @@ mod tests {
     #[test]
     fn the_bound_never_underestimates_the_integrator() {
         let mut rng = Rng(2026_12_17);
-        let (mut checked, mut finite, mut tightest) = (0, 0, f64::INFINITY);
+        let mut tally = Tally::new();
         for _ in 0..3000 {
             let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
             let axis = rng.unit();
@@ -293,24 +320,17 @@ mod tests {
             let phase = phase(&mut rng);
             let intensity = rng.log_range(1.0, 1e6);
             let bound = airlight_bound(&tile, light, intensity, sigma_t, sigma_s, &phase);
-            if bound.is_finite() {
-                finite += 1;
-            }
+            tally.bound(bound);
             for _ in 0..16 {
                 let v = in_cone(&mut rng, axis, half_angle);
                 let d = if max_distance.is_finite() { max_distance * rng.next().max(1e-9) } else { f64::INFINITY };
                 let a = point_airlight(&RayLight::new(eye, v, d, light), sigma_t, sigma_s, intensity, &phase);
-                let truth = a.value + a.error.abs();
-                assert!(
-                    truth <= bound,
-                    "under-estimate: {truth:e} > bound {bound:e} (tile {tile:?}, light {light:?}, σt {sigma_t}, σs {sigma_s}, {phase:?}, d {d})"
-                );
-                if truth > 0.0 && bound.is_finite() {
-                    tightest = tightest.min(bound / truth);
-                }
-                checked += 1;
+                tally.sample(a.value + a.error.abs(), bound, || {
+                    format!("tile {tile:?}, light {light:?}, σt {sigma_t}, σs {sigma_s}, {phase:?}, d {d}")
+                });
             }
         }
+        let Tally { checked, finite, tightest } = tally;
         println!("{checked} rays checked; {finite} of 3000 tiles had a finite bound; tightest bound / truth {tightest:.3}");
         assert!(finite > 1000, "the bound must be finite for most tiles to be of use ({finite})");
     }
@@ -321,7 +341,7 @@ mod tests {
     #[test]
     fn the_grid_bound_never_underestimates_the_integrator_at_the_grid_rays() {
         let mut rng = Rng(2026_12_18);
-        let (mut checked, mut finite, mut tightest) = (0, 0, f64::INFINITY);
+        let mut tally = Tally::new();
         for _ in 0..2000 {
             let forward = rng.unit();
             let helper = if forward[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
@@ -346,24 +366,18 @@ mod tests {
             let phase = phase(&mut rng);
             let intensity = rng.log_range(1.0, 1e6);
             let bound = seen.medium_factor(intensity, sigma_t, sigma_s, &phase) * seen.inverse_square_bound(max_distance);
-            if bound.is_finite() {
-                finite += 1;
-            }
+            tally.bound(bound);
             for i in 0..nx {
                 for j in 0..ny {
                     let (x, y) = (x0 + dx * i as f64, y0 + dy * j as f64);
                     let v = normalize(add(forward, add(scale(right, x), scale(up, y))));
                     let d = if max_distance.is_finite() { max_distance * rng.next().max(1e-9) } else { f64::INFINITY };
                     let a = point_airlight(&RayLight::new(eye, v, d, light), sigma_t, sigma_s, intensity, &phase);
-                    let truth = a.value + a.error.abs();
-                    assert!(truth <= bound, "under-estimate: {truth:e} > bound {bound:e} (grid {grid:?}, light {light:?}, ray ({i}, {j}))");
-                    if truth > 0.0 && bound.is_finite() {
-                        tightest = tightest.min(bound / truth);
-                    }
-                    checked += 1;
+                    tally.sample(a.value + a.error.abs(), bound, || format!("grid {grid:?}, light {light:?}, ray ({i}, {j})"));
                 }
             }
         }
+        let Tally { checked, finite, tightest } = tally;
         println!("{checked} grid rays checked; {finite} of 2000 grids had a finite bound; tightest bound / truth {tightest:.3}");
         assert!(finite > 1500, "lights between the rays must get a finite bound ({finite})");
     }
@@ -374,7 +388,7 @@ mod tests {
     #[test]
     fn the_surface_bound_never_underestimates_a_lit_point() {
         let mut rng = Rng(2026_12_21);
-        let (mut checked, mut finite, mut tightest) = (0, 0, f64::INFINITY);
+        let mut tally = Tally::new();
         for _ in 0..3000 {
             let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
             let axis = rng.unit();
@@ -393,9 +407,7 @@ mod tests {
             let intensity = rng.log_range(1.0, 1e6);
             let seen = LightFromTile::new(&tile, light);
             let bound = seen.surface_bound(intensity, sigma_t, near, far);
-            if bound.is_finite() {
-                finite += 1;
-            }
+            tally.bound(bound);
             for _ in 0..16 {
                 let v = in_cone(&mut rng, axis, half_angle);
                 let t = if far.is_finite() { near + (far - near) * rng.next() } else { near + rng.log_range(0.01, 5000.0) };
@@ -403,13 +415,10 @@ mod tests {
                 let r = norm(sub(light, point));
                 // The most a point can get: its normal facing the light (cos β = 1).
                 let truth = intensity / (r * r) * (-sigma_t * (r + t)).exp();
-                assert!(truth <= bound, "under-estimate: {truth:e} > bound {bound:e} (tile {tile:?}, light {light:?}, t {t}, near {near})");
-                if truth > 0.0 && bound.is_finite() {
-                    tightest = tightest.min(bound / truth);
-                }
-                checked += 1;
+                tally.sample(truth, bound, || format!("tile {tile:?}, light {light:?}, t {t}, near {near}"));
             }
         }
+        let Tally { checked, finite, tightest } = tally;
         println!("{checked} points checked; {finite} of 3000 tiles had a finite bound; tightest bound / truth {tightest:.4}");
         assert!(finite > 2000, "the bound must be finite for most tiles ({finite})");
         assert!(tightest < 1.01, "at its tightest the bound should be close to the truth ({tightest})");
