@@ -33,13 +33,51 @@ pub fn explain(renderer: &Renderer) {
     println!("passes: {}", pass_names(renderer));
 }
 
-/// The first frame of `scene` on the GPU; `before` sees the renderer first (`--explain`). An
-/// error for a validation error, and for a non-finite value (nothing is written then).
-pub fn render_gpu(scene: &Scene, options: &RendererOptions, before: &dyn Fn(&Renderer)) -> Result<FrameImages> {
+/// What culling did in a frame, in lines: lights listed per tile, lights culled from the whole
+/// frame, lights evaluated per pixel by the scatter pass and per surface pixel by the raster
+/// pass (empty without culling).
+pub fn culling_summary(renderer: &Renderer, frame: &FrameImages) -> Vec<String> {
+    if renderer.variant().cull.is_none() {
+        return Vec::new();
+    }
+    let stats = |v: &[f64]| (v.iter().sum::<f64>() / v.len().max(1) as f64, v.iter().copied().fold(0.0, f64::max));
+    let listed: Vec<f64> = renderer.cull_listed().iter().map(|&n| n as f64).collect();
+    let needed = renderer.cull_needed();
+    let lights = needed.len();
+    let (listed_mean, listed_max) = stats(&listed);
+    let mut lines = vec![format!(
+        "{} tiles: lights listed per tile mean {listed_mean:.1}, max {listed_max} of {lights}; {} light(s) in no tile's list (culled from the whole frame)",
+        listed.len(),
+        needed.iter().filter(|&&n| !n).count()
+    )];
+    let evaluated: Vec<f64> = frame.lights_evaluated.iter().map(|&x| x as f64).collect();
+    if !evaluated.is_empty() {
+        let (mean, max) = stats(&evaluated);
+        lines.push(format!("scatter pass: lights evaluated per pixel mean {mean:.2}, max {max} of {lights}"));
+    }
+    let lit: Vec<f64> = frame.surface_lights_evaluated.iter().filter(|&&x| x > 0.0).map(|&x| x as f64).collect();
+    if !lit.is_empty() {
+        let (mean, max) = stats(&lit);
+        lines.push(format!("raster pass: lights evaluated per surface pixel mean {mean:.2}, max {max} of {lights}"));
+    }
+    lines
+}
+
+/// The first frame of `scene` on the GPU; with `explain`, what the renderer was built for
+/// first and what culling did after (`--explain`). An error for a validation error, and for a
+/// non-finite value (nothing is written then).
+pub fn render_gpu(scene: &Scene, options: &RendererOptions, show: bool) -> Result<FrameImages> {
     let mut renderer = Renderer::new(scene, options)?;
-    before(&renderer);
+    if show {
+        explain(&renderer);
+    }
     let (frame, times) = renderer.render(&FrameState::of_scene(scene))?;
     check_validation(&renderer)?;
+    if show {
+        for line in culling_summary(&renderer, &frame) {
+            println!("culling: {line}");
+        }
+    }
     tracing::info!("raster {:.3} ms, scatter {:.3} ms (GPU)", times.raster_ns / 1e6, times.scatter_ns / 1e6);
     finite(frame)
 }

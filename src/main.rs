@@ -3,7 +3,7 @@
 mod frame_loop;
 mod report;
 
-use brume_cli::{check_validation, explain, pass_names, render_gpu, render_reference};
+use brume_cli::{check_validation, culling_summary, pass_names, render_gpu, render_reference};
 
 use anyhow::{bail, Result};
 use brume_reference::{compare, probe, stability};
@@ -195,11 +195,7 @@ fn render(
     } else {
         // One frame: one slot is enough.
         let options = RendererOptions { frames_in_flight: 1, ..options(cli, no_prune, method)? };
-        render_gpu(&scene, &options, &|r| {
-            if show {
-                explain(r)
-            }
-        })?
+        render_gpu(&scene, &options, show)?
     };
     exr_io::write(&target, &frame)?;
     println!("wrote {} ({}x{})", output.display(), frame.width, frame.height);
@@ -327,31 +323,14 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
         );
     }
     if renderer.variant().cull.is_some() {
-        let listed = renderer.cull_listed();
-        let mean = listed.iter().map(|&n| n as f64).sum::<f64>() / listed.len().max(1) as f64;
-        let evaluated = &last.lights_evaluated;
-        let pixels = evaluated.len().max(1) as f64;
+        for (k, line) in culling_summary(&renderer, &last).iter().enumerate() {
+            println!("{}{line}", if k == 0 { "culling    " } else { "           " });
+        }
         println!(
-            "culling    {} tiles: lights listed per tile mean {:.1}, max {}; evaluated per pixel mean {:.2}, max {} of {}; \
-             tile lists built in {:.2} ms when the camera moves (first frame), {:.2} ms kept (host, f64)",
-            listed.len(),
-            mean,
-            listed.iter().max().copied().unwrap_or(0),
-            evaluated.iter().map(|&x| x as f64).sum::<f64>() / pixels,
-            evaluated.iter().copied().fold(0.0f32, f32::max),
-            scene.lights.len(),
+            "           tile lists built in {:.2} ms when the camera moves (first frame), {:.2} ms kept (host, f64)",
             first.cull_ns / 1e6,
             median(cull_build.clone()) / 1e6
         );
-        let lit: Vec<f64> = last.surface_lights_evaluated.iter().filter(|&&x| x > 0.0).map(|&x| x as f64).collect();
-        if !lit.is_empty() {
-            println!(
-                "           surface lighting (raster pass): lights evaluated per surface pixel mean {:.2}, max {} of {}",
-                lit.iter().sum::<f64>() / lit.len() as f64,
-                lit.iter().copied().fold(0.0, f64::max),
-                scene.lights.len()
-            );
-        }
     }
     println!("median GPU time over {frames} frames (timestamp queries):");
     println!("  raster   {:>9.3} ms", median(raster) / 1e6);

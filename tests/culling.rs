@@ -111,3 +111,24 @@ fn culling_the_city_leaves_out_less_than_epsilon() {
     assert!(culled.all_finite() && all.all_finite());
     assert!(m < scene.lights.len() as f64 / 3.0, "culling the city evaluates {m} lights per pixel");
 }
+
+/// `brume render --explain` says what culling did: lights per tile, lights culled from the
+/// whole frame, lights evaluated per pixel by both passes.
+#[test]
+fn explain_reports_the_lights_culling_kept() {
+    let dir = common::temp_dir("culling-explain");
+    let out = dir.join("street.exr");
+    let scene = common::root().join("tests/scenes/many-lamps.toml");
+    let r = common::brume().args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--explain"]).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = String::from_utf8_lossy(&r.stdout);
+    for needle in [
+        "culling: ",
+        "tiles: lights listed per tile mean",
+        "in no tile's list",
+        "scatter pass: lights evaluated per pixel mean",
+        "raster pass: lights evaluated per surface pixel mean",
+    ] {
+        assert!(text.contains(needle), "--explain lacks {needle:?}:\n{text}");
+    }
+}

@@ -229,7 +229,7 @@ fn write_case(dir: &Path, c: &Case) -> std::path::PathBuf {
 fn render_path(scene_path: &Path, out: &Path) -> anyhow::Result<(brume_render::Scene, brume_render::FrameImages)> {
     let scene = brume_render::Scene::load(scene_path)?;
     let target = brume_render::output::check(out, &scene.inputs)?;
-    let frame = brume_cli::render_gpu(&scene, &options(), &|_| {})?;
+    let frame = brume_cli::render_gpu(&scene, &options(), false)?;
     brume_render::exr_io::write(&target, &frame)?;
     Ok((scene, frame))
 }

@@ -218,6 +218,12 @@ impl Renderer {
         self.cull_lists.as_ref().map(|c| c.listed.as_slice()).unwrap_or_default()
     }
 
+    /// Per light, whether the last submitted frame's culling listed it for any tile (none
+    /// without culling): a light that no tile lists is culled from the whole frame.
+    pub fn cull_needed(&self) -> &[bool] {
+        self.cull_lists.as_ref().map(|c| c.needed.as_slice()).unwrap_or_default()
+    }
+
     /// Each table the method uses and where it came from.
     pub fn table_sources(&self) -> &[(String, TableSource)] {
         &self.engine.table_sources
