@@ -20,7 +20,7 @@
 
 use crate::camera::CameraBasis;
 use crate::scene::{Emitter, Light, Medium, ProfileRef};
-use brume_tables::cull::{airlight_lower_bound, LightFromTile, RayGrid, TileCone};
+use brume_tables::cull::{airlight_lower_bound, tile_airlight_lower_bound, LightFromTile, RayGrid, TileCone, GRID_ANGLE_SLACK};
 use brume_tables::vec3::{angle, normalize, sub};
 
 /// Culling's settings, fixed when a renderer is built.
@@ -53,6 +53,20 @@ impl Default for CullSettings {
 /// counts on when it cuts a list: a pixel's f32 airlight may fall short of the exact value by
 /// its method's error (at most 1e-3), and this leaves 50 %.
 pub const LOWER_BOUND_MARGIN: f64 = 0.5;
+
+/// How many point lights of each list get the lower bound from where the tile sees them
+/// (`cull::tile_airlight_lower_bound`, 24 exponentials and phase values each); the rest count
+/// with the bound for any ray (`cull::airlight_lower_bound`, one per light and bucket).
+const TILE_LOWER_BOUNDS: usize = 8;
+
+/// The least length of a ray in depth bucket `b` (`nearest` for the first).
+fn bucket_length(b: usize, nearest: f64) -> f64 {
+    if b == 0 {
+        nearest
+    } else {
+        DEPTH_BUCKETS[b - 1]
+    }
+}
 
 /// The per-frame buffer of the tile lists, bound in the scatter pass.
 pub const TILE_LISTS: crate::methods::FrameBinding =
@@ -174,7 +188,7 @@ pub fn build(
             (0..buckets)
                 .map(|b| match light.emitter {
                     Emitter::Point => {
-                        let length = if b == 0 { nearest } else { DEPTH_BUCKETS[b - 1] };
+                        let length = bucket_length(b, nearest);
                         [0, 1, 2].map(|c| airlight_lower_bound(r0, length, max[c], medium.extinction[c], scattering[c], &medium.phase))
                     }
                     Emitter::Profile { .. } => [0.0; 3],
@@ -212,7 +226,35 @@ pub fn build(
                         bounds.push((factor * s.inverse_square_bound(depth), i as u32));
                     }
                 }
-                let kept = push_list(&mut words, 2 * (k * buckets + b), &mut bounds, cut_epsilon, |i| lower[i as usize][b]);
+                // The first point lights of the list (the near ones, which carry the sum) get the
+                // tighter bound from where this tile sees them.
+                let length = bucket_length(b, nearest);
+                let mut tile_bounds_left = TILE_LOWER_BOUNDS;
+                let kept = push_list(&mut words, 2 * (k * buckets + b), &mut bounds, cut_epsilon, |i| {
+                    let i = i as usize;
+                    let plain = lower[i][b];
+                    if !matches!(lights[i].emitter, Emitter::Point) || tile_bounds_left == 0 {
+                        return plain;
+                    }
+                    tile_bounds_left -= 1;
+                    let s = &seen[i].0;
+                    let phi = angle(sub(lights[i].position, camera.eye), cone.axis);
+                    let (gamma_min, gamma_max) = (s.gamma - GRID_ANGLE_SLACK, phi + cone.half_angle + GRID_ANGLE_SLACK);
+                    [0, 1, 2].map(|c| {
+                        let m = &maxima[i];
+                        let tile = tile_airlight_lower_bound(
+                            s.r0,
+                            gamma_min,
+                            gamma_max,
+                            length,
+                            m[c],
+                            medium.extinction[c],
+                            scattering[c],
+                            &medium.phase,
+                        );
+                        plain[c].max(tile)
+                    })
+                });
                 for &(_, i) in &bounds[..kept] {
                     needed[i as usize] = true;
                 }
@@ -242,7 +284,13 @@ pub fn build(
 /// the list is cut after the first entry whose rest is at most `cut_epsilon` times the sum of
 /// those up to it, where every pixel stops (the rests stay those of the whole list, so the
 /// pixels stop where they did). Returns how many entries it kept.
-fn push_list(words: &mut Vec<u32>, head: usize, bounds: &mut [(f64, u32)], cut_epsilon: f64, lower: impl Fn(u32) -> [f64; 3]) -> usize {
+fn push_list(
+    words: &mut Vec<u32>,
+    head: usize,
+    bounds: &mut [(f64, u32)],
+    cut_epsilon: f64,
+    mut lower: impl FnMut(u32) -> [f64; 3],
+) -> usize {
     bounds.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut rests = vec![0.0; bounds.len()];
     let mut rest = 0.0;
@@ -347,13 +395,17 @@ mod tests {
         assert_eq!(lists.needed, vec![true, true, false, true]);
     }
 
-    /// A list is cut only where every pixel stops: after its entry j, the bound of the rest is
-    /// at most the cut's ε times the lower bounds (recomputed here) of the lights up to j. A
-    /// street lamp 4 km out is in no list, and the near ones are in every one.
+    /// A list is cut only where every pixel stops: after its last entry, the bound of the rest
+    /// is at most the scatter pass's ε times the integrator's airlight of the lights kept, on
+    /// pixel rays of the bucket's least length (a longer ray has more). A street lamp 4 km out
+    /// is in no list, and the near ones are in every one.
     #[test]
     fn lists_are_cut_only_where_every_pixel_stops() {
+        use brume_tables::geometry::RayLight;
+        use brume_tables::reference::point_airlight;
         let cam = camera();
-        let medium = Medium { extinction: [0.03; 3], albedo: [0.9; 3], phase: brume_tables::Phase::HenyeyGreenstein { g: 0.8 } };
+        let phase = brume_tables::Phase::HenyeyGreenstein { g: 0.8 };
+        let medium = Medium { extinction: [0.03; 3], albedo: [0.9; 3], phase };
         let mut lights: Vec<Light> = (0..40)
             .map(|k| Light { position: [3.9, 5.9, -10.0 - 50.0 * k as f64], intensity: [3000.0; 3], emitter: Emitter::Point })
             .collect();
@@ -361,23 +413,33 @@ mod tests {
         let settings = CullSettings::default();
         let lists = build(&cam, &lights, &[], &medium, &settings, crate::camera::NEAR);
         let (nx, ny) = tile_counts(100, 60, 16);
+        let buckets = DEPTH_BUCKETS.len();
         let mut cut = 0;
-        for k in 0..(nx * ny) as usize * DEPTH_BUCKETS.len() {
-            let b = k % DEPTH_BUCKETS.len();
-            let length = if b == 0 { crate::camera::NEAR } else { DEPTH_BUCKETS[b - 1] };
+        for k in 0..(nx * ny) as usize * buckets {
+            let (tile, b) = ((k / buckets) as u32, k % buckets);
             let (base, n) = (lists.words[2 * k] as usize, lists.words[2 * k + 1] as usize);
             let rest = f32::from_bits(lists.words[base + 2 * (n - 1) + 1]) as f64;
-            let least: f64 = (0..n)
-                .map(|j| {
-                    let l = &lights[lists.words[base + 2 * j] as usize];
-                    let r0 = brume_tables::vec3::norm(sub(l.position, cam.eye));
-                    airlight_lower_bound(r0, length, l.intensity[0], 0.03, 0.027, &medium.phase)
-                })
-                .sum();
-            let eps = settings.epsilon * (1.0 - SURFACE_SHARE) * LOWER_BOUND_MARGIN;
-            assert!(rest == 0.0 || rest <= eps * least * (1.0 + 1e-6), "list {k}: rest {rest:e} against {:e}", eps * least);
             if n < lights.len() {
                 cut += 1;
+            }
+            if rest == 0.0 {
+                continue;
+            }
+            // The tile's corner and middle pixels.
+            let (tx, ty) = (tile % nx, tile / nx);
+            let (x1, y1) = (((tx + 1) * 16).min(100) - 1, ((ty + 1) * 16).min(60) - 1);
+            for (x, y) in [(tx * 16, ty * 16), (x1, ty * 16), (tx * 16, y1), (x1, y1), ((tx * 16 + x1) / 2, (ty * 16 + y1) / 2)] {
+                let v = normalize(cam.ray(x, y));
+                let has: f64 = (0..n)
+                    .map(|j| {
+                        let l = &lights[lists.words[base + 2 * j] as usize];
+                        let ray = RayLight::new(cam.eye, v, bucket_length(b, crate::camera::NEAR), l.position);
+                        let a = point_airlight(&ray, 0.03, 0.027, l.intensity[0], &phase);
+                        a.value - a.error.abs()
+                    })
+                    .sum();
+                let eps = settings.epsilon * (1.0 - SURFACE_SHARE);
+                assert!(rest <= eps * has, "list {k}, pixel ({x}, {y}): rest {rest:e} above {:e}: a pixel would not stop", eps * has);
             }
         }
         assert!(cut > 0, "some lists are cut");

@@ -67,6 +67,58 @@ pub fn airlight_lower_bound(r0: f64, length: f64, intensity: f64, sigma_t: f64, 
     sigma_s * phase_min(phase) * intensity * sum * (1.0 - 1e-9)
 }
 
+/// A lower bound on the airlight (cd/m²) that a point light of `intensity` candela adds to
+/// every ray of a tile at least `length` metres long, from where the tile sees it: `r0` from
+/// the eye, every ray at an angle from γ_min to γ_max (radians) from the direction to it. On a
+/// ray at angle γ (c = cos γ), r(t)² = (t − R0 c)² + R0² (1 − c²) falls with c and is convex in
+/// t, so on a piece [t0, t1] r ≤ R_hi, the larger of r(t0) and r(t1) at γ_max; and
+/// cos α = (R0 c − t) / r(t) falls with t (its t-derivative is −R0² (1 − c²) / r³) and, in c,
+/// rises then falls (its c-derivative has the sign of R0 − t c), so over the piece and the
+/// tile's rays it is least at t1 and γ_min or γ_max. A phase function that grows with cos α
+/// (isotropic, Henyey–Greenstein with g ≥ 0, Nishita's) is at least its value there; the others
+/// are at least `phase_min`. Each piece adds Δt e^{-σt (t1 + R_hi)} p / R_hi².
+pub fn tile_airlight_lower_bound(
+    r0: f64,
+    gamma_min: f64,
+    gamma_max: f64,
+    length: f64,
+    intensity: f64,
+    sigma_t: f64,
+    sigma_s: f64,
+    phase: &Phase,
+) -> f64 {
+    if !(length > 0.0) || sigma_s == 0.0 || intensity == 0.0 {
+        return 0.0;
+    }
+    let grows = match *phase {
+        Phase::Isotropic | Phase::NishitaHazy | Phase::NishitaMurky => true,
+        Phase::HenyeyGreenstein { g } => g >= 0.0,
+        Phase::Rayleigh => false,
+    };
+    let (c_lo, c_hi) = (gamma_max.min(PI).cos(), gamma_min.max(0.0).cos());
+    let r = |t: f64, c: f64| ((t - r0 * c).powi(2) + r0 * r0 * (1.0 - c * c).max(0.0)).sqrt();
+    let cos_alpha = |t: f64, c: f64| {
+        let d = r(t, c);
+        if d > 0.0 {
+            ((r0 * c - t) / d).clamp(-1.0, 1.0)
+        } else {
+            -1.0
+        }
+    };
+    let length = length.min(r0 + 50.0 / sigma_t.max(1e-300));
+    let n = LOWER_BOUND_PIECES as f64;
+    let mut sum = 0.0;
+    let mut t0 = 0.0;
+    for k in 1..=LOWER_BOUND_PIECES {
+        let t1 = length * (k as f64 / n).powi(2);
+        let r_hi = r(t0, c_lo).max(r(t1, c_lo));
+        let p = if grows { phase.eval(cos_alpha(t1, c_lo).min(cos_alpha(t1, c_hi))) } else { phase_min(phase) };
+        sum += (t1 - t0) * (-sigma_t * (t1 + r_hi)).exp() * p / (r_hi * r_hi);
+        t0 = t1;
+    }
+    sigma_s * intensity * sum * (1.0 - 1e-9)
+}
+
 /// Where a light is seen from a tile: its distance from the eye and the smallest angle between
 /// it and any ray of the tile.
 #[derive(Clone, Copy, Debug)]
@@ -481,6 +533,53 @@ mod tests {
         }
         println!("{checked} rays checked; tightest lower bound / truth {tightest:.3}");
         assert!(tightest > 0.8, "straight away from an isotropic light the bound should be near the truth ({tightest})");
+    }
+
+    /// The tile's lower bound is never above the airlight of any ray of the tile at least that
+    /// long: 3000 random tiles, lights (anywhere, near the cone, in it), media and lengths, 16
+    /// rays each.
+    #[test]
+    fn the_tile_lower_bound_never_overestimates_the_integrator() {
+        let mut rng = Rng(2026_12_23);
+        let (mut checked, mut above_plain) = (0, 0);
+        for _ in 0..3000 {
+            let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
+            let axis = rng.unit();
+            let half_angle = rng.log_range(1e-4, 0.4);
+            let light = if rng.next() < 0.5 {
+                add(eye, scale(rng.unit(), rng.log_range(0.01, 800.0)))
+            } else {
+                let widened = half_angle * rng.range(0.0, 3.0);
+                let edge = in_cone(&mut rng, axis, widened);
+                add(eye, scale(edge, rng.log_range(0.01, 800.0)))
+            };
+            let to_light = sub(light, eye);
+            let r0 = norm(to_light);
+            let phi = angle(to_light, axis);
+            let (gamma_min, gamma_max) = ((phi - half_angle).max(0.0), phi + half_angle);
+            let length = rng.log_range(0.05, 3000.0);
+            let sigma_t = rng.log_range(1e-4, 0.5);
+            let sigma_s = sigma_t * rng.range(0.01, 1.0);
+            let phase = phase(&mut rng);
+            let intensity = rng.log_range(1.0, 1e6);
+            let lower = tile_airlight_lower_bound(r0, gamma_min, gamma_max, length, intensity, sigma_t, sigma_s, &phase);
+            if lower > airlight_lower_bound(r0, length, intensity, sigma_t, sigma_s, &phase) {
+                above_plain += 1;
+            }
+            for _ in 0..16 {
+                let v = in_cone(&mut rng, axis, half_angle);
+                let d = if rng.next() < 0.25 { f64::INFINITY } else { length * rng.range(1.0, 3.0) };
+                let a = point_airlight(&RayLight::new(eye, v, d, light), sigma_t, sigma_s, intensity, &phase);
+                let truth = a.value - a.error.abs();
+                assert!(
+                    lower <= truth,
+                    "over-estimate: {lower:e} > {truth:e} (light {light:?}, axis {axis:?}, half-angle {half_angle}, length {length}, ray {v:?}, d {d}, {phase:?})"
+                );
+                checked += 1;
+            }
+        }
+        println!("{checked} rays checked; the tile's bound above the plain one for {above_plain} of 3000 tiles");
+        assert!(above_plain > 1000, "the tile's bound should usually be the tighter ({above_plain})");
     }
 
     #[test]
