@@ -56,8 +56,10 @@ pub const LOWER_BOUND_MARGIN: f64 = 0.5;
 
 /// How many point lights of each list get the lower bound from where the tile sees them
 /// (`cull::tile_airlight_lower_bound`, 24 exponentials and phase values each); the rest count
-/// with the bound for any ray (`cull::airlight_lower_bound`, one per light and bucket).
-const TILE_LOWER_BOUNDS: usize = 8;
+/// with the bound for any ray (`cull::airlight_lower_bound`, one per light and bucket). On the
+/// city at 1280×720 three give the same lamps their tables as eight (22 of 52), and the lists
+/// take the host 0.62 s per moving frame instead of 1.05 s (0.51 s with none).
+const TILE_LOWER_BOUNDS: usize = 3;
 
 /// The least length of a ray in depth bucket `b` (`nearest` for the first).
 fn bucket_length(b: usize, nearest: f64) -> f64 {
