@@ -22,6 +22,7 @@ use crate::camera::CameraBasis;
 use crate::scene::{Emitter, Light, Medium, ProfileRef};
 use brume_tables::cull::{airlight_lower_bound, tile_airlight_lower_bound, LightFromTile, RayGrid, TileCone, GRID_ANGLE_SLACK};
 use brume_tables::vec3::{angle, normalize, sub};
+use rayon::prelude::*;
 
 /// Culling's settings, fixed when a renderer is built.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -177,9 +178,6 @@ pub fn build(
     let buckets = DEPTH_BUCKETS.len();
     let maxima: Vec<[f64; 3]> = lights.iter().map(|l| l.max_intensity(profiles)).collect();
     let scattering = medium.scattering();
-    let mut words = vec![0u32; 4 * tiles * buckets];
-    let mut listed = Vec::with_capacity(tiles);
-    let mut needed = vec![false; lights.len()];
     // Per light and bucket, per channel, the least airlight it adds to a ray at least as long as
     // the bucket before's depth (0 for profile lights, which may be dark in any direction).
     let lower: Vec<Vec<[f64; 3]>> = lights
@@ -199,28 +197,34 @@ pub fn build(
         })
         .collect();
     let cut_epsilon = settings.epsilon * (1.0 - SURFACE_SHARE) * LOWER_BOUND_MARGIN;
-    let mut bounds: Vec<(f64, u32)> = Vec::with_capacity(lights.len());
-    let mut seen = Vec::with_capacity(lights.len());
-    for ty in 0..ny {
-        for tx in 0..nx {
-            let k = (ty * nx + tx) as usize;
+    // Each tile's lists on their own (in parallel), then put together in tile order.
+    let tile_lists: Vec<OneTile> = (0..nx * ny)
+        .into_par_iter()
+        .map(|k| {
+            let (tx, ty) = (k % nx, k / nx);
             let cone = tile_cone(camera, tx, ty, settings.tile);
             let grid = tile_grid(camera, tx, ty, settings.tile);
+            let mut out = OneTile { entries: Vec::new(), lengths: Vec::with_capacity(2 * buckets), sky_listed: 0 };
             // Per light: where the tile sees it, and the largest medium factor of its channels.
-            seen.clear();
-            for (light, max) in lights.iter().zip(&maxima) {
-                let s = LightFromTile::new(&cone, light.position).at_least(grid.angle_lower_bound(sub(light.position, camera.eye)));
-                let factor = (0..3)
-                    .map(|c| {
-                        if scattering[c] == 0.0 || max[c] == 0.0 {
-                            0.0
-                        } else {
-                            s.medium_factor(max[c], medium.extinction[c], scattering[c], &medium.phase)
-                        }
-                    })
-                    .fold(0.0, f64::max);
-                seen.push((s, factor));
-            }
+            let seen: Vec<(LightFromTile, f64)> = lights
+                .iter()
+                .zip(&maxima)
+                .map(|(light, max)| {
+                    let s = LightFromTile::new(&cone, light.position).at_least(grid.angle_lower_bound(sub(light.position, camera.eye)));
+                    let factor = (0..3)
+                        .map(|c| {
+                            if scattering[c] == 0.0 || max[c] == 0.0 {
+                                0.0
+                            } else {
+                                s.medium_factor(max[c], medium.extinction[c], scattering[c], &medium.phase)
+                            }
+                        })
+                        .fold(0.0, f64::max);
+                    (s, factor)
+                })
+                .collect();
+            let mut bounds: Vec<(f64, u32)> = Vec::with_capacity(lights.len());
+            // The airlight lists, one per bucket.
             for (b, &depth) in DEPTH_BUCKETS.iter().enumerate() {
                 bounds.clear();
                 for (i, (s, factor)) in seen.iter().enumerate() {
@@ -232,7 +236,7 @@ pub fn build(
                 // tighter bound from where this tile sees them.
                 let length = bucket_length(b, nearest);
                 let mut tile_bounds_left = TILE_LOWER_BOUNDS;
-                let kept = push_list(&mut words, 2 * (k * buckets + b), &mut bounds, cut_epsilon, |i| {
+                let kept = push_list(&mut out.entries, &mut bounds, cut_epsilon, |i| {
                     let i = i as usize;
                     let plain = lower[i][b];
                     if !matches!(lights[i].emitter, Emitter::Point) || tile_bounds_left == 0 {
@@ -257,13 +261,13 @@ pub fn build(
                         plain[c].max(tile)
                     })
                 });
-                for &(_, i) in &bounds[..kept] {
-                    needed[i as usize] = true;
-                }
+                out.lengths.push(kept as u32);
                 if depth == f64::INFINITY {
-                    listed.push(kept as u32);
+                    out.sky_listed = kept as u32;
                 }
-                // A surface in this bucket is beyond the bucket before's depth.
+            }
+            // The surface lists: a surface in bucket b is beyond the bucket before's depth.
+            for (b, &depth) in DEPTH_BUCKETS.iter().enumerate() {
                 let near = if b == 0 { 0.0 } else { DEPTH_BUCKETS[b - 1] };
                 bounds.clear();
                 for (i, ((s, _), max)) in seen.iter().zip(&maxima).enumerate() {
@@ -272,27 +276,51 @@ pub fn build(
                         bounds.push((bound, i as u32));
                     }
                 }
-                push_list(&mut words, 2 * ((tiles + k) * buckets + b), &mut bounds, 0.0, |_| [0.0; 3]);
+                let kept = push_list(&mut out.entries, &mut bounds, 0.0, |_| [0.0; 3]);
+                out.lengths.push(kept as u32);
             }
+            out
+        })
+        .collect();
+    let mut words = vec![0u32; 4 * tiles * buckets];
+    let mut listed = Vec::with_capacity(tiles);
+    let mut needed = vec![false; lights.len()];
+    for (k, t) in tile_lists.iter().enumerate() {
+        let mut at = 0;
+        for (l, &n) in t.lengths.iter().enumerate() {
+            // Lists 0..buckets are the tile's airlight lists, the rest its surface lists.
+            let head = if l < buckets { 2 * (k * buckets + l) } else { 2 * ((tiles + k) * buckets + l - buckets) };
+            words[head] = words.len() as u32 + at as u32;
+            words[head + 1] = n;
+            if l < buckets {
+                for j in 0..n as usize {
+                    needed[t.entries[at + 2 * j] as usize] = true;
+                }
+            }
+            at += 2 * n as usize;
         }
+        listed.push(t.sky_listed);
+        words.extend(&t.entries);
     }
     TileLists { words, listed, needed }
 }
 
-/// Appends one list to `words` and writes its head (first word, length) at `head`: the lights
-/// of `bounds` largest first (+∞ before all; ties by index, so that the order is reproducible),
-/// each with the sum of the bounds after it, summed from the end (the smallest first). `lower`
-/// gives, per channel, the least light that light i adds to every pixel that reads the list:
-/// the list is cut after the first entry whose rest is at most `cut_epsilon` times the sum of
-/// those up to it, where every pixel stops (the rests stay those of the whole list, so the
-/// pixels stop where they did). Returns how many entries it kept.
-fn push_list(
-    words: &mut Vec<u32>,
-    head: usize,
-    bounds: &mut [(f64, u32)],
-    cut_epsilon: f64,
-    mut lower: impl FnMut(u32) -> [f64; 3],
-) -> usize {
+/// One tile's lists, made on their own: their entries in order (the airlight lists of each
+/// bucket, then the surface lists), their lengths, and the length of the sky's airlight list.
+struct OneTile {
+    entries: Vec<u32>,
+    lengths: Vec<u32>,
+    sky_listed: u32,
+}
+
+/// Appends one list's entries to `entries`: the lights of `bounds` largest first (+∞ before
+/// all; ties by index, so that the order is reproducible), each with the sum of the bounds
+/// after it, summed from the end (the smallest first). `lower` gives, per channel, the least
+/// light that light i adds to every pixel that reads the list: the list is cut after the first
+/// entry whose rest is at most `cut_epsilon` times the sum of those up to it, where every pixel
+/// stops (the rests stay those of the whole list, so the pixels stop where they did). Returns
+/// how many entries it kept.
+fn push_list(entries: &mut Vec<u32>, bounds: &mut [(f64, u32)], cut_epsilon: f64, mut lower: impl FnMut(u32) -> [f64; 3]) -> usize {
     bounds.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut rests = vec![0.0; bounds.len()];
     let mut rest = 0.0;
@@ -310,10 +338,8 @@ fn push_list(
             break;
         }
     }
-    words[head] = words.len() as u32;
-    words[head + 1] = kept as u32;
     for (&(_, i), &rest) in bounds.iter().zip(&rests).take(kept) {
-        words.extend([i, f32_up(rest).to_bits()]);
+        entries.extend([i, f32_up(rest).to_bits()]);
     }
     kept
 }
