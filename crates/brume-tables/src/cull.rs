@@ -325,6 +325,25 @@ mod tests {
         }
     }
 
+    /// A random eye (streets' heights), a random tile axis and half-angle (1e-4 to 0.4 rad).
+    fn random_tile_rays(rng: &mut Rng) -> (Vec3, Vec3, f64) {
+        let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
+        let axis = rng.unit();
+        (eye, axis, rng.log_range(1e-4, 0.4))
+    }
+
+    /// A light up to `reach` metres from the eye: anywhere, or (half the time) within
+    /// `widen.0` to `widen.1` times the cone's half-angle of its axis.
+    fn light_near_cone(rng: &mut Rng, eye: Vec3, axis: Vec3, half_angle: f64, widen: (f64, f64), reach: f64) -> Vec3 {
+        if rng.next() < 0.5 {
+            add(eye, scale(rng.unit(), rng.log_range(0.01, reach)))
+        } else {
+            let widened = half_angle * rng.range(widen.0, widen.1);
+            let edge = in_cone(rng, axis, widened);
+            add(eye, scale(edge, rng.log_range(0.01, reach)))
+        }
+    }
+
     /// A direction within `half_angle` of `axis`, uniform in solid angle.
     fn in_cone(rng: &mut Rng, axis: Vec3, half_angle: f64) -> Vec3 {
         let helper = if axis[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
@@ -354,19 +373,11 @@ mod tests {
         let mut rng = Rng(2026_12_17);
         let mut tally = Tally::new();
         for _ in 0..3000 {
-            let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
-            let axis = rng.unit();
-            let half_angle = rng.log_range(1e-4, 0.4);
+            let (eye, axis, half_angle) = random_tile_rays(&mut rng);
             let max_distance = if rng.next() < 0.25 { f64::INFINITY } else { rng.log_range(0.5, 3000.0) };
             let tile = TileCone { eye, axis, half_angle, max_distance };
             // Lights: anywhere, or just outside the cone's edge.
-            let light = if rng.next() < 0.5 {
-                add(eye, scale(rng.unit(), rng.log_range(0.01, 800.0)))
-            } else {
-                let widened = half_angle * rng.range(1.0, 1.5);
-                let edge = in_cone(&mut rng, axis, widened);
-                add(eye, scale(edge, rng.log_range(0.01, 800.0)))
-            };
+            let light = light_near_cone(&mut rng, eye, axis, half_angle, (1.0, 1.5), 800.0);
             let sigma_t = rng.log_range(1e-4, 0.5);
             let sigma_s = sigma_t * rng.range(0.0, 1.0);
             let phase = phase(&mut rng);
@@ -442,19 +453,11 @@ mod tests {
         let mut rng = Rng(2026_12_21);
         let mut tally = Tally::new();
         for _ in 0..3000 {
-            let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
-            let axis = rng.unit();
-            let half_angle = rng.log_range(1e-4, 0.4);
+            let (eye, axis, half_angle) = random_tile_rays(&mut rng);
             let near = if rng.next() < 0.2 { 0.0 } else { rng.log_range(0.5, 1000.0) };
             let far = if rng.next() < 0.2 { f64::INFINITY } else { near + rng.log_range(0.01, 2000.0) };
             let tile = TileCone { eye, axis, half_angle, max_distance: far };
-            let light = if rng.next() < 0.5 {
-                add(eye, scale(rng.unit(), rng.log_range(0.01, 3000.0)))
-            } else {
-                let widened = half_angle * rng.range(1.0, 1.5);
-                let edge = in_cone(&mut rng, axis, widened);
-                add(eye, scale(edge, rng.log_range(0.01, 3000.0)))
-            };
+            let light = light_near_cone(&mut rng, eye, axis, half_angle, (1.0, 1.5), 3000.0);
             let sigma_t = rng.log_range(1e-4, 0.5);
             let intensity = rng.log_range(1.0, 1e6);
             let seen = LightFromTile::new(&tile, light);
@@ -543,16 +546,8 @@ mod tests {
         let mut rng = Rng(2026_12_23);
         let (mut checked, mut above_plain) = (0, 0);
         for _ in 0..3000 {
-            let eye = [rng.range(-50.0, 50.0), rng.range(0.0, 5.0), rng.range(-50.0, 50.0)];
-            let axis = rng.unit();
-            let half_angle = rng.log_range(1e-4, 0.4);
-            let light = if rng.next() < 0.5 {
-                add(eye, scale(rng.unit(), rng.log_range(0.01, 800.0)))
-            } else {
-                let widened = half_angle * rng.range(0.0, 3.0);
-                let edge = in_cone(&mut rng, axis, widened);
-                add(eye, scale(edge, rng.log_range(0.01, 800.0)))
-            };
+            let (eye, axis, half_angle) = random_tile_rays(&mut rng);
+            let light = light_near_cone(&mut rng, eye, axis, half_angle, (0.0, 3.0), 800.0);
             let to_light = sub(light, eye);
             let r0 = norm(to_light);
             let phi = angle(to_light, axis);
