@@ -40,6 +40,23 @@ pub fn phase_min(phase: &Phase) -> f64 {
 /// Pieces of the Riemann sum in [`airlight_lower_bound`].
 const LOWER_BOUND_PIECES: usize = 24;
 
+/// Σ (t1 − t0) · `least(t0, t1)` over `LOWER_BOUND_PIECES` pieces of [0, length], graded
+/// towards the eye (t_k = length · (k/N)²), with `least` a lower bound on the integrand over its
+/// piece. Past R0 + 50/σt (where e^{-σt t} is below e^{-50}) nothing is counted: a smaller sum
+/// is still a lower bound.
+fn lower_sum(r0: f64, length: f64, sigma_t: f64, least: impl Fn(f64, f64) -> f64) -> f64 {
+    let length = length.min(r0 + 50.0 / sigma_t.max(1e-300));
+    let n = LOWER_BOUND_PIECES as f64;
+    let mut sum = 0.0;
+    let mut t0 = 0.0;
+    for k in 1..=LOWER_BOUND_PIECES {
+        let t1 = length * (k as f64 / n).powi(2);
+        sum += (t1 - t0) * least(t0, t1);
+        t0 = t1;
+    }
+    sum
+}
+
 /// A lower bound on the airlight (cd/m²) that a point light of `intensity` candela at distance
 /// `r0` from the eye adds to every ray from the eye at least `length` metres long, whatever its
 /// direction: along any ray r ≤ r0 + t and t + r ≤ r0 + 2t (the triangle inequality), and
@@ -54,16 +71,10 @@ pub fn airlight_lower_bound(r0: f64, length: f64, intensity: f64, sigma_t: f64, 
     if !(length > 0.0) || sigma_s == 0.0 || intensity == 0.0 {
         return 0.0;
     }
-    let length = length.min(r0 + 50.0 / sigma_t.max(1e-300));
-    let n = LOWER_BOUND_PIECES as f64;
-    let mut sum = 0.0;
-    let mut t0 = 0.0;
-    for k in 1..=LOWER_BOUND_PIECES {
-        let t1 = length * (k as f64 / n).powi(2);
+    let sum = lower_sum(r0, length, sigma_t, |_, t1| {
         let r = r0 + t1;
-        sum += (t1 - t0) * (-sigma_t * (r0 + 2.0 * t1)).exp() / (r * r);
-        t0 = t1;
-    }
+        (-sigma_t * (r0 + 2.0 * t1)).exp() / (r * r)
+    });
     sigma_s * phase_min(phase) * intensity * sum * (1.0 - 1e-9)
 }
 
@@ -105,17 +116,11 @@ pub fn tile_airlight_lower_bound(
             -1.0
         }
     };
-    let length = length.min(r0 + 50.0 / sigma_t.max(1e-300));
-    let n = LOWER_BOUND_PIECES as f64;
-    let mut sum = 0.0;
-    let mut t0 = 0.0;
-    for k in 1..=LOWER_BOUND_PIECES {
-        let t1 = length * (k as f64 / n).powi(2);
+    let sum = lower_sum(r0, length, sigma_t, |t0, t1| {
         let r_hi = r(t0, c_lo).max(r(t1, c_lo));
         let p = if grows { phase.eval(cos_alpha(t1, c_lo).min(cos_alpha(t1, c_hi))) } else { phase_min(phase) };
-        sum += (t1 - t0) * (-sigma_t * (t1 + r_hi)).exp() * p / (r_hi * r_hi);
-        t0 = t1;
-    }
+        (-sigma_t * (t1 + r_hi)).exp() * p / (r_hi * r_hi)
+    });
     sigma_s * intensity * sum * (1.0 - 1e-9)
 }
 
