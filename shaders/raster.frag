@@ -12,6 +12,9 @@
 #ifdef PROFILE_LIGHTS
 #include "profile.glsl"
 #endif
+#ifdef CULL
+#include "cull.glsl"
+#endif
 
 layout(location = 0) flat in vec3 plane_point;
 layout(location = 1) flat in vec3 normal;
@@ -51,13 +54,10 @@ void main() {
 #ifdef CULL
     // The tile's lights, the largest bound on the light they bring to a surface first; stop once
     // the bound of what is left is at most CULL_SURFACE_EPSILON of what this point sends to the
-    // eye so far (crates/brume-render/src/cull.rs). Its depth bucket is the scatter pass's.
-    float d = view_distance;
-    uvec2 px = uvec2(gl_FragCoord.xy);
-    uint bucket = CULL_BUCKET_OF_D;
-    uint list = CULL_SURFACE_HEADS + ((px.y / CULL_TILE) * CULL_TILES_X + px.x / CULL_TILE) * CULL_BUCKETS + bucket;
-    uint base = tile_lights.data[2u * list];
-    int count = int(tile_lights.data[2u * list + 1u]);
+    // eye so far (cull.glsl). Its depth bucket is the scatter pass's.
+    uvec2 list = cull_list(uvec2(gl_FragCoord.xy), view_distance, CULL_SURFACE_HEADS);
+    uint base = list.x;
+    int count = int(list.y);
     int evaluated = count;
     for (int j = 0; j < count; ++j) {
         uint entry = base + 2u * uint(j);

@@ -12,6 +12,9 @@
 #include "profile.glsl"
 #endif
 #include "airlight.glsl"
+#ifdef CULL
+#include "cull.glsl"
+#endif
 
 layout(local_size_x = GROUP_SIZE, local_size_y = GROUP_SIZE) in;
 
@@ -55,14 +58,10 @@ void main() {
     bool lights_done;
 #ifdef CULL
     // The tile's lights, the largest bound on their airlight first; stop once the bound of what
-    // is left is at most CULL_EPSILON of what the pixel has (crates/brume-render/src/cull.rs).
-    // One list per depth bucket (cull.rs, DEPTH_BUCKETS; CULL_BUCKET_OF_D counts the bucket
-    // depths d lies beyond). d is f32: a pixel at 3.0000001 m rounded to 3 would use the 3 m
-    // list; the bounds' 1e-9 slack and the next f32 above each bound leave room far beyond that.
-    uint bucket = CULL_BUCKET_OF_D;
-    uint list = ((px.y / CULL_TILE) * CULL_TILES_X + px.x / CULL_TILE) * CULL_BUCKETS + bucket;
-    uint base = tile_lights.data[2u * list];
-    int count = int(tile_lights.data[2u * list + 1u]);
+    // is left is at most CULL_EPSILON of what the pixel has (cull.glsl).
+    uvec2 list = cull_list(px, d, 0u);
+    uint base = list.x;
+    int count = int(list.y);
     bool stopped = false;
     for (; i < count; ++i) {
         uint entry = base + 2u * uint(i);

@@ -268,7 +268,7 @@ pub fn build(
             }
             // The surface lists: a surface in bucket b is beyond the bucket before's depth.
             for (b, &depth) in DEPTH_BUCKETS.iter().enumerate() {
-                let near = if b == 0 { 0.0 } else { DEPTH_BUCKETS[b - 1] };
+                let near = bucket_length(b, 0.0);
                 bounds.clear();
                 for (i, ((s, _), max)) in seen.iter().zip(&maxima).enumerate() {
                     let bound = (0..3).map(|c| s.surface_bound(max[c], medium.extinction[c], near, depth)).fold(0.0, f64::max);
@@ -329,13 +329,16 @@ fn push_list(entries: &mut Vec<u32>, bounds: &mut [(f64, u32)], cut_epsilon: f64
         rest += b;
     }
     let mut kept = bounds.len();
-    let mut least = [0.0; 3];
-    for (j, &(_, i)) in bounds.iter().enumerate() {
-        let l = lower(i);
-        least = [0, 1, 2].map(|c| least[c] + l[c]);
-        if rests[j] > 0.0 && rests[j] <= cut_epsilon * least[0].min(least[1]).min(least[2]) {
-            kept = j + 1;
-            break;
+    // With no ε to cut by (the surface lists) nothing is cut: no scan.
+    if cut_epsilon > 0.0 {
+        let mut least = [0.0; 3];
+        for (j, &(_, i)) in bounds.iter().enumerate() {
+            let l = lower(i);
+            least = [0, 1, 2].map(|c| least[c] + l[c]);
+            if rests[j] > 0.0 && rests[j] <= cut_epsilon * least[0].min(least[1]).min(least[2]) {
+                kept = j + 1;
+                break;
+            }
         }
     }
     for (&(_, i), &rest) in bounds.iter().zip(&rests).take(kept) {
