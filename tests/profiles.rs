@@ -78,21 +78,16 @@ fn sharp_edged_spot_matches_the_integrator() {
 /// The only type B web committed, a floodlight on a mast beside the road (its shaders hold the
 /// type B code alone). Slice tables 7.7e-3 off before 2026-12-20, at sky pixels beside the lamp
 /// whose only light is a piece in the end region that begins at the web's edge (docs/method.md,
-/// "A type B floodlight"); 1.18e-3 later that day, held to 1.5e-3. 1.04e-3 on lavapipe since the
-/// slice tables carry the edge cell's slope past each slice's crossing of the web's edge (no
-/// kink where a ray's crossing lies within a fine step of the slice's): the RGB and airlight
-/// layers are held to 1.1e-3, not 1e-3, at the one sky pixel (15, 13) where each slice reads its
-/// own integral to 6e-6 but the two are 4.9 % apart and the ray is 1.0e-3 off their linear
-/// blend. Walking such rays from 4.5 % puts the floodlight at 7.5e-4 but cost the profile
-/// report's high-beam scene 20–28 % of its scatter pass, so it was left out. `cells`: 5.4e-4.
+/// "A type B floodlight"); 1.18e-3 later that day; 1.04e-3 once the slice tables carried the
+/// edge cell's slope past each slice's crossing of the web's edge, at one sky pixel (15, 13)
+/// whose two slices were 4.9 % apart and the ray 1.0e-3 off their linear blend (held to 1.1e-3
+/// then). Since the cells whose slices still differ by 1e-2 at the level before the last take
+/// one more level (SliceLayout::last_level_tolerance, docs/method.md, "A last level of slices")
+/// every layer is held to 1e-3. `cells`: 5.4e-4.
 #[test]
 fn type_b_floodlight_matches_the_integrator() {
     let c = with_method("floodlight.toml", "table");
-    assert_layers_within_1e_3(&c, "floodlight", &["surface"]);
-    for layer in ["RGB", "airlight"] {
-        let worst = max_of(&c, layer);
-        assert!(worst < 1.1e-3, "floodlight: {layer} max relative error {worst:.3e}");
-    }
+    assert_within_1e_3(&c, "floodlight");
     let walked = with_method("floodlight.toml", "cells");
     assert_within_1e_3(&walked, "floodlight, cells");
 }

@@ -3,6 +3,7 @@
 //! measures the method's own error, apart from the GPU's f32.
 //!
 //! cargo run --release -p brume-reference --example slices_mirror -- SCENE [BASE LEVEL TOL K M F]
+//! (LLT=x sets the layout's last_level_tolerance)
 use brume_reference::reference;
 use brume_render::camera::CameraBasis;
 use brume_render::methods::slices::{self, build::SliceLayout};
@@ -22,6 +23,7 @@ fn main() {
         gammas: num(5, d.gammas),
         panels: num(6, d.panels),
         fine: num(7, d.fine),
+        last_level_tolerance: std::env::var("LLT").ok().and_then(|s| s.parse().ok()).unwrap_or(d.last_level_tolerance),
         ..d
     };
     let state = FrameState::of_scene(&scene);

@@ -70,8 +70,14 @@ pub struct SliceLayout {
     /// The deepest refinement of a base cell.
     pub max_level: u32,
     /// A midpoint slice whose moments differ from its neighbours' mean by more than this
-    /// (relative to the panel's) refines its cell.
+    /// (relative to the panel's) refines its cell, down to `max_level - 1`.
     pub refine_tolerance: f64,
+    /// The last level, `max_level`, is taken only where that difference was still above this
+    /// at the level before:
+    /// a cell that the cut-off of a beam crosses at a graze, where the light of neighbouring
+    /// slices changes faster than linearly with φ (the type B floodlight; docs/method.md,
+    /// "A last level of slices"). Elsewhere it would add half the slices for no error.
+    pub last_level_tolerance: f64,
     /// Samples of γ over the range the image needs.
     pub gammas: usize,
     /// Panels of ψ over [0, π].
@@ -88,8 +94,9 @@ pub struct SliceLayout {
 impl SliceLayout {
     pub const DEFAULT: SliceLayout = SliceLayout {
         base_slices: 256,
-        max_level: 4,
+        max_level: 5,
         refine_tolerance: 5e-4,
+        last_level_tolerance: 1e-2,
         gammas: 32,
         panels: 64,
         fine: 8,
@@ -375,7 +382,15 @@ pub fn intensity_tables(profile: &Profile, light: &LightFrame, frame: &SliceFram
             let mut level = 0;
             // The slices of the cell at the current level, both ends included.
             let mut current: Vec<(f64, SliceData)> = vec![(lo, base[c].clone()), (hi, base[(c + 1) % j0].clone())];
+            // The previous level's test (the error of the slices that this level added).
+            let mut worst_before = f64::INFINITY;
             while level < layout.max_level {
+                // The last level only where the level before it was still far off: testing
+                // every cell that reaches the level before it would cost the build that
+                // level's slices again.
+                if level + 1 == layout.max_level && worst_before <= layout.last_level_tolerance {
+                    break;
+                }
                 let mids: Vec<(f64, SliceData)> = current
                     .windows(2)
                     .map(|w| {
@@ -388,6 +403,7 @@ pub fn intensity_tables(profile: &Profile, light: &LightFrame, frame: &SliceFram
                 if worst <= layout.refine_tolerance {
                     break;
                 }
+                worst_before = worst;
                 let mut next = Vec::with_capacity(2 * current.len() - 1);
                 for (k, mid) in mids.into_iter().enumerate() {
                     next.push(std::mem::replace(&mut current[k], (0.0, (Vec::new(), Vec::new(), Vec::new()))));
