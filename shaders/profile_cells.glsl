@@ -114,6 +114,11 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
     float phi_axis = safe_atan(B_axis, A_axis);
 
     float eps = 2e-5 * max(theta1 - theta0, 1e-30);
+    // The least width of a piece: eps, doubled after each piece that was cut to it. An arc that
+    // runs along an edge of the web (a lamp's 90° cone seen by a sky ray at the horizon, 2.6 km
+    // down the city's road) finds that edge again within f32 rounding at every step, and pieces
+    // of width eps would need 1/2e-5 steps.
+    float least = eps;
     vec3 sum = vec3(0.0);
     float a = theta0;
     for (int piece = 0; piece < CELL_MAX_PIECES && a < theta1; ++piece) {
@@ -163,7 +168,7 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
                 b = min(b, next_plane_root(plane_normal(system, planes[k]), vl, hl, a + eps));
                 b = min(b, next_root(R_axis, phi_axis, cone_value(system, cones[k]), a + eps));
             }
-            b = clamp(b, a + eps, theta1);
+            b = clamp(b, a + least, theta1);
             probe = 0.5 * (a + b);
         }
         if (inside) {
@@ -172,6 +177,7 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
             for (int q = 0; q < 3; ++q) piece_sum += CELL_W[q] * angular_integrand(a + width * CELL_X[q], h, T0, sigma_t, vl, hl, profile, cell);
             sum += piece_sum * width;
         }
+        least = b - a <= least ? 2.0 * least : eps;
         a = b;
     }
     if (a < theta1) cell_walk_cut_short = true;
