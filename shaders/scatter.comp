@@ -18,6 +18,16 @@
 
 layout(local_size_x = GROUP_SIZE, local_size_y = GROUP_SIZE) in;
 
+#ifndef CULL
+// Without culling the lights are evaluated in batches of dispatches (passes/scatter.rs,
+// LIGHTS_PER_DISPATCH: lavapipe's loop budget, below): this one's lights are [first, end), and a
+// batch after the first starts from what the batches before it wrote to out_airlight.
+layout(push_constant) uniform LightBatch {
+    uint first;
+    uint end;
+} batch;
+#endif
+
 // The airlight of light i along the unit ray v to distance d. Only the light kinds the scene
 // has are compiled (POINT_LIGHTS, PROFILE_LIGHTS).
 vec3 airlight_of(int i, vec3 v, float d) {
@@ -75,10 +85,18 @@ void main() {
     lights_done = stopped || i == count;
     float evaluated = float(stopped ? i + 1 : i);
 #else
-    int count = int(frame.light_count);
+    int count = int(min(batch.end, frame.light_count));
+    i = int(batch.first);
+    float evaluated = 0.0;
+    if (i > 0) {
+        // The same sum, in the same order, as one loop over all the lights.
+        vec4 before = imageLoad(out_airlight, ivec2(px));
+        air = before.rgb;
+        evaluated = before.a;
+    }
+    evaluated += float(max(count - i, 0));
     for (; i < count; ++i) air += airlight_of(i, v, d);
-    lights_done = i == count;
-    float evaluated = float(i);
+    lights_done = i >= count;
 #endif
     // lavapipe (llvmpipe) ends every loop of an invocation silently once all its loops together
     // have run 65535 iterations (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop). A loop

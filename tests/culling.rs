@@ -30,6 +30,13 @@ fn mean(v: &[f32]) -> f64 {
 
 fn check(name: &str) {
     let (all, scene) = render(name, None);
+    // Without culling a scene of more than LIGHTS_PER_DISPATCH lights is evaluated in batches
+    // of dispatches, each adding to the one before: their sum against the integrator.
+    let cpu = brume_reference::reference::render(&scene, &FrameState::of_scene(&scene), &|| {});
+    let batches = brume_render::passes::scatter::ScatterPass::batches(false, scene.lights.len());
+    let c = brume_reference::compare::compare(&all, &cpu).expect("same size");
+    println!("{name}: --no-cull in {batches} dispatch(es): RGB max relative error {:.2e}", c.layer("RGB").expect("RGB").max);
+    common::assert_layers_within_1e_3(&c, &format!("{name} --no-cull"), &["RGB"]);
     let eps = [1e-4, 1e-2];
     let mut evaluated = Vec::new();
     for e in eps {
@@ -45,7 +52,6 @@ fn check(name: &str) {
         evaluated.push(m);
         check_surface(name, &culled, &all, e);
         if e == 1e-4 {
-            let cpu = brume_reference::reference::render(&scene, &FrameState::of_scene(&scene), &|| {});
             let c = brume_reference::compare::compare(&culled, &cpu).expect("same size");
             common::assert_layers_within_1e_3(&c, &format!("{name} culled"), &["RGB"]);
         }

@@ -84,6 +84,9 @@ pub struct FrameSlot {
     /// The shared host memory (`Renderer::shared`'s index) the command buffer is recorded
     /// with, if any.
     pub recorded_for: Option<usize>,
+    /// The scatter pass's dispatches as recorded (`ScatterPass::batches`: one per
+    /// `LIGHTS_PER_DISPATCH` lights without culling); re-recorded when a frame needs another count.
+    pub light_batches: u32,
 }
 
 impl FrameSlot {
@@ -217,6 +220,7 @@ impl FrameSlot {
             readback,
             pending: None,
             recorded_for: None,
+            light_batches: 1,
         };
         slot.record(engine, None)?;
         Ok(slot)
@@ -328,7 +332,7 @@ impl FrameSlot {
             for image in [&s.out_final, &s.out_airlight] {
                 image.discard_for_compute_writes(d, cb);
             }
-            pass.dispatch(d, cb, &pass.scatter, &s.set, engine.extent);
+            pass.dispatch_batches(d, cb, &s.set, engine.extent, self.light_batches);
             for image in [&s.out_final, &s.out_airlight] {
                 to_transfer(image, vk::ImageLayout::GENERAL, vk::AccessFlags::SHADER_WRITE, vk::PipelineStageFlags::COMPUTE_SHADER);
             }

@@ -385,7 +385,9 @@ impl Renderer {
             upload.distance.write(host.distance)?;
         }
         // A slot's command buffer copies from the upload buffers or from one shared memory.
-        if slot.recorded_for != shared {
+        let batches = crate::passes::scatter::ScatterPass::batches(e.variant.cull.is_some(), state.lights.len());
+        if slot.recorded_for != shared || slot.light_batches != batches {
+            slot.light_batches = batches;
             slot.record(e, shared.map(|k| &self.shared[k]))?;
             slot.recorded_for = shared;
         }

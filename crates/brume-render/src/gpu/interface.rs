@@ -40,6 +40,10 @@ pub enum Slot {
     WriteImage {
         format: &'static str,
     },
+    /// A read/write `image2D` with a format qualifier.
+    Image {
+        format: &'static str,
+    },
 }
 
 impl Slot {
@@ -50,7 +54,7 @@ impl Slot {
                 vk::DescriptorType::STORAGE_BUFFER
             }
             Slot::Sampler2D | Slot::Sampler2DArray => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            Slot::WriteImage { .. } => vk::DescriptorType::STORAGE_IMAGE,
+            Slot::WriteImage { .. } | Slot::Image { .. } => vk::DescriptorType::STORAGE_IMAGE,
         }
     }
 }
@@ -138,6 +142,7 @@ impl Interface {
                 Slot::Sampler2D => format!("layout({at}) uniform sampler2D {name};\n"),
                 Slot::Sampler2DArray => format!("layout({at}) uniform sampler2DArray {name};\n"),
                 Slot::WriteImage { format } => format!("layout({at}, {format}) uniform writeonly image2D {name};\n"),
+                Slot::Image { format } => format!("layout({at}, {format}) uniform image2D {name};\n"),
             });
         }
         out

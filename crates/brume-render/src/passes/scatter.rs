@@ -26,6 +26,19 @@ impl ScatterShaders {
     }
 }
 
+/// The most lights one dispatch of the scatter pass evaluates per pixel without culling: more
+/// are split into batches of dispatches, each adding its lights' airlight to what the batches
+/// before it wrote (`scatter.comp`, `LightBatch`). lavapipe ends every loop of an invocation
+/// once all its loops together have run 65 535 iterations, and 142 lights at one pixel (the
+/// city, 52 of them profile lamps, some walked) ran past that (docs/culling.md, "The city").
+/// A walk is capped at about a thousand pieces (`methods::table::cell_max_pieces`), so 16 lamps
+/// that all walk stay within the budget. A culled pass evaluates only its tile's list, in one
+/// dispatch.
+pub const LIGHTS_PER_DISPATCH: u32 = 16;
+
+/// The push constant of the scatter pass: the lights `[first, end)` of this dispatch.
+pub const LIGHT_BATCH_BYTES: u32 = 8;
+
 pub struct ScatterPass {
     interface: Interface,
     set_layout: Arc<DescriptorLayout>,
@@ -43,7 +56,8 @@ impl ScatterPass {
             .add("depth_image", Slot::Sampler2D, c)
             .add("surface_image", Slot::Sampler2D, c)
             .add("out_final", Slot::WriteImage { format: "rgba32f" }, c)
-            .add("out_airlight", Slot::WriteImage { format: "rgba32f" }, c);
+            // Read back by each light batch after the first (LIGHTS_PER_DISPATCH).
+            .add("out_airlight", Slot::Image { format: "rgba32f" }, c);
         if profiles {
             i.add("profile_dir", Slot::ReadBuffer { element: "ProfileEntry" }, c).add(
                 "profile_data",
@@ -73,7 +87,7 @@ impl ScatterPass {
 
     pub fn new(ctx: &Context, interface: Interface, shaders: &ScatterShaders) -> Result<ScatterPass> {
         let set_layout = interface.layout(ctx)?;
-        let scatter = Pipeline::compute(ctx, &shaders.scatter, &set_layout, 0)?;
+        let scatter = Pipeline::compute(ctx, &shaders.scatter, &set_layout, LIGHT_BATCH_BYTES)?;
         let floor = Pipeline::compute(ctx, &shaders.floor, &set_layout, 0)?;
         Ok(ScatterPass { interface, set_layout, scatter, floor })
     }
@@ -93,5 +107,38 @@ impl ScatterPass {
 
     pub fn dispatch(&self, device: &ash::Device, cb: vk::CommandBuffer, pipeline: &Pipeline, set: &DescriptorSet, extent: vk::Extent2D) {
         pipeline.dispatch(device, cb, set.raw(), [extent.width.div_ceil(GROUP_SIZE), extent.height.div_ceil(GROUP_SIZE), 1]);
+    }
+
+    /// Records the scatter pass as `batches` dispatches of `LIGHTS_PER_DISPATCH` lights each
+    /// (the last one's range runs to the end of the frame's lights, and a range past them adds
+    /// nothing, so any count gives the whole sum), each after the one before it has written its
+    /// images.
+    pub fn dispatch_batches(&self, device: &ash::Device, cb: vk::CommandBuffer, set: &DescriptorSet, extent: vk::Extent2D, batches: u32) {
+        for k in 0..batches.max(1) {
+            if k > 0 {
+                let written = [vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE)];
+                let compute = vk::PipelineStageFlags::COMPUTE_SHADER;
+                unsafe { device.cmd_pipeline_barrier(cb, compute, compute, vk::DependencyFlags::empty(), &written, &[], &[]) };
+            }
+            let end = if k + 1 == batches.max(1) { u32::MAX } else { (k + 1) * LIGHTS_PER_DISPATCH };
+            let range = [k * LIGHTS_PER_DISPATCH, end];
+            self.scatter.bind(device, cb, set.raw());
+            unsafe {
+                device.cmd_push_constants(cb, self.scatter.layout(), vk::ShaderStageFlags::COMPUTE, 0, bytemuck::cast_slice(&range));
+                device.cmd_dispatch(cb, extent.width.div_ceil(GROUP_SIZE), extent.height.div_ceil(GROUP_SIZE), 1);
+            }
+        }
+    }
+
+    /// The dispatches that a frame of `lights` lights needs: one when culled (each pixel walks
+    /// its tile's list), else one per `LIGHTS_PER_DISPATCH` lights.
+    pub fn batches(culled: bool, lights: usize) -> u32 {
+        if culled {
+            1
+        } else {
+            (lights as u32).div_ceil(LIGHTS_PER_DISPATCH).max(1)
+        }
     }
 }
