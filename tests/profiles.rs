@@ -92,6 +92,29 @@ fn type_b_floodlight_matches_the_integrator() {
     assert_within_1e_3(&walked, "floodlight, cells");
 }
 
+/// `found/horizon-cone.toml`, found by rendering the city without culling (issue 13): a street
+/// light 2.6 km down the road (78 attenuation lengths), seen by the horizon's sky rays, whose
+/// arcs from the lamp run along its 90° cone. The slice tables' walk of such a ray found that
+/// edge again within f32 rounding at every step and ran into its cap, and the frame was refused
+/// (the walk's least piece width now doubles: docs/method.md, "The exact walk"); the scene must
+/// be 1280×720 for the ray to hit it. `cells` is within 1e-3 (9.7e-4). The slice tables render
+/// it but are 2.8e-3 off at worst (p99 7.7e-4; the f64 mirror 2.7e-3, so the method, not f32):
+/// held here to 3e-3, above the 1e-3 of every committed scene, as a known limit of the tables
+/// for a lamp this far (docs/method.md, "A lamp 78 attenuation lengths away").
+#[test]
+fn a_far_lamp_along_the_horizon_renders_and_cells_match_the_integrator() {
+    let scene = scene("found/horizon-cone.toml");
+    let state = FrameState::of_scene(&scene);
+    let cpu = reference::render(&scene, &state, &|| {});
+    let (walked, c) = gpu_against_image(&mut renderer_with(&scene, "cells"), &state, &cpu, "horizon cone, cells");
+    assert!(walked.all_finite());
+    assert_layers_within_1e_3(&c, "horizon cone, cells", &["RGB", "airlight"]);
+    let (tables, c) = gpu_against_image(&mut renderer_with(&scene, "table"), &state, &cpu, "horizon cone, table");
+    assert!(tables.all_finite());
+    let worst = max_of(&c, "RGB");
+    assert!(worst < 3e-3, "horizon cone, table: RGB max relative error {worst:.3e}");
+}
+
 /// A lamp of each web system in one scene (types A, B and C: the shaders choose per lamp).
 #[test]
 fn three_web_systems_in_one_scene_match_the_integrator() {
