@@ -63,7 +63,7 @@ fn check(name: &str) {
 /// The raster pass's share of ε: what it leaves out of a surface is at most
 /// `SURFACE_SHARE` · ε of that surface's light, and it does leave lights out.
 fn check_surface(name: &str, culled: &FrameImages, all: &FrameImages, e: f64) {
-    let share = brume_render::cull::SURFACE_SHARE * e;
+    let share = CullSettings { epsilon: e, ..Default::default() }.surface_epsilon();
     let (diff, at) = common::max_relative(&culled.surface, &all.surface);
     let lit = |v: &[f32]| {
         let lit: Vec<f32> = v.iter().copied().filter(|&x| x > 0.0).collect();

@@ -50,6 +50,19 @@ impl Default for CullSettings {
     }
 }
 
+impl CullSettings {
+    /// The part of ε that the scatter pass may leave out of a pixel's total (`CULL_EPSILON`).
+    pub fn airlight_epsilon(&self) -> f64 {
+        self.epsilon * (1.0 - SURFACE_SHARE)
+    }
+
+    /// The part of ε that the raster pass may leave out of a surface's light
+    /// (`CULL_SURFACE_EPSILON`).
+    pub fn surface_epsilon(&self) -> f64 {
+        self.epsilon * SURFACE_SHARE
+    }
+}
+
 /// How much of a light's lower bound on its airlight (`cull::airlight_lower_bound`) the host
 /// counts on when it cuts a list: a pixel's f32 airlight may fall short of the exact value by
 /// its method's error (at most 1e-3), and this leaves 50 %.
@@ -83,8 +96,8 @@ pub fn defines(settings: &CullSettings, width: u32, height: u32) -> Vec<(String,
         ("CULL".into(), "1".into()),
         ("CULL_TILE".into(), format!("{}u", settings.tile)),
         ("CULL_TILES_X".into(), format!("{nx}u")),
-        ("CULL_EPSILON".into(), format!("{:e}", settings.epsilon * (1.0 - SURFACE_SHARE))),
-        ("CULL_SURFACE_EPSILON".into(), format!("{:e}", settings.epsilon * SURFACE_SHARE)),
+        ("CULL_EPSILON".into(), format!("{:e}", settings.airlight_epsilon())),
+        ("CULL_SURFACE_EPSILON".into(), format!("{:e}", settings.surface_epsilon())),
         // The surface lists' heads follow the airlight lists' (`build`).
         ("CULL_SURFACE_HEADS".into(), format!("{}u", nx * ny * DEPTH_BUCKETS.len() as u32)),
         ("CULL_BUCKETS".into(), format!("{}u", DEPTH_BUCKETS.len())),
@@ -196,7 +209,7 @@ pub fn build(
                 .collect()
         })
         .collect();
-    let cut_epsilon = settings.epsilon * (1.0 - SURFACE_SHARE) * LOWER_BOUND_MARGIN;
+    let cut_epsilon = settings.airlight_epsilon() * LOWER_BOUND_MARGIN;
     // Each tile's lists on their own (in parallel), then put together in tile order.
     let tile_lists: Vec<OneTile> = (0..nx * ny)
         .into_par_iter()
@@ -469,7 +482,7 @@ mod tests {
                         a.value - a.error.abs()
                     })
                     .sum();
-                let eps = settings.epsilon * (1.0 - SURFACE_SHARE);
+                let eps = settings.airlight_epsilon();
                 assert!(rest <= eps * has, "list {k}, pixel ({x}, {y}): rest {rest:e} above {:e}: a pixel would not stop", eps * has);
             }
         }

@@ -37,7 +37,7 @@ impl ScatterShaders {
 pub const LIGHTS_PER_DISPATCH: u32 = 16;
 
 /// The push constant of the scatter pass: the lights `[first, end)` of this dispatch.
-pub const LIGHT_BATCH_BYTES: u32 = 8;
+pub const LIGHT_BATCH_BYTES: u32 = std::mem::size_of::<[u32; 2]>() as u32;
 
 pub struct ScatterPass {
     interface: Interface,
@@ -106,7 +106,7 @@ impl ScatterPass {
     }
 
     pub fn dispatch(&self, device: &ash::Device, cb: vk::CommandBuffer, pipeline: &Pipeline, set: &DescriptorSet, extent: vk::Extent2D) {
-        pipeline.dispatch(device, cb, set.raw(), [extent.width.div_ceil(GROUP_SIZE), extent.height.div_ceil(GROUP_SIZE), 1]);
+        pipeline.dispatch(device, cb, set.raw(), groups(extent));
     }
 
     /// Records the scatter pass as `batches` dispatches of `LIGHTS_PER_DISPATCH` lights each
@@ -114,7 +114,10 @@ impl ScatterPass {
     /// nothing, so any count gives the whole sum), each after the one before it has written its
     /// images.
     pub fn dispatch_batches(&self, device: &ash::Device, cb: vk::CommandBuffer, set: &DescriptorSet, extent: vk::Extent2D, batches: u32) {
-        for k in 0..batches.max(1) {
+        let batches = batches.max(1);
+        let [x, y, z] = groups(extent);
+        self.scatter.bind(device, cb, set.raw());
+        for k in 0..batches {
             if k > 0 {
                 let written = [vk::MemoryBarrier::default()
                     .src_access_mask(vk::AccessFlags::SHADER_WRITE)
@@ -122,12 +125,11 @@ impl ScatterPass {
                 let compute = vk::PipelineStageFlags::COMPUTE_SHADER;
                 unsafe { device.cmd_pipeline_barrier(cb, compute, compute, vk::DependencyFlags::empty(), &written, &[], &[]) };
             }
-            let end = if k + 1 == batches.max(1) { u32::MAX } else { (k + 1) * LIGHTS_PER_DISPATCH };
+            let end = if k + 1 == batches { u32::MAX } else { (k + 1) * LIGHTS_PER_DISPATCH };
             let range = [k * LIGHTS_PER_DISPATCH, end];
-            self.scatter.bind(device, cb, set.raw());
             unsafe {
                 device.cmd_push_constants(cb, self.scatter.layout(), vk::ShaderStageFlags::COMPUTE, 0, bytemuck::cast_slice(&range));
-                device.cmd_dispatch(cb, extent.width.div_ceil(GROUP_SIZE), extent.height.div_ceil(GROUP_SIZE), 1);
+                device.cmd_dispatch(cb, x, y, z);
             }
         }
     }
@@ -141,4 +143,9 @@ impl ScatterPass {
             (lights as u32).div_ceil(LIGHTS_PER_DISPATCH).max(1)
         }
     }
+}
+
+/// The workgroups that cover an image of `extent`.
+fn groups(extent: vk::Extent2D) -> [u32; 3] {
+    [extent.width.div_ceil(GROUP_SIZE), extent.height.div_ceil(GROUP_SIZE), 1]
 }
