@@ -20,7 +20,7 @@
 // Each is evaluated on both slices around the ray; where they disagree by more than
 // SLICE_DISAGREEMENT (SLICE_DARK_DISAGREEMENT where a dark crossing lies in the ray's body), or
 // the two gamma rows around it disagree on the weighted mean of I from the eye by more than
-// SLICE_ROW_DISAGREEMENT, or the kernel falls by more than SLICE_STEEP_E_FOLDS over a panel where
+// L.row_disagreement, or the kernel falls by more than SLICE_STEEP_E_FOLDS over a panel where
 // a piece past the eye begins, the ray is walked instead.
 // slice_lamps, slice_floats and slice_uints are declared in the generated interface.glsl.
 #include "tail.glsl"
@@ -186,11 +186,12 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     p.j0 = int(slice_uints.data[L.cells_offset + uint(cell)]) + sub;
     p.j1 = sub + 1 < parts ? p.j0 + 1 : int(slice_uints.data[L.cells_offset + uint((cell + 1) % SLICE_BASE)]);
     p.wj = fsub - float(sub);
-    float fk = clamp(slice_ungraded(L, gamma) * float(SLICE_K - 1), 0.0, float(SLICE_K - 1));
-    p.k0 = min(int(floor(fk)), SLICE_K - 2);
+    int rows = int(L.gammas);  // 64 for a far lamp, 32 otherwise (SliceLayout::for_extinction)
+    float fk = clamp(slice_ungraded(L, gamma) * float(rows - 1), 0.0, float(rows - 1));
+    p.k0 = min(int(floor(fk)), rows - 2);
     p.wk = fk - float(p.k0);
-    float gamma_up = slice_graded(L, float(p.k0 + 1) / float(SLICE_K - 1));
-    float gamma_lo = slice_graded(L, float(p.k0) / float(SLICE_K - 1));
+    float gamma_up = slice_graded(L, float(p.k0 + 1) / float(rows - 1));
+    float gamma_lo = slice_graded(L, float(p.k0) / float(rows - 1));
     float dg = gamma_up - gamma_lo;
     p.psi_lim = max(PI - gamma_up - max(SLICE_MARGIN_STEPS * dg, SLICE_MIN_MARGIN), 0.0);
     // In dense fog the body runs on to where the kernel has died out, on the ray and on both rows
@@ -279,8 +280,9 @@ SliceRows slice_body_rows(SliceLampGpu L, SlicePlace p, int ch, float psi) {
     int m = slice_panel(psi);
     uint nb = L.n_offset[ch];
     SliceRows r;
-    r.f0 = vec2(slice_f(nb + uint((p.j0 * SLICE_K + p.k0) * SLICE_M + m)), slice_f(nb + uint((p.j0 * SLICE_K + p.k0 + 1) * SLICE_M + m)));
-    r.f1 = vec2(slice_f(nb + uint((p.j1 * SLICE_K + p.k0) * SLICE_M + m)), slice_f(nb + uint((p.j1 * SLICE_K + p.k0 + 1) * SLICE_M + m)));
+    int rows = int(L.gammas);
+    r.f0 = vec2(slice_f(nb + uint((p.j0 * rows + p.k0) * SLICE_M + m)), slice_f(nb + uint((p.j0 * rows + p.k0 + 1) * SLICE_M + m)));
+    r.f1 = vec2(slice_f(nb + uint((p.j1 * rows + p.k0) * SLICE_M + m)), slice_f(nb + uint((p.j1 * rows + p.k0 + 1) * SLICE_M + m)));
     r.w = slice_w_hat_start(L, p, ch, m);
     vec3 d0 = slice_moments_at(L, p.j0, m, psi), d1 = slice_moments_at(L, p.j1, m, psi);
     vec3 unit = slice_unit(psi, m);
@@ -505,15 +507,15 @@ bool slice_short_end_piece(SlicePlace p, float a, float b) {
 // How far apart the ray's two slices may be before it is walked: SLICE_DARK_DISAGREEMENT where
 // a dark crossing lies in its body (from the eye to psi_lim), where each slice's light ends
 // moves faster than linearly with phi near a grazing crossing, or where a short piece is read
-// by the end cells (`short_end`: it begins at the ray's crossing of an edge and each slice's
-// light at its own, a sliver that is a large share of so short a piece; lookup.rs,
-// disagreement); SLICE_DISAGREEMENT elsewhere.
-float slice_disagreement(SlicePlace p, bool short_end) {
+// by the end cells or, for a far lamp, by the body (`short_piece`: it begins or ends at the
+// ray's crossing of an edge and each slice's light at its own, a sliver that is a large share of
+// so short a piece; lookup.rs, disagreement); SLICE_DISAGREEMENT elsewhere.
+float slice_disagreement(SlicePlace p, bool short_piece) {
     bool dark_in_body = false;
 #ifdef SLICE_DARK_EDGES
     for (int k = 1; k < slice_n_dark; ++k) dark_in_body = dark_in_body || (slice_dark[k] > 0.0 && slice_dark[k] < p.psi_lim);
 #endif
-    return dark_in_body || short_end ? SLICE_DARK_DISAGREEMENT : SLICE_DISAGREEMENT;
+    return dark_in_body || short_piece ? SLICE_DARK_DISAGREEMENT : SLICE_DISAGREEMENT;
 }
 
 // Whether a piece (its midpoint w) lies inside the edges where the light may step.
@@ -584,14 +586,14 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // The ray's integral from each of its two neighbouring slices' tables (walked pieces below).
     vec3 from_j0 = vec3(0.0), from_j1 = vec3(0.0);
     // Whether the weighted mean of I on the piece from the eye differs between the two gamma
-    // rows around the ray by more than SLICE_ROW_DISAGREEMENT, or the kernel is too steep for
+    // rows around the ray by more than L.row_disagreement, or the kernel is too steep for
     // the body at the start of a piece past the eye (see below).
     bool rows_disagree = false;
-    bool short_end = false;  // a short piece read by the end cells (slice_disagreement)
+    bool short_piece = false;  // a short piece read by the end cells, or a far lamp's by the body (slice_disagreement)
     for (int k = 0; k < n_inside; ++k) {
         float a = inside_a[k], b = inside_b[k];
         if (slice_walks(p, a, b)) continue;
-        short_end = short_end || slice_short_end_piece(p, a, b);
+        short_piece = short_piece || slice_short_end_piece(p, a, b) || (a < p.psi_lim && b - a < L.short_body);
         float b_body = min(b, p.psi_lim);
         float a_cells = max(a, p.psi_lim);
         // The end region is walked below where a dark edge crosses it.
@@ -619,7 +621,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
                         vec2 m0 = r.f0 / w_rows, m1 = r.f1 / w_rows;
                         part += vec2(mix(m0.x, m0.y, p.wk), mix(m1.x, m1.y, p.wk)) * weight;
                         vec2 mean = mix(m0, m1, p.wj);
-                        rows_disagree = rows_disagree || abs(mean.x - mean.y) > SLICE_ROW_DISAGREEMENT * max(abs(mean.x), abs(mean.y));
+                        rows_disagree = rows_disagree || abs(mean.x - mean.y) > L.row_disagreement * max(abs(mean.x), abs(mean.y));
                     } else {
                         float wx = mix(w_rows.x, w_rows.y, p.wk);
                         if (wx > 0.0) part += slice_rows_blend(r, p).xy / wx * weight;
@@ -648,7 +650,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // kernel's weight has moved along the ray between them (dense fog, sigma_t h >> 1), and
     // their blend no longer follows it ("Rays that are walked because their rows disagree");
     // and where the kernel is too steep for the body at the start of a piece past the eye.
-    bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), slice_disagreement(p, short_end) * max(abs(from_j0), abs(from_j1))));
+    bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), slice_disagreement(p, short_piece) * max(abs(from_j0), abs(from_j1))));
     vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
     for (int k = 0; k < n_inside; ++k) {
         float a = inside_a[k], b = inside_b[k];

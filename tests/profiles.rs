@@ -97,12 +97,12 @@ fn type_b_floodlight_matches_the_integrator() {
 /// arcs from the lamp run along its 90° cone. The slice tables' walk of such a ray found that
 /// edge again within f32 rounding at every step and ran into its cap, and the frame was refused
 /// (the walk's least piece width now doubles: docs/method.md, "The exact walk"); the scene must
-/// be 1280×720 for the ray to hit it. `cells` is within 1e-3 (9.7e-4). The slice tables render
-/// it but are 2.8e-3 off at worst (p99 7.7e-4; the f64 mirror 2.7e-3, so the method, not f32):
-/// held here to 3e-3, above the 1e-3 of every committed scene, as a known limit of the tables
-/// for a lamp this far (docs/method.md, "A lamp 78 attenuation lengths away").
+/// be 1280×720 for the ray to hit it. `cells` is within 1e-3 (9.7e-4). The slice tables were
+/// 2.8e-3 off with 32 γ rows; a lamp this far now gets a far lamp's layout (64 rows, stricter
+/// agreement of short pieces: `SliceLayout::FAR`; docs/method.md, "A lamp 78 attenuation
+/// lengths away").
 #[test]
-fn a_far_lamp_along_the_horizon_renders_and_cells_match_the_integrator() {
+fn a_far_lamp_along_the_horizon_matches_the_integrator_with_cells_and_tables() {
     let scene = scene("found/horizon-cone.toml");
     let state = FrameState::of_scene(&scene);
     let cpu = reference::render(&scene, &state, &|| {});
@@ -111,8 +111,7 @@ fn a_far_lamp_along_the_horizon_renders_and_cells_match_the_integrator() {
     assert_layers_within_1e_3(&c, "horizon cone, cells", &["RGB", "airlight"]);
     let (tables, c) = gpu_against_image(&mut renderer_with(&scene, "table"), &state, &cpu, "horizon cone, table");
     assert!(tables.all_finite());
-    let worst = max_of(&c, "RGB");
-    assert!(worst < 3e-3, "horizon cone, table: RGB max relative error {worst:.3e}");
+    assert_layers_within_1e_3(&c, "horizon cone, table", &["RGB", "airlight"]);
 }
 
 /// A lamp of each web system in one scene (types A, B and C: the shaders choose per lamp).
@@ -205,7 +204,7 @@ fn camera_fixed_headlamps_keep_their_slice_tables() {
 /// largest) and whether any lamp's ray was walked because its two neighbouring slices disagree.
 fn mirror_against_integrator(name: &str) -> Vec<(f64, bool)> {
     use brume_render::camera::CameraBasis;
-    use brume_render::methods::slices::{self, build::SliceLayout};
+    use brume_render::methods::slices;
     let scene = scene(name);
     let state = FrameState::of_scene(&scene);
     let cpu = reference::render(&scene, &state, &|| {});
@@ -219,8 +218,8 @@ fn mirror_against_integrator(name: &str) -> Vec<(f64, bool)> {
         let eye_to_lamp = std::array::from_fn(|k| light.position[k] - camera.eye[k]);
         let gammas = slices::gamma_range(&camera, eye_to_lamp);
         let (eye, up) = (camera.eye, camera.up);
-        let tables =
-            slices::build_lamp(prof, frame, &medium.phase, medium.extinction, eye, light.position, up, gammas, SliceLayout::DEFAULT);
+        let layout = slices::layout_for(medium.extinction, eye, light.position);
+        let tables = slices::build_lamp(prof, frame, &medium.phase, medium.extinction, eye, light.position, up, gammas, layout);
         let lookup = tables.lookup(0, prof, frame, medium.phase);
         for j in 0..scene.height {
             for i in 0..scene.width {

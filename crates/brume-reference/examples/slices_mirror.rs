@@ -14,22 +14,23 @@ use brume_tables::vec3::*;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let scene = Scene::load(std::path::Path::new(&args[1])).unwrap();
-    let d = SliceLayout::DEFAULT;
-    let num = |i: usize, v: usize| args.get(i).map(|s| s.parse().unwrap()).unwrap_or(v);
-    let layout = SliceLayout {
-        base_slices: num(2, d.base_slices),
-        max_level: num(3, d.max_level as usize) as u32,
-        refine_tolerance: args.get(4).map(|s| s.parse().unwrap()).unwrap_or(d.refine_tolerance),
-        gammas: num(5, d.gammas),
-        panels: num(6, d.panels),
-        fine: num(7, d.fine),
-        last_level_tolerance: std::env::var("LLT").ok().and_then(|s| s.parse().ok()).unwrap_or(d.last_level_tolerance),
+    // Each lamp's own layout (`slices::layout_for`), with what the arguments set.
+    let arg = |i: usize| args.get(i).map(|s| s.parse::<f64>().unwrap());
+    let last_level = std::env::var("LLT").ok().and_then(|s| s.parse().ok());
+    let layout_of = |d: SliceLayout| SliceLayout {
+        base_slices: arg(2).map_or(d.base_slices, |v| v as usize),
+        max_level: arg(3).map_or(d.max_level, |v| v as u32),
+        refine_tolerance: arg(4).unwrap_or(d.refine_tolerance),
+        gammas: arg(5).map_or(d.gammas, |v| v as usize),
+        panels: arg(6).map_or(d.panels, |v| v as usize),
+        fine: arg(7).map_or(d.fine, |v| v as usize),
+        last_level_tolerance: last_level.unwrap_or(d.last_level_tolerance),
         ..d
     };
     let state = FrameState::of_scene(&scene);
     let camera = CameraBasis::new(&state.camera, scene.width, scene.height);
     if let Some(n) = std::env::var("BUILD_ONLY").ok().and_then(|s| s.parse::<usize>().ok()) {
-        return build_only(&scene, &state, &camera, layout, n);
+        return build_only(&scene, &state, &camera, &layout_of, n);
     }
     let cpu = reference::render(&scene, &state, &|| {});
     let n_pix = (scene.width * scene.height) as usize;
@@ -39,7 +40,8 @@ fn main() {
         let Emitter::Profile { profile, frame } = &light.emitter else { panic!("profile lights only") };
         let prof = &scene.profiles[*profile].profile;
         let t = std::time::Instant::now();
-        let tables = build(&scene, &camera, light, layout);
+        let tables = build(&scene, &camera, light, &layout_of);
+        let layout = tables.layout;
         seconds += t.elapsed().as_secs_f64();
         if std::env::var("DIAG").is_ok() {
             use brume_render::methods::slices::build::*;
@@ -174,20 +176,21 @@ fn main() {
 }
 
 /// One profile light's tables for this camera.
-fn build(scene: &Scene, camera: &CameraBasis, light: &Light, layout: SliceLayout) -> slices::LampTables {
+fn build(scene: &Scene, camera: &CameraBasis, light: &Light, layout_of: &dyn Fn(SliceLayout) -> SliceLayout) -> slices::LampTables {
     let Emitter::Profile { profile, frame } = &light.emitter else { panic!("profile lights only") };
     let gammas = slices::gamma_range(camera, sub(light.position, camera.eye));
     let (phase, sigma_t) = (&scene.medium.phase, scene.medium.extinction);
+    let layout = layout_of(slices::layout_for(sigma_t, camera.eye, light.position));
     slices::build_lamp(&scene.profiles[*profile].profile, frame, phase, sigma_t, camera.eye, light.position, camera.up, gammas, layout)
 }
 
 /// `BUILD_ONLY=N`: builds every lamp's tables N times and prints the host time per build of
 /// all lamps (for profiling the build alone).
-fn build_only(scene: &Scene, state: &FrameState, camera: &CameraBasis, layout: SliceLayout, n: usize) {
+fn build_only(scene: &Scene, state: &FrameState, camera: &CameraBasis, layout_of: &dyn Fn(SliceLayout) -> SliceLayout, n: usize) {
     let t = std::time::Instant::now();
     for _ in 0..n {
         for light in &state.lights {
-            std::hint::black_box(build(scene, camera, light, layout));
+            std::hint::black_box(build(scene, camera, light, layout_of));
         }
     }
     println!("{} lamps: {:.3} s per build of all lamps ({n} builds)", state.lights.len(), t.elapsed().as_secs_f64() / n as f64);

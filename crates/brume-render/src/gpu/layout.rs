@@ -153,6 +153,13 @@ gpu_struct! {
         slices: u32 => "uint",
         /// Which element of the slice_floats array holds this lamp's tables.
         float_buffer: u32 => "uint",
+        /// Its γ rows, how far apart their means may be before a ray is walked
+        /// (`lookup::row_disagreement`), and the length in ψ below which a piece with a body is
+        /// held to the slices' stricter agreement (`SliceLayout::short_body_panels`).
+        gammas: u32 => "uint",
+        row_disagreement: f32 => "float",
+        short_body: f32 => "float",
+        pad: u32 => "uint",
     }
 }
 

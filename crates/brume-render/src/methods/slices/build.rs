@@ -89,7 +89,18 @@ pub struct SliceLayout {
     /// Samples of γ of the end table, graded towards the range's low end (where the ray
     /// passes the lamp and the kernel's end layer changes fastest with γ).
     pub end_gammas: usize,
+    /// A ray with a piece read by the body that is shorter than this many panels is walked
+    /// where its two slices are more than `lookup::DARK_DISAGREEMENT` apart (0: none is).
+    pub short_body_panels: f64,
 }
+
+/// A lamp farther from the eye than this many attenuation lengths (σt r0 in its densest
+/// channel) gets `SliceLayout::FAR`. Its kernel falls fast with γ and along each arc, so that a
+/// ray's airlight comes from the start of its arc: 32 γ rows blended 1.7e-3 off beside a street
+/// light 78 lengths away, and short pieces there were read 1e-3 off (`found/horizon-cone.toml`;
+/// docs/method.md, "A lamp 78 attenuation lengths away"). Nearer than 16 lengths 64 rows gained
+/// nothing (a lamp 9 lengths away: 5.5e-4 either way), and they made the headlamp pair worse.
+pub const FAR_LAMP_E_FOLDS: f64 = 16.0;
 
 impl SliceLayout {
     pub const DEFAULT: SliceLayout = SliceLayout {
@@ -102,7 +113,21 @@ impl SliceLayout {
         fine: 8,
         end_nodes: 128,
         end_gammas: 256,
+        short_body_panels: 0.0,
     };
+
+    /// A far lamp's (`FAR_LAMP_E_FOLDS`): twice the γ rows, and short body pieces held to the
+    /// slices' stricter agreement.
+    pub const FAR: SliceLayout = SliceLayout { gammas: 64, short_body_panels: 1.0, ..SliceLayout::DEFAULT };
+
+    /// The layout of a lamp whose kernel is that of σt r0 = `c_max` in its densest channel.
+    pub fn for_extinction(c_max: f64) -> SliceLayout {
+        if c_max > FAR_LAMP_E_FOLDS {
+            SliceLayout::FAR
+        } else {
+            SliceLayout::DEFAULT
+        }
+    }
 
     pub fn panel_width(&self) -> f64 {
         PI / self.panels as f64

@@ -53,7 +53,15 @@ pub const STEEP_KERNEL_E_FOLDS: f64 = 1.0;
 /// sharp spot's rays and ran lavapipe out of its loop budget on the unculled city
 /// (`tests/culling.rs`); blending the rows' means instead of their numerators and denominators
 /// apart fixed it (`interval_parts`).
+/// (That is at the default 32 rows: `row_disagreement` scales it with the step between rows.)
 pub const ROW_DISAGREEMENT: f64 = 0.1;
+
+/// ROW_DISAGREEMENT for a layout's rows, in proportion to their step: with a far lamp's 64 rows
+/// (`SliceLayout::FAR`) the rows around a ray are half as far apart, and so are their means; at
+/// 10 % a ray of `found/dense-coarse.toml` that 32 rows walk was read 6.6e-4 off.
+pub fn row_disagreement(layout: &SliceLayout) -> f64 {
+    ROW_DISAGREEMENT * (SliceLayout::DEFAULT.gammas - 1) as f64 / (layout.gammas - 1) as f64
+}
 
 /// One lamp's tables as the GPU holds them (f32), with what the lookup needs besides.
 pub struct LampSlices<'a> {
@@ -375,15 +383,27 @@ impl LampSlices<'_> {
         a >= p.psi_lim && self.is_short(a, b)
     }
 
+    /// Whether the piece [a, b] has a body (it begins before psi_lim) and is shorter than the
+    /// layout's `short_body_panels` (a far lamp's: `SliceLayout::for_extinction`). A far lamp's
+    /// kernel weights the start of each arc, and a piece that ends at an edge within a panel of
+    /// the eye is read from each slice up to that slice's own crossing: the sliver between the
+    /// crossings was 1e-3 of such a ray with its slices 3 % apart
+    /// (`found/horizon-cone.toml`).
+    fn is_short_body_piece(&self, p: &Place, a: f64, b: f64) -> bool {
+        a < p.psi_lim && b - a < self.layout.short_body_panels * self.layout.panel_width()
+    }
+
     /// How far apart the ray's two slices may be before it is walked: DARK_DISAGREEMENT where a
-    /// dark crossing lies in its body (from the eye to psi_lim) or where a piece read (`read`)
-    /// is short and wholly in the end region, DISAGREEMENT elsewhere. Such a piece begins at the
+    /// dark crossing lies in its body (from the eye to psi_lim), where a piece read (`read`)
+    /// is short and wholly in the end region, or where it is a far lamp's short body piece
+    /// (`is_short_body_piece`); DISAGREEMENT elsewhere. Such a piece begins at the
     /// ray's crossing of an edge, and each slice's light at its own: the sliver between them is
     /// a large share of so short a piece, and it does not move linearly with φ (a type B
     /// floodlight's beam edge seen past the lamp, `tests/scenes/floodlight.toml`: slices 6 %
     /// apart blended 7.7e-3 off).
     fn disagreement(&self, p: &Place, dark: &[f64], read: &[(f64, f64)]) -> f64 {
-        if dark.iter().any(|&x| x > 0.0 && x < p.psi_lim) || read.iter().any(|&(a, b)| self.is_short_end_piece(p, a, b)) {
+        if dark.iter().any(|&x| x > 0.0 && x < p.psi_lim) || read.iter().any(|&(a, b)| self.is_short_end_piece(p, a, b) || self.is_short_body_piece(p, a, b))
+        {
             DARK_DISAGREEMENT
         } else {
             DISAGREEMENT
@@ -392,14 +412,14 @@ impl LampSlices<'_> {
 
     /// Whether the weighted mean of I over the piece from the eye to `b_body` (the body's share
     /// of it, as `interval_parts` takes it) differs between the two γ rows around the ray by
-    /// more than ROW_DISAGREEMENT of the larger. In dense fog (σt h ≫ 1) the kernel's weight
+    /// more than `row_disagreement` of the larger. In dense fog (σt h ≫ 1) the kernel's weight
     /// moves along the ray from one row to the next, and the rows' blend does not follow it.
     fn rows_disagree(&self, place: &Place, b_body: f64, dark: &[f64]) -> bool {
         if !(b_body > 0.0) {
             return false;
         }
         match self.row_means(place, b_body, self.light_end(place, b_body, dark)) {
-            Some([m0, m1]) => (m0 - m1).abs() > ROW_DISAGREEMENT * m0.abs().max(m1.abs()),
+            Some([m0, m1]) => (m0 - m1).abs() > row_disagreement(&self.layout) * m0.abs().max(m1.abs()),
             None => false,
         }
     }

@@ -10,7 +10,7 @@ use crate::gpu::layout::SliceLampGpu;
 use crate::methods::{FrameBinding, FrameBuffer, FrameElement, FrameInputs, FrameTables, MethodInputs};
 use crate::scene::{Emitter, Light};
 use brume_photometry::{LightFrame, Profile};
-use brume_tables::vec3::{dot, normalize, scale, sub, Vec3};
+use brume_tables::vec3::{dot, norm, normalize, scale, sub, Vec3};
 use brume_tables::Phase;
 use build::{SliceFrame, SliceLayout};
 use std::f64::consts::PI;
@@ -51,7 +51,6 @@ pub fn defines(profiles: &[crate::scene::ProfileRef]) -> Vec<(String, String)> {
         .chain([
             ("PROFILE_RAY_METHOD".into(), "1".into()),
             ("SLICE_BASE".into(), l.base_slices.to_string()),
-            ("SLICE_K".into(), l.gammas.to_string()),
             ("SLICE_M".into(), l.panels.to_string()),
             ("SLICE_F".into(), l.fine.to_string()),
             ("SLICE_END_NODES".into(), l.end_nodes.to_string()),
@@ -63,7 +62,6 @@ pub fn defines(profiles: &[crate::scene::ProfileRef]) -> Vec<(String, String)> {
             ("SLICE_END_CELLS".into(), lookup::END_CELLS.to_string()),
             ("SLICE_DISAGREEMENT".into(), f(lookup::DISAGREEMENT)),
             ("SLICE_DARK_DISAGREEMENT".into(), f(lookup::DARK_DISAGREEMENT)),
-            ("SLICE_ROW_DISAGREEMENT".into(), f(lookup::ROW_DISAGREEMENT)),
             ("SLICE_LATER_PART_SPREAD".into(), f(lookup::LATER_PART_SPREAD)),
             ("SLICE_LATER_MAX_PARTS".into(), lookup::LATER_MAX_PARTS.to_string()),
             ("SLICE_STEEP_E_FOLDS".into(), f(lookup::STEEP_KERNEL_E_FOLDS)),
@@ -107,6 +105,13 @@ pub fn gamma_range(camera: &CameraBasis, eye_to_lamp: [f64; 3]) -> (f64, f64) {
     }
     let pad = 0.02 * (hi - lo) + 1e-3;
     ((lo - pad).max(0.0), (hi + pad).min(PI))
+}
+
+/// The layout of a lamp's tables: `SliceLayout::FAR` for a lamp more than
+/// `build::FAR_LAMP_E_FOLDS` attenuation lengths from the eye in any channel.
+pub fn layout_for(sigma_t: [f64; 3], eye: Vec3, lamp: Vec3) -> SliceLayout {
+    let r0 = norm(sub(lamp, eye));
+    SliceLayout::for_extinction(sigma_t.iter().fold(0.0f64, |m, &s| m.max(s)) * r0)
 }
 
 /// Builds every table of one lamp for one eye position; `reference` (the camera's up) fixes
@@ -376,7 +381,7 @@ impl FrameTables for SliceTables {
                         light.position,
                         camera.up,
                         gammas,
-                        SliceLayout::DEFAULT,
+                        layout_for(sigma_t, camera.eye, light.position),
                     ));
                     built += 1;
                     let packed = PackedFloats::new(&t);
@@ -407,6 +412,9 @@ impl FrameTables for SliceTables {
             g.gamma_hi = t.frame.gamma_hi as f32;
             g.end_span = t.frame.end_span as f32;
             g.slices = t.slices() as u32;
+            g.gammas = t.layout.gammas as u32;
+            g.row_disagreement = lookup::row_disagreement(&t.layout) as f32;
+            g.short_body = (t.layout.short_body_panels * t.layout.panel_width()) as f32;
             for ch in 0..3 {
                 let (n, w, c, e) = packed.kernels[t.channel_kernel[ch]];
                 g.n_offset[ch] = base + n;
