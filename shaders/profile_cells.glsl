@@ -121,7 +121,11 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
     float least = eps;
     vec3 sum = vec3(0.0);
     float a = theta0;
-    for (int piece = 0; piece < CELL_MAX_PIECES && a < theta1; ++piece) {
+    // (This loop and the two looks below test their condition at the end: llvmpipe leaves a
+    // loop only at its end, so a for loop runs its body once more with every lane masked off;
+    // scatter.comp, the light loops.)
+    int piece = 0;
+    if (a < theta1) do {
         while (next_break < 14 && brk[next_break] <= a + eps) ++next_break;
         float b = next_break < 14 ? min(theta1, brk[next_break]) : theta1;
         // No piece spans more than one attenuation length 1/sigma_t along the ray (up to 32 of
@@ -144,7 +148,8 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
         vec2 planes, cones;     // the cell's edges (or the web's, from outside)
         bvec2 in_family;        // inside the web in the plane and cone families
         float probe = min(a + eps, theta1);
-        for (int pass = 0; pass < 2; ++pass) {
+        int pass = 0;
+        do {
             vec2 hv = profile_angles(system, sin(probe) * vl - cos(probe) * hl);
             float x_plane = hv[plane_list], x_cone = hv[1 - plane_list];
             if (pass == 1) {
@@ -170,7 +175,8 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
             }
             b = clamp(b, a + least, theta1);
             probe = 0.5 * (a + b);
-        }
+            ++pass;
+        } while (pass < 2);
         if (inside) {
             float width = b - a;
             vec3 piece_sum = vec3(0.0);
@@ -179,7 +185,8 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
         }
         least = b - a <= least ? 2.0 * least : eps;
         a = b;
-    }
+        ++piece;
+    } while (piece < CELL_MAX_PIECES && a < theta1);
     if (a < theta1) cell_walk_cut_short = true;
 #ifdef GREY_MEDIUM
     sum = vec3(sum[0]);

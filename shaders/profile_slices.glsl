@@ -441,7 +441,8 @@ vec2 slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
     mat2x3 w_prev = slice_end_at(L, p, ch, sa);
     int m_prev = min(int(floor(a / dpsi)), SLICE_M - 1);
     vec3 g0_prev = slice_moments_at(L, p.j0, m_prev, a), g1_prev = slice_moments_at(L, p.j1, m_prev, a);
-    for (int c = 1; c <= SLICE_END_CELLS; ++c) {
+    int c = 1;
+    do {  // (tested at the end: the piece loop in slice_profile_airlight)
         float f = 1.0 - float(c) / float(SLICE_END_CELLS);
         float s = sb + (sa - sb) * f * f;
         float hi = end - s, lo = end - s_prev;
@@ -459,7 +460,8 @@ vec2 slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
         m_prev = m_here;
         g0_prev = g0;
         g1_prev = g1;
-    }
+        ++c;
+    } while (c <= SLICE_END_CELLS);
     return total;
 }
 
@@ -590,8 +592,13 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // the body at the start of a piece past the eye (see below).
     bool rows_disagree = false;
     bool short_piece = false;  // a short piece read by the end cells, or a far lamp's by the body (slice_disagreement)
-    for (int k = 0; k < n_inside; ++k) {
-        float a = inside_a[k], b = inside_b[k];
+    // (The loops over pieces and channels test their condition at the end: llvmpipe leaves a
+    // loop only at its end, so a for loop runs its body once more with every lane masked off;
+    // scatter.comp, the light loops.)
+    int piece = 0;
+    if (n_inside > 0) do {
+        float a = inside_a[piece], b = inside_b[piece];
+        ++piece;
         if (slice_walks(p, a, b)) continue;
         short_piece = short_piece || slice_short_end_piece(p, a, b) || (a < p.psi_lim && b - a < L.short_body);
         float b_body = min(b, p.psi_lim);
@@ -602,7 +609,8 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
 #ifdef SLICE_DARK_EDGES
         if (a == 0.0 && slice_n_dark > 1) light_end = slice_light_end(profile, g, theta0, b_body);
 #endif
-        for (int ch = 0; ch < channels; ++ch) {
+        int ch = 0;
+        do {
             vec2 part = vec2(0.0);
             if (b_body > a) {
                 SliceRows r = slice_body_rows(L, p, ch, b_body);
@@ -640,8 +648,9 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
             if (b > a_cells && !walk_end) part += slice_cells(L, p, ch, a_cells, b);
             from_j0[ch] += part.x;
             from_j1[ch] += part.y;
-        }
-    }
+            ++ch;
+        } while (ch < channels);
+    } while (piece < n_inside);
     // Where the two slices around the ray disagree, their interpolation cannot be trusted (the
     // ray's slice grazes a cone edge of the beam, so that one neighbour sees light and the other
     // hardly any): the whole ray is walked instead (docs/method.md, "Rays that are walked
@@ -652,8 +661,10 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // and where the kernel is too steep for the body at the start of a piece past the eye.
     bool walk_all = rows_disagree || any(greaterThan(abs(from_j0 - from_j1), slice_disagreement(p, short_piece) * max(abs(from_j0), abs(from_j1))));
     vec3 total = walk_all ? vec3(0.0) : mix(from_j0, from_j1, p.wj);
-    for (int k = 0; k < n_inside; ++k) {
-        float a = inside_a[k], b = inside_b[k];
+    piece = 0;
+    if (n_inside > 0) do {
+        float a = inside_a[piece], b = inside_b[piece];
+        ++piece;
         // The whole piece, or only its end region (slice_walks_end: not part of the two slices'
         // integrals above, so it does not enter their disagreement).
         bool whole = walk_all || slice_walks(p, a, b);
@@ -661,7 +672,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
         // (cell_walk passes through what lies outside the web.)
         float from = whole ? a : max(a, p.psi_lim);
         total += cell_walk(theta0 + from, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
-    }
+    } while (piece < n_inside);
 #ifdef GREY_MEDIUM
     total = vec3(total[0]);
 #endif

@@ -73,14 +73,20 @@ void main() {
     uint base = list.x;
     int count = int(list.y);
     bool stopped = false;
-    for (; i < count; ++i) {
-        uint entry = base + 2u * uint(i);
-        air += airlight_of(int(tile_lights.data[entry]), v, d);
-        vec3 total = surface + air;
-        if (uintBitsToFloat(tile_lights.data[entry + 1u]) <= CULL_EPSILON * min(total.r, min(total.g, total.b))) {
-            stopped = true;
-            break;
-        }
+    // (Both light loops test their condition at the end, under an if: llvmpipe leaves a loop
+    // only at its end, once no lane is left in it, so a for loop runs its body once more with
+    // every lane masked off, the cost of one more light: below.)
+    if (i < count) {
+        do {
+            uint entry = base + 2u * uint(i);
+            air += airlight_of(int(tile_lights.data[entry]), v, d);
+            vec3 total = surface + air;
+            if (uintBitsToFloat(tile_lights.data[entry + 1u]) <= CULL_EPSILON * min(total.r, min(total.g, total.b))) {
+                stopped = true;
+                break;
+            }
+            ++i;
+        } while (i < count);
     }
     lights_done = stopped || i == count;
     float evaluated = float(stopped ? i + 1 : i);
@@ -95,7 +101,15 @@ void main() {
         evaluated = before.a;
     }
     evaluated += float(max(count - i, 0));
-    for (; i < count; ++i) air += airlight_of(i, v, d);
+    // (Tested at the end, as above: a for loop here cost the street with one point light 71 ms
+    // against 55 ms this way, with seven 147 against 127 ms; docs/culling.md, "A loop's last
+    // trip".)
+    if (i < count) {
+        do {
+            air += airlight_of(i, v, d);
+            ++i;
+        } while (i < count);
+    }
     lights_done = i >= count;
 #endif
     // lavapipe (llvmpipe) ends every loop of an invocation silently once all its loops together
