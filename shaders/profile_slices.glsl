@@ -345,13 +345,15 @@ vec2 slice_later_piece(SliceLampGpu L, SlicePlace p, int ch, float a, float b, S
     SliceRows prev = slice_body_rows(L, p, ch, a);
     float lo = a;
     vec2 total = vec2(0.0);
-    for (int q = 1; q < parts; ++q) {
+    int q = 1;
+    if (q < parts) do {  // (tested at the end: the piece loop in slice_profile_airlight)
         float hi = a + (b - a) * float(q) / float(parts);
         SliceRows here = slice_body_rows(L, p, ch, hi);
         total += slice_later_part(p, prev, here, slice_kernel_ratios(p, c, 0.5 * (lo + hi)));
         prev = here;
         lo = hi;
-    }
+        ++q;
+    } while (q < parts);
     return total + slice_later_part(p, prev, at_b, slice_kernel_ratios(p, c, 0.5 * (lo + b)));
 }
 
@@ -577,14 +579,16 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // group of pixels as long as any of them is in it, skipped pieces too.
     float inside_a[SLICE_MAX_CUTS - 1], inside_b[SLICE_MAX_CUTS - 1];
     int n_inside = 0;
-    for (int k = 0; k + 1 < n_cuts; ++k) {
-        float a = cuts[k], b = cuts[k + 1];
+    int cut = 0;
+    if (n_cuts > 1) do {  // (tested at the end: the piece loop below)
+        float a = cuts[cut], b = cuts[cut + 1];
         float mid = theta0 + 0.5 * (a + b);
         if (b > a && slice_piece_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) {
             inside_a[n_inside] = a;
             inside_b[n_inside++] = b;
         }
-    }
+        ++cut;
+    } while (cut + 1 < n_cuts);
     // The ray's integral from each of its two neighbouring slices' tables (walked pieces below).
     vec3 from_j0 = vec3(0.0), from_j1 = vec3(0.0);
     // Whether the weighted mean of I on the piece from the eye differs between the two gamma
