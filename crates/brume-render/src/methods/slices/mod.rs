@@ -492,4 +492,21 @@ mod tests {
         let too_big = pack_groups(&[Some(&floats(40))], 4, 128).err().expect("one lamp above a buffer").to_string();
         assert!(too_big.contains("light[0]"), "{too_big}");
     }
+
+    #[test]
+    fn a_lamp_beyond_sixteen_attenuation_lengths_in_any_channel_gets_the_far_layout() {
+        let eye = [0.0, 1.2, 0.0];
+        // 100 m fog (σt 0.03): 500 m is 15 lengths, 600 m is 18.
+        let at = |z: f64| [0.0, 1.2, -z];
+        assert_eq!(layout_for([0.03; 3], eye, at(500.0)), SliceLayout::DEFAULT);
+        assert_eq!(layout_for([0.03; 3], eye, at(600.0)), SliceLayout::FAR);
+        // The densest channel decides: one table serves the lamp's three channels.
+        assert_eq!(layout_for([0.01, 0.01, 0.03], eye, at(600.0)), SliceLayout::FAR);
+        let far = SliceLayout::FAR;
+        assert_eq!((far.gammas, far.short_body_panels), (64, 1.0));
+        assert_eq!(SliceLayout::DEFAULT.short_body_panels, 0.0);
+        // The rows' threshold scales with their step: 10 % at 32 rows, half of it at 64 (63 steps).
+        assert!((lookup::row_disagreement(&SliceLayout::DEFAULT) - lookup::ROW_DISAGREEMENT).abs() < 1e-15);
+        assert!((lookup::row_disagreement(&far) - lookup::ROW_DISAGREEMENT * 31.0 / 63.0).abs() < 1e-15);
+    }
 }
