@@ -402,7 +402,8 @@ impl LampSlices<'_> {
     /// floodlight's beam edge seen past the lamp, `tests/scenes/floodlight.toml`: slices 6 %
     /// apart blended 7.7e-3 off).
     fn disagreement(&self, p: &Place, dark: &[f64], read: &[(f64, f64)]) -> f64 {
-        if dark.iter().any(|&x| x > 0.0 && x < p.psi_lim) || read.iter().any(|&(a, b)| self.is_short_end_piece(p, a, b) || self.is_short_body_piece(p, a, b))
+        if dark.iter().any(|&x| x > 0.0 && x < p.psi_lim)
+            || read.iter().any(|&(a, b)| self.is_short_end_piece(p, a, b) || self.is_short_body_piece(p, a, b))
         {
             DARK_DISAGREEMENT
         } else {
