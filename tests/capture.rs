@@ -83,7 +83,7 @@ fn csv(rows: &[Row]) -> String {
     s
 }
 
-fn setup(name: &str) -> std::path::PathBuf {
+fn setup(name: &str) -> common::TempDir {
     let dir = temp_dir(name);
     write(&dir, "p.ies", IES);
     let rows = rows();

@@ -4,7 +4,7 @@
 #[macro_use]
 mod common;
 use common::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
 
 const SCENE: &str = concat!(
@@ -25,7 +25,7 @@ const MTL: &str = "newmtl grey\nKd 0.4 0.4 0.4\n";
 const IES: &str = "IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 3 1 1 2 0 0 0\n1 1 10\n0 45 90\n0\n1000 800 100\n";
 
 /// A folder with the scene, its OBJ, MTL and profile.
-fn scene_dir(name: &str) -> PathBuf {
+fn scene_dir(name: &str) -> TempDir {
     let dir = temp_dir(name);
     write(&dir, "scene.toml", SCENE);
     write(&dir, "m.obj", OBJ);
