@@ -508,6 +508,12 @@ bool slice_short_end_piece(SlicePlace p, float a, float b) {
     return a >= p.psi_lim && slice_short(a, b);
 }
 
+// Whether the piece [a, b] has a body and is shorter than the lamp's short length (a far lamp's
+// pieces within a panel: lookup.rs, is_short_body_piece; 0 for other lamps).
+bool slice_short_body_piece(SliceLampGpu L, SlicePlace p, float a, float b) {
+    return a < p.psi_lim && b - a < L.short_body;
+}
+
 // How far apart the ray's two slices may be before it is walked: SLICE_DARK_DISAGREEMENT where
 // a dark crossing lies in its body (from the eye to psi_lim), where each slice's light ends
 // moves faster than linearly with phi near a grazing crossing, or where a short piece is read
@@ -604,7 +610,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
         float a = inside_a[piece], b = inside_b[piece];
         ++piece;
         if (slice_walks(p, a, b)) continue;
-        short_piece = short_piece || slice_short_end_piece(p, a, b) || (a < p.psi_lim && b - a < L.short_body);
+        short_piece = short_piece || slice_short_end_piece(p, a, b) || slice_short_body_piece(L, p, a, b);
         float b_body = min(b, p.psi_lim);
         float a_cells = max(a, p.psi_lim);
         // The end region is walked below where a dark edge crosses it.
