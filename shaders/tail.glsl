@@ -16,8 +16,20 @@ float tail_q(float T) {
     return 2.0 * phase((1.0 - t2) * inv, 2.0 * t2 * inv, 2.0 * inv) * inv;
 }
 
+// atan(1/T) for T >= 0 with one division: atan(u) on u = min(T, 1) / max(T, 1) in [0, 1] by
+// Abramowitz & Stegun 4.4.49 (within 2e-8, relatively as well), and pi/2 - atan(T) below
+// T = 1. The built-in atan(1.0 / T) divides twice (its range reduction divides again), and the
+// two of them were a quarter of a point light's cost on lavapipe (docs/culling.md, "atan").
+float atan_of_inverse(float T) {
+    float u = min(T, 1.0) / max(T, 1.0);
+    float u2 = u * u;
+    float p = u * (1.0 + u2 * (-0.3333314528 + u2 * (0.1999355085 + u2 * (-0.1420889944 + u2 * (0.1065626393
+              + u2 * (-0.0752896400 + u2 * (0.0429096138 + u2 * (-0.0161657367 + u2 * 0.0028662257))))))));
+    return T > 1.0 ? p : 0.5 * PI - p;
+}
+
 float tail_k(float T) {
-    return 1.0 / ((1.0 + T * T) * atan(1.0 / T));
+    return 1.0 / ((1.0 + T * T) * atan_of_inverse(T));
 }
 
 // Column of T: piecewise linear in ln T, denser inside [TAIL_LN_T_LO, TAIL_LN_T_HI] (see
@@ -52,33 +64,40 @@ float tail_R(float a, float T) {
 const float SEGMENT_GL4_X[2] = GL4_HALF_X;
 const float SEGMENT_GL4_W[2] = GL4_HALF_W;
 
-// The rule's two nodes at -x and +x of the segment's centre.
-float segment_node_pair(float a, float T0, float half_width, float x) {
+// The rule's two nodes at -x and +x of the segment's centre, where e^{-a (T - T0)} is
+// centre / m and centre * m, with centre = e^{-a hw} and m = e^{-a hw x}: one exp for the pair.
+// Where the caller uses the result (its segment is short: second > first / 2) a hw stays below
+// about 12 for every phase function (docs/method.md, "Short segments"), far from m's underflow at
+// 87; elsewhere the max() keeps the discarded value finite.
+float segment_node_pair(float a, float T0, float half_width, float x, float centre) {
     float lo = half_width * (1.0 - x);  // T - T0 at the node left of the centre
     float hi = half_width * (1.0 + x);
-    return exp(-a * lo) * tail_q(T0 + lo) + exp(-a * hi) * tail_q(T0 + hi);
+    float m = exp(-a * half_width * x);
+    return centre * (tail_q(T0 + lo) / max(m, 1e-30) + tail_q(T0 + hi) * m);
 }
 
 float segment_integral(float a, float T0, float dT) {
     float half_width = 0.5 * dT;
     float c = phase_segment_scale();
     bool four = dT <= SHORT_SEGMENT_OF_SCALE * sqrt(T0 * T0 + c * c) && a * dT <= SHORT_SEGMENT_EXPONENT;
-    float sum = 0.0;
-    if (four) {
-        for (int k = 0; k < 2; ++k) sum += SEGMENT_GL4_W[k] * segment_node_pair(a, T0, half_width, SEGMENT_GL4_X[k]);
-    }
-    // The 16-point rule as a loop of 0 or 8 trips: llvmpipe runs both sides of every branch
-    // (masked), but leaves a loop once no lane is in it, so a group of pixels that all take
-    // 4 points pays for about one pair of the 16-point rule, not eight (street-lights.toml:
-    // 305 -> 233 ms). The nodes come from vec4 constants by component: a constant array indexed
-    // by the loop counter was slower than the 16-point rule itself (388 ms).
+    float centre = exp(-a * half_width);
+    // Both rules in one loop, of 2 node pairs (4 points) or 8 (16 points), tested at its end.
+    // llvmpipe runs every statement at least once for a group of pixels, masked where no lane
+    // needs it, and a loop's body for as long as any lane is in it: so a group whose lanes all
+    // take 4 points pays for two pairs, not for the 4-point rule and a masked trip of the
+    // 16-point loop as well (docs/culling.md, "The short-segment rule"). The nodes come from
+    // vec4 constants by component: a constant array indexed by the loop counter was slower than
+    // the 16-point rule itself.
     const vec4 x_lo = GL16_HALF_X_LO, x_hi = GL16_HALF_X_HI, w_lo = GL16_HALF_W_LO, w_hi = GL16_HALF_W_HI;
-    int trips = four ? 0 : 8;
-    for (int k = 0; k < trips; ++k) {
-        float x = k < 4 ? x_lo[k & 3] : x_hi[k & 3];
-        float w = k < 4 ? w_lo[k & 3] : w_hi[k & 3];
-        sum += w * segment_node_pair(a, T0, half_width, x);
-    }
+    int pairs = four ? 2 : 8;
+    float sum = 0.0;
+    int k = 0;
+    do {
+        float x = four ? (k == 0 ? SEGMENT_GL4_X[0] : SEGMENT_GL4_X[1]) : (k < 4 ? x_lo[k & 3] : x_hi[k & 3]);
+        float w = four ? (k == 0 ? SEGMENT_GL4_W[0] : SEGMENT_GL4_W[1]) : (k < 4 ? w_lo[k & 3] : w_hi[k & 3]);
+        sum += w * segment_node_pair(a, T0, half_width, x, centre);
+        ++k;
+    } while (k < pairs);
     return sum * half_width;
 }
 #endif
