@@ -22,12 +22,40 @@ vec3 method_airlight(float tp, float h, float r0, float d, float s, float r1, ve
         float st = sigma_t[c];
         float a = st * h;
         float e0 = exp(-st * r0);
-        float first = e0 * tail_R(a, T0);
-        float second = finite_end ? exp(-st * (d + r1)) * tail_R(a, T1) : 0.0;
-        float seg = first - second;
-        if (second > 0.5 * first) {
-            seg = e0 * segment_integral(a, T0, dT);
+        // Where the segment is short (second > first / 2) its integral comes from the 4- or
+        // 16-point rule, not from the difference of the two tails. The rule is computed first:
+        // where it is trusted (SEGMENT_TRUSTED_*) and gives less than half the tail at the eye,
+        // the segment is short and the tail at the far end is not needed. The tails then come
+        // from a loop of one trip or two: llvmpipe runs all of a shader's code for a group of
+        // pixels, masked where no lane takes it, but a loop only for as many trips as its lanes
+        // need, so a group whose lanes all end on the sky or on short segments reads the table
+        // once (docs/culling.md, "One table read where one is enough").
+        float rule = 0.0;
+        bool rule_trusted = false;
+        if (finite_end) {
+            rule = segment_integral(a, T0, dT);
+            float c = phase_segment_scale();
+            rule_trusted = dT <= SEGMENT_TRUSTED_OF_SCALE * sqrt(T0 * T0 + c * c) && a * dT <= SEGMENT_TRUSTED_EXPONENT;
         }
+        float R0 = 0.0, R1 = 0.0;
+        bool far_tail = finite_end;
+        int ends = 1;
+        int e = 0;
+        do {
+            float R = tail_R(a, e == 0 ? T0 : T1);
+            if (e == 0) {
+                R0 = R;
+                far_tail = finite_end && !(rule_trusted && rule < 0.5 * R0);
+                ends = far_tail ? 2 : 1;
+            } else {
+                R1 = R;
+            }
+            ++e;
+        } while (e < ends);
+        float first = e0 * R0;
+        float second = far_tail ? exp(-st * (d + r1)) * R1 : 0.0;
+        bool short_segment = finite_end && (!far_tail || second > 0.5 * first);
+        float seg = short_segment ? e0 * rule : first - second;
         per_h[c] = seg / h;
     }
 #ifdef GREY_MEDIUM

@@ -163,6 +163,30 @@ pub fn four_points_suffice(phase: &Phase, a: f64, t0: f64, dt: f64) -> bool {
     dt <= SHORT_SEGMENT_OF_SCALE * (t0 * t0 + c * c).sqrt() && a * dt <= SHORT_SEGMENT_EXPONENT
 }
 
+/// Where the segment rule (4 points where [`four_points_suffice`], else 16) is trusted to tell
+/// a short segment from a long one without the tail at the far end: the segment is at most
+/// twice `q`'s scale and the exponent falls by at most 8 along it. There, wherever the rule
+/// gives less than half of `R(a, T0)` it is within 4e-6 of the integral (the test
+/// `the_trusted_rule_is_exact_where_it_finds_a_short_segment`), so the shader takes it without
+/// reading the table at `T1` (`shaders/point_table.glsl`).
+pub const SEGMENT_TRUSTED_OF_SCALE: f64 = 2.0;
+pub const SEGMENT_TRUSTED_EXPONENT: f64 = 8.0;
+
+/// Whether the segment rule is trusted on `[T0, T0 + dT]` (see `SEGMENT_TRUSTED_OF_SCALE`).
+pub fn segment_rule_trusted(phase: &Phase, a: f64, t0: f64, dt: f64) -> bool {
+    let c = phase.segment_scale();
+    dt <= SEGMENT_TRUSTED_OF_SCALE * (t0 * t0 + c * c).sqrt() && a * dt <= SEGMENT_TRUSTED_EXPONENT
+}
+
+/// `∫ e^{-a (T - T0)} q(T) dT` over `[T0, T0 + dT]` by the shader's rule: Gauss–Legendre with 4
+/// points where [`four_points_suffice`], else 16 (`shaders/tail.glsl`, `segment_integral`).
+pub fn segment_by_rule(phase: &Phase, a: f64, t0: f64, dt: f64) -> f64 {
+    let n = if four_points_suffice(phase, a, t0, dt) { 4 } else { 16 };
+    let (x, w) = crate::paper::gauss_legendre(n);
+    let half = 0.5 * dt;
+    x.iter().zip(&w).map(|(xi, wi)| wi * (-a * half * (1.0 + xi)).exp() * q(phase, t0 + half * (1.0 + xi))).sum::<f64>() * half
+}
+
 /// `k(T) = q_iso(T) / R_iso(0, T) = 1 / ((1 + T²) atan(1/T))`.
 pub fn k_iso(t: f64) -> f64 {
     1.0 / ((1.0 + t * t) * (1.0 / t).atan())

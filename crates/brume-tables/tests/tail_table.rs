@@ -4,6 +4,28 @@ use brume_tables::tail::{self, TailLayout, TailTable};
 use brume_tables::Phase;
 use std::f64::consts::PI;
 
+/// Every phase function, with Henyey–Greenstein near both of its ends.
+const SEGMENT_PHASES: [Phase; 9] = [
+    Phase::Isotropic,
+    Phase::Rayleigh,
+    Phase::NishitaHazy,
+    Phase::NishitaMurky,
+    Phase::HenyeyGreenstein { g: 0.995 },
+    Phase::HenyeyGreenstein { g: 0.9 },
+    Phase::HenyeyGreenstein { g: 0.5 },
+    Phase::HenyeyGreenstein { g: -0.5 },
+    Phase::HenyeyGreenstein { g: -0.995 },
+];
+
+/// A uniform [0, 1) generator (an LCG: the tests need spread, not quality).
+fn uniform_from(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// Worst relative error of the table for `phase` on its own grid, at the centres of a spread of
 /// cells covering the whole grid (every `stride`-th row and column, and the last), against the
 /// independent β-form quadrature.
@@ -76,23 +98,8 @@ fn tail_at_zero_extinction_is_the_closed_form() {
 #[test]
 fn four_points_suffice_on_short_segments() {
     let (x, w) = brume_tables::paper::gauss_legendre(4);
-    let phases = [
-        Phase::Isotropic,
-        Phase::Rayleigh,
-        Phase::NishitaHazy,
-        Phase::NishitaMurky,
-        Phase::HenyeyGreenstein { g: 0.995 },
-        Phase::HenyeyGreenstein { g: 0.9 },
-        Phase::HenyeyGreenstein { g: 0.5 },
-        Phase::HenyeyGreenstein { g: -0.5 },
-        Phase::HenyeyGreenstein { g: -0.995 },
-    ];
-    let mut state: u64 = 12345;
-    let mut uniform = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    for phase in phases {
+    let mut uniform = uniform_from(12345);
+    for phase in SEGMENT_PHASES {
         let c = phase.segment_scale();
         let mut worst = 0.0f64;
         let mut taken = 0;
@@ -120,4 +127,43 @@ fn four_points_suffice_on_short_segments() {
     let iso = Phase::Isotropic;
     assert!(!tail::four_points_suffice(&iso, 1e-3, 1.0, 0.8));
     assert!(!tail::four_points_suffice(&iso, 10.0, 1.0, 0.2));
+}
+
+/// The shader decides that a segment is short (its integral taken from the rule, not from the
+/// difference of two tails) without the tail at the far end, wherever the trusted rule gives
+/// less than half of the tail at the eye. There the rule must be as exact as on the segments
+/// that `four_points_suffice` admits. Sampled as above, with segments from the trusted limit
+/// down to a thousandth of it.
+#[test]
+fn the_trusted_rule_is_exact_where_it_finds_a_short_segment() {
+    let mut uniform = uniform_from(6789);
+    for phase in SEGMENT_PHASES {
+        let c = phase.segment_scale();
+        let (mut worst, mut short, mut tried) = (0.0f64, 0, 0);
+        while tried < 3000 {
+            let t0 = 10f64.powf(-7.0 + 15.0 * uniform());
+            let a = 10f64.powf(-9.0 + 16.0 * uniform());
+            let limit = (tail::SEGMENT_TRUSTED_OF_SCALE * (t0 * t0 + c * c).sqrt()).min(tail::SEGMENT_TRUSTED_EXPONENT / a);
+            let dt = limit * (1.0 - 1e-12) * 10f64.powf(-3.0 * uniform());
+            if dt < 1e-9 * t0 {
+                continue;
+            }
+            assert!(tail::segment_rule_trusted(&phase, a, t0, dt));
+            tried += 1;
+            let rule = tail::segment_by_rule(&phase, a, t0, dt);
+            if rule >= 0.5 * tail::tail_direct(&phase, a, t0) {
+                continue; // the shader reads the far tail and decides as before
+            }
+            let f = |t: f64| (-a * (t - t0)).exp() * tail::q(&phase, t);
+            let exact = brume_tables::quad::integrate(f, &[t0, t0 + dt], 1e-13, 0.0, 4000).value;
+            worst = worst.max(((rule - exact) / exact).abs());
+            short += 1;
+        }
+        assert!(short > 300, "{phase:?}: only {short} short segments sampled");
+        assert!(worst < 4e-6, "{phase:?}: the rule is {worst:.2e} off on a segment it finds short");
+        println!("{phase:?}: {short} short, worst {worst:.2e}");
+    }
+    let iso = Phase::Isotropic;
+    assert!(!tail::segment_rule_trusted(&iso, 1e-3, 1.0, 3.0));
+    assert!(!tail::segment_rule_trusted(&iso, 10.0, 1.0, 0.9));
 }

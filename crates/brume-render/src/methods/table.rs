@@ -166,5 +166,7 @@ pub fn tail_defines(layout: &TailLayout) -> Vec<(String, String)> {
         ("GL16_HALF_W_HI".into(), vec4(&w16[4..])),
         ("SHORT_SEGMENT_OF_SCALE".into(), format!("{:.9}", brume_tables::tail::SHORT_SEGMENT_OF_SCALE)),
         ("SHORT_SEGMENT_EXPONENT".into(), format!("{:.9}", brume_tables::tail::SHORT_SEGMENT_EXPONENT)),
+        ("SEGMENT_TRUSTED_OF_SCALE".into(), format!("{:.9}", brume_tables::tail::SEGMENT_TRUSTED_OF_SCALE)),
+        ("SEGMENT_TRUSTED_EXPONENT".into(), format!("{:.9}", brume_tables::tail::SEGMENT_TRUSTED_EXPONENT)),
     ]
 }
