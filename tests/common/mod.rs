@@ -7,6 +7,9 @@ use brume_render::{FrameImages, FrameState, Renderer, RendererOptions, Scene};
 use brume_vk::ContextOptions;
 use std::path::{Path, PathBuf};
 
+// Also used by crates/brume-capi's tests, so it needs nothing but std.
+mod scratch;
+
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -79,37 +82,8 @@ pub fn brume() -> std::process::Command {
     cmd
 }
 
-/// A test's scratch folder in the system's temporary folder: removed when the test passes,
-/// kept when it fails, for a look at what it wrote.
-pub struct TempDir(PathBuf);
-
-impl std::ops::Deref for TempDir {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<Path> for TempDir {
-    fn as_ref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
-
-pub fn temp_dir(name: &str) -> TempDir {
-    let dir = std::env::temp_dir().join(format!("brume-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    TempDir(dir)
-}
+#[allow(unused_imports)] // not every test names the type
+pub use scratch::{temp_dir, TempDir};
 
 pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);

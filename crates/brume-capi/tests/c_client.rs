@@ -5,6 +5,11 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+// The workspace tests' scratch folder: removed when the test passes, kept when it fails.
+#[path = "../../../tests/common/scratch.rs"]
+mod scratch;
+use scratch::temp_dir;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -45,14 +50,6 @@ fn library() -> PathBuf {
     target.join("release")
 }
 
-/// A fresh folder for one test's files.
-fn fresh_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brume-capi-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// Compiles `examples/c/NAME.c` against the header and the library into `dir`.
 fn compile_example(name: &str, lib: &Path, dir: &Path) -> PathBuf {
     let exe = dir.join(name);
@@ -74,7 +71,7 @@ fn compile_example(name: &str, lib: &Path, dir: &Path) -> PathBuf {
 #[test]
 fn a_c_client_renders_what_brume_render_writes() {
     let lib = library();
-    let dir = fresh_dir("orbit");
+    let dir = temp_dir("capi-orbit");
     let exe = compile_example("orbit", &lib, &dir);
     let scene = root().join("tests/scenes/light-ahead.toml");
     let out =
@@ -152,7 +149,7 @@ fn max_relative(rgba: &[f32], expected: &[[f32; 3]]) -> f64 {
 fn a_c_host_composites_what_brume_renders_standalone() {
     use brume_render::host_view::{DepthProjection, DepthRange};
     let lib = library();
-    let dir = fresh_dir("composite");
+    let dir = temp_dir("capi-composite");
     let exe = compile_example("composite", &lib, &dir);
     let path = root().join("tests/scenes/light-ahead.toml");
     let mut scene = brume_render::Scene::load(&path).unwrap();
@@ -189,7 +186,7 @@ fn a_c_host_composites_what_brume_renders_standalone() {
         let depth = (0..own.depth.len()).map(|i| p.window_depth(view_depth(i, own.depth[i])) as f32);
         write_f32(&dir.join(format!("depth_{k}.f32")), depth);
     }
-    let out = Command::new(&exe).arg(&path).arg(&dir).env("LD_LIBRARY_PATH", &lib).env("BRUME_VALIDATION", "1").output().unwrap();
+    let out = Command::new(&exe).arg(&path).arg(&*dir).env("LD_LIBRARY_PATH", &lib).env("BRUME_VALIDATION", "1").output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     println!("{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     assert!(out.status.success(), "the C host failed");
