@@ -29,13 +29,19 @@ vec3 method_airlight(float tp, float h, float r0, float d, float s, float r1, ve
         // from a loop of one trip or two: llvmpipe runs all of a shader's code for a group of
         // pixels, masked where no lane takes it, but a loop only for as many trips as its lanes
         // need, so a group whose lanes all end on the sky or on short segments reads the table
-        // once (docs/culling.md, "One table read where one is enough").
+        // once (docs/culling.md, "Instructions counted").
+        // Beyond the trusted region the rule is needed only where long segments' tails can
+        // cancel (LONG_SEGMENTS_CANCEL: backward HG, Nishita's murky model); elsewhere such a
+        // segment takes the difference, and its lane does not hold its group in the rule's loop
+        // for 8 pairs.
         float rule = 0.0;
         bool rule_trusted = false;
+        bool rule_needed = false;
         if (finite_end) {
-            rule = segment_integral(a, T0, dT);
             float c = phase_segment_scale();
             rule_trusted = dT <= SEGMENT_TRUSTED_OF_SCALE * sqrt(T0 * T0 + c * c) && a * dT <= SEGMENT_TRUSTED_EXPONENT;
+            rule_needed = rule_trusted || LONG_SEGMENTS_CANCEL;
+            rule = segment_integral(a, T0, dT, rule_needed);
         }
         float R0 = 0.0, R1 = 0.0;
         bool far_tail = finite_end;
@@ -54,7 +60,7 @@ vec3 method_airlight(float tp, float h, float r0, float d, float s, float r1, ve
         } while (e < ends);
         float first = e0 * R0;
         float second = far_tail ? exp(-st * (d + r1)) * R1 : 0.0;
-        bool short_segment = finite_end && (!far_tail || second > 0.5 * first);
+        bool short_segment = finite_end && (!far_tail || (rule_needed && second > 0.5 * first));
         float seg = short_segment ? e0 * rule : first - second;
         per_h[c] = seg / h;
     }

@@ -473,7 +473,7 @@ float slice_weight_to(float a, float T0, float Tx) {
     float first = tail_R(a, T0);
     if (!(Tx < INF)) return first;
     float second = exp(-a * (Tx - T0)) * tail_R(a, Tx);
-    return second > 0.5 * first ? segment_integral(a, T0, Tx - T0) : first - second;
+    return second > 0.5 * first ? segment_integral(a, T0, Tx - T0, true) : first - second;
 }
 
 // Whether the piece [a, b] is shorter than SLICE_SHORT_STEPS fine steps.

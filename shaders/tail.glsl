@@ -18,8 +18,7 @@ float tail_q(float T) {
 
 // atan(1/T) for T >= 0 with one division: atan(u) on u = min(T, 1) / max(T, 1) in [0, 1] by
 // Abramowitz & Stegun 4.4.49 (within 2e-8, relatively as well), and pi/2 - atan(T) below
-// T = 1. The built-in atan(1.0 / T) divides twice (its range reduction divides again), and the
-// two of them were a quarter of a point light's cost on lavapipe (docs/culling.md, "atan").
+// T = 1. The built-in atan(1.0 / T) divides twice (its range reduction divides again).
 float atan_of_inverse(float T) {
     float u = min(T, 1.0) / max(T, 1.0);
     float u2 = u * u;
@@ -66,9 +65,10 @@ const float SEGMENT_GL4_W[2] = GL4_HALF_W;
 
 // The rule's two nodes at -x and +x of the segment's centre, where e^{-a (T - T0)} is
 // centre / m and centre * m, with centre = e^{-a hw} and m = e^{-a hw x}: one exp for the pair.
-// Where the caller uses the result (its segment is short: second > first / 2) a hw stays below
-// about 12 for every phase function (docs/method.md, "Short segments"), far from m's underflow at
-// 87; elsewhere the max() keeps the discarded value finite.
+// Where the caller uses the result, a hw is small: at most 4 where the rule is trusted (a dT <= 8),
+// and where the two tails are within a factor 2, at most ln(p_max / p_min) / 2 (9 for HG with
+// g = -0.995; docs/method.md, "Short segments"); far from m's underflow at 87. Elsewhere the
+// max() keeps the discarded value finite.
 float segment_node_pair(float a, float T0, float half_width, float x, float centre) {
     float lo = half_width * (1.0 - x);  // T - T0 at the node left of the centre
     float hi = half_width * (1.0 + x);
@@ -76,7 +76,8 @@ float segment_node_pair(float a, float T0, float half_width, float x, float cent
     return centre * (tail_q(T0 + lo) / max(m, 1e-30) + tail_q(T0 + hi) * m);
 }
 
-float segment_integral(float a, float T0, float dT) {
+// `needed` false: the caller will not use the result (two pairs, whatever the segment).
+float segment_integral(float a, float T0, float dT, bool needed) {
     float half_width = 0.5 * dT;
     float c = phase_segment_scale();
     bool four = dT <= SHORT_SEGMENT_OF_SCALE * sqrt(T0 * T0 + c * c) && a * dT <= SHORT_SEGMENT_EXPONENT;
@@ -85,11 +86,11 @@ float segment_integral(float a, float T0, float dT) {
     // llvmpipe runs every statement at least once for a group of pixels, masked where no lane
     // needs it, and a loop's body for as long as any lane is in it: so a group whose lanes all
     // take 4 points pays for two pairs, not for the 4-point rule and a masked trip of the
-    // 16-point loop as well (docs/culling.md, "The short-segment rule"). The nodes come from
+    // 16-point loop as well (docs/culling.md, "Instructions counted"). The nodes come from
     // vec4 constants by component: a constant array indexed by the loop counter was slower than
     // the 16-point rule itself.
     const vec4 x_lo = GL16_HALF_X_LO, x_hi = GL16_HALF_X_HI, w_lo = GL16_HALF_W_LO, w_hi = GL16_HALF_W_HI;
-    int pairs = four ? 2 : 8;
+    int pairs = four || !needed ? 2 : 8;
     float sum = 0.0;
     int k = 0;
     do {

@@ -178,6 +178,21 @@ pub fn segment_rule_trusted(phase: &Phase, a: f64, t0: f64, dt: f64) -> bool {
     dt <= SEGMENT_TRUSTED_OF_SCALE * (t0 * t0 + c * c).sqrt() && a * dt <= SEGMENT_TRUSTED_EXPONENT
 }
 
+/// Whether, beyond the trusted region, the tail at the far end can still be more than half the
+/// tail at the eye (a long segment whose tails cancel), so that the shader must keep the rule for
+/// such segments as well. Not for phase functions whose `q` falls with `T` on the scale
+/// `segment_scale` (isotropic, Rayleigh, forward Henyey–Greenstein, Nishita's hazy model): their
+/// far tail is at most 0.41 of the eye's there (0.41 on a grid in f64, 0.37 in the samples of the
+/// test `beyond_the_trusted_region_the_tails_do_not_cancel`). Backward Henyey–Greenstein peaks at
+/// large `T`, and Nishita's murky model measured 0.55.
+pub fn long_segments_cancel(phase: &Phase) -> bool {
+    match *phase {
+        Phase::HenyeyGreenstein { g } => g < 0.0,
+        Phase::NishitaMurky => true,
+        Phase::Isotropic | Phase::Rayleigh | Phase::NishitaHazy => false,
+    }
+}
+
 /// `∫ e^{-a (T - T0)} q(T) dT` over `[T0, T0 + dT]` by the shader's rule: Gauss–Legendre with 4
 /// points where [`four_points_suffice`], else 16 (`shaders/tail.glsl`, `segment_integral`).
 pub fn segment_by_rule(phase: &Phase, a: f64, t0: f64, dt: f64) -> f64 {

@@ -167,3 +167,33 @@ fn the_trusted_rule_is_exact_where_it_finds_a_short_segment() {
     assert!(!tail::segment_rule_trusted(&iso, 1e-3, 1.0, 3.0));
     assert!(!tail::segment_rule_trusted(&iso, 10.0, 1.0, 0.9));
 }
+
+/// Beyond the trusted region the shader takes the difference of the two tails without the
+/// rule, for every phase function but those that `long_segments_cancel` names. That loses at
+/// most one bit only if the far tail is at most half the eye's there. Sampled from the trusted
+/// limit out to a thousand times it.
+#[test]
+fn beyond_the_trusted_region_the_tails_do_not_cancel() {
+    let mut uniform = uniform_from(4242);
+    let mut checked = 0;
+    for phase in SEGMENT_PHASES.into_iter().chain([Phase::HenyeyGreenstein { g: 0.2 }]) {
+        if tail::long_segments_cancel(&phase) {
+            continue;
+        }
+        checked += 1;
+        let c = phase.segment_scale();
+        let mut worst = 0.0f64;
+        for _ in 0..1500 {
+            let t0 = 10f64.powf(-7.0 + 15.0 * uniform());
+            let a = 10f64.powf(-9.0 + 16.0 * uniform());
+            let limit = (tail::SEGMENT_TRUSTED_OF_SCALE * (t0 * t0 + c * c).sqrt()).min(tail::SEGMENT_TRUSTED_EXPONENT / a);
+            let dt = limit * (1.0 + 1e-12) * 10f64.powf(3.0 * uniform());
+            assert!(!tail::segment_rule_trusted(&phase, a, t0, dt));
+            let far = (-a * dt).exp() * tail::tail_direct(&phase, a, t0 + dt);
+            worst = worst.max(far / tail::tail_direct(&phase, a, t0));
+        }
+        assert!(worst <= 0.45, "{phase:?}: beyond the trusted region the far tail is {worst:.3} of the eye's");
+        println!("{phase:?}: far tail at most {worst:.3} of the eye's");
+    }
+    assert_eq!(checked, 7);
+}

@@ -59,16 +59,19 @@ pub fn method_glsl(method: &Method, kinds: &[LightKind]) -> String {
 pub fn variant_defines(variant: &Variant) -> Vec<(String, String)> {
     // PHASE_SEGMENT_SCALE: Phase::segment_scale (phase.glsl computes it at run time for
     // PHASE_MODEL 5).
-    let (model, g, scale, layer) = if variant.prune {
+    // LONG_SEGMENTS_CANCEL: brume_tables::tail::long_segments_cancel (always, for PHASE_MODEL 5).
+    let (model, g, scale, cancel, layer) = if variant.prune {
         let p = variant.phases.first().copied().unwrap_or(brume_tables::Phase::Isotropic);
-        (p.shader_id().to_string(), p.g(), p.segment_scale(), "0".to_string())
+        let cancel = brume_tables::tail::long_segments_cancel(&p);
+        (p.shader_id().to_string(), p.g(), p.segment_scale(), cancel, "0".to_string())
     } else {
-        ("5".to_string(), 0.0, 0.0, "int(frame.table_layer)".to_string())
+        ("5".to_string(), 0.0, 0.0, true, "int(frame.table_layer)".to_string())
     };
     let mut d = vec![
         ("PHASE_MODEL".into(), model),
         ("PHASE_G".into(), format!("{g:.9}")),
         ("PHASE_SEGMENT_SCALE".into(), format!("{scale:.9}")),
+        ("LONG_SEGMENTS_CANCEL".into(), if cancel { "true" } else { "false" }.into()),
         ("TAIL_LAYER".into(), layer),
     ];
     d.extend(variant.light_kinds.iter().map(|k| (k.define().to_string(), "1".to_string())));
