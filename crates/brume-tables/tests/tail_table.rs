@@ -26,6 +26,15 @@ fn uniform_from(seed: u64) -> impl FnMut() -> f64 {
     }
 }
 
+/// `T0` log-uniform in [1e-7, 1e8], `a` in [1e-9, 1e7], and the limit on a segment from `T0` that
+/// a rule with these bounds admits: `min(of_scale √(T0² + c²), exponent / a)`.
+fn sample_limit(uniform: &mut impl FnMut() -> f64, c: f64, of_scale: f64, exponent: f64) -> (f64, f64, f64) {
+    let t0 = 10f64.powf(-7.0 + 15.0 * uniform());
+    let a = 10f64.powf(-9.0 + 16.0 * uniform());
+    let limit = (of_scale * (t0 * t0 + c * c).sqrt()).min(exponent / a);
+    (t0, a, limit)
+}
+
 /// Worst relative error of the table for `phase` on its own grid, at the centres of a spread of
 /// cells covering the whole grid (every `stride`-th row and column, and the last), against the
 /// independent β-form quadrature.
@@ -104,9 +113,7 @@ fn four_points_suffice_on_short_segments() {
         let mut worst = 0.0f64;
         let mut taken = 0;
         while taken < 5000 {
-            let t0 = 10f64.powf(-7.0 + 15.0 * uniform());
-            let a = 10f64.powf(-9.0 + 16.0 * uniform());
-            let limit = (tail::SHORT_SEGMENT_OF_SCALE * (t0 * t0 + c * c).sqrt()).min(tail::SHORT_SEGMENT_EXPONENT / a);
+            let (t0, a, limit) = sample_limit(&mut uniform, c, tail::SHORT_SEGMENT_OF_SCALE, tail::SHORT_SEGMENT_EXPONENT);
             // Just inside the limit (the rule's own comparison), and shorter.
             let dt = limit * (1.0 - 1e-12) * 10f64.powf(-3.0 * uniform() * uniform());
             if dt < 1e-9 * t0 {
@@ -141,9 +148,7 @@ fn the_trusted_rule_is_exact_where_it_finds_a_short_segment() {
         let c = phase.segment_scale();
         let (mut worst, mut short, mut tried) = (0.0f64, 0, 0);
         while tried < 3000 {
-            let t0 = 10f64.powf(-7.0 + 15.0 * uniform());
-            let a = 10f64.powf(-9.0 + 16.0 * uniform());
-            let limit = (tail::SEGMENT_TRUSTED_OF_SCALE * (t0 * t0 + c * c).sqrt()).min(tail::SEGMENT_TRUSTED_EXPONENT / a);
+            let (t0, a, limit) = sample_limit(&mut uniform, c, tail::SEGMENT_TRUSTED_OF_SCALE, tail::SEGMENT_TRUSTED_EXPONENT);
             let dt = limit * (1.0 - 1e-12) * 10f64.powf(-3.0 * uniform());
             if dt < 1e-9 * t0 {
                 continue;
@@ -184,9 +189,7 @@ fn beyond_the_trusted_region_the_tails_do_not_cancel() {
         let c = phase.segment_scale();
         let mut worst = 0.0f64;
         for _ in 0..1500 {
-            let t0 = 10f64.powf(-7.0 + 15.0 * uniform());
-            let a = 10f64.powf(-9.0 + 16.0 * uniform());
-            let limit = (tail::SEGMENT_TRUSTED_OF_SCALE * (t0 * t0 + c * c).sqrt()).min(tail::SEGMENT_TRUSTED_EXPONENT / a);
+            let (t0, a, limit) = sample_limit(&mut uniform, c, tail::SEGMENT_TRUSTED_OF_SCALE, tail::SEGMENT_TRUSTED_EXPONENT);
             let dt = limit * (1.0 + 1e-12) * 10f64.powf(3.0 * uniform());
             assert!(!tail::segment_rule_trusted(&phase, a, t0, dt));
             let far = (-a * dt).exp() * tail::tail_direct(&phase, a, t0 + dt);
