@@ -38,8 +38,7 @@ vec3 method_airlight(float tp, float h, float r0, float d, float s, float r1, ve
         bool rule_trusted = false;
         bool rule_needed = false;
         if (finite_end) {
-            float c = phase_segment_scale();
-            rule_trusted = dT <= SEGMENT_TRUSTED_OF_SCALE * sqrt(T0 * T0 + c * c) && a * dT <= SEGMENT_TRUSTED_EXPONENT;
+            rule_trusted = dT <= SEGMENT_TRUSTED_OF_SCALE * segment_scale_at(T0) && a * dT <= SEGMENT_TRUSTED_EXPONENT;
             rule_needed = rule_trusted || LONG_SEGMENTS_CANCEL;
             rule = segment_integral(a, T0, dT, rule_needed);
         }

@@ -18,7 +18,8 @@ float tail_q(float T) {
 
 // atan(1/T) for T >= 0 with one division: atan(u) on u = min(T, 1) / max(T, 1) in [0, 1] by
 // Abramowitz & Stegun 4.4.49 (within 2e-8, relatively as well), and pi/2 - atan(T) below
-// T = 1. The built-in atan(1.0 / T) divides twice (its range reduction divides again).
+// T = 1. The built-in atan(1.0 / T) divides twice (its range reduction divides again), and so
+// does profile.glsl's safe_atan(y, x), the general one for profiles' angles.
 float atan_of_inverse(float T) {
     float u = min(T, 1.0) / max(T, 1.0);
     float u2 = u * u;
@@ -76,11 +77,17 @@ float segment_node_pair(float a, float T0, float half_width, float x, float cent
     return centre * (tail_q(T0 + lo) / max(m, 1e-30) + tail_q(T0 + hi) * m);
 }
 
+// q's scale at T0, sqrt(T0^2 + c^2) (c: phase_segment_scale), on which the segment rules measure
+// a segment (brume_tables::tail::segment_scale_at).
+float segment_scale_at(float T0) {
+    float c = phase_segment_scale();
+    return sqrt(T0 * T0 + c * c);
+}
+
 // `needed` false: the caller will not use the result (two pairs, whatever the segment).
 float segment_integral(float a, float T0, float dT, bool needed) {
     float half_width = 0.5 * dT;
-    float c = phase_segment_scale();
-    bool four = dT <= SHORT_SEGMENT_OF_SCALE * sqrt(T0 * T0 + c * c) && a * dT <= SHORT_SEGMENT_EXPONENT;
+    bool four = dT <= SHORT_SEGMENT_OF_SCALE * segment_scale_at(T0) && a * dT <= SHORT_SEGMENT_EXPONENT;
     float centre = exp(-a * half_width);
     // Both rules in one loop, of 2 node pairs (4 points) or 8 (16 points), tested at its end.
     // llvmpipe runs every statement at least once for a group of pixels, masked where no lane

@@ -159,8 +159,14 @@ pub const SHORT_SEGMENT_EXPONENT: f64 = 1.0;
 
 /// Whether `[T0, T0 + dT]` takes the 4-point rule (see `SHORT_SEGMENT_OF_SCALE`).
 pub fn four_points_suffice(phase: &Phase, a: f64, t0: f64, dt: f64) -> bool {
+    dt <= SHORT_SEGMENT_OF_SCALE * segment_scale_at(phase, t0) && a * dt <= SHORT_SEGMENT_EXPONENT
+}
+
+/// `q`'s scale at `T0`, `√(T0² + c²)` (`c`: `Phase::segment_scale`), on which the segment rules
+/// measure a segment (`shaders/tail.glsl`, `segment_scale_at`).
+pub fn segment_scale_at(phase: &Phase, t0: f64) -> f64 {
     let c = phase.segment_scale();
-    dt <= SHORT_SEGMENT_OF_SCALE * (t0 * t0 + c * c).sqrt() && a * dt <= SHORT_SEGMENT_EXPONENT
+    (t0 * t0 + c * c).sqrt()
 }
 
 /// Where the segment rule (4 points where [`four_points_suffice`], else 16) is trusted to tell
@@ -174,8 +180,7 @@ pub const SEGMENT_TRUSTED_EXPONENT: f64 = 8.0;
 
 /// Whether the segment rule is trusted on `[T0, T0 + dT]` (see `SEGMENT_TRUSTED_OF_SCALE`).
 pub fn segment_rule_trusted(phase: &Phase, a: f64, t0: f64, dt: f64) -> bool {
-    let c = phase.segment_scale();
-    dt <= SEGMENT_TRUSTED_OF_SCALE * (t0 * t0 + c * c).sqrt() && a * dt <= SEGMENT_TRUSTED_EXPONENT
+    dt <= SEGMENT_TRUSTED_OF_SCALE * segment_scale_at(phase, t0) && a * dt <= SEGMENT_TRUSTED_EXPONENT
 }
 
 /// Whether, beyond the trusted region, the tail at the far end can still be more than half the
