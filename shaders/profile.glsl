@@ -1,10 +1,17 @@
 // Luminous intensity distributions (profile lights), packed by brume-render/src/profiles.rs:
-// profile_dir.data[i] (a ProfileEntry) gives where profile i lies in profile_data: at offset,
+// profile_dir.data[i] (a ProfileEntry) gives where profile i lies in profile_data (profile_f): at offset,
 // nh horizontal (or C) angles, nv vertical (or gamma) angles, both radians, ascending, then
 // nh * nv candela (horizontal-major). The web is already completed by the file's symmetry, so
 // sampling is plain bilinear, and zero outside the measured angles: the same as
 // Profile::at_angles. Directions are in the light's frame: x right, y up, z aim (see
 // brume-photometry's profile.rs). Both buffers are declared in the generated interface.glsl.
+
+// Float i of the webs. They are a texel buffer of R32F, not a storage buffer: on lavapipe a
+// storage buffer's load is a loop over the group's invocations (docs/method.md, "The slice
+// tables as texel buffers").
+float profile_f(int i) {
+    return texelFetch(profile_data, i).x;
+}
 
 // Cell of x in the ascending grid data[base .. base + n): its index (0 .. n-2) and fraction.
 int profile_cell(int base, int n, float x, out float f) {
@@ -12,10 +19,10 @@ int profile_cell(int base, int n, float x, out float f) {
     int hi = n - 1;
     while (hi - lo > 1) {
         int mid = (lo + hi) / 2;
-        if (profile_data.data[base + mid] <= x) lo = mid; else hi = mid;
+        if (profile_f(base + mid) <= x) lo = mid; else hi = mid;
     }
-    float a = profile_data.data[base + lo];
-    float b = profile_data.data[base + lo + 1];
+    float a = profile_f(base + lo);
+    float b = profile_f(base + lo + 1);
     f = clamp((x - a) / (b - a), 0.0, 1.0);
     return lo;
 }
@@ -87,13 +94,13 @@ vec2 profile_angles(int system, vec3 w) {
 // Bilinear candela in the cell (ih, iv) of the web at base (fractions clamped to the cell).
 float profile_bilinear(int base, int nh, int nv, ivec2 cell, vec2 hv) {
     int vbase = base + nh;
-    float h0 = profile_data.data[base + cell.x], h1 = profile_data.data[base + cell.x + 1];
-    float v0 = profile_data.data[vbase + cell.y], v1 = profile_data.data[vbase + cell.y + 1];
+    float h0 = profile_f(base + cell.x), h1 = profile_f(base + cell.x + 1);
+    float v0 = profile_f(vbase + cell.y), v1 = profile_f(vbase + cell.y + 1);
     float fh = clamp((hv.x - h0) / (h1 - h0), 0.0, 1.0);
     float fv = clamp((hv.y - v0) / (v1 - v0), 0.0, 1.0);
     int c = vbase + nv + cell.x * nv + cell.y;
-    float lo = mix(profile_data.data[c], profile_data.data[c + 1], fv);
-    float hi = mix(profile_data.data[c + nv], profile_data.data[c + nv + 1], fv);
+    float lo = mix(profile_f(c), profile_f(c + 1), fv);
+    float hi = mix(profile_f(c + nv), profile_f(c + nv + 1), fv);
     return mix(lo, hi, fh);
 }
 
@@ -101,8 +108,8 @@ float profile_bilinear(int base, int nh, int nv, ivec2 cell, vec2 hv) {
 // set in `open` not bounding it (1, 2: first and last h line; 4, 8: first and last v line).
 bool profile_covers_open(int base, int nh, int nv, vec2 hv, uint open) {
     int vbase = base + nh;
-    return (hv.x >= profile_data.data[base] || (open & 1u) != 0u) && (hv.x <= profile_data.data[vbase - 1] || (open & 2u) != 0u) &&
-           (hv.y >= profile_data.data[vbase] || (open & 4u) != 0u) && (hv.y <= profile_data.data[vbase + nv - 1] || (open & 8u) != 0u);
+    return (hv.x >= profile_f(base) || (open & 1u) != 0u) && (hv.x <= profile_f(vbase - 1) || (open & 2u) != 0u) &&
+           (hv.y >= profile_f(vbase) || (open & 4u) != 0u) && (hv.y <= profile_f(vbase + nv - 1) || (open & 8u) != 0u);
 }
 
 // Whether the angles hv lie within the web at base: its measured range.
@@ -132,8 +139,8 @@ float profile_in_cell(int index, ivec2 cell, vec3 w) {
     int nv = int(e.nv);
     vec2 hv = profile_angles(profile_system(e), w);
     int vbase = base + nh;
-    bool in_cell = hv.x >= profile_data.data[base + cell.x] && hv.x <= profile_data.data[base + cell.x + 1] &&
-                   hv.y >= profile_data.data[vbase + cell.y] && hv.y <= profile_data.data[vbase + cell.y + 1];
+    bool in_cell = hv.x >= profile_f(base + cell.x) && hv.x <= profile_f(base + cell.x + 1) &&
+                   hv.y >= profile_f(vbase + cell.y) && hv.y <= profile_f(vbase + cell.y + 1);
     return in_cell ? profile_bilinear(base, nh, nv, cell, hv) : profile_at(index, w);
 }
 

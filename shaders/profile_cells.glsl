@@ -158,16 +158,16 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
                 bool same_cone = in_family.y ? (x_cone >= cones.x && x_cone <= cones.y) : (x_cone < cones.x || x_cone > cones.y);
                 if (same_plane && same_cone) break;
             }
-            float p_lo = profile_data.data[plane_base], p_hi = profile_data.data[plane_base + plane_n - 1];
-            float c_lo = profile_data.data[cone_base], c_hi = profile_data.data[cone_base + cone_n - 1];
+            float p_lo = profile_f(plane_base), p_hi = profile_f(plane_base + plane_n - 1);
+            float c_lo = profile_f(cone_base), c_hi = profile_f(cone_base + cone_n - 1);
             in_family = bvec2(x_plane >= p_lo && x_plane <= p_hi, x_cone >= c_lo && x_cone <= c_hi);
             inside = all(in_family);
             planes = vec2(p_lo, p_hi);
             cones = vec2(c_lo, c_hi);
             float f;
             int i = 0, j = 0;
-            if (in_family.x) { i = profile_cell(plane_base, plane_n, x_plane, f); planes = vec2(profile_data.data[plane_base + i], profile_data.data[plane_base + i + 1]); }
-            if (in_family.y) { j = profile_cell(cone_base, cone_n, x_cone, f); cones = vec2(profile_data.data[cone_base + j], profile_data.data[cone_base + j + 1]); }
+            if (in_family.x) { i = profile_cell(plane_base, plane_n, x_plane, f); planes = vec2(profile_f(plane_base + i), profile_f(plane_base + i + 1)); }
+            if (in_family.y) { j = profile_cell(cone_base, cone_n, x_cone, f); cones = vec2(profile_f(cone_base + j), profile_f(cone_base + j + 1)); }
             cell = plane_list == 0 ? ivec2(i, j) : ivec2(j, i);
             for (int k = 0; k < 2; ++k) {
                 b = min(b, next_plane_root(plane_normal(system, planes[k]), vl, hl, a + eps));

@@ -28,7 +28,7 @@
 
 const int SLICE_MAX_CUTS = 10;
 
-// The ray's crossings of the web's dark edges, from index 1 (global, as slice_buffer: GLSL
+// The ray's crossings of the web's dark edges, from index 1 (global: GLSL
 // passes arrays by value).
 float slice_dark[SLICE_MAX_CUTS];
 int slice_n_dark;
@@ -79,8 +79,8 @@ void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float th
     vec3 axis;
     int plane_list;
     web_geometry(system, axis, plane_list);
-    vec2 hs = vec2(profile_data.data[base], profile_data.data[base + nh - 1]);
-    vec2 vs = vec2(profile_data.data[base + nh], profile_data.data[base + nh + nv - 1]);
+    vec2 hs = vec2(profile_f(base), profile_f(base + nh - 1));
+    vec2 vs = vec2(profile_f(base + nh), profile_f(base + nh + nv - 1));
     vec2 planes = plane_list == 0 ? hs : vs;
     vec2 cones = plane_list == 0 ? vs : hs;
     // The lines' bits in e.dark (1, 2: first and last h line; 4, 8: first and last v line).
@@ -125,19 +125,18 @@ struct SlicePlace {
     float psi_lim;  // the body serves psi <= psi_lim
 };
 
-// The lamp's own float buffer (SliceLampGpu::float_buffer; the index is the same for every
-// invocation of a light loop, so dynamically uniform).
-uint slice_buffer;
-
-// The float at index `at` of the lamp's tables (held as vec4s: see slice_f4).
+// The float at index `at` of the lamps' tables (held as RGBA32F texels: see slice_f4).
 float slice_f(uint at) {
-    return slice_floats[slice_buffer].data[at >> 2u][at & 3u];
+    return texelFetch(slice_floats, int(at >> 2u))[at & 3u];
 }
 
-// The four floats from index `at`, a multiple of four: a fine or end-table node is one load
-// (lavapipe pays per load, not per byte: 10 % of the headlamp pair's scatter pass).
+// The four floats from index `at`, a multiple of four: a fine or end-table node is one fetch.
+// The tables are a texel buffer, not a storage buffer: on lavapipe a storage buffer's load is a
+// loop over the group's invocations, component by component, about 1 000 instructions per vec4
+// for a group of 8, and those loads were most of the end cells' cost (docs/method.md, "The
+// slice tables as texel buffers").
 vec4 slice_f4(uint at) {
-    return slice_floats[slice_buffer].data[at >> 2u];
+    return texelFetch(slice_floats, int(at >> 2u));
 }
 
 // e^x - 1 and ln(1 + x) without cancellation for small x.
@@ -147,6 +146,11 @@ float slice_expm1(float x) {
 
 float slice_log1p(float x) {
     return abs(x) < 1e-2 ? x * (1.0 - x * (0.5 - x / 3.0)) : log(1.0 + x);
+}
+
+// The uint at index `at` of the lamps' base cells (slice_uints, R32UI texels).
+uint slice_u(uint at) {
+    return texelFetch(slice_uints, int(at)).x;
 }
 
 // gamma of a graded row coordinate x in [0, 1], and back (SliceFrame::gamma_at, gamma_row).
@@ -180,11 +184,11 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     SlicePlace p;
     float fc = phi / (2.0 * PI) * float(SLICE_BASE);
     int cell = int(floor(fc)) % SLICE_BASE;
-    int parts = 1 << int(slice_uints.data[L.cells_offset + uint(SLICE_BASE + cell)]);
+    int parts = 1 << int(slice_u(L.cells_offset + uint(SLICE_BASE + cell)));
     float fsub = (fc - floor(fc)) * float(parts);
     int sub = min(int(floor(fsub)), parts - 1);
-    p.j0 = int(slice_uints.data[L.cells_offset + uint(cell)]) + sub;
-    p.j1 = sub + 1 < parts ? p.j0 + 1 : int(slice_uints.data[L.cells_offset + uint((cell + 1) % SLICE_BASE)]);
+    p.j0 = int(slice_u(L.cells_offset + uint(cell))) + sub;
+    p.j1 = sub + 1 < parts ? p.j0 + 1 : int(slice_u(L.cells_offset + uint((cell + 1) % SLICE_BASE)));
     p.wj = fsub - float(sub);
     int rows = int(L.gammas);  // 64 for a far lamp, 32 otherwise (SliceLayout::for_extinction)
     float fk = clamp(slice_ungraded(L, gamma) * float(rows - 1), 0.0, float(rows - 1));
@@ -556,7 +560,6 @@ float slice_light_end(int profile, ProfileRay g, float theta0, float b) {
 // The airlight of profile light i (see airlight.glsl for g).
 vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
     SliceLampGpu L = slice_lamps.data[i];
-    slice_buffer = L.float_buffer;
     float gamma = safe_atan(length(cross(v, L.e)), -dot(v, L.e));
     vec3 along = v + cos(gamma) * L.e;
     vec3 f = length(along) > 0.0 ? normalize(along) : L.b1;

@@ -61,9 +61,9 @@ void main() {
     int evaluated = count;
     for (int j = 0; j < count; ++j) {
         uint entry = base + 2u * uint(j);
-        radiance += surface_light(int(tile_lights.data[entry]), world_position, n);
+        radiance += surface_light(int(cull_entry(entry)), world_position, n);
         vec3 seen = radiance * to_eye_attenuation;
-        if (uintBitsToFloat(tile_lights.data[entry + 1u]) <= CULL_SURFACE_EPSILON * min(seen.r, min(seen.g, seen.b))) {
+        if (uintBitsToFloat(cull_entry(entry + 1u)) <= CULL_SURFACE_EPSILON * min(seen.r, min(seen.g, seen.b))) {
             evaluated = j + 1;
             break;
         }

@@ -79,9 +79,9 @@ void main() {
     if (i < count) {
         do {
             uint entry = base + 2u * uint(i);
-            air += airlight_of(int(tile_lights.data[entry]), v, d);
+            air += airlight_of(int(cull_entry(entry)), v, d);
             vec3 total = surface + air;
-            if (uintBitsToFloat(tile_lights.data[entry + 1u]) <= CULL_EPSILON * min(total.r, min(total.g, total.b))) {
+            if (uintBitsToFloat(cull_entry(entry + 1u)) <= CULL_EPSILON * min(total.r, min(total.g, total.b))) {
                 stopped = true;
                 break;
             }

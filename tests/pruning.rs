@@ -96,7 +96,12 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
         let inputs = MethodInputs { phases: &v.phases, profiles: &s.profiles, kinds: &v.light_kinds, profile_lights };
         let resources = v.method.imp().resources(&inputs);
         let frame_buffers = v.method.imp().frame_tables(&inputs).map(|t| t.buffers()).unwrap_or_default();
-        let interface = ScatterPass::interface(v.has_kind(LightKind::Profile), s.lights.len(), &resources, &frame_buffers);
+        let interface = ScatterPass::interface(
+            if v.has_kind(LightKind::Profile) { s.profiles.len().max(1) } else { 0 },
+            s.lights.len(),
+            &resources,
+            &frame_buffers,
+        );
         let names: Vec<String> = interface.entries().iter().map(|e| e.name.clone()).collect();
         (program::scatter_program(&v, &inputs, &interface), names)
     };

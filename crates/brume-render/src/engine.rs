@@ -17,7 +17,7 @@ use crate::tables::{self, TableSource, Uploaded};
 use crate::variant::Variant;
 use brume_tables::Phase;
 use brume_vk::pipeline::Sampler;
-use brume_vk::{vk, Buffer, Context, ContextOptions};
+use brume_vk::{vk, Buffer, Context, ContextOptions, MemoryLocation};
 
 #[derive(Clone, Debug)]
 pub struct RendererOptions {
@@ -166,13 +166,15 @@ impl Engine {
             frame_buffers.push(crate::cull::TILE_LISTS);
         }
         let profiles = variant.has_kind(LightKind::Profile);
+        // The profile directory's entries (a uniform array, one per profile the scene loaded).
+        let profile_count = if profiles { scene.profiles.len().max(1) } else { 0 };
         let cull_defines = variant.cull.map(|c| crate::cull::defines(&c, scene.width, scene.height)).unwrap_or_default();
-        let raster_interface = RasterPass::interface(profiles, capacity, variant.cull.is_some());
+        let raster_interface = RasterPass::interface(profile_count, capacity, variant.cull.is_some());
         let mut raster_program = program::plain_program(&variant, &raster_interface);
         raster_program.defines.extend(cull_defines.iter().cloned());
         let raster_shaders = RasterShaders::compile(&raster_program)?;
         let scatter_parts = if variant.scatter {
-            let interface = ScatterPass::interface(profiles, capacity, &resources, &frame_buffers);
+            let interface = ScatterPass::interface(profile_count, capacity, &resources, &frame_buffers);
             let mut program = program::scatter_program(&variant, &inputs, &interface);
             program.defines.extend(cull_defines);
             let shaders = ScatterShaders::compile(&program)?;
@@ -201,7 +203,21 @@ impl Engine {
             webs.as_ref().map(|(_, d)| d.len() * 4).unwrap_or(0),
         )?;
         let profile_buffers = if let Some((dir, data)) = webs {
-            Some((Buffer::storage_with(&ctx, "profile directory", &dir)?, Buffer::storage_with(&ctx, "profile webs", &data)?))
+            let mut webs = Buffer::texels(&ctx, "profile webs", (data.len() * 4) as u64, vk::Format::R32_SFLOAT, 4)?;
+            webs.write(&data)?;
+            let dir_bytes = std::mem::size_of_val(dir.as_slice()) as u64;
+            if dir_bytes > ctx.limits().max_uniform_buffer_range {
+                return Err(Error::Other(format!(
+                    "the scene loads {} profiles, whose directory needs {dir_bytes} bytes, above this device's uniform buffer limit \
+                     of {} bytes (maxUniformBufferRange): load fewer distinct profile files",
+                    dir.len(),
+                    ctx.limits().max_uniform_buffer_range
+                )));
+            }
+            let mut directory =
+                Buffer::new(&ctx, "profile directory", dir_bytes, vk::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
+            directory.write(&dir)?;
+            Some((directory, webs))
         } else {
             None
         };
@@ -310,7 +326,8 @@ fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slot_byte
             fitting(limits.max_heap_bytes, slot_bytes)
         )));
     }
-    let web_limit = limits.max_storage_buffer_range.min(limits.max_allocation_bytes);
+    // The webs are one texel buffer of R32F (`passes::raster`, `passes::scatter`).
+    let web_limit = (limits.max_texel_buffer_elements * 4).min(limits.max_allocation_bytes);
     if web_bytes as u64 > web_limit {
         let files: Vec<String> = scene
             .profiles
@@ -320,7 +337,7 @@ fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slot_byte
             })
             .collect();
         return Err(at(format!(
-            "the profile webs need {:.1} MiB together, above this device's storage buffer limit of {:.0} MiB (maxStorageBufferRange): \
+            "the profile webs need {:.1} MiB together, above this device's texel buffer limit of {:.0} MiB (maxTexelBufferElements of 4 bytes): \
              {}; resample the finest web to fewer angles",
             mib(web_bytes as u64),
             mib(web_limit),
@@ -344,6 +361,7 @@ mod tests {
         brume_vk::DeviceLimits {
             max_storage_buffer_range: 128 << 20,
             max_uniform_buffer_range: 65536,
+            max_texel_buffer_elements: 1 << 27,
             max_image_dimension_2d: 16384,
             max_image_array_layers: 2048,
             max_allocation_bytes: 2 << 30,
@@ -356,8 +374,8 @@ mod tests {
     #[test]
     fn device_limits_are_checked_with_the_key_and_what_fits() {
         assert!(check_device_limits(&scene(1280, 720), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, 1 << 20).is_ok());
-        let webs = check_device_limits(&scene(64, 64), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, (128 << 20) + 4).unwrap_err().to_string();
-        assert!(webs.contains("maxStorageBufferRange") && webs.contains("128 MiB"), "{webs}");
+        let webs = check_device_limits(&scene(64, 64), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, (512 << 20) + 4).unwrap_err().to_string();
+        assert!(webs.contains("maxTexelBufferElements") && webs.contains("512 MiB"), "{webs}");
         let big = check_device_limits(&scene(16384, 16384), &lavapipe(), SLOT_BYTES_PER_PIXEL, 0).unwrap_err().to_string();
         assert!(big.contains("maxMemoryAllocationSize") && big.contains("11585×11585"), "{big}");
         let small_side = brume_vk::DeviceLimits { max_image_dimension_2d: 4096, ..lavapipe() };

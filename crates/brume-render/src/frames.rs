@@ -67,10 +67,11 @@ pub struct ScatterTargets {
 pub struct FrameSlot {
     pub frame_data: Buffer,
     /// The method's per-frame tables: per binding of `Engine::frame_buffers`, its buffers (grown
-    /// as frames need).
+    /// as frames need; one texel buffer for a `Texels` binding).
     pub frame_tables: Vec<Vec<Buffer>>,
-    /// What each of `frame_tables` was last written with.
-    frame_table_contents: Vec<Vec<Option<std::sync::Arc<Vec<u8>>>>>,
+    /// What each element (each part, of a `Texels` binding) of `frame_tables` was last written
+    /// with, and at which byte offset.
+    frame_table_contents: Vec<Vec<Option<(u64, std::sync::Arc<Vec<u8>>)>>>,
     pub colour: Image,
     pub depth: Image,
     pub framebuffer: Framebuffer,
@@ -135,7 +136,7 @@ impl FrameSlot {
         for b in &engine.frame_buffers {
             let mut array = Vec::new();
             for _ in 0..b.count {
-                array.push(Buffer::new(ctx, b.name, 256, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?);
+                array.push(table_buffer(ctx, b, 256)?);
             }
             frame_tables.push(array);
         }
@@ -143,7 +144,7 @@ impl FrameSlot {
         let raster_set = engine.raster.set(ctx, &frame_data, profiles)?;
         for (b, array) in engine.frame_buffers.iter().zip(&frame_tables) {
             if let Some(binding) = engine.raster.binding_of(b.name) {
-                raster_set.write_buffer(binding, array[0].raw());
+                bind_table(&raster_set, binding, 0, b, &array[0]);
             }
         }
         let scatter = match &engine.scatter {
@@ -169,11 +170,11 @@ impl FrameSlot {
                 set.write_image(pass.binding("out_airlight"), out_airlight.view(), vk::ImageLayout::GENERAL, vk::Sampler::null());
                 if let Some((dir, webs)) = &engine.profile_buffers {
                     set.write_buffer(pass.binding("profile_dir"), dir.raw());
-                    set.write_buffer(pass.binding("profile_data"), webs.raw());
+                    set.write_texel_buffer(pass.binding("profile_data"), webs.view());
                 }
                 for (b, array) in engine.frame_buffers.iter().zip(&frame_tables) {
                     for (k, buffer) in array.iter().enumerate() {
-                        set.write_buffer_at(pass.binding(b.name), k as u32, buffer.raw());
+                        bind_table(&set, pass.binding(b.name), k as u32, b, buffer);
                     }
                 }
                 for (name, table) in &engine.method_tables {
@@ -231,35 +232,52 @@ impl FrameSlot {
     /// buffer when a buffer was replaced (a bound descriptor changed).
     pub fn write_frame_tables(&mut self, engine: &Engine, tables: &[crate::methods::FrameBuffer]) -> Result<()> {
         let mut replaced = false;
-        let limit = engine.ctx.limits().max_storage_buffer_range;
+        let limits = engine.ctx.limits();
         for t in tables {
             let k = engine.frame_buffers.iter().position(|b| b.name == t.name).expect("the method fills its own buffers");
-            if t.bytes.len() as u64 > limit {
+            let binding = &engine.frame_buffers[k];
+            let texels = texel_format(binding).is_some();
+            // A Texels binding is one buffer, holding every part at its offset; it must hold the
+            // whole frame's parts before any is written.
+            let (slot, end, limit, limit_name) = if texels {
+                let end = tables.iter().filter(|p| p.name == t.name).map(|p| p.offset + p.bytes.len() as u64).max().unwrap_or(0);
+                let texel_bytes = texel_format(binding).map_or(1, |(_, b)| b);
+                (0, end, limits.max_texel_buffer_elements * texel_bytes, "maxTexelBufferElements")
+            } else {
+                (t.index as usize, t.bytes.len() as u64, limits.max_storage_buffer_range, "maxStorageBufferRange")
+            };
+            if end > limit {
                 return Err(crate::error::Error::Other(format!(
-                    "the {} table of a frame needs {} MiB, above this device's storage buffer limit of {} MiB (maxStorageBufferRange)",
+                    "the {} table of a frame needs {} MiB, above this device's limit of {} MiB for it ({limit_name})",
                     t.name,
-                    t.bytes.len() >> 20,
+                    end >> 20,
                     limit >> 20
                 )));
             }
-            let buffer = &mut self.frame_tables[k][t.index as usize];
-            let contents = &mut self.frame_table_contents[k][t.index as usize];
-            if contents.as_ref().is_some_and(|c| std::sync::Arc::ptr_eq(c, &t.bytes)) {
-                continue;
+            let contents = &mut self.frame_table_contents[k];
+            if contents.len() <= t.index as usize {
+                contents.resize(t.index as usize + 1, None);
             }
-            if (buffer.size() as usize) < t.bytes.len() {
-                let size = (t.bytes.len() as u64 * 5 / 4).clamp(256, limit);
-                *buffer = Buffer::new(&engine.ctx, t.name, size, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
+            let buffer = &mut self.frame_tables[k][slot];
+            if buffer.size() < end {
+                *buffer = table_buffer(&engine.ctx, binding, (end * 5 / 4).clamp(256, limit))?;
                 if let (Some(pass), Some(s)) = (&engine.scatter, &self.scatter) {
-                    s.set.write_buffer_at(pass.binding(t.name), t.index, buffer.raw());
+                    bind_table(&s.set, pass.binding(t.name), slot as u32, binding, buffer);
                 }
-                if let Some(binding) = engine.raster.binding_of(t.name) {
-                    self.raster_set.write_buffer(binding, buffer.raw());
+                if let Some(b) = engine.raster.binding_of(t.name) {
+                    bind_table(&self.raster_set, b, 0, binding, buffer);
                 }
                 replaced = true;
+                // A new texel buffer holds none of the parts written to the old one.
+                if texels {
+                    contents.iter_mut().for_each(|c| *c = None);
+                }
             }
-            buffer.write(t.bytes.as_slice())?;
-            *contents = Some(t.bytes.clone());
+            if contents[t.index as usize].as_ref().is_some_and(|(at, c)| *at == t.offset && std::sync::Arc::ptr_eq(c, &t.bytes)) {
+                continue;
+            }
+            buffer.write_at(t.offset as usize, t.bytes.as_slice())?;
+            contents[t.index as usize] = Some((t.offset, t.bytes.clone()));
         }
         if replaced {
             self.record(engine, None)?;
@@ -365,5 +383,32 @@ impl FrameSlot {
         self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_END);
         unsafe { d.end_command_buffer(cb) }?;
         Ok(())
+    }
+}
+
+/// The texel format of a per-frame binding read as a texel buffer, and its bytes per texel.
+fn texel_format(b: &crate::methods::FrameBinding) -> Option<(vk::Format, u64)> {
+    match b.element {
+        crate::methods::FrameElement::Texels => Some((vk::Format::R32G32B32A32_SFLOAT, 16)),
+        crate::methods::FrameElement::UintTexels => Some((vk::Format::R32_UINT, 4)),
+        _ => None,
+    }
+}
+
+/// A buffer of `bytes` for a per-frame binding: a texel buffer for `Texels` and `UintTexels`,
+/// else a storage buffer.
+fn table_buffer(ctx: &brume_vk::Context, b: &crate::methods::FrameBinding, bytes: u64) -> Result<Buffer> {
+    Ok(match texel_format(b) {
+        Some((format, texel_bytes)) => Buffer::texels(ctx, b.name, bytes, format, texel_bytes)?,
+        None => Buffer::new(ctx, b.name, bytes, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?,
+    })
+}
+
+/// Binds element `index` of a per-frame binding to `buffer` (its texel view for a texel buffer).
+fn bind_table(set: &DescriptorSet, binding: u32, index: u32, b: &crate::methods::FrameBinding, buffer: &Buffer) {
+    if texel_format(b).is_some() {
+        set.write_texel_buffer(binding, buffer.view());
+    } else {
+        set.write_buffer_at(binding, index, buffer.raw());
     }
 }

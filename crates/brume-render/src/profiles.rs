@@ -25,6 +25,7 @@ pub fn pack_webs(profiles: &[ProfileRef]) -> (Vec<ProfileEntry>, Vec<f32>) {
             nv: web.v.len() as u32,
             system: web.system.id(),
             dark,
+            ..Default::default()
         });
         data.extend(web.h.iter().chain(&web.v).map(|a| a.to_radians() as f32));
         data.extend(web.cd.iter().map(|&c| c as f32));

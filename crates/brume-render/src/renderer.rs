@@ -362,7 +362,7 @@ impl Renderer {
             }
             let lists = self.cull_lists.as_ref().expect("built above");
             let bytes = lists.bytes.clone();
-            slot.write_frame_tables(e, &[crate::methods::FrameBuffer { name: crate::cull::TILE_LISTS.name, index: 0, bytes }])?;
+            slot.write_frame_tables(e, &[crate::methods::FrameBuffer { name: crate::cull::TILE_LISTS.name, index: 0, offset: 0, bytes }])?;
             cull_ns = start.elapsed().as_secs_f64() * 1e9;
         }
         let mut tables_ns = 0.0;

@@ -15,6 +15,8 @@ pub struct Buffer {
     buffer: vk::Buffer,
     size: u64,
     allocation: Option<Allocation>,
+    /// A view of it as texels (`Buffer::texels`), else null.
+    view: vk::BufferView,
 }
 
 impl Buffer {
@@ -23,7 +25,7 @@ impl Buffer {
         let info = vk::BufferCreateInfo::default().size(size.max(4)).usage(usage);
         let buffer = create(device, name, |d| unsafe { d.create_buffer(&info, None) })?;
         // From here the buffer frees itself if anything below fails.
-        let mut out = Buffer { device: device.clone(), buffer, size, allocation: None };
+        let mut out = Buffer { device: device.clone(), buffer, size, allocation: None, view: vk::BufferView::null() };
         let requirements = unsafe { device.raw().get_buffer_memory_requirements(buffer) };
         device.may_create(name)?;
         let allocation = device.allocator().allocate(&AllocationCreateDesc {
@@ -37,6 +39,23 @@ impl Buffer {
         out.allocation = Some(allocation);
         bound?;
         Ok(out)
+    }
+
+    /// A host-visible uniform texel buffer of at least `size` bytes (whole texels of
+    /// `texel_bytes`), with a view of all of it as `format` texels: read by `texelFetch` from a
+    /// `samplerBuffer`. (On lavapipe a texel fetch is one vector gather, where a storage
+    /// buffer's load is a loop over the invocations of a group, component by component.)
+    pub fn texels(ctx: &Context, name: &str, size: u64, format: vk::Format, texel_bytes: u64) -> Result<Buffer> {
+        let size = size.max(texel_bytes).div_ceil(texel_bytes) * texel_bytes;
+        let mut out = Buffer::new(ctx, name, size, vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER, MemoryLocation::CpuToGpu)?;
+        let info = vk::BufferViewCreateInfo::default().buffer(out.buffer).format(format).offset(0).range(size);
+        out.view = create(&out.device, name, |d| unsafe { d.create_buffer_view(&info, None) })?;
+        Ok(out)
+    }
+
+    /// The texel view of a buffer made by `texels` (null for any other).
+    pub fn view(&self) -> vk::BufferView {
+        self.view
     }
 
     /// A host-visible storage buffer holding `values`.
@@ -94,6 +113,9 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
+        if self.view != vk::BufferView::null() {
+            unsafe { self.device.raw().destroy_buffer_view(self.view, None) };
+        }
         if let Some(a) = self.allocation.take() {
             let _ = self.device.allocator().free(a);
         }

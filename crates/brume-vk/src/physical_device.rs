@@ -23,6 +23,8 @@ pub struct DeviceInfo {
 pub struct DeviceLimits {
     pub max_storage_buffer_range: u64,
     pub max_uniform_buffer_range: u64,
+    /// Texels in one texel buffer's view.
+    pub max_texel_buffer_elements: u64,
     pub max_image_dimension_2d: u32,
     pub max_image_array_layers: u32,
     /// The largest single allocation (`maxMemoryAllocationSize`, Vulkan 1.1).
@@ -49,6 +51,7 @@ pub fn limits(instance: &ash::Instance, pd: vk::PhysicalDevice) -> DeviceLimits 
     DeviceLimits {
         max_storage_buffer_range: l.max_storage_buffer_range as u64,
         max_uniform_buffer_range: l.max_uniform_buffer_range as u64,
+        max_texel_buffer_elements: l.max_texel_buffer_elements as u64,
         max_image_dimension_2d: l.max_image_dimension2_d,
         max_image_array_layers: l.max_image_array_layers,
         max_allocation_bytes,

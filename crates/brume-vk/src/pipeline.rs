@@ -104,6 +104,17 @@ impl DescriptorSet {
         unsafe { self.layout.device.raw().update_descriptor_sets(&[write], &[]) };
     }
 
+    /// A texel buffer's view (`Buffer::texels`).
+    pub fn write_texel_buffer(&self, binding: u32, view: vk::BufferView) {
+        let views = [view];
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(binding)
+            .descriptor_type(self.ty(binding))
+            .texel_buffer_view(&views);
+        unsafe { self.layout.device.raw().update_descriptor_sets(&[write], &[]) };
+    }
+
     pub fn write_image(&self, binding: u32, view: vk::ImageView, layout: vk::ImageLayout, sampler: vk::Sampler) {
         let info = [vk::DescriptorImageInfo { sampler, image_view: view, image_layout: layout }];
         let write =

@@ -17,6 +17,13 @@ pub enum Slot {
     FrameData {
         lights: u32,
     },
+    /// `uniform NAME_block { ELEM data[count]; } NAME` (std140): a small table fixed when the
+    /// renderer is built. On lavapipe a uniform buffer's load with a dynamically uniform index
+    /// is one vector gather, a storage buffer's a loop over the group's invocations.
+    UniformArray {
+        element: &'static str,
+        count: u32,
+    },
     /// `readonly buffer { ELEM data[]; } NAME`.
     ReadBuffer {
         element: &'static str,
@@ -34,6 +41,12 @@ pub enum Slot {
     Buffer {
         element: &'static str,
     },
+    /// `uniform SAMPLER NAME`: a uniform texel buffer read by `texelFetch` (`Buffer::texels`),
+    /// `samplerBuffer` for float texels (RGBA32F or R32F, as its view says), `usamplerBuffer`
+    /// for R32UI.
+    TexelBuffer {
+        sampler: &'static str,
+    },
     Sampler2D,
     Sampler2DArray,
     /// `writeonly image2D` with a format qualifier.
@@ -49,10 +62,11 @@ pub enum Slot {
 impl Slot {
     fn descriptor_type(&self) -> vk::DescriptorType {
         match self {
-            Slot::FrameData { .. } => vk::DescriptorType::UNIFORM_BUFFER,
+            Slot::FrameData { .. } | Slot::UniformArray { .. } => vk::DescriptorType::UNIFORM_BUFFER,
             Slot::ReadBuffer { .. } | Slot::ReadBufferArray { .. } | Slot::WriteBuffer { .. } | Slot::Buffer { .. } => {
                 vk::DescriptorType::STORAGE_BUFFER
             }
+            Slot::TexelBuffer { .. } => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
             Slot::Sampler2D | Slot::Sampler2DArray => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
             Slot::WriteImage { .. } | Slot::Image { .. } => vk::DescriptorType::STORAGE_IMAGE,
         }
@@ -129,6 +143,9 @@ impl Interface {
                     "layout(std140, {at}) uniform FrameData {{\n{}    GpuLight lights[{lights}];\n}} frame;\n",
                     FrameHeader::glsl_members()
                 ),
+                Slot::UniformArray { element, count } => {
+                    format!("layout(std140, {at}) uniform {name}_block {{ {element} data[{count}]; }} {name};\n")
+                }
                 Slot::ReadBuffer { element } => {
                     format!("layout(std430, {at}) readonly buffer {name}_block {{ {element} data[]; }} {name};\n")
                 }
@@ -139,6 +156,7 @@ impl Interface {
                     format!("layout(std430, {at}) writeonly buffer {name}_block {{ {element} data[]; }} {name};\n")
                 }
                 Slot::Buffer { element } => format!("layout(std430, {at}) buffer {name}_block {{ {element} data[]; }} {name};\n"),
+                Slot::TexelBuffer { sampler } => format!("layout({at}) uniform {sampler} {name};\n"),
                 Slot::Sampler2D => format!("layout({at}) uniform sampler2D {name};\n"),
                 Slot::Sampler2DArray => format!("layout({at}) uniform sampler2DArray {name};\n"),
                 Slot::WriteImage { format } => format!("layout({at}, {format}) uniform writeonly image2D {name};\n"),

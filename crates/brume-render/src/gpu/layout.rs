@@ -123,6 +123,10 @@ gpu_struct! {
         /// The web's dark boundary lines (`Profile::dark_sides`), a bit each: 1 the first
         /// horizontal (or C) line, 2 the last, 4 the first vertical (or γ) line, 8 the last.
         dark: u32 => "uint",
+        /// (To 32 bytes: std140's array stride, as `profile_dir` is a uniform buffer.)
+        pad0: u32 => "uint",
+        pad1: u32 => "uint",
+        pad2: u32 => "uint",
     }
 }
 
@@ -151,8 +155,7 @@ gpu_struct! {
         fine_offset: u32 => "uint",
         cells_offset: u32 => "uint",
         slices: u32 => "uint",
-        /// Which element of the slice_floats array holds this lamp's tables.
-        float_buffer: u32 => "uint",
+        pad0: u32 => "uint",
         /// Its γ rows, how far apart their means may be before a ray is walked
         /// (`lookup::row_disagreement`), and the length in ψ below which a piece with a body is
         /// held to the slices' stricter agreement (`SliceLayout::short_body_panels`).

@@ -83,16 +83,27 @@ pub enum FrameElement {
     Float,
     /// Four floats: one load where the reads come in fours.
     Vec4,
+    /// RGBA32F texels of one texel buffer (`uniform samplerBuffer NAME`, read by `texelFetch`),
+    /// written in parts, each at its own `FrameBuffer::offset`. On lavapipe a texel fetch is a
+    /// vector gather, a storage buffer's load a loop over a group's invocations, component by
+    /// component: about 1 000 instructions per vec4 load for a group of 8 (docs/method.md,
+    /// "The slice tables as texel buffers").
+    Texels,
+    /// R32UI texels of one texel buffer (`uniform usamplerBuffer NAME`), as `Texels`.
+    UintTexels,
     Uint,
     /// A struct of `gpu/layout.rs`, by its GLSL name.
     Struct(&'static str),
 }
 
-/// One frame's contents of a per-frame buffer (element `index` of an array binding). Shared, so
-/// that contents kept from an earlier frame (the same `Arc`) are not written to a slot again.
+/// One frame's contents of a per-frame buffer (element `index` of an array binding, or part
+/// `index` of a `Texels` binding, at byte `offset`). Shared, so that contents kept from an
+/// earlier frame (the same `Arc` at the same place) are not written to a slot again.
 pub struct FrameBuffer {
     pub name: &'static str,
     pub index: u32,
+    /// Where it starts in a `Texels` binding's buffer, in bytes (0 for the others).
+    pub offset: u64,
     pub bytes: std::sync::Arc<Vec<u8>>,
 }
 

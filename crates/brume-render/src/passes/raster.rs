@@ -99,23 +99,24 @@ impl RasterShaders {
 impl RasterPass {
     /// What the raster shaders read: the frame data, with profile lights the webs, and when
     /// culled the tile lists (`cull::TILE_LISTS`, the slot's buffer that the scatter pass reads).
-    pub fn interface(profiles: bool, light_capacity: usize, culled: bool) -> Interface {
+    /// `profiles`: the scene's profiles (0 without profile lights).
+    pub fn interface(profiles: usize, light_capacity: usize, culled: bool) -> Interface {
         let mut i = Interface::new();
         i.add(
             "frame",
             Slot::FrameData { lights: light_capacity.max(1) as u32 },
             vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
         );
-        if profiles {
+        if profiles > 0 {
             let fs = vk::ShaderStageFlags::FRAGMENT;
-            i.add("profile_dir", Slot::ReadBuffer { element: "ProfileEntry" }, fs).add(
+            i.add("profile_dir", Slot::UniformArray { element: "ProfileEntry", count: profiles as u32 }, fs).add(
                 "profile_data",
-                Slot::ReadBuffer { element: "float" },
+                Slot::TexelBuffer { sampler: "samplerBuffer" },
                 fs,
             );
         }
         if culled {
-            i.add(crate::cull::TILE_LISTS.name, Slot::ReadBuffer { element: "uint" }, vk::ShaderStageFlags::FRAGMENT);
+            i.add(crate::cull::TILE_LISTS.name, Slot::TexelBuffer { sampler: "usamplerBuffer" }, vk::ShaderStageFlags::FRAGMENT);
         }
         i
     }
@@ -174,7 +175,7 @@ impl RasterPass {
         set.write_buffer(self.interface.binding("frame"), frame_data.raw());
         if let Some((dir, data)) = profiles {
             set.write_buffer(self.interface.binding("profile_dir"), dir.raw());
-            set.write_buffer(self.interface.binding("profile_data"), data.raw());
+            set.write_texel_buffer(self.interface.binding("profile_data"), data.view());
         }
         Ok(set)
     }

@@ -49,7 +49,8 @@ pub struct ScatterPass {
 impl ScatterPass {
     /// What the scatter shader reads and writes; `floor.comp` uses `frame`, `depth_image` and
     /// `out_airlight` of the same set. `frame_buffers` are the method's per-frame tables.
-    pub fn interface(profiles: bool, light_capacity: usize, resources: &[MethodResource], frame_buffers: &[FrameBinding]) -> Interface {
+    /// `profiles`: the scene's profiles (0 without profile lights).
+    pub fn interface(profiles: usize, light_capacity: usize, resources: &[MethodResource], frame_buffers: &[FrameBinding]) -> Interface {
         let c = vk::ShaderStageFlags::COMPUTE;
         let mut i = Interface::new();
         i.add("frame", Slot::FrameData { lights: light_capacity.max(1) as u32 }, c)
@@ -58,10 +59,10 @@ impl ScatterPass {
             .add("out_final", Slot::WriteImage { format: "rgba32f" }, c)
             // Read back by each light batch after the first (LIGHTS_PER_DISPATCH).
             .add("out_airlight", Slot::Image { format: "rgba32f" }, c);
-        if profiles {
-            i.add("profile_dir", Slot::ReadBuffer { element: "ProfileEntry" }, c).add(
+        if profiles > 0 {
+            i.add("profile_dir", Slot::UniformArray { element: "ProfileEntry", count: profiles as u32 }, c).add(
                 "profile_data",
-                Slot::ReadBuffer { element: "float" },
+                Slot::TexelBuffer { sampler: "samplerBuffer" },
                 c,
             );
         }
@@ -77,9 +78,15 @@ impl ScatterPass {
                 FrameElement::Float => "float",
                 FrameElement::Vec4 => "vec4",
                 FrameElement::Uint => "uint",
+                FrameElement::Texels | FrameElement::UintTexels => "",
                 FrameElement::Struct(s) => s,
             };
-            let slot = if b.array { Slot::ReadBufferArray { element, count: b.count } } else { Slot::ReadBuffer { element } };
+            let slot = match (b.element, b.array) {
+                (FrameElement::Texels, _) => Slot::TexelBuffer { sampler: "samplerBuffer" },
+                (FrameElement::UintTexels, _) => Slot::TexelBuffer { sampler: "usamplerBuffer" },
+                (_, true) => Slot::ReadBufferArray { element, count: b.count },
+                (_, false) => Slot::ReadBuffer { element },
+            };
             i.add(b.name, slot, c);
         }
         i

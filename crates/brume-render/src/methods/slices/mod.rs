@@ -249,7 +249,7 @@ fn pack_groups(tables: &[Option<&PackedFloats>], buffers: u32, limit: usize) -> 
         let n = packed.bytes.len();
         if n > limit {
             return Err(crate::error::Error::Other(format!(
-                "light[{i}]'s slice tables need {} MiB, above the {} MiB of one storage buffer",
+                "light[{i}]'s slice tables need {} MiB, above the {} MiB of one block of the slice tables",
                 n >> 20,
                 limit >> 20
             )));
@@ -260,7 +260,7 @@ fn pack_groups(tables: &[Option<&PackedFloats>], buffers: u32, limit: usize) -> 
         }
         if members.len() > buffers as usize {
             return Err(crate::error::Error::Other(format!(
-                "the frame's profile lights need more slice tables than {buffers} storage buffers of {} MiB hold (light[{i}] \
+                "the frame's profile lights need more slice tables than {buffers} blocks of {} MiB hold (light[{i}] \
                  does not fit): fewer moving profile lights in a frame, or --method cells",
                 limit >> 20
             )));
@@ -316,11 +316,13 @@ pub struct SliceTables {
     stats: crate::methods::FrameTableStats,
 }
 
-/// The most bytes in one float buffer: Vulkan's guaranteed least maxStorageBufferRange (2^27,
-/// lavapipe's own), so that no device refuses it.
+/// The most bytes in one block of the float tables. The blocks lie at multiples of this in one
+/// texel buffer (`slice_floats`, `FrameElement::Texels`), so that a block whose lamps are all
+/// kept from the frame before keeps its place and is not written again.
 pub const FLOAT_BUFFER_BYTES: usize = 1 << 27;
-/// The most float buffers: a stage may bind at least 32 storage buffers on lavapipe and every
-/// desktop GPU; the scatter pass needs six others. 16 × 128 MiB hold about 60 moving lamps.
+/// The most blocks: 16 × 128 MiB = 2 GiB, 2^27 texels of 16 bytes, lavapipe's and NVIDIA's
+/// maxTexelBufferElements (a frame that needs more is an error naming the limit:
+/// `FrameSlot::write_frame_tables`). They hold about 60 moving lamps.
 pub const MAX_FLOAT_BUFFERS: u32 = 16;
 
 pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
@@ -337,8 +339,8 @@ impl FrameTables for SliceTables {
     fn buffers(&self) -> Vec<FrameBinding> {
         vec![
             FrameBinding { name: "slice_lamps", element: FrameElement::Struct("SliceLampGpu"), array: false, count: 1 },
-            FrameBinding { name: "slice_floats", element: FrameElement::Vec4, array: true, count: self.buffers },
-            FrameBinding { name: "slice_uints", element: FrameElement::Uint, array: false, count: 1 },
+            FrameBinding { name: "slice_floats", element: FrameElement::Texels, array: false, count: 1 },
+            FrameBinding { name: "slice_uints", element: FrameElement::UintTexels, array: false, count: 1 },
         ]
     }
 
@@ -399,7 +401,9 @@ impl FrameTables for SliceTables {
         for (i, entry) in tables.iter().enumerate() {
             let Some((t, packed)) = entry else { continue };
             let light = &frame.lights[i];
-            let (buffer, base) = groups.place[i];
+            let (block, base) = groups.place[i];
+            // Float offsets in the one texel buffer that holds every block.
+            let base = block * (FLOAT_BUFFER_BYTES / 4) as u32 + base;
             // The frame in world space: the tables' own, turned with the camera.
             let fr = SliceFrame::new(camera.eye, light.position, camera.up, t.frame.gamma_lo, t.frame.gamma_hi, t.frame.end_span);
             let f3 = |v: Vec3| v.map(|x| x as f32);
@@ -427,7 +431,6 @@ impl FrameTables for SliceTables {
             g.cells_offset = uints.len() as u32;
             uints.extend(&t.cell_offset);
             uints.extend(&t.cell_level);
-            g.float_buffer = buffer;
         }
         if uints.is_empty() {
             uints.push(0);
@@ -455,13 +458,12 @@ impl FrameTables for SliceTables {
             skipped,
         };
         let mut out = vec![
-            FrameBuffer { name: "slice_lamps", index: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&lamps).to_vec()) },
-            FrameBuffer { name: "slice_uints", index: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&uints).to_vec()) },
+            FrameBuffer { name: "slice_lamps", index: 0, offset: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&lamps).to_vec()) },
+            FrameBuffer { name: "slice_uints", index: 0, offset: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&uints).to_vec()) },
         ];
-        let unused = std::sync::Arc::new(vec![0u8; 16]); // one vec4
-        for k in 0..self.buffers as usize {
-            let bytes = self.packed.get(k).map(|(_, b)| b.clone()).unwrap_or_else(|| unused.clone());
-            out.push(FrameBuffer { name: "slice_floats", index: k as u32, bytes });
+        for (k, (_, bytes)) in self.packed.iter().enumerate() {
+            let offset = (k * FLOAT_BUFFER_BYTES) as u64;
+            out.push(FrameBuffer { name: "slice_floats", index: k as u32, offset, bytes: bytes.clone() });
         }
         Ok(out)
     }
