@@ -125,6 +125,41 @@ struct SlicePlace {
     float psi_lim;  // the body serves psi <= psi_lim
 };
 
+// Lamp i's tables (SliceLampGpu of gpu/layout.rs, 160 bytes, in its field order): ten RGBA32UI
+// texels of slice_lamps, a texel buffer rather than a storage buffer for the reason slice_f4
+// gives.
+SliceLampGpu slice_lamp(int i) {
+    int at = 10 * i;
+    SliceLampGpu L;
+    uvec4 t = texelFetch(slice_lamps, at);
+    L.e = uintBitsToFloat(t.xyz);
+    L.r0 = uintBitsToFloat(t.w);
+    t = texelFetch(slice_lamps, at + 1);
+    L.b1 = uintBitsToFloat(t.xyz);
+    L.gamma_lo = uintBitsToFloat(t.w);
+    t = texelFetch(slice_lamps, at + 2);
+    L.b2 = uintBitsToFloat(t.xyz);
+    L.gamma_hi = uintBitsToFloat(t.w);
+    t = texelFetch(slice_lamps, at + 3);
+    L.c = uintBitsToFloat(t.xyz);
+    L.end_span = uintBitsToFloat(t.w);
+    L.n_offset = texelFetch(slice_lamps, at + 4);
+    L.w_hat_offset = texelFetch(slice_lamps, at + 5);
+    L.coef_offset = texelFetch(slice_lamps, at + 6);
+    L.end_offset = texelFetch(slice_lamps, at + 7);
+    t = texelFetch(slice_lamps, at + 8);
+    L.fine_offset = t.x;
+    L.cells_offset = t.y;
+    L.slices = t.z;
+    L.pad0 = t.w;
+    t = texelFetch(slice_lamps, at + 9);
+    L.gammas = t.x;
+    L.row_disagreement = uintBitsToFloat(t.y);
+    L.short_body = uintBitsToFloat(t.z);
+    L.pad = t.w;
+    return L;
+}
+
 // The float at index `at` of the lamps' tables (held as RGBA32F texels: see slice_f4).
 float slice_f(uint at) {
     return texelFetch(slice_floats, int(at >> 2u))[at & 3u];
@@ -559,7 +594,7 @@ float slice_light_end(int profile, ProfileRay g, float theta0, float b) {
 
 // The airlight of profile light i (see airlight.glsl for g).
 vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
-    SliceLampGpu L = slice_lamps.data[i];
+    SliceLampGpu L = slice_lamp(i);
     float gamma = safe_atan(length(cross(v, L.e)), -dot(v, L.e));
     vec3 along = v + cos(gamma) * L.e;
     vec3 f = length(along) > 0.0 ? normalize(along) : L.b1;

@@ -391,6 +391,7 @@ fn texel_format(b: &crate::methods::FrameBinding) -> Option<(vk::Format, u64)> {
     match b.element {
         crate::methods::FrameElement::Texels => Some((vk::Format::R32G32B32A32_SFLOAT, 16)),
         crate::methods::FrameElement::UintTexels => Some((vk::Format::R32_UINT, 4)),
+        crate::methods::FrameElement::Uint4Texels => Some((vk::Format::R32G32B32A32_UINT, 16)),
         _ => None,
     }
 }

@@ -132,7 +132,9 @@ gpu_struct! {
 
 gpu_struct! {
     /// One profile light's slice tables for a frame (`methods/slices`): the slice frame and
-    /// where each table starts in `slice_floats` / `slice_uints`.
+    /// where each table starts in `slice_floats` / `slice_uints`. The shader reads it as ten
+    /// RGBA32UI texels (`slice_lamp` in shaders/profile_slices.glsl, which follows this order;
+    /// `slice_lamp_is_ten_texels_in_field_order` below checks the offsets it assumes).
     pub struct SliceLampGpu {
         /// Lamp to eye (unit) and the eye's distance.
         e: [f32; 3] => "vec3",
@@ -224,14 +226,46 @@ mod tests {
         check::<ProbeRayGpu>();
     }
 
-    /// `FrameHeader` and `GpuLight` travel in a uniform buffer (std140): with no arrays among
+    /// `FrameHeader`, `GpuLight` and `ProfileEntry` travel in uniform buffers (std140): with no arrays among
     /// their fields, std140 places each field as std430 does, and an array of `GpuLight` has a
     /// stride of its size if that is a multiple of 16.
+    /// `slice_lamp` (shaders/profile_slices.glsl) reads a `SliceLampGpu` as ten texels of four
+    /// u32, each field at the offset written there.
+    #[test]
+    fn slice_lamp_is_ten_texels_in_field_order() {
+        let shader = [
+            ("e", 0),
+            ("r0", 12),
+            ("b1", 16),
+            ("gamma_lo", 28),
+            ("b2", 32),
+            ("gamma_hi", 44),
+            ("c", 48),
+            ("end_span", 60),
+            ("n_offset", 64),
+            ("w_hat_offset", 80),
+            ("coef_offset", 96),
+            ("end_offset", 112),
+            ("fine_offset", 128),
+            ("cells_offset", 132),
+            ("slices", 136),
+            ("pad0", 140),
+            ("gammas", 144),
+            ("row_disagreement", 148),
+            ("short_body", 152),
+            ("pad", 156),
+        ];
+        let fields: Vec<(&str, usize)> = SliceLampGpu::fields().iter().map(|f| (f.name, f.offset)).collect();
+        assert_eq!(fields, shader);
+        assert_eq!(std::mem::size_of::<SliceLampGpu>(), 160);
+    }
+
     #[test]
     fn the_frame_data_is_std140_too() {
         for (name, fields, size) in [
             ("FrameHeader", FrameHeader::fields(), std::mem::size_of::<FrameHeader>()),
             ("GpuLight", GpuLight::fields(), std::mem::size_of::<GpuLight>()),
+            ("ProfileEntry", ProfileEntry::fields(), std::mem::size_of::<ProfileEntry>()),
         ] {
             assert!(fields.iter().all(|f| !f.glsl.contains('[')), "{name} has an array field");
             assert_eq!(size % 16, 0, "{name}: std140 rounds a struct to 16 bytes");

@@ -91,6 +91,10 @@ pub enum FrameElement {
     Texels,
     /// R32UI texels of one texel buffer (`uniform usamplerBuffer NAME`), as `Texels`.
     UintTexels,
+    /// RGBA32UI texels of one texel buffer (`uniform usamplerBuffer NAME`), as `Texels`: a
+    /// struct of `gpu/layout.rs` read a texel at a time (uints, so that a float's bits are
+    /// never a float texel's, which a device may flush when they are a denormal's).
+    Uint4Texels,
     Uint,
     /// A struct of `gpu/layout.rs`, by its GLSL name.
     Struct(&'static str),

@@ -78,12 +78,12 @@ impl ScatterPass {
                 FrameElement::Float => "float",
                 FrameElement::Vec4 => "vec4",
                 FrameElement::Uint => "uint",
-                FrameElement::Texels | FrameElement::UintTexels => "",
+                FrameElement::Texels | FrameElement::UintTexels | FrameElement::Uint4Texels => "",
                 FrameElement::Struct(s) => s,
             };
             let slot = match (b.element, b.array) {
                 (FrameElement::Texels, _) => Slot::TexelBuffer { sampler: "samplerBuffer" },
-                (FrameElement::UintTexels, _) => Slot::TexelBuffer { sampler: "usamplerBuffer" },
+                (FrameElement::UintTexels | FrameElement::Uint4Texels, _) => Slot::TexelBuffer { sampler: "usamplerBuffer" },
                 (_, true) => Slot::ReadBufferArray { element, count: b.count },
                 (_, false) => Slot::ReadBuffer { element },
             };

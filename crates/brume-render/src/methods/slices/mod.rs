@@ -338,7 +338,7 @@ pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
 impl FrameTables for SliceTables {
     fn buffers(&self) -> Vec<FrameBinding> {
         vec![
-            FrameBinding { name: "slice_lamps", element: FrameElement::Struct("SliceLampGpu"), array: false, count: 1 },
+            FrameBinding { name: "slice_lamps", element: FrameElement::Uint4Texels, array: false, count: 1 },
             FrameBinding { name: "slice_floats", element: FrameElement::Texels, array: false, count: 1 },
             FrameBinding { name: "slice_uints", element: FrameElement::UintTexels, array: false, count: 1 },
         ]
@@ -490,7 +490,7 @@ mod tests {
         assert_eq!(g.place, vec![(0, 0), (0, 0), (0, 10), (0, 0), (1, 0)]);
         assert_eq!(g.members.iter().map(|m| m.len()).collect::<Vec<_>>(), vec![2, 1]);
         let too_few = pack_groups(&lamps, 1, 128).err().expect("two buffers needed").to_string();
-        assert!(too_few.contains("light[4]") && too_few.contains("1 storage buffers"), "{too_few}");
+        assert!(too_few.contains("light[4]") && too_few.contains("1 blocks"), "{too_few}");
         let too_big = pack_groups(&[Some(&floats(40))], 4, 128).err().expect("one lamp above a buffer").to_string();
         assert!(too_big.contains("light[0]"), "{too_big}");
     }
