@@ -86,7 +86,7 @@ fn bucket_length(b: usize, nearest: f64) -> f64 {
 
 /// The per-frame buffer of the tile lists, bound in the scatter pass.
 pub const TILE_LISTS: crate::methods::FrameBinding =
-    crate::methods::FrameBinding { name: "tile_lights", element: crate::methods::FrameElement::UintTexels, array: false, count: 1 };
+    crate::methods::FrameBinding { name: "tile_lights", element: crate::methods::FrameElement::Uint };
 
 /// The macro definitions, for the scatter pass and the raster pass, of culling an image
 /// `width` × `height` pixels.

@@ -66,11 +66,10 @@ pub struct ScatterTargets {
 
 pub struct FrameSlot {
     pub frame_data: Buffer,
-    /// The method's per-frame tables: per binding of `Engine::frame_buffers`, its buffers (grown
-    /// as frames need; one texel buffer for a `Texels` binding).
-    pub frame_tables: Vec<Vec<Buffer>>,
-    /// What each element (each part, of a `Texels` binding) of `frame_tables` was last written
-    /// with, and at which byte offset.
+    /// The method's per-frame tables: per binding of `Engine::frame_buffers`, its texel buffer
+    /// (grown as frames need).
+    pub frame_tables: Vec<Buffer>,
+    /// What each part of each of `frame_tables` was last written with, and at which byte offset.
     frame_table_contents: Vec<Vec<Option<(u64, std::sync::Arc<Vec<u8>>)>>>,
     pub colour: Image,
     pub depth: Image,
@@ -134,17 +133,13 @@ impl FrameSlot {
         let framebuffer = engine.raster.framebuffer(ctx, &colour, &depth)?;
         let mut frame_tables = Vec::new();
         for b in &engine.frame_buffers {
-            let mut array = Vec::new();
-            for _ in 0..b.count {
-                array.push(table_buffer(ctx, b, 256)?);
-            }
-            frame_tables.push(array);
+            frame_tables.push(table_buffer(ctx, b, 256)?);
         }
         let profiles = engine.profile_buffers.as_ref().map(|(d, w)| (d, w));
         let raster_set = engine.raster.set(ctx, &frame_data, profiles)?;
-        for (b, array) in engine.frame_buffers.iter().zip(&frame_tables) {
+        for (b, buffer) in engine.frame_buffers.iter().zip(&frame_tables) {
             if let Some(binding) = engine.raster.binding_of(b.name) {
-                bind_table(&raster_set, binding, 0, b, &array[0]);
+                raster_set.write_texel_buffer(binding, buffer.view());
             }
         }
         let scatter = match &engine.scatter {
@@ -172,10 +167,8 @@ impl FrameSlot {
                     set.write_buffer(pass.binding("profile_dir"), dir.raw());
                     set.write_texel_buffer(pass.binding("profile_data"), webs.view());
                 }
-                for (b, array) in engine.frame_buffers.iter().zip(&frame_tables) {
-                    for (k, buffer) in array.iter().enumerate() {
-                        bind_table(&set, pass.binding(b.name), k as u32, b, buffer);
-                    }
+                for (b, buffer) in engine.frame_buffers.iter().zip(&frame_tables) {
+                    set.write_texel_buffer(pass.binding(b.name), buffer.view());
                 }
                 for (name, table) in &engine.method_tables {
                     match table {
@@ -208,7 +201,7 @@ impl FrameSlot {
         let cb = ctx.allocate_command_buffer()?;
         let slot = FrameSlot {
             frame_data,
-            frame_table_contents: frame_tables.iter().map(|a| vec![None; a.len()]).collect(),
+            frame_table_contents: vec![Vec::new(); frame_tables.len()],
             frame_tables,
             colour,
             depth,
@@ -232,23 +225,15 @@ impl FrameSlot {
     /// buffer when a buffer was replaced (a bound descriptor changed).
     pub fn write_frame_tables(&mut self, engine: &Engine, tables: &[crate::methods::FrameBuffer]) -> Result<()> {
         let mut replaced = false;
-        let limits = engine.ctx.limits();
         for t in tables {
             let k = engine.frame_buffers.iter().position(|b| b.name == t.name).expect("the method fills its own buffers");
             let binding = &engine.frame_buffers[k];
-            let texels = texel_format(binding).is_some();
-            // A Texels binding is one buffer, holding every part at its offset; it must hold the
-            // whole frame's parts before any is written.
-            let (slot, end, limit, limit_name) = if texels {
-                let end = tables.iter().filter(|p| p.name == t.name).map(|p| p.offset + p.bytes.len() as u64).max().unwrap_or(0);
-                let texel_bytes = texel_format(binding).map_or(1, |(_, b)| b);
-                (0, end, limits.max_texel_buffer_elements * texel_bytes, "maxTexelBufferElements")
-            } else {
-                (t.index as usize, t.bytes.len() as u64, limits.max_storage_buffer_range, "maxStorageBufferRange")
-            };
+            // The buffer must hold the whole frame's parts before any is written.
+            let end = tables.iter().filter(|p| p.name == t.name).map(|p| p.offset + p.bytes.len() as u64).max().unwrap_or(0);
+            let limit = engine.ctx.limits().max_texel_buffer_elements * binding.element.format().1;
             if end > limit {
                 return Err(crate::error::Error::Other(format!(
-                    "the {} table of a frame needs {} MiB, above this device's limit of {} MiB for it ({limit_name})",
+                    "the {} table of a frame needs {} MiB, above this device's texel buffer limit of {} MiB (maxTexelBufferElements)",
                     t.name,
                     end >> 20,
                     limit >> 20
@@ -258,20 +243,18 @@ impl FrameSlot {
             if contents.len() <= t.index as usize {
                 contents.resize(t.index as usize + 1, None);
             }
-            let buffer = &mut self.frame_tables[k][slot];
+            let buffer = &mut self.frame_tables[k];
             if buffer.size() < end {
                 *buffer = table_buffer(&engine.ctx, binding, (end * 5 / 4).clamp(256, limit))?;
                 if let (Some(pass), Some(s)) = (&engine.scatter, &self.scatter) {
-                    bind_table(&s.set, pass.binding(t.name), slot as u32, binding, buffer);
+                    s.set.write_texel_buffer(pass.binding(t.name), buffer.view());
                 }
                 if let Some(b) = engine.raster.binding_of(t.name) {
-                    bind_table(&self.raster_set, b, 0, binding, buffer);
+                    self.raster_set.write_texel_buffer(b, buffer.view());
                 }
                 replaced = true;
-                // A new texel buffer holds none of the parts written to the old one.
-                if texels {
-                    contents.iter_mut().for_each(|c| *c = None);
-                }
+                // The new buffer holds none of the parts written to the old one.
+                contents.iter_mut().for_each(|c| *c = None);
             }
             if contents[t.index as usize].as_ref().is_some_and(|(at, c)| *at == t.offset && std::sync::Arc::ptr_eq(c, &t.bytes)) {
                 continue;
@@ -386,30 +369,8 @@ impl FrameSlot {
     }
 }
 
-/// The texel format of a per-frame binding read as a texel buffer, and its bytes per texel.
-fn texel_format(b: &crate::methods::FrameBinding) -> Option<(vk::Format, u64)> {
-    match b.element {
-        crate::methods::FrameElement::Texels => Some((vk::Format::R32G32B32A32_SFLOAT, 16)),
-        crate::methods::FrameElement::UintTexels => Some((vk::Format::R32_UINT, 4)),
-        crate::methods::FrameElement::Uint4Texels => Some((vk::Format::R32G32B32A32_UINT, 16)),
-        _ => None,
-    }
-}
-
-/// A buffer of `bytes` for a per-frame binding: a texel buffer for `Texels` and `UintTexels`,
-/// else a storage buffer.
+/// A texel buffer of `bytes` for a per-frame binding.
 fn table_buffer(ctx: &brume_vk::Context, b: &crate::methods::FrameBinding, bytes: u64) -> Result<Buffer> {
-    Ok(match texel_format(b) {
-        Some((format, texel_bytes)) => Buffer::texels(ctx, b.name, bytes, format, texel_bytes)?,
-        None => Buffer::new(ctx, b.name, bytes, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?,
-    })
-}
-
-/// Binds element `index` of a per-frame binding to `buffer` (its texel view for a texel buffer).
-fn bind_table(set: &DescriptorSet, binding: u32, index: u32, b: &crate::methods::FrameBinding, buffer: &Buffer) {
-    if texel_format(b).is_some() {
-        set.write_texel_buffer(binding, buffer.view());
-    } else {
-        set.write_buffer_at(binding, index, buffer.raw());
-    }
+    let (format, texel_bytes) = b.element.format();
+    Ok(Buffer::texels(ctx, b.name, bytes, format, texel_bytes)?)
 }

@@ -141,12 +141,6 @@ impl Context {
         let mut v12 = vk::PhysicalDeviceVulkan12Features::default();
         let mut features = vk::PhysicalDeviceFeatures2::default().push_next(&mut v12);
         unsafe { instance.get_physical_device_features2(physical_device, &mut features) };
-        if features.features.shader_storage_buffer_array_dynamic_indexing == vk::FALSE {
-            return Err(fail(Error::Other(format!(
-                "device {:?} cannot index arrays of storage buffers (shaderStorageBufferArrayDynamicIndexing)",
-                info.name
-            ))));
-        }
         if v12.timeline_semaphore == vk::FALSE {
             return Err(fail(Error::Other(format!(
                 "device {:?} has no timeline semaphores (a Vulkan 1.2 feature brume's frame ring needs)",
@@ -157,7 +151,6 @@ impl Context {
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
         let mut enable12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
-        let enable10 = vk::PhysicalDeviceFeatures::default().shader_storage_buffer_array_dynamic_indexing(true);
         // Memory shared with a host's own Vulkan device (compositor mode's zero-copy import), where
         // the device can.
         let available = unsafe { instance.enumerate_device_extension_properties(physical_device) }.unwrap_or_default();
@@ -165,11 +158,8 @@ impl Context {
             available.iter().any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == ash::khr::external_memory_fd::NAME));
         let extensions: Vec<*const std::ffi::c_char> =
             if external_memory_fd { vec![ash::khr::external_memory_fd::NAME.as_ptr()] } else { vec![] };
-        let device_info = vk::DeviceCreateInfo::default()
-            .queue_create_infos(&queue_info)
-            .enabled_features(&enable10)
-            .enabled_extension_names(&extensions)
-            .push_next(&mut enable12);
+        let device_info =
+            vk::DeviceCreateInfo::default().queue_create_infos(&queue_info).enabled_extension_names(&extensions).push_next(&mut enable12);
         let device = match unsafe { instance.create_device(physical_device, &device_info, None) } {
             Ok(d) => d,
             Err(e) => return Err(fail(e.into())),

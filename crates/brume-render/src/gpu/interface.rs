@@ -28,11 +28,6 @@ pub enum Slot {
     ReadBuffer {
         element: &'static str,
     },
-    /// `readonly buffer { ELEM data[]; } NAME[count]`: indexed by a dynamically uniform value.
-    ReadBufferArray {
-        element: &'static str,
-        count: u32,
-    },
     /// `writeonly buffer { ELEM data[]; } NAME`.
     WriteBuffer {
         element: &'static str,
@@ -63,9 +58,7 @@ impl Slot {
     fn descriptor_type(&self) -> vk::DescriptorType {
         match self {
             Slot::FrameData { .. } | Slot::UniformArray { .. } => vk::DescriptorType::UNIFORM_BUFFER,
-            Slot::ReadBuffer { .. } | Slot::ReadBufferArray { .. } | Slot::WriteBuffer { .. } | Slot::Buffer { .. } => {
-                vk::DescriptorType::STORAGE_BUFFER
-            }
+            Slot::ReadBuffer { .. } | Slot::WriteBuffer { .. } | Slot::Buffer { .. } => vk::DescriptorType::STORAGE_BUFFER,
             Slot::TexelBuffer { .. } => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
             Slot::Sampler2D | Slot::Sampler2DArray => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
             Slot::WriteImage { .. } | Slot::Image { .. } => vk::DescriptorType::STORAGE_IMAGE,
@@ -116,15 +109,7 @@ impl Interface {
         self.entries
             .iter()
             .enumerate()
-            .map(|(i, e)| Binding {
-                binding: i as u32,
-                ty: e.slot.descriptor_type(),
-                stages: e.stages,
-                count: match e.slot {
-                    Slot::ReadBufferArray { count, .. } => count,
-                    _ => 1,
-                },
-            })
+            .map(|(i, e)| Binding { binding: i as u32, ty: e.slot.descriptor_type(), stages: e.stages, count: 1 })
             .collect()
     }
 
@@ -148,9 +133,6 @@ impl Interface {
                 }
                 Slot::ReadBuffer { element } => {
                     format!("layout(std430, {at}) readonly buffer {name}_block {{ {element} data[]; }} {name};\n")
-                }
-                Slot::ReadBufferArray { element, count } => {
-                    format!("layout(std430, {at}) readonly buffer {name}_block {{ {element} data[]; }} {name}[{count}];\n")
                 }
                 Slot::WriteBuffer { element } => {
                     format!("layout(std430, {at}) writeonly buffer {name}_block {{ {element} data[]; }} {name};\n")

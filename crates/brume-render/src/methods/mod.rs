@@ -77,48 +77,57 @@ pub struct FrameInputs<'a> {
     pub needed: Option<&'a [bool]>,
 }
 
-/// The element type of a per-frame buffer.
+/// The texels of a per-frame buffer. Each is one texel buffer (`uniform samplerBuffer NAME` or
+/// `usamplerBuffer`, read by `texelFetch`), written in parts, each at its own
+/// `FrameBuffer::offset`. Not a storage buffer: on lavapipe a texel fetch is a vector gather,
+/// where a storage buffer's load is a loop over a group's invocations, component by component,
+/// about 1 000 instructions per vec4 load for a group of 8 (docs/method.md, "The slice tables
+/// as texel buffers").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FrameElement {
-    Float,
-    /// Four floats: one load where the reads come in fours.
+    /// RGBA32F: four floats a fetch.
     Vec4,
-    /// RGBA32F texels of one texel buffer (`uniform samplerBuffer NAME`, read by `texelFetch`),
-    /// written in parts, each at its own `FrameBuffer::offset`. On lavapipe a texel fetch is a
-    /// vector gather, a storage buffer's load a loop over a group's invocations, component by
-    /// component: about 1 000 instructions per vec4 load for a group of 8 (docs/method.md,
-    /// "The slice tables as texel buffers").
-    Texels,
-    /// R32UI texels of one texel buffer (`uniform usamplerBuffer NAME`), as `Texels`.
-    UintTexels,
-    /// RGBA32UI texels of one texel buffer (`uniform usamplerBuffer NAME`), as `Texels`: a
-    /// struct of `gpu/layout.rs` read a texel at a time (uints, so that a float's bits are
-    /// never a float texel's, which a device may flush when they are a denormal's).
-    Uint4Texels,
+    /// R32UI.
     Uint,
-    /// A struct of `gpu/layout.rs`, by its GLSL name.
-    Struct(&'static str),
+    /// RGBA32UI: a struct of `gpu/layout.rs` read a texel at a time (uints, so that a float's
+    /// bits never pass through a float texel, which a device may flush as a denormal).
+    Uint4,
 }
 
-/// One frame's contents of a per-frame buffer (element `index` of an array binding, or part
-/// `index` of a `Texels` binding, at byte `offset`). Shared, so that contents kept from an
-/// earlier frame (the same `Arc` at the same place) are not written to a slot again.
+impl FrameElement {
+    /// The texel format and its bytes.
+    pub fn format(self) -> (brume_vk::vk::Format, u64) {
+        match self {
+            FrameElement::Vec4 => (brume_vk::vk::Format::R32G32B32A32_SFLOAT, 16),
+            FrameElement::Uint => (brume_vk::vk::Format::R32_UINT, 4),
+            FrameElement::Uint4 => (brume_vk::vk::Format::R32G32B32A32_UINT, 16),
+        }
+    }
+
+    /// The GLSL type of the binding.
+    pub fn sampler(self) -> &'static str {
+        match self {
+            FrameElement::Vec4 => "samplerBuffer",
+            FrameElement::Uint | FrameElement::Uint4 => "usamplerBuffer",
+        }
+    }
+}
+
+/// One frame's contents of part `index` of a per-frame buffer, at byte `offset` in it. Shared,
+/// so that contents kept from an earlier frame (the same `Arc` at the same place) are not
+/// written to a slot again.
 pub struct FrameBuffer {
     pub name: &'static str,
     pub index: u32,
-    /// Where it starts in a `Texels` binding's buffer, in bytes (0 for the others).
     pub offset: u64,
     pub bytes: std::sync::Arc<Vec<u8>>,
 }
 
-/// A per-frame buffer binding: its GLSL name, element type, and whether it is an array of
-/// `count` buffers (`NAME[count]` in GLSL) or one buffer.
+/// A per-frame buffer binding: its GLSL name and texels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FrameBinding {
     pub name: &'static str,
     pub element: FrameElement,
-    pub array: bool,
-    pub count: u32,
 }
 
 /// Builds a method's tables for each frame (a renderer owns one, so it may keep a cache).

@@ -116,7 +116,8 @@ impl RasterPass {
             );
         }
         if culled {
-            i.add(crate::cull::TILE_LISTS.name, Slot::TexelBuffer { sampler: "usamplerBuffer" }, vk::ShaderStageFlags::FRAGMENT);
+            let lists = crate::cull::TILE_LISTS;
+            i.add(lists.name, Slot::TexelBuffer { sampler: lists.element.sampler() }, vk::ShaderStageFlags::FRAGMENT);
         }
         i
     }

@@ -5,7 +5,7 @@
 use crate::error::Result;
 use crate::gpu::interface::{Interface, Slot};
 use crate::gpu::program::{Program, GROUP_SIZE};
-use crate::methods::{FrameBinding, FrameElement, MethodResource, ResourceData};
+use crate::methods::{FrameBinding, MethodResource, ResourceData};
 use brume_vk::pipeline::{DescriptorLayout, DescriptorSet, Pipeline};
 use brume_vk::shader::Stage;
 use brume_vk::{vk, Context};
@@ -74,20 +74,7 @@ impl ScatterPass {
             i.add(r.name, slot, c);
         }
         for b in frame_buffers {
-            let element = match b.element {
-                FrameElement::Float => "float",
-                FrameElement::Vec4 => "vec4",
-                FrameElement::Uint => "uint",
-                FrameElement::Texels | FrameElement::UintTexels | FrameElement::Uint4Texels => "",
-                FrameElement::Struct(s) => s,
-            };
-            let slot = match (b.element, b.array) {
-                (FrameElement::Texels, _) => Slot::TexelBuffer { sampler: "samplerBuffer" },
-                (FrameElement::UintTexels | FrameElement::Uint4Texels, _) => Slot::TexelBuffer { sampler: "usamplerBuffer" },
-                (_, true) => Slot::ReadBufferArray { element, count: b.count },
-                (_, false) => Slot::ReadBuffer { element },
-            };
-            i.add(b.name, slot, c);
+            i.add(b.name, Slot::TexelBuffer { sampler: b.element.sampler() }, c);
         }
         i
     }

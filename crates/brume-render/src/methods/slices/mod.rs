@@ -317,7 +317,7 @@ pub struct SliceTables {
 }
 
 /// The most bytes in one block of the float tables. The blocks lie at multiples of this in one
-/// texel buffer (`slice_floats`, `FrameElement::Texels`), so that a block whose lamps are all
+/// texel buffer (`slice_floats`), so that a block whose lamps are all
 /// kept from the frame before keeps its place and is not written again.
 pub const FLOAT_BUFFER_BYTES: usize = 1 << 27;
 /// The most blocks: 16 × 128 MiB = 2 GiB, 2^27 texels of 16 bytes, lavapipe's and NVIDIA's
@@ -338,9 +338,9 @@ pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
 impl FrameTables for SliceTables {
     fn buffers(&self) -> Vec<FrameBinding> {
         vec![
-            FrameBinding { name: "slice_lamps", element: FrameElement::Uint4Texels, array: false, count: 1 },
-            FrameBinding { name: "slice_floats", element: FrameElement::Texels, array: false, count: 1 },
-            FrameBinding { name: "slice_uints", element: FrameElement::UintTexels, array: false, count: 1 },
+            FrameBinding { name: "slice_lamps", element: FrameElement::Uint4 },
+            FrameBinding { name: "slice_floats", element: FrameElement::Vec4 },
+            FrameBinding { name: "slice_uints", element: FrameElement::Uint },
         ]
     }
 
