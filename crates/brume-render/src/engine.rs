@@ -201,19 +201,12 @@ impl Engine {
             ctx.limits(),
             slot_bytes * options.frames_in_flight.max(1) as u64,
             webs.as_ref().map(|(_, d)| d.len() * 4).unwrap_or(0),
+            profile_count,
         )?;
         let profile_buffers = if let Some((dir, data)) = webs {
             let mut webs = Buffer::texels(&ctx, "profile webs", (data.len() * 4) as u64, vk::Format::R32_SFLOAT, 4)?;
             webs.write(&data)?;
             let dir_bytes = std::mem::size_of_val(dir.as_slice()) as u64;
-            if dir_bytes > ctx.limits().max_uniform_buffer_range {
-                return Err(Error::Other(format!(
-                    "the scene loads {} profiles, whose directory needs {dir_bytes} bytes, above this device's uniform buffer limit \
-                     of {} bytes (maxUniformBufferRange): load fewer distinct profile files",
-                    dir.len(),
-                    ctx.limits().max_uniform_buffer_range
-                )));
-            }
             let mut directory =
                 Buffer::new(&ctx, "profile directory", dir_bytes, vk::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
             directory.write(&dir)?;
@@ -286,8 +279,9 @@ const LARGEST_BYTES_PER_PIXEL: u64 = 16;
 /// Every device limit a scene can exceed, checked before anything is built, with the key to
 /// change and the largest value that fits (issue 15, item 5: past maxStorageBufferRange the
 /// webs rendered garbage when validation was off; 16384² failed with "out of memory").
-/// `slot_bytes`: bytes per pixel of all frame slots together.
-fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slot_bytes: u64, web_bytes: usize) -> Result<()> {
+/// `slot_bytes`: bytes per pixel of all frame slots together; `profiles`: the entries of the
+/// profile directory (0 without profile lights).
+fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slot_bytes: u64, web_bytes: usize, profiles: usize) -> Result<()> {
     let at = |message: String| Error::Scene { path: scene.path.clone(), line: None, message };
     let side = limits.max_image_dimension_2d;
     for (key, n) in [("output.width", scene.width), ("output.height", scene.height)] {
@@ -344,6 +338,15 @@ fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slot_byte
             files.join(", ")
         )));
     }
+    // The profile directory is a uniform buffer (`passes::raster`, `passes::scatter`).
+    let dir_bytes = (profiles * std::mem::size_of::<crate::gpu::layout::ProfileEntry>()) as u64;
+    if dir_bytes > limits.max_uniform_buffer_range {
+        return Err(at(format!(
+            "the scene loads {profiles} profiles, whose directory needs {dir_bytes} bytes, above this device's uniform buffer \
+             limit of {} bytes (maxUniformBufferRange): load fewer distinct profile files",
+            limits.max_uniform_buffer_range
+        )));
+    }
     Ok(())
 }
 
@@ -373,16 +376,20 @@ mod tests {
     /// Issue 15, item 5: every limit a scene can exceed is an error naming it, with what fits.
     #[test]
     fn device_limits_are_checked_with_the_key_and_what_fits() {
-        assert!(check_device_limits(&scene(1280, 720), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, 1 << 20).is_ok());
-        let webs = check_device_limits(&scene(64, 64), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, (512 << 20) + 4).unwrap_err().to_string();
+        assert!(check_device_limits(&scene(1280, 720), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, 1 << 20, 1).is_ok());
+        let webs = check_device_limits(&scene(64, 64), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, (512 << 20) + 4, 1).unwrap_err().to_string();
         assert!(webs.contains("maxTexelBufferElements") && webs.contains("512 MiB"), "{webs}");
-        let big = check_device_limits(&scene(16384, 16384), &lavapipe(), SLOT_BYTES_PER_PIXEL, 0).unwrap_err().to_string();
+        // 2 048 entries of 32 bytes fill lavapipe's 64 KiB of uniform buffer; one more does not.
+        assert!(check_device_limits(&scene(64, 64), &lavapipe(), SLOT_BYTES_PER_PIXEL, 1 << 20, 2048).is_ok());
+        let dir = check_device_limits(&scene(64, 64), &lavapipe(), SLOT_BYTES_PER_PIXEL, 1 << 20, 2049).unwrap_err().to_string();
+        assert!(dir.contains("maxUniformBufferRange") && dir.contains("2049 profiles"), "{dir}");
+        let big = check_device_limits(&scene(16384, 16384), &lavapipe(), SLOT_BYTES_PER_PIXEL, 0, 0).unwrap_err().to_string();
         assert!(big.contains("maxMemoryAllocationSize") && big.contains("11585×11585"), "{big}");
         let small_side = brume_vk::DeviceLimits { max_image_dimension_2d: 4096, ..lavapipe() };
-        let side = check_device_limits(&scene(8000, 100), &small_side, SLOT_BYTES_PER_PIXEL, 0).unwrap_err().to_string();
+        let side = check_device_limits(&scene(8000, 100), &small_side, SLOT_BYTES_PER_PIXEL, 0, 0).unwrap_err().to_string();
         assert!(side.contains("output.width = 8000") && side.contains("maxImageDimension2D"), "{side}");
         let small_heap = brume_vk::DeviceLimits { max_heap_bytes: 1 << 30, ..lavapipe() };
-        let heap = check_device_limits(&scene(4096, 4096), &small_heap, 3 * SLOT_BYTES_PER_PIXEL, 0).unwrap_err().to_string();
+        let heap = check_device_limits(&scene(4096, 4096), &small_heap, 3 * SLOT_BYTES_PER_PIXEL, 0, 0).unwrap_err().to_string();
         assert!(heap.contains("frames in flight") && heap.contains("largest image of this shape"), "{heap}");
     }
 }

@@ -225,11 +225,17 @@ impl FrameSlot {
     /// buffer when a buffer was replaced (a bound descriptor changed).
     pub fn write_frame_tables(&mut self, engine: &Engine, tables: &[crate::methods::FrameBuffer]) -> Result<()> {
         let mut replaced = false;
+        // Each binding's buffer must hold the whole frame's parts before any is written.
+        let mut ends = vec![0u64; engine.frame_buffers.len()];
+        let mut slots = Vec::with_capacity(tables.len());
         for t in tables {
             let k = engine.frame_buffers.iter().position(|b| b.name == t.name).expect("the method fills its own buffers");
+            ends[k] = ends[k].max(t.offset + t.bytes.len() as u64);
+            slots.push(k);
+        }
+        for (t, &k) in tables.iter().zip(&slots) {
             let binding = &engine.frame_buffers[k];
-            // The buffer must hold the whole frame's parts before any is written.
-            let end = tables.iter().filter(|p| p.name == t.name).map(|p| p.offset + p.bytes.len() as u64).max().unwrap_or(0);
+            let end = ends[k];
             let limit = engine.ctx.limits().max_texel_buffer_elements * binding.element.format().1;
             if end > limit {
                 return Err(crate::error::Error::Other(format!(

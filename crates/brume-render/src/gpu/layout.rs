@@ -226,9 +226,6 @@ mod tests {
         check::<ProbeRayGpu>();
     }
 
-    /// `FrameHeader`, `GpuLight` and `ProfileEntry` travel in uniform buffers (std140): with no arrays among
-    /// their fields, std140 places each field as std430 does, and an array of `GpuLight` has a
-    /// stride of its size if that is a multiple of 16.
     /// `slice_lamp` (shaders/profile_slices.glsl) reads a `SliceLampGpu` as ten texels of four
     /// u32, each field at the offset written there.
     #[test]
@@ -260,6 +257,9 @@ mod tests {
         assert_eq!(std::mem::size_of::<SliceLampGpu>(), 160);
     }
 
+    /// `FrameHeader`, `GpuLight` and `ProfileEntry` travel in uniform buffers (std140): with no
+    /// arrays among their fields, std140 places each field as std430 does, and an array of them
+    /// has a stride of its size if that is a multiple of 16.
     #[test]
     fn the_frame_data_is_std140_too() {
         for (name, fields, size) in [

@@ -305,9 +305,6 @@ impl PackedFloats {
 /// wherever it lies in a frame's list of lights.
 pub struct SliceTables {
     phase: Phase,
-    /// How many float buffers the shader binds: the lamps' tables are packed into them, each
-    /// at most `FLOAT_BUFFER_BYTES`.
-    buffers: u32,
     cache: Vec<(PoseKey, std::sync::Arc<LampTables>, PackedFloats)>,
     /// The last frame's packed buffers and the lamps' floats in each, so that a buffer whose
     /// lamps are all kept is not packed (nor written to the device) again.
@@ -326,13 +323,7 @@ pub const FLOAT_BUFFER_BYTES: usize = 1 << 27;
 pub const MAX_FLOAT_BUFFERS: u32 = 16;
 
 pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
-    Box::new(SliceTables {
-        phase: inputs.phases[0],
-        buffers: (inputs.profile_lights as u32).clamp(1, MAX_FLOAT_BUFFERS),
-        cache: Vec::new(),
-        packed: Vec::new(),
-        stats: Default::default(),
-    })
+    Box::new(SliceTables { phase: inputs.phases[0], cache: Vec::new(), packed: Vec::new(), stats: Default::default() })
 }
 
 impl FrameTables for SliceTables {
@@ -395,7 +386,7 @@ impl FrameTables for SliceTables {
         }
         self.cache = cache;
         let floats: Vec<Option<&PackedFloats>> = tables.iter().map(|t| t.as_ref().map(|(_, p)| p)).collect();
-        let groups = pack_groups(&floats, self.buffers, FLOAT_BUFFER_BYTES)?;
+        let groups = pack_groups(&floats, MAX_FLOAT_BUFFERS, FLOAT_BUFFER_BYTES)?;
         let mut lamps = vec![SliceLampGpu::default(); frame.lights.len().max(1)];
         let mut uints: Vec<u32> = Vec::new();
         for (i, entry) in tables.iter().enumerate() {
