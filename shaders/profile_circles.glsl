@@ -24,7 +24,8 @@ float circle_D(ivec4 bases, vec4 weights, float psi) {
     float sum = 0.0;
     for (int k = 0; k < 4; ++k) {
         int b = bases[k];
-        sum += weights[k] * (mix(circle_data.data[b + j], circle_data.data[b + j + 1], wp) + turns * circle_data.data[b + DN_NPSI]);
+        float at_j = texelFetch(circle_data, b + j).x, after_j = texelFetch(circle_data, b + j + 1).x;
+        sum += weights[k] * (mix(at_j, after_j, wp) + turns * texelFetch(circle_data, b + DN_NPSI).x);
     }
     return sum;
 }

@@ -7,8 +7,9 @@
 //   A = sigma_s I / h [ e^{-sigma_t r0} R(a, T0) - e^{-sigma_t (d + r1)} R(a, T1) ]
 //   R(a, T) = S(a, T) q(T) / (a + k(T)),  q = 2 p / (1 + T^2),  k = 1 / ((1 + T^2) atan(1/T))
 // S is the table, bilinear in (a smooth function of ln T, ln(a (1 + T))). TAIL_* are defined by the renderer;
-// TAIL_LAYER is the layer of the scene's phase function in the table array (0 when pruned).
-// tail_table (sampler2DArray) is declared in the generated interface.glsl.
+// TAIL_LAYER is the layer of the scene's phase function in the table (0 when pruned).
+// tail_table (samplerBuffer: the layers' gathered texels one after the other, row by row) is
+// declared in the generated interface.glsl.
 
 float tail_q(float T) {
     float t2 = T * T;
@@ -48,7 +49,7 @@ float tail_scaled(float a, float T) {
     vec2 f = vec2(x, y) - vec2(i);
     // Texel i holds the corners (i), (i + x), (i + y), (i + x + y) of its cell (methods/table.rs,
     // gathered_corners): one load.
-    vec4 s = texelFetch(tail_table, ivec3(i, TAIL_LAYER), 0);
+    vec4 s = texelFetch(tail_table, (TAIL_LAYER * TAIL_NA + i.y) * TAIL_NT + i.x);
     return mix(mix(s.x, s.y, f.x), mix(s.z, s.w, f.x), f.y);
 }
 

@@ -6,9 +6,9 @@ use brume_render::error::{Error, Result};
 use brume_render::gpu::interface::{Interface, Slot};
 use brume_render::gpu::layout::ProbeRayGpu;
 use brume_render::gpu::program::{self, Program, PROBE_GROUP_SIZE};
-use brume_render::methods::{Method, MethodInputs, ResourceData};
+use brume_render::methods::{Method, MethodInputs};
 use brume_render::scene::LightKind;
-use brume_render::tables::{self, Uploaded};
+use brume_render::tables;
 use brume_render::variant::{Layers, Variant};
 use brume_tables::reference::point_airlight;
 use brume_tables::vec3::{unit, Vec3};
@@ -225,11 +225,7 @@ impl Probe {
         let mut interface = Interface::new();
         interface.add("rays", Slot::ReadBuffer { element: "ProbeRayGpu" }, c).add("results", Slot::WriteBuffer { element: "float" }, c);
         for r in &resources {
-            let slot = match r.data {
-                ResourceData::Layers { .. } => Slot::Sampler2DArray,
-                ResourceData::Floats(_) => Slot::ReadBuffer { element: "float" },
-            };
-            interface.add(r.name, slot, c);
+            interface.add(r.name, r.data.slot(), c);
         }
         let mut defines = program::variant_defines(&variant);
         defines.extend(method.imp().defines(&inputs));
@@ -267,12 +263,7 @@ impl Probe {
         set.write_buffer(interface.binding("rays"), input.raw());
         set.write_buffer(interface.binding("results"), output.raw());
         for (name, table) in &uploaded {
-            match table {
-                Uploaded::Image(image) => {
-                    set.write_image(interface.binding(name), image.view(), vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler.raw())
-                }
-                Uploaded::Buffer(buffer) => set.write_buffer(interface.binding(name), buffer.raw()),
-            }
+            table.bind(&set, interface.binding(name), sampler.raw());
         }
         let count = rays.len() as u32;
         ctx.one_shot(|d, cb| unsafe {

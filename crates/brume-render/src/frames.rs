@@ -171,12 +171,7 @@ impl FrameSlot {
                     set.write_texel_buffer(pass.binding(b.name), buffer.view());
                 }
                 for (name, table) in &engine.method_tables {
-                    match table {
-                        crate::tables::Uploaded::Image(image) => {
-                            set.write_image(pass.binding(name), image.view(), vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler)
-                        }
-                        crate::tables::Uploaded::Buffer(buffer) => set.write_buffer(pass.binding(name), buffer.raw()),
-                    }
+                    table.bind(&set, pass.binding(name), sampler);
                 }
                 Some(ScatterTargets { out_final, out_airlight, set })
             }

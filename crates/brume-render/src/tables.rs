@@ -125,7 +125,30 @@ pub fn upload_layers(ctx: &Context, width: u32, height: u32, texel_floats: u32, 
 /// A method's table on the GPU.
 pub enum Uploaded {
     Image(Image),
-    Buffer(Buffer),
+    Texels(Buffer),
+}
+
+impl Uploaded {
+    /// Writes the table into `binding` of `set` (`sampler` for an image).
+    pub fn bind(&self, set: &brume_vk::pipeline::DescriptorSet, binding: u32, sampler: vk::Sampler) {
+        match self {
+            Uploaded::Image(image) => set.write_image(binding, image.view(), vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler),
+            Uploaded::Texels(buffer) => set.write_texel_buffer(binding, buffer.view()),
+        }
+    }
+}
+
+/// A method's table of `texels` texels must fit one texel buffer of the device (`limit`:
+/// maxTexelBufferElements). The great-circle tables of `--method dn` take 2.1 M texels per
+/// profile file, so 63 files on lavapipe's limit of 2^27.
+fn check_texel_limit(name: &str, texels: u64, limit: u64) -> Result<()> {
+    if texels <= limit {
+        return Ok(());
+    }
+    Err(crate::error::Error::Other(format!(
+        "the {name} table needs {texels} texels, above this device's texel buffer limit of {limit} (maxTexelBufferElements); \
+         render with fewer profile files or another --method"
+    )))
 }
 
 /// Uploads one of a method's tables.
@@ -135,6 +158,24 @@ pub fn upload(ctx: &Context, resource: &crate::methods::MethodResource) -> Resul
             let slices: Vec<&[f32]> = layers.iter().map(|l| l.as_slice()).collect();
             Uploaded::Image(upload_layers(ctx, *width, *height, *texel_floats, &slices)?)
         }
-        crate::methods::ResourceData::Floats(values) => Uploaded::Buffer(Buffer::storage_with(ctx, resource.name, values)?),
+        crate::methods::ResourceData::Texels { texel_floats, values } => {
+            check_texel_limit(resource.name, (values.len() / *texel_floats as usize) as u64, ctx.limits().max_texel_buffer_elements)?;
+            let format = if *texel_floats == 4 { vk::Format::R32G32B32A32_SFLOAT } else { vk::Format::R32_SFLOAT };
+            let mut buffer = Buffer::texels(ctx, resource.name, (values.len() * 4) as u64, format, 4 * *texel_floats as u64)?;
+            buffer.write(values)?;
+            Uploaded::Texels(buffer)
+        }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_table_past_the_texel_limit_is_an_error_naming_it() {
+        assert!(check_texel_limit("circle_data", 1 << 27, 1 << 27).is_ok());
+        let message = check_texel_limit("circle_data", (1 << 27) + 1, 1 << 27).unwrap_err().to_string();
+        assert!(message.contains("circle_data") && message.contains("maxTexelBufferElements") && message.contains("--method"), "{message}");
+    }
 }

@@ -69,7 +69,7 @@ impl AirlightMethod for Circles {
         if inputs.kinds.contains(&LightKind::Profile) {
             let (values, sources) = profiles::circle_tables(inputs.profiles, CircleLayout::DEFAULT);
             let sources = sources.into_iter().map(|(p, s)| (format!("great-circle table of {p}"), s)).collect();
-            out.push(MethodResource { name: "circle_data", data: ResourceData::Floats(values), sources });
+            out.push(MethodResource { name: "circle_data", data: ResourceData::Texels { texel_floats: 1, values }, sources });
         }
         out
     }

@@ -45,8 +45,22 @@ pub enum ResourceData {
     /// Equally sized `width` × `height` layers of texels of `texel_floats` f32s (1: R32, 4:
     /// RGBA32), bound as `sampler2DArray NAME`.
     Layers { width: u32, height: u32, texel_floats: u32, layers: Vec<Arc<Vec<f32>>> },
-    /// f32 values bound as `readonly buffer { float data[]; } NAME`.
-    Floats(Vec<f32>),
+    /// f32 values as texels of `texel_floats` f32s (1: R32F, 4: RGBA32F), bound as
+    /// `samplerBuffer NAME` and read by `texelFetch`. On lavapipe a texel fetch is one gather,
+    /// where a storage buffer's load is a loop over the lanes and an array image's fetch costs
+    /// more (docs/method.md, "The method tables as texel buffers").
+    Texels { texel_floats: u32, values: Vec<f32> },
+}
+
+impl ResourceData {
+    /// The interface slot that binds this data.
+    pub fn slot(&self) -> crate::gpu::interface::Slot {
+        use crate::gpu::interface::Slot;
+        match self {
+            ResourceData::Layers { .. } => Slot::Sampler2DArray,
+            ResourceData::Texels { .. } => Slot::TexelBuffer { sampler: "samplerBuffer" },
+        }
+    }
 }
 
 /// One table a method reads: its GLSL name, its data and where each part came from.
@@ -61,7 +75,7 @@ impl MethodResource {
     pub fn bytes(&self) -> usize {
         match &self.data {
             ResourceData::Layers { layers, .. } => layers.iter().map(|l| l.len() * 4).sum(),
-            ResourceData::Floats(v) => v.len() * 4,
+            ResourceData::Texels { values, .. } => values.len() * 4,
         }
     }
 }

@@ -9,7 +9,6 @@ use super::{gauss_legendre_unit, glsl_float_array, number_arg, AirlightMethod, M
 use crate::scene::LightKind;
 use crate::tables;
 use brume_tables::tail::TailLayout;
-use std::sync::Arc;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Table {
@@ -103,18 +102,16 @@ pub fn cell_max_pieces(profiles: &[crate::scene::ProfileRef]) -> usize {
     profiles.iter().map(|p| 2 * (p.profile.h.len() + p.profile.v.len()) + 64).max().unwrap_or(0).max(1024)
 }
 
-/// The tail tables of the compiled phase functions on `layout`, one layer each, as
-/// `sampler2DArray tail_table` (point lights under `table`, `dn`), gathered: each texel holds
-/// its bilinear cell's four corners (`gathered_corners`).
+/// The tail tables of the compiled phase functions on `layout`, one after the other, as the
+/// RGBA32F texels of `samplerBuffer tail_table` (point lights under `table`, `dn`), gathered:
+/// each texel holds its bilinear cell's four corners (`gathered_corners`).
 pub fn tail_resource(inputs: &MethodInputs, layout: TailLayout) -> MethodResource {
     let tails: Vec<_> = inputs.phases.iter().map(|&p| (p, tables::tail_table(p, layout))).collect();
     MethodResource {
         name: "tail_table",
-        data: ResourceData::Layers {
-            width: layout.n_t as u32,
-            height: layout.n_a as u32,
+        data: ResourceData::Texels {
             texel_floats: 4,
-            layers: tails.iter().map(|(_, (t, _))| Arc::new(gathered_corners(&t.values, layout.n_t, layout.n_a))).collect(),
+            values: tails.iter().flat_map(|(_, (t, _))| gathered_corners(&t.values, layout.n_t, layout.n_a)).collect(),
         },
         sources: tails.into_iter().map(|(p, (_, s))| (format!("{} tail table", p.model_name()), s)).collect(),
     }

@@ -5,7 +5,7 @@
 use crate::error::Result;
 use crate::gpu::interface::{Interface, Slot};
 use crate::gpu::program::{Program, GROUP_SIZE};
-use crate::methods::{FrameBinding, MethodResource, ResourceData};
+use crate::methods::{FrameBinding, MethodResource};
 use brume_vk::pipeline::{DescriptorLayout, DescriptorSet, Pipeline};
 use brume_vk::shader::Stage;
 use brume_vk::{vk, Context};
@@ -67,11 +67,7 @@ impl ScatterPass {
             );
         }
         for r in resources {
-            let slot = match r.data {
-                ResourceData::Layers { .. } => Slot::Sampler2DArray,
-                ResourceData::Floats(_) => Slot::ReadBuffer { element: "float" },
-            };
-            i.add(r.name, slot, c);
+            i.add(r.name, r.data.slot(), c);
         }
         for b in frame_buffers {
             i.add(b.name, Slot::TexelBuffer { sampler: b.element.sampler() }, c);
