@@ -125,11 +125,11 @@ struct SlicePlace {
     float psi_lim;  // the body serves psi <= psi_lim
 };
 
-// Lamp i's tables (SliceLampGpu of gpu/layout.rs, 160 bytes, in its field order): ten RGBA32UI
+// Lamp i's tables (SliceLampGpu of gpu/layout.rs, 144 bytes, in its field order): nine RGBA32UI
 // texels of slice_lamps, a texel buffer rather than a storage buffer for the reason slice_f4
 // gives.
 SliceLampGpu slice_lamp(int i) {
-    int at = 10 * i;
+    int at = 9 * i;
     SliceLampGpu L;
     uvec4 t = texelFetch(slice_lamps, at);
     L.e = uintBitsToFloat(t.xyz);
@@ -144,15 +144,14 @@ SliceLampGpu slice_lamp(int i) {
     L.c = uintBitsToFloat(t.xyz);
     L.end_span = uintBitsToFloat(t.w);
     L.n_offset = texelFetch(slice_lamps, at + 4);
-    L.w_hat_offset = texelFetch(slice_lamps, at + 5);
-    L.coef_offset = texelFetch(slice_lamps, at + 6);
-    L.end_offset = texelFetch(slice_lamps, at + 7);
-    t = texelFetch(slice_lamps, at + 8);
+    L.panel_offset = texelFetch(slice_lamps, at + 5);
+    L.end_offset = texelFetch(slice_lamps, at + 6);
+    t = texelFetch(slice_lamps, at + 7);
     L.fine_offset = t.x;
     L.cells_offset = t.y;
     L.slices = t.z;
     L.pad0 = t.w;
-    t = texelFetch(slice_lamps, at + 9);
+    t = texelFetch(slice_lamps, at + 8);
     L.gammas = t.x;
     L.row_disagreement = uintBitsToFloat(t.y);
     L.short_body = uintBitsToFloat(t.z);
@@ -285,24 +284,21 @@ vec3 slice_unit(float psi, int m) {
     return vec3(x + 1.0, 0.5 * (x * x - 1.0), 0.5 * (x * x * x - x)) * (0.5 * dpsi);
 }
 
-// The kernel's Legendre coefficient l in panel m on the two gamma rows around the ray.
-vec2 slice_coef_rows(SliceLampGpu L, SlicePlace p, int ch, int m, int l) {
-    uint cb = L.coef_offset[ch];
-    return vec2(slice_f(cb + uint((p.k0 * SLICE_M + m) * 3 + l)), slice_f(cb + uint(((p.k0 + 1) * SLICE_M + m) * 3 + l)));
-}
-
-// The tabulated W-hat at the start of panel m on the two gamma rows.
-vec2 slice_w_hat_start(SliceLampGpu L, SlicePlace p, int ch, int m) {
-    uint wb = L.w_hat_offset[ch];
-    return vec2(slice_f(wb + uint(p.k0 * SLICE_M + m)), slice_f(wb + uint((p.k0 + 1) * SLICE_M + m)));
+// The kernel's panel m on the two gamma rows around the ray, one texel each (kernel_panels in
+// methods/slices): x the tabulated W-hat at the panel's start, yzw its Legendre coefficients.
+// (One fetch where a row's W-hat and coefficients were four: on lavapipe each is a gather.)
+mat2x4 slice_kernel_panels(SliceLampGpu L, SlicePlace p, int ch, int m) {
+    uint at = L.panel_offset[ch] + uint((p.k0 * SLICE_M + m) * 4);
+    return mat2x4(slice_f4(at), slice_f4(at + uint(4 * SLICE_M)));
 }
 
 // W-hat on the two gamma rows around the ray: the running integral of w from the eye to psi.
 vec2 slice_w_hat_rows(SliceLampGpu L, SlicePlace p, int ch, float psi) {
     int m = slice_panel(psi);
-    vec2 w = slice_w_hat_start(L, p, ch, m);
+    mat2x4 k = slice_kernel_panels(L, p, ch, m);
+    vec2 w = vec2(k[0].x, k[1].x);
     vec3 unit = slice_unit(psi, m);
-    for (int l = 0; l < 3; ++l) w += slice_coef_rows(L, p, ch, m, l) * unit[l];
+    for (int l = 0; l < 3; ++l) w += vec2(k[0][l + 1], k[1][l + 1]) * unit[l];
     return w;
 }
 
@@ -322,11 +318,12 @@ SliceRows slice_body_rows(SliceLampGpu L, SlicePlace p, int ch, float psi) {
     int rows = int(L.gammas);
     r.f0 = vec2(slice_f(nb + uint((p.j0 * rows + p.k0) * SLICE_M + m)), slice_f(nb + uint((p.j0 * rows + p.k0 + 1) * SLICE_M + m)));
     r.f1 = vec2(slice_f(nb + uint((p.j1 * rows + p.k0) * SLICE_M + m)), slice_f(nb + uint((p.j1 * rows + p.k0 + 1) * SLICE_M + m)));
-    r.w = slice_w_hat_start(L, p, ch, m);
+    mat2x4 k = slice_kernel_panels(L, p, ch, m);
+    r.w = vec2(k[0].x, k[1].x);
     vec3 d0 = slice_moments_at(L, p.j0, m, psi), d1 = slice_moments_at(L, p.j1, m, psi);
     vec3 unit = slice_unit(psi, m);
     for (int l = 0; l < 3; ++l) {
-        vec2 c = slice_coef_rows(L, p, ch, m, l);
+        vec2 c = vec2(k[0][l + 1], k[1][l + 1]);
         r.f0 += c * d0[l];
         r.f1 += c * d1[l];
         r.w += c * unit[l];

@@ -132,9 +132,9 @@ gpu_struct! {
 
 gpu_struct! {
     /// One profile light's slice tables for a frame (`methods/slices`): the slice frame and
-    /// where each table starts in `slice_floats` / `slice_uints`. The shader reads it as ten
+    /// where each table starts in `slice_floats` / `slice_uints`. The shader reads it as nine
     /// RGBA32UI texels (`slice_lamp` in shaders/profile_slices.glsl, which follows this order;
-    /// `slice_lamp_is_ten_texels_in_field_order` below checks the offsets it assumes).
+    /// `slice_lamp_is_nine_texels_in_field_order` below checks the offsets it assumes).
     pub struct SliceLampGpu {
         /// Lamp to eye (unit) and the eye's distance.
         e: [f32; 3] => "vec3",
@@ -147,11 +147,11 @@ gpu_struct! {
         /// σt r0 per channel.
         c: [f32; 3] => "vec3",
         end_span: f32 => "float",
-        /// Per channel (x, y, z): the running table N, Ŵ, the kernel's Legendre coefficients
-        /// and its end table.
+        /// Per channel (x, y, z): the running table N, the kernel's panels (Ŵ at each panel's
+        /// start and its Legendre coefficients, `kernel_panels` in methods/slices) and its end
+        /// table.
         n_offset: [u32; 4] => "uvec4",
-        w_hat_offset: [u32; 4] => "uvec4",
-        coef_offset: [u32; 4] => "uvec4",
+        panel_offset: [u32; 4] => "uvec4",
         end_offset: [u32; 4] => "uvec4",
         /// The fine moments of I; the base cells' first slices and levels (in slice_uints).
         fine_offset: u32 => "uint",
@@ -226,10 +226,10 @@ mod tests {
         check::<ProbeRayGpu>();
     }
 
-    /// `slice_lamp` (shaders/profile_slices.glsl) reads a `SliceLampGpu` as ten texels of four
+    /// `slice_lamp` (shaders/profile_slices.glsl) reads a `SliceLampGpu` as nine texels of four
     /// u32, each field at the offset written there.
     #[test]
-    fn slice_lamp_is_ten_texels_in_field_order() {
+    fn slice_lamp_is_nine_texels_in_field_order() {
         let shader = [
             ("e", 0),
             ("r0", 12),
@@ -240,21 +240,20 @@ mod tests {
             ("c", 48),
             ("end_span", 60),
             ("n_offset", 64),
-            ("w_hat_offset", 80),
-            ("coef_offset", 96),
-            ("end_offset", 112),
-            ("fine_offset", 128),
-            ("cells_offset", 132),
-            ("slices", 136),
-            ("pad0", 140),
-            ("gammas", 144),
-            ("row_disagreement", 148),
-            ("short_body", 152),
-            ("pad", 156),
+            ("panel_offset", 80),
+            ("end_offset", 96),
+            ("fine_offset", 112),
+            ("cells_offset", 116),
+            ("slices", 120),
+            ("pad0", 124),
+            ("gammas", 128),
+            ("row_disagreement", 132),
+            ("short_body", 136),
+            ("pad", 140),
         ];
         let fields: Vec<(&str, usize)> = SliceLampGpu::fields().iter().map(|f| (f.name, f.offset)).collect();
         assert_eq!(fields, shader);
-        assert_eq!(std::mem::size_of::<SliceLampGpu>(), 160);
+        assert_eq!(std::mem::size_of::<SliceLampGpu>(), 144);
     }
 
     /// `FrameHeader`, `GpuLight` and `ProfileEntry` travel in uniform buffers (std140): with no

@@ -274,12 +274,20 @@ fn pack_groups(tables: &[Option<&PackedFloats>], buffers: u32, limit: usize) -> 
     Ok(Groups { place, members })
 }
 
-/// A lamp's float tables packed into its storage buffer once, when built: the offsets of each
-/// kernel set's (nodes, ŵ, coefficients, end table) and of the fine values.
+/// The kernel's panels as the shader reads them: per γ row and panel, `[k][m]`, one texel of Ŵ
+/// at the panel's start and the kernel's three Legendre coefficients on it. A row's panel is one
+/// fetch where it was four (`slice_kernel_panels` in shaders/profile_slices.glsl).
+fn kernel_panels(k: &KernelSet) -> Vec<f32> {
+    k.w_hat.iter().zip(k.coef.chunks_exact(3)).flat_map(|(&w, c)| [w, c[0], c[1], c[2]]).collect()
+}
+
+/// A lamp's float tables packed once, when built, for its block of `slice_floats`: the offsets
+/// of each kernel set's tables and of the fine values.
 #[derive(Clone)]
 struct PackedFloats {
     bytes: std::sync::Arc<Vec<u8>>,
-    kernels: Vec<(u32, u32, u32, u32)>,
+    /// Per kernel: where its running table N, its panels (`kernel_panels`) and its end table start.
+    kernels: Vec<(u32, u32, u32)>,
     fine: u32,
 }
 
@@ -294,7 +302,7 @@ impl PackedFloats {
             floats.resize(floats.len().next_multiple_of(4), 0.0);
             at
         };
-        let kernels = t.kernels.iter().map(|k| (put(&k.n), put(&k.w_hat), put(&k.coef), put(&k.end))).collect();
+        let kernels = t.kernels.iter().map(|k| (put(&k.n), put(&kernel_panels(k)), put(&k.end))).collect();
         let fine = put(&t.fine);
         PackedFloats { bytes: std::sync::Arc::new(bytemuck::cast_slice(&floats).to_vec()), kernels, fine }
     }
@@ -411,10 +419,9 @@ impl FrameTables for SliceTables {
             g.row_disagreement = lookup::row_disagreement(&t.layout) as f32;
             g.short_body = (t.layout.short_body_panels * t.layout.panel_width()) as f32;
             for ch in 0..3 {
-                let (n, w, c, e) = packed.kernels[t.channel_kernel[ch]];
+                let (n, panels, e) = packed.kernels[t.channel_kernel[ch]];
                 g.n_offset[ch] = base + n;
-                g.w_hat_offset[ch] = base + w;
-                g.coef_offset[ch] = base + c;
+                g.panel_offset[ch] = base + panels;
                 g.end_offset[ch] = base + e;
                 g.c[ch] = (sigma_t[ch] * fr.r0) as f32;
             }
