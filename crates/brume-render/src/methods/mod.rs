@@ -48,7 +48,7 @@ pub enum ResourceData {
     /// f32 values as texels of `texel_floats` f32s (1: R32F, 4: RGBA32F), bound as
     /// `samplerBuffer NAME` and read by `texelFetch`. On lavapipe a texel fetch is one gather,
     /// where a storage buffer's load is a loop over the lanes and an array image's fetch costs
-    /// more (docs/method.md, "The method tables as texel buffers").
+    /// more (docs/method.md, "The method tables as texel buffers too").
     Texels { texel_floats: u32, values: Vec<f32> },
 }
 
