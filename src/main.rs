@@ -1,6 +1,7 @@
 //! `brume`: renders point and profile lights (IES, EULUMDAT) in fog on Vulkan, or on the CPU for reference, to OpenEXR.
 
 mod frame_loop;
+mod per_light;
 mod report;
 
 use brume_cli::{check_validation, culling_summary, pass_names, render_gpu, render_reference};
@@ -143,6 +144,11 @@ enum Command {
         /// difference between the culled and the unculled image.
         #[arg(long)]
         against_no_cull: bool,
+        /// Also time what one light adds to the scatter pass against the floor pass: N pairs of
+        /// frames, the scene's first light alone and all its lights, switched per frame (needs
+        /// --no-cull and at least two lights).
+        #[arg(long, default_value_t = 0)]
+        per_light: usize,
     },
 }
 
@@ -257,10 +263,11 @@ struct BenchRun {
     method: Method,
     frame_loop: usize,
     against_no_cull: bool,
+    per_light: usize,
 }
 
 fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
-    let BenchRun { frames, warmup, no_prune, ref method, frame_loop, against_no_cull } = *run;
+    let BenchRun { frames, warmup, no_prune, ref method, frame_loop, against_no_cull, per_light } = *run;
     let method = method.clone();
     if frames == 0 {
         bail!("--frames must be at least 1");
@@ -269,9 +276,15 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
         bail!("--against-no-cull compares culling with none: leave out --no-cull");
     }
     let scene = Scene::load(scene_path)?;
+    if per_light > 0 && scene.lights.len() < 2 {
+        bail!("--per-light needs a scene with at least two lights: {} has {}", scene_path.display(), scene.lights.len());
+    }
     let start = std::time::Instant::now();
     let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method.clone())?)?;
     let startup = start.elapsed().as_secs_f64();
+    if per_light > 0 && renderer.variant().cull.is_some() {
+        bail!("--per-light times a light without culling: add --no-cull");
+    }
     let state = FrameState::of_scene(&scene);
     // The first frame builds every lamp's slice tables (as any frame does for lamps the camera
     // moved against); later frames of this still scene keep them.
@@ -343,9 +356,10 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
         println!("  floor          n/a  (no scatter pass in this variant)");
     } else {
         println!(
-            "  floor    {:>9.3} ms  (reads depth, writes colour: no scatter pass can beat it; {:.3} ms on the host's clock \
-             around its submission)",
+            "  floor    {:>9.3} ms  (reads depth, writes colour: no scatter pass can beat it; the mean of {} dispatches in one \
+             submission; {:.3} ms on the host's clock around it)",
             median(floor) / 1e6,
+            brume_render::renderer::FLOOR_REPEATS,
             median(floor_host) / 1e6
         );
     }
@@ -374,6 +388,10 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
         );
         // The frame loop below frees it first, as it does the culled one.
         renderer = plain;
+    }
+    if per_light > 0 {
+        per_light::bench_per_light(&mut renderer, &scene, per_light)?;
+        check_validation(&renderer)?;
     }
     if frame_loop > 0 {
         drop(renderer);
@@ -529,7 +547,7 @@ fn run(cli: &Cli) -> Result<bool> {
                     .map(|_| true)
             }
         }
-        Command::Bench { scene, frames, warmup, no_prune, method, frame_loop, against_no_cull } => {
+        Command::Bench { scene, frames, warmup, no_prune, method, frame_loop, against_no_cull, per_light } => {
             let run = BenchRun {
                 frames: *frames,
                 warmup: *warmup,
@@ -537,6 +555,7 @@ fn run(cli: &Cli) -> Result<bool> {
                 method: method.clone(),
                 frame_loop: *frame_loop,
                 against_no_cull: *against_no_cull,
+                per_light: *per_light,
             };
             bench(cli, scene, &run).map(|_| true)
         }

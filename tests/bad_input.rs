@@ -296,3 +296,28 @@ fn paper_methods_refuse_profile_lights() {
     assert!(stderr.contains("no form for profile lights") && stderr.contains("light[0]") && stderr.contains("use table"), "{stderr}");
     assert!(!out.exists());
 }
+
+/// `brume bench --per-light` times a light against the floor pass: it needs two lights and no
+/// culling, and says so; with them it prints a light's cost and its ratio to the floor.
+#[test]
+fn the_per_light_bench_needs_two_lights_and_no_culling() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let bench = |scene: &str, extra: &[&str]| {
+        let path = format!("{root}/tests/scenes/{scene}");
+        let mut args = vec!["bench", path.as_str(), "--frames", "1", "--warmup", "0", "--per-light", "2"];
+        args.extend(extra);
+        let result = brume().args(&args).output().expect("run brume");
+        let text = format!("{}{}", String::from_utf8_lossy(&result.stdout), String::from_utf8_lossy(&result.stderr));
+        assert!(!text.contains("panicked"), "panic:\n{text}");
+        (result.status.code(), text)
+    };
+    let (code, text) = bench("sharp-spot.toml", &["--no-cull"]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("--per-light needs a scene with at least two lights") && text.contains("has 1"), "{text}");
+    let (code, text) = bench("many-lamps.toml", &[]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("add --no-cull"), "{text}");
+    let (code, text) = bench("light-near-rays.toml", &["--no-cull"]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("2 pairs of frames") && text.contains("a light / the floor pass: median"), "{text}");
+}

@@ -91,6 +91,13 @@ impl HostFrame<'_> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct FrameTicket(pub u64);
 
+/// How many times the floor pass's command buffer dispatches it. lavapipe's timestamps around
+/// one lone dispatch read 0.04–0.5 ms at times for a pass that takes 10–25 ms, and the host's
+/// clock around one submission adds the submission's own cost; around eight dispatches in one
+/// submission both read the pass's time, divided by eight (docs/culling.md, "The floor pass,
+/// timed in bulk").
+pub const FLOOR_REPEATS: u32 = 8;
+
 /// The floor pass (`brume bench`): reads depth and writes colour, on slot 0's images.
 struct Floor {
     cb: CommandBuffer,
@@ -149,9 +156,23 @@ impl Renderer {
                 timestamps.reset(d, cb.raw());
                 targets.out_airlight.discard_for_compute_writes(d, cb.raw());
                 timestamps.write(d, cb.raw(), vk::PipelineStageFlags::TOP_OF_PIPE, 0);
-                pass.dispatch(d, cb.raw(), &pass.floor, &targets.set, engine.extent);
-                // As after the scatter pass, so that both are timed alike. lavapipe's timestamps
-                // around this lone dispatch still read 0.04–0.5 ms at times (floor_pass_times).
+                for k in 0..FLOOR_REPEATS {
+                    if k > 0 {
+                        // Each dispatch writes the image the one before wrote.
+                        targets.out_airlight.barrier(
+                            d,
+                            cb.raw(),
+                            vk::ImageLayout::GENERAL,
+                            vk::ImageLayout::GENERAL,
+                            vk::AccessFlags::SHADER_WRITE,
+                            vk::AccessFlags::SHADER_WRITE,
+                            vk::PipelineStageFlags::COMPUTE_SHADER,
+                            vk::PipelineStageFlags::COMPUTE_SHADER,
+                        );
+                    }
+                    pass.dispatch(d, cb.raw(), &pass.floor, &targets.set, engine.extent);
+                }
+                // As after the scatter pass, so that both are timed alike.
                 targets.out_airlight.barrier(
                     d,
                     cb.raw(),
@@ -528,8 +549,8 @@ impl Renderer {
     }
 
     /// The floor pass's time from timestamp queries and on the host's clock around its
-    /// submission and wait (nanoseconds): on lavapipe the timestamps around this lone dispatch
-    /// often read 0.04–0.5 ms for a pass that takes 21–25 ms of wall time (docs/culling.md).
+    /// submission and wait (nanoseconds), each the mean over the `FLOOR_REPEATS` dispatches of
+    /// one submission.
     pub fn floor_pass_times(&mut self) -> Result<Option<(f64, f64)>> {
         let Some(floor) = &self.floor else { return Ok(None) };
         if let Some(p) = self.slots.iter().find_map(|s| s.pending) {
@@ -539,7 +560,8 @@ impl Renderer {
         self.engine.ctx.submit_and_wait(floor.cb.raw())?;
         let host = start.elapsed().as_secs_f64() * 1e9;
         let ts = floor.timestamps.read_ns()?;
-        Ok(Some((ts[1] - ts[0], host)))
+        let repeats = FLOOR_REPEATS as f64;
+        Ok(Some(((ts[1] - ts[0]) / repeats, host / repeats)))
     }
 }
 
