@@ -159,16 +159,7 @@ impl Renderer {
                 for k in 0..FLOOR_REPEATS {
                     if k > 0 {
                         // Each dispatch writes the image the one before wrote.
-                        targets.out_airlight.barrier(
-                            d,
-                            cb.raw(),
-                            vk::ImageLayout::GENERAL,
-                            vk::ImageLayout::GENERAL,
-                            vk::AccessFlags::SHADER_WRITE,
-                            vk::AccessFlags::SHADER_WRITE,
-                            vk::PipelineStageFlags::COMPUTE_SHADER,
-                            vk::PipelineStageFlags::COMPUTE_SHADER,
-                        );
+                        targets.out_airlight.between_compute_writes(d, cb.raw());
                     }
                     pass.dispatch(d, cb.raw(), &pass.floor, &targets.set, engine.extent);
                 }

@@ -127,6 +127,14 @@ impl Image {
         unsafe { device.cmd_pipeline_barrier(cb, src_stage, dst_stage, vk::DependencyFlags::empty(), &[], &[], &[barrier]) };
     }
 
+    /// Records that a compute shader's writes to this image (GENERAL) come after the writes of
+    /// the dispatch before.
+    pub fn between_compute_writes(&self, device: &ash::Device, cb: vk::CommandBuffer) {
+        let compute = vk::PipelineStageFlags::COMPUTE_SHADER;
+        let write = vk::AccessFlags::SHADER_WRITE;
+        self.barrier(device, cb, vk::ImageLayout::GENERAL, vk::ImageLayout::GENERAL, write, write, compute, compute);
+    }
+
     /// Records the transition of an image whose contents are not needed (UNDEFINED) to GENERAL
     /// for compute-shader writes, after earlier transfers from it.
     pub fn discard_for_compute_writes(&self, device: &ash::Device, cb: vk::CommandBuffer) {
