@@ -80,6 +80,15 @@ pub fn tail_table(phase: Phase, layout: TailLayout) -> (Arc<TailTable>, TableSou
     (table, TableSource::Baked { seconds, why })
 }
 
+/// The format of a texel of `texel_floats` f32s: 4 is RGBA32F, 1 R32F.
+fn float_texel_format(texel_floats: u32) -> vk::Format {
+    if texel_floats == 4 {
+        vk::Format::R32G32B32A32_SFLOAT
+    } else {
+        vk::Format::R32_SFLOAT
+    }
+}
+
 /// Uploads equally sized `width` × `height` tables of texels of `texel_floats` f32s (1 or 4) as
 /// the layers of an array image.
 pub fn upload_layers(ctx: &Context, width: u32, height: u32, texel_floats: u32, layers: &[&[f32]]) -> Result<Image> {
@@ -89,7 +98,7 @@ pub fn upload_layers(ctx: &Context, width: u32, height: u32, texel_floats: u32, 
         "tables",
         extent,
         layers.len() as u32,
-        if texel_floats == 4 { vk::Format::R32G32B32A32_SFLOAT } else { vk::Format::R32_SFLOAT },
+        float_texel_format(texel_floats),
         vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
     )?;
     let values: Vec<f32> = layers.iter().flat_map(|t| t.iter().copied()).collect();
@@ -160,7 +169,7 @@ pub fn upload(ctx: &Context, resource: &crate::methods::MethodResource) -> Resul
         }
         crate::methods::ResourceData::Texels { texel_floats, values } => {
             check_texel_limit(resource.name, (values.len() / *texel_floats as usize) as u64, ctx.limits().max_texel_buffer_elements)?;
-            let format = if *texel_floats == 4 { vk::Format::R32G32B32A32_SFLOAT } else { vk::Format::R32_SFLOAT };
+            let format = float_texel_format(*texel_floats);
             let mut buffer = Buffer::texels(ctx, resource.name, (values.len() * 4) as u64, format, 4 * *texel_floats as u64)?;
             buffer.write(values)?;
             Uploaded::Texels(buffer)
