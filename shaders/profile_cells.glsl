@@ -79,20 +79,15 @@ float cone_value(int system, float x) {
 // The integral of angular_integrand over [theta0, theta1] (relative to the eye's e^{-sigma_t r0}),
 // walking the web cell by cell.
 vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sigma_t, vec3 vl, vec3 hl, int profile) {
-    // The medium's breaks, ascending after sorting.
-    const float geometric[5] = float[5](0.0996686525, 0.785398163, 1.47112767, 1.56079666, 1.56979633);
-    const float decay[4] = float[4](0.25, 1.0, 4.0, 16.0);
+    // The medium's breaks: theta = +-atan(10^k), k = -1..3, and where u = c / sigma_t. Each piece
+    // ends by the first of them past its start, found with fixed indices (a sorted array read at
+    // a running index was a sort and loads lane by lane on llvmpipe).
+    const float geometric[10] = float[10](-1.56979633, -1.56079666, -1.47112767, -0.785398163, -0.0996686525,
+                                          0.0996686525, 0.785398163, 1.47112767, 1.56079666, 1.56979633);
     float st_min = min(sigma_t.r, min(sigma_t.g, sigma_t.b));
-    float brk[14];
-    for (int k = 0; k < 5; ++k) { brk[2 * k] = geometric[k]; brk[2 * k + 1] = -geometric[k]; }
-    for (int k = 0; k < 4; ++k) brk[10 + k] = st_min > 0.0 ? safe_atan(decay[k] / st_min - tp, h) : INF;
-    for (int i = 1; i < 14; ++i) {
-        float x = brk[i];
-        int j = i - 1;
-        while (j >= 0 && brk[j] > x) { brk[j + 1] = brk[j]; --j; }
-        brk[j + 1] = x;
-    }
-    int next_break = 0;
+    const float decay_lengths[4] = float[4](0.25, 1.0, 4.0, 16.0);
+    vec4 decay = vec4(INF);
+    for (int k = 0; k < 4; ++k) decay[k] = st_min > 0.0 ? safe_atan(decay_lengths[k] / st_min - tp, h) : INF;
     // The probe that finds a piece's cell is eps past its start: far enough that f32 rounding
     // of a crossing (about 1e-7 rad) rarely puts it back in the cell just left.
 
@@ -126,8 +121,9 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
     // scatter.comp, the light loops.)
     int piece = 0;
     if (a < theta1) do {
-        while (next_break < 14 && brk[next_break] <= a + eps) ++next_break;
-        float b = next_break < 14 ? min(theta1, brk[next_break]) : theta1;
+        float b = theta1;
+        for (int k = 0; k < 10; ++k) b = geometric[k] > a + eps ? min(b, geometric[k]) : b;
+        for (int k = 0; k < 4; ++k) b = decay[k] > a + eps ? min(b, decay[k]) : b;
         // No piece spans more than one attenuation length 1/sigma_t along the ray (up to 32 of
         // them): 3-point Gauss-Legendre cannot follow e^{-sigma_t u} over more, and in dense fog a
         // coarse web's cell is many lengths long (0.42 off at sigma_t = 1: issue 15).

@@ -43,34 +43,44 @@ void slice_sort(inout float a[SLICE_MAX_CUTS], int from, int n) {
     }
 }
 
-// Appends root - origin for each of a line's two next crossings (ascending) below theta_b: to
-// slice_dark where the line is a dark edge (`dark`), else to cuts (from index n, at most
-// SLICE_MAX_CUTS - 1 entries: room is left for the ray's end).
-void slice_add_crossings(vec2 roots, bool dark, float theta_b, float origin, inout float cuts[SLICE_MAX_CUTS], inout int n) {
+// Compare-exchange for slice_sort8: a network of fixed indices keeps the eight values in
+// registers (an insertion sort's dynamic indices made llvmpipe spill the array and gather it
+// lane by lane).
+#define SLICE_CX(i, j) { float lo_ = min(x[i], x[j]); x[j] = max(x[i], x[j]); x[i] = lo_; }
+
+// The eight values ascending (Batcher's network, 19 compare-exchanges).
+void slice_sort8(inout float x[8]) {
+    SLICE_CX(0, 2) SLICE_CX(1, 3) SLICE_CX(4, 6) SLICE_CX(5, 7)
+    SLICE_CX(0, 4) SLICE_CX(1, 5) SLICE_CX(2, 6) SLICE_CX(3, 7)
+    SLICE_CX(0, 1) SLICE_CX(2, 3) SLICE_CX(4, 5) SLICE_CX(6, 7)
+    SLICE_CX(2, 4) SLICE_CX(3, 5)
+    SLICE_CX(1, 4) SLICE_CX(3, 6)
+    SLICE_CX(1, 2) SLICE_CX(3, 4) SLICE_CX(5, 6)
+}
+
+// A line's two next crossings below theta_b, less origin, as stepping cuts (x[at], x[at + 1];
+// INF where there is none or the line is dark). A dark line's crossings go to slice_dark instead
+// (from slice_n_dark: SLICE_DARK_EDGES only).
+void slice_line_crossings(vec2 roots, bool dark, float theta_b, float origin, inout float x[8], int at) {
     for (int r = 0; r < 2; ++r) {
-        if (!(roots[r] < theta_b)) break;
+        bool below = roots[r] < theta_b;
+        x[at + r] = below && !dark ? roots[r] - origin : INF;
 #ifdef SLICE_DARK_EDGES
-        if (dark) {
-            if (slice_n_dark >= SLICE_MAX_CUTS) break;
-            slice_dark[slice_n_dark++] = roots[r] - origin;
-            continue;
-        }
-#else
-        if (dark) break;  // (no profile of the scene has a dark edge: never taken)
+        if (below && dark && slice_n_dark < SLICE_MAX_CUTS) slice_dark[slice_n_dark++] = roots[r] - origin;
 #endif
-        if (n >= SLICE_MAX_CUTS - 1) break;
-        cuts[n++] = roots[r] - origin;
     }
 }
 
 // Every theta - origin in (theta_a, theta_b) where the arc sin(theta) vl - cos(theta) hl crosses
 // an outer edge of profile `index`'s web (Profile::edge_crossings_by_kind): the crossings of the
-// edges where the light may step are appended to cuts (from index n), those of the dark edges to
-// slice_dark (SLICE_DARK_EDGES; from slice_n_dark), each list sorted. The plane lines and the
-// cone lines are separate loops, each root found once per line: llvmpipe would run both kinds'
-// root finding for every line, masked.
-void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float theta_b, float origin,
-                            inout float cuts[SLICE_MAX_CUTS], inout int n) {
+// edges where the light may step come back in x, those of the dark edges are appended to
+// slice_dark (SLICE_DARK_EDGES; from slice_n_dark), each list sorted. A web has two plane lines
+// and two cone lines at its edge, each crossed at most twice by the half circle, so x holds at
+// most eight, ascending, INF after the last; their count is returned. (Sorted in registers by
+// slice_sort8, and copied by the caller with fixed indices.) The plane lines and the cone lines
+// are separate loops, each root found once per line: llvmpipe would run both kinds' root
+// finding for every line, masked.
+int profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float theta_b, float origin, out float x[8]) {
     ProfileEntry e = profile_dir.data[index];
     int base = int(e.offset);
     int nh = int(e.nh);
@@ -85,29 +95,31 @@ void profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float th
     vec2 cones = plane_list == 0 ? vs : hs;
     // The lines' bits in e.dark (1, 2: first and last h line; 4, 8: first and last v line).
     int plane_bit = plane_list == 0 ? 0 : 2, cone_bit = 2 - plane_bit;
-    int from_cuts = n, from_dark = slice_n_dark;
+    int from_dark = slice_n_dark;
     // Planes through the axis: roots base + pi k of (vl . m) sin(theta) - (hl . m) cos(theta) = 0.
+    // (A full turn has no plane edge; next_plane_root is INF where the arc lies in the plane.)
     bool full_turn = planes.y - planes.x >= 2.0 * PI - 1e-5;
-    // (next_plane_root is INF where the arc lies in the plane: no crossing is added.)
-    for (int k = 0; k < (full_turn ? 0 : 2); ++k) {
-        float first = next_plane_root(plane_normal(system, planes[k]), vl, hl, theta_a);
-        slice_add_crossings(vec2(first, first + PI), ((e.dark >> uint(plane_bit + k)) & 1u) != 0u, theta_b, origin, cuts, n);
+    for (int k = 0; k < 2; ++k) {
+        float first = full_turn ? INF : next_plane_root(plane_normal(system, planes[k]), vl, hl, theta_a);
+        slice_line_crossings(vec2(first, first + PI), ((e.dark >> uint(plane_bit + k)) & 1u) != 0u, theta_b, origin, x, 2 * k);
     }
     // Cones about the axis: omega . axis = R sin(theta - phi) = c, two roots a turn apart each.
     float A_axis = dot(vl, axis), B_axis = dot(hl, axis);
     float R_axis = length(vec2(A_axis, B_axis));
     float phi_axis = safe_atan(B_axis, A_axis);
     for (int k = 0; k < 2; ++k) {
-        float x = cones[k];
-        bool pole = system == 2 ? (x <= 0.0 || x >= PI - 1e-6) : abs(x) >= 0.5 * PI - 1e-6;
-        if (pole) continue;
-        vec2 roots = next_roots(R_axis, phi_axis, cone_value(system, x), theta_a);
-        slice_add_crossings(roots, ((e.dark >> uint(cone_bit + k)) & 1u) != 0u, theta_b, origin, cuts, n);
+        float c = cones[k];
+        bool pole = system == 2 ? (c <= 0.0 || c >= PI - 1e-6) : abs(c) >= 0.5 * PI - 1e-6;
+        vec2 roots = pole ? vec2(INF) : next_roots(R_axis, phi_axis, cone_value(system, c), theta_a);
+        slice_line_crossings(roots, ((e.dark >> uint(cone_bit + k)) & 1u) != 0u, theta_b, origin, x, 4 + 2 * k);
     }
-    slice_sort(cuts, from_cuts, n);
+    slice_sort8(x);
 #ifdef SLICE_DARK_EDGES
     slice_sort(slice_dark, from_dark, slice_n_dark);
 #endif
+    int found = 0;
+    for (int k = 0; k < 8; ++k) found += x[k] < INF ? 1 : 0;
+    return found;
 }
 
 // Where a ray falls in one lamp's tables.
@@ -381,16 +393,20 @@ vec2 slice_later_piece(SliceLampGpu L, SlicePlace p, int ch, float a, float b, S
     SliceRows prev = slice_body_rows(L, p, ch, a);
     float lo = a;
     vec2 total = vec2(0.0);
+    // One loop for all the parts, the last one ending at b (llvmpipe runs a loop's body at least
+    // once for a group of pixels, masked, even where no lane enters it: a separate loop for the
+    // parts before the last cost the headlamp pair 6 % of its instructions).
     int q = 1;
-    if (q < parts) do {  // (tested at the end: the piece loop in slice_profile_airlight)
-        float hi = a + (b - a) * float(q) / float(parts);
-        SliceRows here = slice_body_rows(L, p, ch, hi);
+    do {
+        float hi = q < parts ? a + (b - a) * float(q) / float(parts) : b;
+        SliceRows here = at_b;
+        if (q < parts) here = slice_body_rows(L, p, ch, hi);
         total += slice_later_part(p, prev, here, slice_kernel_ratios(p, c, 0.5 * (lo + hi)));
         prev = here;
         lo = hi;
         ++q;
-    } while (q < parts);
-    return total + slice_later_part(p, prev, at_b, slice_kernel_ratios(p, c, 0.5 * (lo + b)));
+    } while (q <= parts);
+    return total;
 }
 
 // The panel totals of I's moments on slice j (the last fine node of panel m).
@@ -606,14 +622,16 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // The pieces lie between the crossings of the edges where the light may step; the tables
     // are read through a dark edge (beyond it the continued web is 0, and each of the two slices
     // around the ray ends its light at its own crossing: a cut at the ray's would cut one short).
-    float cuts[SLICE_MAX_CUTS];
-    int n_cuts = 0;
-    cuts[n_cuts++] = 0.0;
     // (The dark edges' crossings: only where SLICE_DARK_EDGES is compiled in, for a scene with
     // a profile that has dark edges.)
     slice_n_dark = 1;
-    profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, cuts, n_cuts);
-    cuts[n_cuts++] = psi1;
+    float crossings[8];
+    int n_cuts = 2 + profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, crossings);
+    // 0, the crossings, then psi1 (also in the places after the last crossing: fixed indices).
+    float cuts[SLICE_MAX_CUTS];
+    cuts[0] = 0.0;
+    for (int k = 0; k < 8; ++k) cuts[1 + k] = crossings[k] < INF ? crossings[k] : psi1;
+    cuts[SLICE_MAX_CUTS - 1] = psi1;
     float T0 = eye_T(g.tp, g.h, g.r0);
     // The pieces inside the web's stepping edges, gathered first: most rays have 3 or 5 pieces
     // of which one is inside (the headlamp pair), and llvmpipe runs a loop's whole body for a
