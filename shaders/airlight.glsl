@@ -33,7 +33,7 @@ vec3 angular_integrand(float theta, float h, float T0, vec3 sigma_t, vec3 vl, ve
     float T = one_plus / cs;
     float w = phase(-sn, one_plus, one_minus);
 #ifdef PROFILE_LIGHTS
-    if (profile >= 0) w *= cell.x >= 0 ? profile_in_cell(profile, cell, sn * vl - cs * hl) : profile_at(profile, sn * vl - cs * hl);
+    if (profile >= 0) w *= profile_in_cell(profile, cell, sn * vl - cs * hl);
 #endif
     vec3 out_value = vec3(0.0);
     for (int c = 0; c < channels; ++c) out_value[c] = exp(-sigma_t[c] * h * (T - T0)) * w;

@@ -91,57 +91,74 @@ vec2 profile_angles(int system, vec3 w) {
 #endif
 }
 
-// Bilinear candela in the cell (ih, iv) of the web at base (fractions clamped to the cell).
-float profile_bilinear(int base, int nh, int nv, ivec2 cell, vec2 hv) {
+// Bilinear candela in the cell (ih, iv) of the web at base (fractions clamped to the cell),
+// given the cell's edges (h0, h1, v0, v1).
+float profile_bilinear_in(int base, int nh, int nv, ivec2 cell, vec2 hv, vec4 edges) {
     int vbase = base + nh;
-    float h0 = profile_f(base + cell.x), h1 = profile_f(base + cell.x + 1);
-    float v0 = profile_f(vbase + cell.y), v1 = profile_f(vbase + cell.y + 1);
-    float fh = clamp((hv.x - h0) / (h1 - h0), 0.0, 1.0);
-    float fv = clamp((hv.y - v0) / (v1 - v0), 0.0, 1.0);
+    float fh = clamp((hv.x - edges.x) / (edges.y - edges.x), 0.0, 1.0);
+    float fv = clamp((hv.y - edges.z) / (edges.w - edges.z), 0.0, 1.0);
     int c = vbase + nv + cell.x * nv + cell.y;
     float lo = mix(profile_f(c), profile_f(c + 1), fv);
     float hi = mix(profile_f(c + nv), profile_f(c + nv + 1), fv);
     return mix(lo, hi, fh);
 }
 
-// Whether the angles hv lie within the web at base (nh by nv angles), the sides whose bits are
-// set in `open` not bounding it (1, 2: first and last h line; 4, 8: first and last v line).
-bool profile_covers_open(int base, int nh, int nv, vec2 hv, uint open) {
+// The edges (h0, h1, v0, v1) of the cell (ih, iv) of the web at base.
+vec4 profile_cell_edges(int base, int nh, ivec2 cell) {
     int vbase = base + nh;
-    return (hv.x >= profile_f(base) || (open & 1u) != 0u) && (hv.x <= profile_f(vbase - 1) || (open & 2u) != 0u) &&
-           (hv.y >= profile_f(vbase) || (open & 4u) != 0u) && (hv.y <= profile_f(vbase + nv - 1) || (open & 8u) != 0u);
+    return vec4(profile_f(base + cell.x), profile_f(base + cell.x + 1), profile_f(vbase + cell.y), profile_f(vbase + cell.y + 1));
+}
+
+// Bilinear candela in the cell (ih, iv) of the web at base (fractions clamped to the cell).
+float profile_bilinear(int base, int nh, int nv, ivec2 cell, vec2 hv) {
+    return profile_bilinear_in(base, nh, nv, cell, hv, profile_cell_edges(base, nh, cell));
+}
+
+// The measured range of the web at base (nh by nv angles): (first h, last h, first v, last v).
+vec4 profile_range(int base, int nh, int nv) {
+    int vbase = base + nh;
+    return vec4(profile_f(base), profile_f(vbase - 1), profile_f(vbase), profile_f(vbase + nv - 1));
+}
+
+// Whether the angles hv lie within a web's range, the sides whose bits are set in `open` not
+// bounding it (1, 2: first and last h line; 4, 8: first and last v line).
+bool profile_range_covers(vec4 range, vec2 hv, uint open) {
+    return (hv.x >= range.x || (open & 1u) != 0u) && (hv.x <= range.y || (open & 2u) != 0u) &&
+           (hv.y >= range.z || (open & 4u) != 0u) && (hv.y <= range.w || (open & 8u) != 0u);
 }
 
 // Whether the angles hv lie within the web at base: its measured range.
 bool profile_covers(int base, int nh, int nv, vec2 hv) {
-    return profile_covers_open(base, nh, nv, hv, 0u);
+    return profile_range_covers(profile_range(base, nh, nv), hv, 0u);
 }
 
-// Candela of profile `index` towards the direction `w` of the light's frame (any length).
-float profile_at(int index, vec3 w) {
-    ProfileEntry e = profile_dir.data[index];
-    int base = int(e.offset);
-    int nh = int(e.nh);
-    int nv = int(e.nv);
-    vec2 hv = profile_angles(profile_system(e), w);
+// Candela of the web at base (nh by nv angles) at the angles hv: its cell searched for.
+float profile_at_angles(int base, int nh, int nv, vec2 hv) {
     if (!profile_covers(base, nh, nv, hv)) return 0.0;
     float f;
     ivec2 cell = ivec2(profile_cell(base, nh, hv.x, f), profile_cell(base + nh, nv, hv.y, f));
     return profile_bilinear(base, nh, nv, cell, hv);
 }
 
-// The same where the caller expects the direction in the cell (ih, iv); it checks, and
-// searches when the direction is not there (a crossing that f32 rounding made the caller miss).
+// Candela of profile `index` towards the direction `w` of the light's frame (any length).
+float profile_at(int index, vec3 w) {
+    ProfileEntry e = profile_dir.data[index];
+    return profile_at_angles(int(e.offset), int(e.nh), int(e.nv), profile_angles(profile_system(e), w));
+}
+
+// The same where the caller expects the direction in the cell (ih, iv), or knows none (x < 0):
+// it checks, and searches when the direction is not there (a crossing that f32 rounding made
+// the caller miss). The angles are found once for both (llvmpipe runs the search's side too,
+// masked, wherever no lane needs it).
 float profile_in_cell(int index, ivec2 cell, vec3 w) {
     ProfileEntry e = profile_dir.data[index];
     int base = int(e.offset);
     int nh = int(e.nh);
     int nv = int(e.nv);
     vec2 hv = profile_angles(profile_system(e), w);
-    int vbase = base + nh;
-    bool in_cell = hv.x >= profile_f(base + cell.x) && hv.x <= profile_f(base + cell.x + 1) &&
-                   hv.y >= profile_f(vbase + cell.y) && hv.y <= profile_f(vbase + cell.y + 1);
-    return in_cell ? profile_bilinear(base, nh, nv, cell, hv) : profile_at(index, w);
+    vec4 edges = cell.x >= 0 ? profile_cell_edges(base, nh, cell) : vec4(0.0);
+    bool in_cell = cell.x >= 0 && hv.x >= edges.x && hv.x <= edges.y && hv.y >= edges.z && hv.y <= edges.w;
+    return in_cell ? profile_bilinear_in(base, nh, nv, cell, hv, edges) : profile_at_angles(base, nh, nv, hv);
 }
 
 // A world direction in the frame of light i (aim and up are orthonormal; right = aim x up).
@@ -156,11 +173,4 @@ vec3 light_local(int i, vec3 w) {
 bool profile_inside(int index, vec3 w) {
     ProfileEntry e = profile_dir.data[index];
     return profile_covers(int(e.offset), int(e.nh), int(e.nv), profile_angles(profile_system(e), w));
-}
-
-// The same with the web's dark sides left open (Profile::is_within_stepping_edges): whether a
-// direction lies within the edges where the light may step.
-bool profile_within_stepping_edges(int index, vec3 w) {
-    ProfileEntry e = profile_dir.data[index];
-    return profile_covers_open(int(e.offset), int(e.nh), int(e.nv), profile_angles(profile_system(e), w), e.dark);
 }

@@ -108,6 +108,10 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
     float R_axis = length(vec2(A_axis, B_axis));
     float phi_axis = safe_atan(B_axis, A_axis);
 
+    // The web's range in each family, read once for the walk.
+    float p_lo = profile_f(plane_base), p_hi = profile_f(plane_base + plane_n - 1);
+    float c_lo = profile_f(cone_base), c_hi = profile_f(cone_base + cone_n - 1);
+
     float eps = 2e-5 * max(theta1 - theta0, 1e-30);
     // The least width of a piece: eps, doubled after each piece that was cut to it. An arc that
     // runs along an edge of the web (a lamp's 90° cone seen by a sky ray at the horizon, 2.6 km
@@ -154,8 +158,6 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
                 bool same_cone = in_family.y ? (x_cone >= cones.x && x_cone <= cones.y) : (x_cone < cones.x || x_cone > cones.y);
                 if (same_plane && same_cone) break;
             }
-            float p_lo = profile_f(plane_base), p_hi = profile_f(plane_base + plane_n - 1);
-            float c_lo = profile_f(cone_base), c_hi = profile_f(cone_base + cone_n - 1);
             in_family = bvec2(x_plane >= p_lo && x_plane <= p_hi, x_cone >= c_lo && x_cone <= c_hi);
             inside = all(in_family);
             planes = vec2(p_lo, p_hi);

@@ -72,25 +72,21 @@ void slice_line_crossings(vec2 roots, bool dark, float theta_b, float origin, in
 }
 
 // Every theta - origin in (theta_a, theta_b) where the arc sin(theta) vl - cos(theta) hl crosses
-// an outer edge of profile `index`'s web (Profile::edge_crossings_by_kind): the crossings of the
-// edges where the light may step come back in x, those of the dark edges are appended to
-// slice_dark (SLICE_DARK_EDGES; from slice_n_dark), each list sorted. A web has two plane lines
-// and two cone lines at its edge, each crossed at most twice by the half circle, so x holds at
-// most eight, ascending, INF after the last; their count is returned. (Sorted in registers by
-// slice_sort8, and copied by the caller with fixed indices.) The plane lines and the cone lines
-// are separate loops, each root found once per line: llvmpipe would run both kinds' root
-// finding for every line, masked.
-int profile_edge_crossings(int index, vec3 vl, vec3 hl, float theta_a, float theta_b, float origin, out float x[8]) {
+// an outer edge of profile `index`'s web (`range`: profile_range; Profile::edge_crossings_by_kind):
+// the crossings of the edges where the light may step come back in x, those of the dark edges
+// are appended to slice_dark (SLICE_DARK_EDGES; from slice_n_dark), each list sorted. A web has
+// two plane lines and two cone lines at its edge, each crossed at most twice by the half circle,
+// so x holds at most eight, ascending, INF after the last; their count is returned. (Sorted in
+// registers by slice_sort8, and copied by the caller with fixed indices.) The plane lines and
+// the cone lines are separate loops, each root found once per line: llvmpipe would run both
+// kinds' root finding for every line, masked.
+int profile_edge_crossings(int index, vec4 range, vec3 vl, vec3 hl, float theta_a, float theta_b, float origin, out float x[8]) {
     ProfileEntry e = profile_dir.data[index];
-    int base = int(e.offset);
-    int nh = int(e.nh);
-    int nv = int(e.nv);
     int system = profile_system(e);
     vec3 axis;
     int plane_list;
     web_geometry(system, axis, plane_list);
-    vec2 hs = vec2(profile_f(base), profile_f(base + nh - 1));
-    vec2 vs = vec2(profile_f(base + nh), profile_f(base + nh + nv - 1));
+    vec2 hs = range.xy, vs = range.zw;
     vec2 planes = plane_list == 0 ? hs : vs;
     vec2 cones = plane_list == 0 ? vs : hs;
     // The lines' bits in e.dark (1, 2: first and last h line; 4, 8: first and last v line).
@@ -580,13 +576,16 @@ float slice_disagreement(SlicePlace p, bool short_piece) {
     return dark_in_body || short_piece ? SLICE_DARK_DISAGREEMENT : SLICE_DISAGREEMENT;
 }
 
-// Whether a piece (its midpoint w) lies inside the edges where the light may step.
-bool slice_piece_inside(int profile, vec3 w) {
+// Whether a piece (its midpoint w) lies inside the edges where the light may step (`range`:
+// the web's, profile_range).
+bool slice_piece_inside(int profile, vec4 range, vec3 w) {
+    ProfileEntry e = profile_dir.data[profile];
 #ifdef SLICE_DARK_EDGES
-    return profile_within_stepping_edges(profile, w);
+    uint open = e.dark;
 #else
-    return profile_inside(profile, w);
+    uint open = 0u;
 #endif
+    return profile_range_covers(range, profile_angles(profile_system(e), w), open);
 }
 
 // Where the light of the piece [0, b] from the eye ends: the end of its last part between dark
@@ -625,8 +624,10 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // (The dark edges' crossings: only where SLICE_DARK_EDGES is compiled in, for a scene with
     // a profile that has dark edges.)
     slice_n_dark = 1;
+    ProfileEntry entry = profile_dir.data[profile];
+    vec4 web_range = profile_range(int(entry.offset), int(entry.nh), int(entry.nv));
     float crossings[8];
-    int n_cuts = 2 + profile_edge_crossings(profile, g.vl, g.hl, theta0, theta0 + psi1, theta0, crossings);
+    int n_cuts = 2 + profile_edge_crossings(profile, web_range, g.vl, g.hl, theta0, theta0 + psi1, theta0, crossings);
     // 0, the crossings, then psi1 (also in the places after the last crossing: fixed indices).
     float cuts[SLICE_MAX_CUTS];
     cuts[0] = 0.0;
@@ -642,7 +643,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     if (n_cuts > 1) do {  // (tested at the end: the piece loop below)
         float a = cuts[cut], b = cuts[cut + 1];
         float mid = theta0 + 0.5 * (a + b);
-        if (b > a && slice_piece_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) {
+        if (b > a && slice_piece_inside(profile, web_range, sin(mid) * g.vl - cos(mid) * g.hl)) {
             inside_a[n_inside] = a;
             inside_b[n_inside++] = b;
         }
