@@ -214,9 +214,9 @@ float slice_kernel_end(float gamma, float c) {
     return 2.0 * safe_atan(a * s + SLICE_NEGLIGIBLE_LOG * k, a * k) - gamma;
 }
 
-// A trip count of 1 where `taken`, else 0, that the compiler cannot fold: a loop of 0 or 1 trips
-// must stay a loop, as llvmpipe runs both sides of every `if` (masked) but skips a loop that no
-// lane of a group enters.
+// A trip count of 1 where `taken`, else 0, that the compiler cannot fold into an `if`. (On
+// llvmpipe such a loop still runs once, masked, for a group of pixels that no lane of it enters,
+// as an `if` would: docs/method.md, "Arrays at fixed indices, and one look-up per direction".)
 int slice_trips(bool taken) {
     return taken ? 1 + min(int(frame.light_count), 0) : 0;
 }
@@ -245,8 +245,8 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     // LampSlices::place).
     // That point lies before pi - gamma_up - SLICE_MIN_MARGIN only if T(gamma_lo) + L / a <
     // cot(SLICE_MIN_MARGIN / 2) on the lower row, a = c_min sin(gamma_lo), which needs a >
-    // L tan(SLICE_MIN_MARGIN / 2): dense fog. As a loop of 0 or 1 trips (slice_trips), skipped
-    // in thin fog (three atan).
+    // L tan(SLICE_MIN_MARGIN / 2): dense fog. (A loop of 0 or 1 trips, slice_trips; its three
+    // atan still run once, masked, in thin fog on llvmpipe.)
     for (int trips = slice_trips(c_min * sin(gamma_lo) >= SLICE_NEGLIGIBLE_LOG * tan(0.5 * SLICE_MIN_MARGIN)); trips > 0; --trips) {
         float dies_out = max(slice_kernel_end(gamma, c_min), max(slice_kernel_end(gamma_lo, c_min), slice_kernel_end(gamma_up, c_min)));
         if (p.psi_lim > 0.0 && dies_out > p.psi_lim && dies_out < PI - gamma_up - SLICE_MIN_MARGIN) p.psi_lim = dies_out;
