@@ -389,9 +389,9 @@ vec2 slice_later_piece(SliceLampGpu L, SlicePlace p, int ch, float a, float b, S
     SliceRows prev = slice_body_rows(L, p, ch, a);
     float lo = a;
     vec2 total = vec2(0.0);
-    // One loop for all the parts, the last one ending at b (llvmpipe runs a loop's body at least
-    // once for a group of pixels, masked, even where no lane enters it: a separate loop for the
-    // parts before the last cost the headlamp pair 6 % of its instructions).
+    // One loop for all the parts, the last one ending at b. (A loop of their own for the parts
+    // before the last ran its body once, masked, in every group of pixels, even where no lane
+    // needed it: 79 M of the headlamp pair's 1 244 M instructions; one loop saves 15 M of them.)
     int q = 1;
     do {
         float hi = q < parts ? a + (b - a) * float(q) / float(parts) : b;
