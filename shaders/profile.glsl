@@ -167,10 +167,3 @@ vec3 light_local(int i, vec3 w) {
     vec3 up = frame.lights[i].up;
     return vec3(dot(w, cross(aim, up)), dot(w, up), dot(w, aim));
 }
-
-// Whether a direction of the light's frame lies within profile `index`'s measured angles
-// (Profile::is_inside).
-bool profile_inside(int index, vec3 w) {
-    ProfileEntry e = profile_dir.data[index];
-    return profile_covers(int(e.offset), int(e.nh), int(e.nv), profile_angles(profile_system(e), w));
-}

@@ -589,16 +589,18 @@ bool slice_piece_inside(int profile, vec4 range, vec3 w) {
 }
 
 // Where the light of the piece [0, b] from the eye ends: the end of its last part between dark
-// crossings that lies inside the web (b when it crosses none). The exact weight of the medium is
-// matched to the tables' there: beyond, the kernel has weight but no light.
-float slice_light_end(int profile, ProfileRay g, float theta0, float b) {
+// crossings that lies inside the web (`range`: its measured range, profile_range; b when it
+// crosses none). The exact weight of the medium is matched to the tables' there: beyond, the
+// kernel has weight but no light.
+float slice_light_end(int profile, vec4 range, ProfileRay g, float theta0, float b) {
     if (slice_n_dark == 1) return b;
+    int system = profile_system(profile_dir.data[profile]);
     float lo = 0.0, end = -1.0;
     for (int k = 1; k <= slice_n_dark; ++k) {
         float hi = k < slice_n_dark ? slice_dark[k] : b;
         if (!(hi > lo && hi <= b)) continue;
         float mid = theta0 + 0.5 * (lo + hi);
-        if (profile_inside(profile, sin(mid) * g.vl - cos(mid) * g.hl)) end = hi;
+        if (profile_range_covers(range, profile_angles(system, sin(mid) * g.vl - cos(mid) * g.hl), 0u)) end = hi;
         lo = hi;
     }
     return end < 0.0 ? b : end;
@@ -671,7 +673,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
         bool walk_end = slice_walks_end(p, a, b);
         float light_end = b_body;
 #ifdef SLICE_DARK_EDGES
-        if (a == 0.0 && slice_n_dark > 1) light_end = slice_light_end(profile, g, theta0, b_body);
+        if (a == 0.0 && slice_n_dark > 1) light_end = slice_light_end(profile, web_range, g, theta0, b_body);
 #endif
         int ch = 0;
         do {
