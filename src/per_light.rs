@@ -28,7 +28,7 @@ struct Pair {
 pub fn bench_per_light(renderer: &mut Renderer, scene: &Scene, pairs: usize) -> Result<()> {
     let lights = scene.lights.len();
     let all = FrameState::of_scene(scene);
-    let first = FrameState { lights: scene.lights[..1].to_vec(), ..FrameState::of_scene(scene) };
+    let first = FrameState { lights: all.lights[..1].to_vec(), ..all.clone() };
     let mut measured = Vec::with_capacity(pairs);
     for k in 0..pairs {
         let mut time = |state: &FrameState| -> Result<[f64; 3]> {
@@ -47,30 +47,40 @@ pub fn bench_per_light(renderer: &mut Renderer, scene: &Scene, pairs: usize) -> 
     }
     let per_light: Vec<f64> = measured.iter().map(|p| (p.all - p.first) / (lights - 1) as f64).collect();
     let floors: Vec<f64> = measured.iter().map(|p| p.floor).collect();
-    let floors_host: Vec<f64> = measured.iter().map(|p| p.floor_host).collect();
     let ratios: Vec<f64> = per_light.iter().zip(&floors).map(|(l, f)| l / f).collect();
-    let range = |v: &[f64]| {
-        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        (lo, hi)
-    };
-    let ((l_lo, l_hi), (f_lo, f_hi), (r_lo, r_hi)) = (range(&per_light), range(&floors), range(&ratios));
     let at_most_one = ratios.iter().filter(|&&r| r <= 1.0).count();
+    let (light, floor, ratio) = (Spread::of(per_light), Spread::of(floors), Spread::of(ratios));
+    let floor_host = median(measured.iter().map(|p| p.floor_host).collect());
     println!("per light  {pairs} pairs of frames (the first light alone, then all {lights}; switched per frame, the order alternating):");
     println!(
         "           a light adds {:.2} ms to the scatter pass (median; {:.2} to {:.2} over the pairs); the floor pass {:.2} ms ({:.2} to {:.2}; \
          {:.2} ms on the host's clock around its submission)",
-        median(per_light.clone()) / 1e6,
-        l_lo / 1e6,
-        l_hi / 1e6,
-        median(floors.clone()) / 1e6,
-        f_lo / 1e6,
-        f_hi / 1e6,
-        median(floors_host.clone()) / 1e6
+        light.median / 1e6,
+        light.lo / 1e6,
+        light.hi / 1e6,
+        floor.median / 1e6,
+        floor.lo / 1e6,
+        floor.hi / 1e6,
+        floor_host / 1e6
     );
     println!(
-        "           a light / the floor pass: median {:.2} ({r_lo:.2} to {r_hi:.2}); {at_most_one} of {pairs} pairs at or below 1",
-        median(ratios.clone())
+        "           a light / the floor pass: median {:.2} ({:.2} to {:.2}); {at_most_one} of {pairs} pairs at or below 1",
+        ratio.median, ratio.lo, ratio.hi
     );
     Ok(())
+}
+
+/// The median and the range of a series of timings over the pairs.
+struct Spread {
+    median: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Spread {
+    fn of(v: Vec<f64>) -> Spread {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Spread { median: median(v), lo, hi }
+    }
 }
