@@ -737,10 +737,19 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
         if (!whole && !slice_walks_end(p, a, b)) continue;
         // (cell_walk passes through what lies outside the web.)
         float from = whole ? a : max(a, p.psi_lim);
+#ifdef WALK_LIST
+        // Left to the walk pass (walk_list.glsl), which adds it to the pixel scaled as below.
+        walk_push(theta0 + from, theta0 + b);
+#else
         total += cell_walk(theta0 + from, theta0 + b, g.tp, g.h, T0, sigma_t, g.vl, g.hl, profile);
+#endif
     } while (piece < n_inside);
 #ifdef GREY_MEDIUM
     total = vec3(total[0]);
+#endif
+#ifdef WALK_LIST
+    // The list was full: the walk pass walks this light whole, tables and all.
+    if (walk_overflow != WALK_NONE) return vec3(0.0);
 #endif
     return sigma_s * frame.lights[i].intensity / g.h * exp(-sigma_t * g.r0) * total;
 }

@@ -1,8 +1,9 @@
 #version 450
 // Scatter pass: for each pixel, the distance d along its ray from the depth attachment
-// (infinite reversed-z: view distance = near / depth; d = INF where depth = 0, the sky), and the
-// airlight of every light added to the fogged colour. In compositor mode (COMPOSITOR) d and the
-// unattenuated surface radiance come from the host instead (docs/compositor.md).
+// (pixel.glsl), and the airlight of every light added to the fogged colour (with slice tables,
+// the cell walks that some rays need are left to the walk pass: walk.comp). In compositor mode
+// (COMPOSITOR) d and the unattenuated surface radiance come from the host instead
+// (docs/compositor.md).
 // Its bindings (frame data, depth_image, surface_image, out_final: rgb and a = d, out_airlight,
 // the profile webs and the method's tables) are declared in the generated interface.glsl.
 #include "interface.glsl"
@@ -11,7 +12,11 @@
 #ifdef PROFILE_LIGHTS
 #include "profile.glsl"
 #endif
+#ifdef WALK_LIST
+#include "walk_list.glsl"
+#endif
 #include "airlight.glsl"
+#include "pixel.glsl"
 #ifdef CULL
 #include "cull.glsl"
 #endif
@@ -52,15 +57,13 @@ void main() {
     vec3 dir = pixel_ray(px);
     float len = length(dir);
     vec3 v = dir / len;
+    float d = pixel_distance(px, len);
 #ifdef COMPOSITOR
-    // Compositor mode: depth_image holds the host's distance along the ray (metres, INF for
-    // sky) and surface_image its radiance leaving the surface towards the eye, to be attenuated
-    // here. min() keeps a clear channel (sigma_t = 0) from 0 * INF: its sky stays visible.
-    float d = texelFetch(depth_image, ivec2(px), 0).r;
+    // Compositor mode: surface_image holds the host's radiance leaving the surface towards the
+    // eye, to be attenuated here. min() keeps a clear channel (sigma_t = 0) from 0 * INF: its sky
+    // stays visible.
     vec3 surface = texelFetch(surface_image, ivec2(px), 0).rgb * exp(-frame.sigma_t.rgb * min(d, FLT_MAX));
 #else
-    float depth = texelFetch(depth_image, ivec2(px), 0).r;
-    float d = depth > 0.0 ? frame.near / depth * len : INF;
     vec3 surface = texelFetch(surface_image, ivec2(px), 0).rgb;
 #endif
     vec3 air = vec3(0.0);
@@ -79,6 +82,9 @@ void main() {
     if (i < count) {
         do {
             uint entry = base + 2u * uint(i);
+#ifdef WALK_LIST
+            walk_position = uint(i);
+#endif
             air += airlight_of(int(cull_entry(entry)), v, d);
             vec3 total = surface + air;
             if (uintBitsToFloat(cull_entry(entry + 1u)) <= CULL_EPSILON * min(total.r, min(total.g, total.b))) {
@@ -106,6 +112,9 @@ void main() {
     // trip".)
     if (i < count) {
         do {
+#ifdef WALK_LIST
+            walk_position = uint(i);
+#endif
             air += airlight_of(i, v, d);
             ++i;
         } while (i < count);
@@ -132,4 +141,8 @@ void main() {
     }
     imageStore(out_final, ivec2(px), vec4(surface + air, d));
     imageStore(out_airlight, ivec2(px), vec4(air, evaluated));
+#ifdef WALK_LIST
+    // The walks this pixel left to the walk pass (a marked pixel stays marked).
+    if (complete) walk_list_pixel(px);
+#endif
 }

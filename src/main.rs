@@ -297,9 +297,11 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     let mut cull_build = Vec::new();
     let mut floor_host = Vec::new();
     let mut last = brume_render::FrameImages::default();
+    let mut last_times = first;
     for _ in 0..frames {
         let (image, t) = renderer.render(&state)?;
         last = image;
+        last_times = t;
         cull_build.push(t.cull_ns);
         raster.push(t.raster_ns);
         scatter.push(t.scatter_ns);
@@ -324,6 +326,15 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
         if sources.is_empty() { "none".into() } else { sources.join("; ") }
     );
     println!("tables     {} KiB; scatter SPIR-V {} bytes", renderer.table_bytes() / 1024, renderer.scatter_spirv_bytes());
+    if let (bytes @ 1.., capacity) = renderer.walk_list_bytes() {
+        println!(
+            "walk pass  {} pixel(s) and {} walk(s) listed in the last frame's last dispatch; the list: {} KiB per frame slot, \
+             room for {capacity} walks",
+            last_times.walk_pixels,
+            last_times.walk_items,
+            bytes / 1024
+        );
+    }
     if let Some(s) = first_stats {
         println!(
             "slices     {} lamp(s){}, {} slices, {} KiB; host build per frame (f64): {:.3} s when the camera moves (first frame), {:.3} s kept (still camera, or lamps fixed to it)",

@@ -75,6 +75,32 @@ fn sharp_edged_spot_matches_the_integrator() {
     assert!(airlight < 1.5e-3, "sharp spot: airlight max relative error {airlight:.3e}");
 }
 
+/// The slice tables leave their cell walks to the walk pass through a list of a fixed
+/// capacity (`RendererOptions::walk_items`). Where it is full, the scatter pass adds nothing of
+/// the pixel's remaining profile lights and the walk pass walks them whole. With room for one
+/// walk, nearly every walked pixel of the sharp spot (1.4 % of its rays walk) takes that path:
+/// its image must differ from the one with the full list, and match the integrator as that one
+/// does.
+#[test]
+fn a_full_walk_list_walks_the_remaining_lights_whole() {
+    let scene = scene("sharp-spot.toml");
+    let state = FrameState::of_scene(&scene);
+    let cpu = reference::render(&scene, &state, &|| {});
+    let mut images = Vec::new();
+    for items in [None, Some(1)] {
+        let options = RendererOptions { method: "table".parse::<Method>().unwrap(), walk_items: items, ..options() };
+        let mut renderer = Renderer::new(&scene, &options).expect("renderer");
+        let (gpu, c) = gpu_against_image(&mut renderer, &state, &cpu, &format!("sharp spot, walk list of {items:?}"));
+        assert_layers_within_1e_3(&c, "sharp spot", &["RGB", "surface"]);
+        let airlight = max_of(&c, "airlight");
+        assert!(airlight < 1.5e-3, "sharp spot, walk list of {items:?}: airlight max relative error {airlight:.3e}");
+        images.push(gpu);
+    }
+    let differing = images[0].airlight.iter().zip(&images[1].airlight).filter(|(a, b)| a != b).count();
+    println!("{differing} pixels differ");
+    assert!(differing > 0, "the full walk list changed no pixel: its path did not run");
+}
+
 /// The only type B web committed, a floodlight on a mast beside the road (its shaders hold the
 /// type B code alone). Slice tables 7.7e-3 off before 2026-12-20, at sky pixels beside the lamp
 /// whose only light is a piece in the end region that begins at the web's edge (docs/method.md,

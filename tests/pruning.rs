@@ -101,6 +101,7 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
             s.lights.len(),
             &resources,
             &frame_buffers,
+            v.method.imp().lists_walks(&inputs),
         );
         let names: Vec<String> = interface.entries().iter().map(|e| e.name.clone()).collect();
         (program::scatter_program(&v, &inputs, &interface), names)
@@ -110,13 +111,15 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
     let (point, bindings) = plan("light-ahead.toml", "table");
     assert!(has(&point, "POINT_LIGHTS") && !has(&point, "PROFILE_LIGHTS"));
     assert!(bindings.contains(&"tail_table".to_string()) && !bindings.iter().any(|b| b.starts_with("profile")), "{bindings:?}");
-    assert!(!bindings.iter().any(|b| b.starts_with("slice")), "{bindings:?}");
+    assert!(!bindings.iter().any(|b| b.starts_with("slice") || b.starts_with("walk")), "{bindings:?}");
     assert_eq!(method_file(&point), "#include \"point_table.glsl\"\n");
     // Under `cells` a profile-only scene needs no table at all.
     let (profile, bindings) = plan("headlamps.toml", "cells");
     assert!(has(&profile, "PROFILE_LIGHTS") && !has(&profile, "POINT_LIGHTS"));
     assert!(!bindings.contains(&"tail_table".to_string()) && !bindings.contains(&"circle_data".to_string()), "{bindings:?}");
     assert!(bindings.contains(&"profile_dir".to_string()), "{bindings:?}");
+    // The cell walk is the method itself: no walk list and no walk pass.
+    assert!(!bindings.iter().any(|b| b.starts_with("walk")), "{bindings:?}");
     assert_eq!(method_file(&profile), "#include \"profile_cells.glsl\"\n");
     let cells = Renderer::new(&scene("headlamps.toml"), &RendererOptions { method: "cells".parse().unwrap(), ..options() }).unwrap();
     assert!(cells.table_sources().is_empty(), "a profile-only scene needs no table under cells");
@@ -124,11 +127,13 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
     // function only (the slices' kernel weight), and no point-light code.
     let (profile, bindings) = plan("headlamps.toml", "table");
     assert!(has(&profile, "PROFILE_LIGHTS") && !has(&profile, "POINT_LIGHTS"));
-    for b in ["slice_lamps", "slice_floats", "slice_uints", "tail_table", "profile_dir"] {
+    for b in ["slice_lamps", "slice_floats", "slice_uints", "tail_table", "profile_dir", "walk_pixels", "walk_items"] {
         assert!(bindings.contains(&b.to_string()), "{b}: {bindings:?}");
     }
     assert!(method_file(&profile).contains("profile_slices.glsl"), "{}", method_file(&profile));
     let renderer = Renderer::new(&scene("headlamps.toml"), &options()).unwrap();
+    assert_eq!(renderer.passes(), [Pass::Raster, Pass::Scatter, Pass::Walk, Pass::Readback]);
+    assert_eq!(cells.passes(), [Pass::Raster, Pass::Scatter, Pass::Readback]);
     let sources: Vec<&str> = renderer.table_sources().iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(sources, ["hg tail table"], "only the phase function's tail table");
     let points = Renderer::new(&scene("light-ahead.toml"), &options()).unwrap();

@@ -39,6 +39,11 @@ pub struct RendererOptions {
     /// and dimmed per frame up to it without a rebuild, of the kinds and profiles the scene had
     /// (`docs/culling.md`).
     pub light_capacity: Option<usize>,
+    /// The walks one scatter dispatch may list for the walk pass at first (slice tables with
+    /// profile lights; `None`: one per pixel, `passes::scatter::walk_item_capacity`). Past it
+    /// a pixel's remaining profile lights are walked whole instead (the same bound, slower), and
+    /// the list grows for the frame slot's next frames; a small capacity tests that.
+    pub walk_items: Option<u64>,
 }
 
 pub const DEFAULT_LIGHT_CAPACITY: usize = 256;
@@ -64,6 +69,7 @@ impl Default for RendererOptions {
             compositor: false,
             cull: Some(crate::cull::CullSettings::default()),
             light_capacity: None,
+            walk_items: None,
         }
     }
 }
@@ -75,6 +81,9 @@ pub enum Pass {
     /// Compositor mode: the host's surface radiance and distances copied to the device.
     Upload,
     Scatter,
+    /// The cell walks the scatter pass listed (slice tables with profile lights), after each of
+    /// its dispatches; timed with it.
+    Walk,
     Readback,
 }
 
@@ -84,6 +93,7 @@ impl Pass {
             Pass::Raster => "raster",
             Pass::Upload => "upload",
             Pass::Scatter => "scatter",
+            Pass::Walk => "walk",
             Pass::Readback => "readback",
         }
     }
@@ -106,6 +116,8 @@ pub struct Engine {
     pub(crate) method_tables: Vec<(&'static str, Uploaded)>,
     pub(crate) raster: RasterPass,
     pub(crate) scatter: Option<ScatterPass>,
+    /// The walk list's capacity in walks (with a walk pass).
+    pub(crate) walk_items: u64,
     /// Bytes of the method's tables on the device.
     pub table_bytes: usize,
     /// Each table and where it came from.
@@ -173,11 +185,20 @@ impl Engine {
         let mut raster_program = program::plain_program(&variant, &raster_interface);
         raster_program.defines.extend(cull_defines.iter().cloned());
         let raster_shaders = RasterShaders::compile(&raster_program)?;
+        let walks = variant.scatter && method.imp().lists_walks(&inputs);
+        let pixels = scene.width as u64 * scene.height as u64;
+        let walk_items = options
+            .walk_items
+            .unwrap_or_else(|| crate::passes::scatter::walk_item_capacity(pixels))
+            .clamp(1, crate::passes::scatter::MAX_WALK_ITEMS);
         let scatter_parts = if variant.scatter {
-            let interface = ScatterPass::interface(profile_count, capacity, &resources, &frame_buffers);
+            let interface = ScatterPass::interface(profile_count, capacity, &resources, &frame_buffers, walks);
             let mut program = program::scatter_program(&variant, &inputs, &interface);
             program.defines.extend(cull_defines);
-            let shaders = ScatterShaders::compile(&program)?;
+            if walks {
+                program.defines.extend(crate::passes::scatter::walk_defines());
+            }
+            let shaders = ScatterShaders::compile(&program, walks)?;
             Some((interface, shaders))
         } else {
             None
@@ -186,7 +207,9 @@ impl Engine {
         let ctx = Context::new(&options.context)?;
         let extent = vk::Extent2D { width: scene.width, height: scene.height };
         let webs = profiles.then(|| profiles::pack_webs(&scene.profiles));
-        let slot_bytes = SLOT_BYTES_PER_PIXEL + if options.compositor { COMPOSITOR_BYTES_PER_PIXEL } else { 0 };
+        let slot_bytes = SLOT_BYTES_PER_PIXEL
+            + if options.compositor { COMPOSITOR_BYTES_PER_PIXEL } else { 0 }
+            + if walks { crate::passes::scatter::WALK_BYTES_PER_PIXEL } else { 0 };
         let frame_bytes = crate::gpu::frame_data::bytes(capacity);
         if frame_bytes > ctx.limits().max_uniform_buffer_range {
             let fits = crate::gpu::frame_data::lights_fitting(ctx.limits().max_uniform_buffer_range);
@@ -203,6 +226,21 @@ impl Engine {
             webs.as_ref().map(|(_, d)| d.len() * 4).unwrap_or(0),
             profile_count,
         )?;
+        let walk_bytes = crate::passes::scatter::WalkList::pixel_bytes(pixels);
+        let storage_range = ctx.limits().max_storage_buffer_range;
+        if walks && walk_bytes > storage_range {
+            return Err(Error::Scene {
+                path: scene.path.clone(),
+                line: None,
+                message: format!(
+                    "output.width × output.height = {}×{} needs a walk list of {} MiB, above this device's storage buffer limit of {}                      MiB (maxStorageBufferRange); give a smaller output, or --method cells (which lists no walks)",
+                    scene.width,
+                    scene.height,
+                    walk_bytes >> 20,
+                    storage_range >> 20
+                ),
+            });
+        }
         let profile_buffers = if let Some((dir, data)) = webs {
             let mut webs = Buffer::texels(&ctx, "profile webs", (data.len() * 4) as u64, vk::Format::R32_SFLOAT, 4)?;
             webs.write(&data)?;
@@ -236,6 +274,7 @@ impl Engine {
             method_tables,
             raster,
             scatter,
+            walk_items,
             table_bytes: resources.iter().map(|r| r.bytes()).sum(),
             table_sources: resources.into_iter().flat_map(|r| r.sources).collect(),
             variant,
@@ -256,6 +295,9 @@ impl Engine {
         let mut p = vec![if self.variant.compositor { Pass::Upload } else { Pass::Raster }];
         if self.scatter.is_some() {
             p.push(Pass::Scatter);
+        }
+        if self.scatter.as_ref().is_some_and(|s| s.walk.is_some()) {
+            p.push(Pass::Walk);
         }
         p.push(Pass::Readback);
         p

@@ -61,6 +61,8 @@ pub struct HostUpload {
 pub struct ScatterTargets {
     pub out_final: Image,
     pub out_airlight: Image,
+    /// Where the method lists its walks for the walk pass.
+    pub walks: Option<crate::passes::scatter::WalkList>,
     pub set: DescriptorSet,
 }
 
@@ -173,7 +175,16 @@ impl FrameSlot {
                 for (name, table) in &engine.method_tables {
                     table.bind(&set, pass.binding(name), sampler);
                 }
-                Some(ScatterTargets { out_final, out_airlight, set })
+                let walks = match pass.walk {
+                    Some(_) => {
+                        let list = crate::passes::scatter::WalkList::new(ctx, pixels, engine.walk_items)?;
+                        set.write_buffer(pass.binding("walk_pixels"), list.pixels.raw());
+                        set.write_buffer(pass.binding("walk_items"), list.items.raw());
+                        Some(list)
+                    }
+                    None => None,
+                };
+                Some(ScatterTargets { out_final, out_airlight, walks, set })
             }
         };
         let layers = engine.variant.layers;
@@ -213,6 +224,19 @@ impl FrameSlot {
         };
         slot.record(engine, None)?;
         Ok(slot)
+    }
+
+    /// Replaces the slot's walk list's items with room for `items` walks (a frame asked for
+    /// more than it held) and re-records the command buffer; the slot's frame must not be in
+    /// flight.
+    pub fn grow_walk_items(&mut self, engine: &Engine, items: u64) -> Result<()> {
+        let (Some(pass), Some(s)) = (&engine.scatter, &mut self.scatter) else { return Ok(()) };
+        let Some(w) = &mut s.walks else { return Ok(()) };
+        w.items = crate::passes::scatter::WalkList::item_buffer(&engine.ctx, items)?;
+        s.set.write_buffer(pass.binding("walk_items"), w.items.raw());
+        self.record(engine, None)?;
+        self.recorded_for = None;
+        Ok(())
     }
 
     /// Writes the method's tables of one frame into the slot, growing (and rebinding) a buffer
@@ -334,7 +358,10 @@ impl FrameSlot {
             for image in [&s.out_final, &s.out_airlight] {
                 image.discard_for_compute_writes(d, cb);
             }
-            pass.dispatch_batches(d, cb, &s.set, engine.extent, self.light_batches);
+            pass.dispatch_batches(d, cb, &s.set, engine.extent, self.light_batches, s.walks.as_ref());
+            if let Some(w) = &s.walks {
+                w.copy_header(d, cb);
+            }
             for image in [&s.out_final, &s.out_airlight] {
                 to_transfer(image, vk::ImageLayout::GENERAL, vk::AccessFlags::SHADER_WRITE, vk::PipelineStageFlags::COMPUTE_SHADER);
             }

@@ -215,6 +215,15 @@ impl Renderer {
         self.engine.scatter_spirv_bytes()
     }
 
+    /// Bytes of the first frame slot's walk list on the device (0 without a walk pass), and
+    /// the walks it holds.
+    pub fn walk_list_bytes(&self) -> (u64, u64) {
+        match self.slots.first().and_then(|s| s.scatter.as_ref()).and_then(|s| s.walks.as_ref()) {
+            Some(w) => (w.bytes(), w.capacity()),
+            None => (0, 0),
+        }
+    }
+
     /// Bytes of the method's tables on the device (built once).
     pub fn table_bytes(&self) -> usize {
         self.engine.table_bytes
@@ -437,7 +446,21 @@ impl Renderer {
         let slot = &mut self.slots[k];
         slot.pending = None;
         let ts = slot.timestamps.read_ns()?;
+        let (walk_pixels, walk_items, capacity) = match slot.scatter.as_ref().and_then(|s| s.walks.as_ref()) {
+            Some(w) => {
+                let (pixels, items) = w.counts()?;
+                (pixels, items, w.capacity())
+            }
+            None => (0, 0, 0),
+        };
+        if walk_items as u64 > capacity {
+            // That frame walked its remaining lights whole past the list's end (exact, slower):
+            // the slot's next frames get room for a quarter more than it asked for.
+            slot.grow_walk_items(&self.engine, walk_items as u64 * 5 / 4)?;
+        }
         let times = PassTimes {
+            walk_pixels,
+            walk_items,
             raster_ns: ts[TS_RASTER as usize] - ts[TS_START as usize],
             scatter_ns: ts[TS_SCATTER as usize] - ts[TS_RASTER as usize],
             tables_ns: p.tables_ns,

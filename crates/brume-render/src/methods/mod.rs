@@ -188,6 +188,11 @@ pub trait AirlightMethod: fmt::Debug + Send + Sync {
     fn frame_tables(&self, _inputs: &MethodInputs) -> Option<Box<dyn FrameTables>> {
         None
     }
+    /// Whether its scatter pass lists the cell walks that some rays need, for the walk pass
+    /// (`shaders/walk.comp`) to run after it, instead of walking them itself.
+    fn lists_walks(&self, _inputs: &MethodInputs) -> bool {
+        false
+    }
 }
 
 /// A method, as `--method` names it. Cheap to clone; equal when the names are.

@@ -90,6 +90,13 @@ impl AirlightMethod for Table {
     fn frame_tables(&self, inputs: &MethodInputs) -> Option<Box<dyn super::FrameTables>> {
         (!self.walk && inputs.kinds.contains(&LightKind::Profile)).then(|| super::slices::frame_tables(inputs))
     }
+
+    // On lavapipe the walk's code costs every group of pixels that runs it, walked or not, so
+    // the slices leave their walks to a pass over the pixels that need them (docs/method.md,
+    // "The walks in a pass of their own").
+    fn lists_walks(&self, inputs: &MethodInputs) -> bool {
+        !self.walk && inputs.kinds.contains(&LightKind::Profile)
+    }
 }
 
 /// The cell walk's cap on pieces, for the scene's finest web: never reached by a walk that is

@@ -8,21 +8,143 @@ use crate::gpu::program::{Program, GROUP_SIZE};
 use crate::methods::{FrameBinding, MethodResource};
 use brume_vk::pipeline::{DescriptorLayout, DescriptorSet, Pipeline};
 use brume_vk::shader::Stage;
-use brume_vk::{vk, Context};
+use brume_vk::{vk, Buffer, Context, MemoryLocation};
 use std::sync::Arc;
 
-/// SPIR-V of the scatter and floor passes.
+/// SPIR-V of the scatter and floor passes, and of the walk pass where the method lists its
+/// walks (`AirlightMethod::lists_walks`).
 pub struct ScatterShaders {
     pub scatter: Vec<u32>,
     pub floor: Vec<u32>,
+    pub walk: Option<Vec<u32>>,
 }
 
 impl ScatterShaders {
-    pub fn compile(program: &Program) -> Result<ScatterShaders> {
+    /// `walks`: whether `program` has the walk list (`walk_defines`).
+    pub fn compile(program: &Program, walks: bool) -> Result<ScatterShaders> {
         Ok(ScatterShaders {
             scatter: program.compile("scatter.comp", Stage::Compute)?,
             floor: program.compile("floor.comp", Stage::Compute)?,
+            walk: if walks { Some(program.compile("walk.comp", Stage::Compute)?) } else { None },
         })
+    }
+}
+
+/// Invocations per group of the walk pass (`walk.comp`), one listed pixel each.
+pub const WALK_GROUP: u32 = 64;
+/// The most groups in a row of the walk pass's dispatch: the least maxComputeWorkGroupCount that
+/// Vulkan allows (more rows follow for more listed pixels).
+pub const WALK_MAX_GROUPS: u32 = 65_535;
+/// `walk_pixels`' header (`shaders/walk_list.glsl`): the indirect dispatch, the pixels listed,
+/// the items taken, padding.
+const WALK_HEADER_UINTS: u64 = 8;
+/// Per listed pixel: its coordinates, its last item, the light position of an overflow.
+const WALK_PIXEL_UINTS: u64 = 3;
+/// Bytes of one walk item (light position, theta from, theta to, the item before it).
+const WALK_ITEM_BYTES: u64 = 16;
+
+/// The least maxStorageBufferRange that Vulkan allows, which bounds the walk items (and the
+/// pixel list: `engine::check_device_limits`).
+pub const WALK_STORAGE_RANGE: u64 = 1 << 27;
+
+/// The walks a slot's list holds at first for `pixels` pixels: one per pixel (the city at
+/// 160×90 lists 0.9 per pixel). Where a dispatch needs more, the pixels past the last walk
+/// that fit walk their remaining profile lights whole (`walk_push`), and the renderer grows
+/// the list for the slot's next frames (`FrameSlot::grow_walk_items`).
+pub fn walk_item_capacity(pixels: u64) -> u64 {
+    pixels.clamp(1024, MAX_WALK_ITEMS)
+}
+
+/// The most walks a walk list holds: those that fit `WALK_STORAGE_RANGE`.
+pub const MAX_WALK_ITEMS: u64 = WALK_STORAGE_RANGE / WALK_ITEM_BYTES;
+
+/// The bytes per pixel of one slot's walk list (at its first capacity).
+pub const WALK_BYTES_PER_PIXEL: u64 = 4 * WALK_PIXEL_UINTS + WALK_ITEM_BYTES;
+
+/// The macro definitions of the walk list (`walk_list.glsl`; its capacity is its buffer's length).
+pub fn walk_defines() -> Vec<(String, String)> {
+    vec![
+        ("WALK_LIST".into(), "1".into()),
+        ("WALK_GROUP".into(), format!("{WALK_GROUP}u")),
+        ("WALK_MAX_GROUPS".into(), format!("{WALK_MAX_GROUPS}u")),
+    ]
+}
+
+/// One frame slot's walk list (`shaders/walk_list.glsl`): the listed pixels behind the walk
+/// pass's indirect dispatch, and the walks.
+pub struct WalkList {
+    pub pixels: Buffer,
+    pub items: Buffer,
+    /// The header of `pixels` after the frame's last walk pass (`WalkList::counts`).
+    pub header: Buffer,
+}
+
+impl WalkList {
+    /// For `pixels` pixels and `items` walks.
+    pub fn new(ctx: &Context, pixels: u64, items: u64) -> Result<WalkList> {
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER
+            | vk::BufferUsageFlags::TRANSFER_DST
+            | vk::BufferUsageFlags::TRANSFER_SRC
+            | vk::BufferUsageFlags::INDIRECT_BUFFER;
+        Ok(WalkList {
+            pixels: Buffer::new(ctx, "walk list: pixels", WalkList::pixel_bytes(pixels), usage, MemoryLocation::GpuOnly)?,
+            items: WalkList::item_buffer(ctx, items)?,
+            header: Buffer::new(
+                ctx,
+                "walk list: header",
+                4 * WALK_HEADER_UINTS,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?,
+        })
+    }
+
+    /// A buffer of `items` walks (at most `MAX_WALK_ITEMS`).
+    pub fn item_buffer(ctx: &Context, items: u64) -> Result<Buffer> {
+        let bytes = WALK_ITEM_BYTES * items.clamp(1, MAX_WALK_ITEMS);
+        Ok(Buffer::new(ctx, "walk list: items", bytes, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuOnly)?)
+    }
+
+    /// The walks the list holds.
+    pub fn capacity(&self) -> u64 {
+        self.items.size() / WALK_ITEM_BYTES
+    }
+
+    /// Records the copy of the list's header for `counts` (after the walk pass).
+    pub fn copy_header(&self, device: &ash::Device, cb: vk::CommandBuffer) {
+        let written =
+            [vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::SHADER_WRITE).dst_access_mask(vk::AccessFlags::TRANSFER_READ)];
+        let region = [vk::BufferCopy { src_offset: 0, dst_offset: 0, size: 4 * WALK_HEADER_UINTS }];
+        unsafe {
+            device.cmd_pipeline_barrier(
+                cb,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &written,
+                &[],
+                &[],
+            );
+            device.cmd_copy_buffer(cb, self.pixels.raw(), self.header.raw(), &region);
+        }
+    }
+
+    /// The pixels listed and the walks taken by the last dispatch of the slot's last frame
+    /// (walks past the capacity included: those pixels walked their lights whole).
+    pub fn counts(&self) -> Result<(u32, u32)> {
+        let h: Vec<u32> = self.header.read(WALK_HEADER_UINTS as usize)?;
+        Ok((h[3], h[4]))
+    }
+
+    /// Bytes on the device.
+    pub fn bytes(&self) -> u64 {
+        self.pixels.size() + self.items.size()
+    }
+
+    /// The bytes of the pixel list for `pixels` pixels (a storage buffer: at most
+    /// maxStorageBufferRange).
+    pub fn pixel_bytes(pixels: u64) -> u64 {
+        4 * (WALK_HEADER_UINTS + WALK_PIXEL_UINTS * pixels)
     }
 }
 
@@ -44,19 +166,29 @@ pub struct ScatterPass {
     set_layout: Arc<DescriptorLayout>,
     pub scatter: Pipeline,
     pub floor: Pipeline,
+    /// The walk pass, where the method lists its walks.
+    pub walk: Option<Pipeline>,
 }
 
 impl ScatterPass {
     /// What the scatter shader reads and writes; `floor.comp` uses `frame`, `depth_image` and
     /// `out_airlight` of the same set. `frame_buffers` are the method's per-frame tables.
     /// `profiles`: the scene's profiles (0 without profile lights).
-    pub fn interface(profiles: usize, light_capacity: usize, resources: &[MethodResource], frame_buffers: &[FrameBinding]) -> Interface {
+    /// `walks`: with the walk list (`walk_pixels`, `walk_items`).
+    pub fn interface(
+        profiles: usize,
+        light_capacity: usize,
+        resources: &[MethodResource],
+        frame_buffers: &[FrameBinding],
+        walks: bool,
+    ) -> Interface {
         let c = vk::ShaderStageFlags::COMPUTE;
         let mut i = Interface::new();
         i.add("frame", Slot::FrameData { lights: light_capacity.max(1) as u32 }, c)
             .add("depth_image", Slot::Sampler2D, c)
             .add("surface_image", Slot::Sampler2D, c)
-            .add("out_final", Slot::WriteImage { format: "rgba32f" }, c)
+            // Read back by the walk pass, which adds its walks.
+            .add("out_final", if walks { Slot::Image { format: "rgba32f" } } else { Slot::WriteImage { format: "rgba32f" } }, c)
             // Read back by each light batch after the first (LIGHTS_PER_DISPATCH).
             .add("out_airlight", Slot::Image { format: "rgba32f" }, c);
         if profiles > 0 {
@@ -72,6 +204,9 @@ impl ScatterPass {
         for b in frame_buffers {
             i.add(b.name, Slot::TexelBuffer { sampler: b.element.sampler() }, c);
         }
+        if walks {
+            i.add("walk_pixels", Slot::Buffer { element: "uint" }, c).add("walk_items", Slot::Buffer { element: "uvec4" }, c);
+        }
         i
     }
 
@@ -79,7 +214,11 @@ impl ScatterPass {
         let set_layout = interface.layout(ctx)?;
         let scatter = Pipeline::compute(ctx, &shaders.scatter, &set_layout, LIGHT_BATCH_BYTES)?;
         let floor = Pipeline::compute(ctx, &shaders.floor, &set_layout, 0)?;
-        Ok(ScatterPass { interface, set_layout, scatter, floor })
+        let walk = match &shaders.walk {
+            Some(spirv) => Some(Pipeline::compute(ctx, spirv, &set_layout, LIGHT_BATCH_BYTES)?),
+            None => None,
+        };
+        Ok(ScatterPass { interface, set_layout, scatter, floor, walk })
     }
 
     pub fn interface_ref(&self) -> &Interface {
@@ -102,24 +241,57 @@ impl ScatterPass {
     /// Records the scatter pass as `batches` dispatches of `LIGHTS_PER_DISPATCH` lights each
     /// (the last one's range runs to the end of the frame's lights, and a range past them adds
     /// nothing, so any count gives the whole sum), each after the one before it has written its
-    /// images.
-    pub fn dispatch_batches(&self, device: &ash::Device, cb: vk::CommandBuffer, set: &DescriptorSet, extent: vk::Extent2D, batches: u32) {
+    /// images; with a walk list, each followed by the walk pass over the pixels it listed.
+    pub fn dispatch_batches(
+        &self,
+        device: &ash::Device,
+        cb: vk::CommandBuffer,
+        set: &DescriptorSet,
+        extent: vk::Extent2D,
+        batches: u32,
+        walks: Option<&WalkList>,
+    ) {
         let batches = batches.max(1);
         let [x, y, z] = groups(extent);
-        self.scatter.bind(device, cb, set.raw());
+        let compute = vk::PipelineStageFlags::COMPUTE_SHADER;
+        let barrier = |src_stage, src_access, dst_stage, dst_access| {
+            let b = [vk::MemoryBarrier::default().src_access_mask(src_access).dst_access_mask(dst_access)];
+            unsafe { device.cmd_pipeline_barrier(cb, src_stage, dst_stage, vk::DependencyFlags::empty(), &b, &[], &[]) };
+        };
+        let shader_rw = vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE;
+        let indirect = vk::PipelineStageFlags::DRAW_INDIRECT;
         for k in 0..batches {
             if k > 0 {
-                let written = [vk::MemoryBarrier::default()
-                    .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-                    .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE)];
-                let compute = vk::PipelineStageFlags::COMPUTE_SHADER;
-                unsafe { device.cmd_pipeline_barrier(cb, compute, compute, vk::DependencyFlags::empty(), &written, &[], &[]) };
+                barrier(compute, vk::AccessFlags::SHADER_WRITE, compute, shader_rw);
             }
             let end = if k + 1 == batches { u32::MAX } else { (k + 1) * LIGHTS_PER_DISPATCH };
             let range = [k * LIGHTS_PER_DISPATCH, end];
+            let walk = self.walk.as_ref().zip(walks);
+            if let Some((_, list)) = walk {
+                // An empty list (no groups yet, one row of them), after the walk pass before
+                // (or the slot's last frame) has read it.
+                barrier(
+                    compute | indirect,
+                    shader_rw | vk::AccessFlags::INDIRECT_COMMAND_READ,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                );
+                let header = [0u32, 1, 1, 0, 0, 0, 0, 0];
+                unsafe { device.cmd_update_buffer(cb, list.pixels.raw(), 0, bytemuck::cast_slice(&header)) };
+                barrier(vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_WRITE, compute, shader_rw);
+            }
+            self.scatter.bind(device, cb, set.raw());
             unsafe {
                 device.cmd_push_constants(cb, self.scatter.layout(), vk::ShaderStageFlags::COMPUTE, 0, bytemuck::cast_slice(&range));
                 device.cmd_dispatch(cb, x, y, z);
+            }
+            if let Some((pipeline, list)) = walk {
+                barrier(compute, vk::AccessFlags::SHADER_WRITE, compute | indirect, shader_rw | vk::AccessFlags::INDIRECT_COMMAND_READ);
+                pipeline.bind(device, cb, set.raw());
+                unsafe {
+                    device.cmd_push_constants(cb, pipeline.layout(), vk::ShaderStageFlags::COMPUTE, 0, bytemuck::cast_slice(&range));
+                    device.cmd_dispatch_indirect(cb, list.pixels.raw(), 0);
+                }
             }
         }
     }
