@@ -418,13 +418,18 @@ vec3 slice_raw(vec3 d, int m, float centre) {
     return vec3(d[0], dc * d[0] + hp * d[1], dc * dc * d[0] + 2.0 * dc * hp * d[1] + hp * hp * (2.0 * d[2] + d[0]) / 3.0);
 }
 
-// int I (psi - centre)^k dpsi over [lo, hi] on slice j, from its moments at lo (ga, in panel ma)
-// and at hi (gb, in panel mb), panel piece by panel piece.
-vec3 slice_intensity_over(SliceLampGpu L, int j, float lo, int ma, vec3 ga, float hi, int mb, vec3 gb) {
+// int I (psi - centre)^k dpsi over [lo, hi] on slices j0 and j1 (the columns), from their
+// moments at lo (ga0, ga1, in panel ma) and at hi (gb0, gb1, in panel mb), panel piece by panel
+// piece. (One loop for both slices: llvmpipe runs every loop at least once, masked.)
+mat2x3 slice_intensity_over(SliceLampGpu L, SlicePlace p, float lo, int ma, vec3 ga0, vec3 ga1, float hi, int mb, vec3 gb0, vec3 gb1) {
     float centre = 0.5 * (lo + hi);
-    if (ma == mb) return slice_raw(gb - ga, ma, centre);
-    vec3 out_m = slice_raw(slice_panel_total(L, j, ma) - ga, ma, centre) + slice_raw(gb, mb, centre);
-    for (int m = ma + 1; m < mb; ++m) out_m += slice_raw(slice_panel_total(L, j, m), m, centre);
+    if (ma == mb) return mat2x3(slice_raw(gb0 - ga0, ma, centre), slice_raw(gb1 - ga1, ma, centre));
+    mat2x3 out_m = mat2x3(slice_raw(slice_panel_total(L, p.j0, ma) - ga0, ma, centre) + slice_raw(gb0, mb, centre),
+                          slice_raw(slice_panel_total(L, p.j1, ma) - ga1, ma, centre) + slice_raw(gb1, mb, centre));
+    for (int m = ma + 1; m < mb; ++m) {
+        out_m[0] += slice_raw(slice_panel_total(L, p.j0, m), m, centre);
+        out_m[1] += slice_raw(slice_panel_total(L, p.j1, m), m, centre);
+    }
     return out_m;
 }
 
@@ -502,8 +507,9 @@ vec2 slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
         if (hi > lo) {
             vec3 dw = slice_end_cell(w_prev, w_here, p.wr);
             float sc = 0.5 * (s_prev + s);
-            total.x += slice_cell(slice_intensity_over(L, p.j0, lo, m_prev, g0_prev, hi, m_here, g0), dw, lo, hi, sc);
-            total.y += slice_cell(slice_intensity_over(L, p.j1, lo, m_prev, g1_prev, hi, m_here, g1), dw, lo, hi, sc);
+            mat2x3 ii = slice_intensity_over(L, p, lo, m_prev, g0_prev, g1_prev, hi, m_here, g0, g1);
+            total.x += slice_cell(ii[0], dw, lo, hi, sc);
+            total.y += slice_cell(ii[1], dw, lo, hi, sc);
         }
         s_prev = s;
         w_prev = w_here;
