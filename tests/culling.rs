@@ -17,10 +17,11 @@ fn render(name: &str, cull: Option<CullSettings>) -> (FrameImages, brume_render:
 /// The frame, and its slice tables' stats (profile scenes).
 fn render_with_stats(name: &str, cull: Option<CullSettings>) -> (FrameImages, brume_render::Scene, Option<FrameTableStats>) {
     let scene = common::scene(name);
-    // Room for every walk from the first frame (the city lists 1.8 per pixel at 160×90, and 4.1 in one dispatch of 16 lights without culling): where
-    // the walk list is full, a pixel's remaining profile lights are walked whole, which is as
-    // exact but not the same sum as the tables, and culled and unculled frames would differ by
-    // more than ε where one filled up and the other did not.
+    // Room for every walk from the first frame (the city asks for 2.6 per pixel at 160×90, and
+    // 5.5 in one dispatch of 16 lights without culling): where the walk list is full, a pixel's
+    // remaining profile lights are walked whole, which is as exact but not the same sum as the
+    // tables, and culled and unculled frames would differ by more than ε where one filled up and
+    // the other did not.
     let room = 16 * scene.width as u64 * scene.height as u64;
     let walk_items = Some(room);
     let mut r = Renderer::new(&scene, &RendererOptions { cull, walk_items, ..common::options() }).expect("renderer");

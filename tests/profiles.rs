@@ -78,15 +78,16 @@ fn sharp_edged_spot_matches_the_integrator() {
 /// The slice tables leave their cell walks to the walk pass through a list of a fixed
 /// capacity (`RendererOptions::walk_items`). Where it is full, the scatter pass adds nothing of
 /// the pixel's remaining profile lights and the walk pass walks them whole. With room for one
-/// walk, nearly every walked pixel of the sharp spot (1.4 % of its rays walk) takes that path:
-/// its image must differ from the one with the full list, and match the integrator as that one
-/// does.
+/// walk, nearly every walked pixel of the sharp spot (17 % of its pixels walk) takes that path:
+/// its image must differ from the one with room for all, and match the integrator as that one
+/// does. The list then grows, so the next frame is the one with room for all, to the bit.
 #[test]
-fn a_full_walk_list_walks_the_remaining_lights_whole() {
+fn a_full_walk_list_walks_the_remaining_lights_whole_and_grows() {
     let scene = scene("sharp-spot.toml");
     let state = FrameState::of_scene(&scene);
     let cpu = reference::render(&scene, &state, &|| {});
     let mut images = Vec::new();
+    let mut one_walk = None;
     for items in [None, Some(1)] {
         let options = RendererOptions { method: "table".parse::<Method>().unwrap(), walk_items: items, ..options() };
         let mut renderer = Renderer::new(&scene, &options).expect("renderer");
@@ -95,10 +96,15 @@ fn a_full_walk_list_walks_the_remaining_lights_whole() {
         let airlight = max_of(&c, "airlight");
         assert!(airlight < 1.5e-3, "sharp spot, walk list of {items:?}: airlight max relative error {airlight:.3e}");
         images.push(gpu);
+        one_walk = Some(renderer);
     }
     let differing = images[0].airlight.iter().zip(&images[1].airlight).filter(|(a, b)| a != b).count();
     println!("{differing} pixels differ");
     assert!(differing > 0, "the full walk list changed no pixel: its path did not run");
+    let mut renderer = one_walk.expect("the renderer with room for one walk");
+    let (next, times) = renderer.render(&state).expect("the next frame");
+    assert!(times.walk_items > 1, "{times:?}");
+    assert!(next.airlight == images[0].airlight && next.radiance == images[0].radiance, "the grown list's frame differs");
 }
 
 /// The only type B web committed, a floodlight on a mast beside the road (its shaders hold the

@@ -226,6 +226,11 @@ impl FrameSlot {
         Ok(slot)
     }
 
+    /// The walks the slot's walk list holds (`None` without a walk pass).
+    pub fn walk_capacity(&self) -> Option<u64> {
+        self.scatter.as_ref().and_then(|s| s.walks.as_ref()).map(|w| w.capacity())
+    }
+
     /// Replaces the slot's walk list's items with room for `items` walks (a frame asked for
     /// more than it held) and re-records the command buffer; the slot's frame must not be in
     /// flight.

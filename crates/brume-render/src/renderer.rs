@@ -119,6 +119,10 @@ pub struct Renderer {
     /// The last frame's tile lists (culling) and the state they were built for: a frame of the
     /// same camera, lights and medium reuses them (and the slot that holds them skips the write).
     cull_lists: Option<CullLists>,
+    /// The walks each slot's walk list should hold (walk pass): the first length, or a quarter
+    /// more than a frame asked for where one asked for more; a slot grows to it when it is next
+    /// submitted.
+    walk_room: u64,
 }
 
 /// One frame's tile lists as the renderer keeps them: the state they were built for, their
@@ -190,6 +194,7 @@ impl Renderer {
             floor,
             shared: Vec::new(),
             cull_lists: None,
+            walk_room: 0,
         })
     }
 
@@ -405,6 +410,9 @@ impl Renderer {
             upload.surface.write(host.surface)?;
             upload.distance.write(host.distance)?;
         }
+        if slot.walk_capacity().is_some_and(|c| c < self.walk_room) {
+            slot.grow_walk_items(e, self.walk_room)?;
+        }
         // A slot's command buffer copies from the upload buffers or from one shared memory.
         let batches = crate::passes::scatter::ScatterPass::batches(e.variant.cull.is_some(), state.lights.len());
         if slot.recorded_for != shared || slot.light_batches != batches {
@@ -455,8 +463,8 @@ impl Renderer {
         };
         if walk_items as u64 > capacity {
             // That frame walked its remaining lights whole past the list's end (exact, slower):
-            // the slot's next frames get room for a quarter more than it asked for.
-            slot.grow_walk_items(&self.engine, walk_items as u64 * 5 / 4)?;
+            // every slot's next frame gets room for a quarter more than it asked for.
+            self.walk_room = self.walk_room.max(walk_items as u64 * 5 / 4);
         }
         let times = PassTimes {
             walk_pixels,
