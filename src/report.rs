@@ -44,7 +44,9 @@ struct Measure {
 /// report records rather than stopping.
 fn measure(scene: &Scene, reference: &brume_render::FrameImages, method: Method, frames: usize) -> Result<Option<Measure>> {
     match measure_finished(scene, reference, method, frames) {
-        Err(e) if matches!(e.downcast_ref(), Some(brume_render::Error::Unfinished { .. })) => Ok(None),
+        Err(e) if matches!(e.downcast_ref(), Some(brume_render::Error::Unfinished { .. } | brume_render::Error::WalkListFull { .. })) => {
+            Ok(None)
+        }
         r => r.map(Some),
     }
 }

@@ -40,7 +40,7 @@ pub struct RendererOptions {
     /// (`docs/culling.md`).
     pub light_capacity: Option<usize>,
     /// The walks one scatter dispatch may list for the walk pass at first (slice tables with
-    /// profile lights; `None`: two per pixel, `passes::scatter::walk_item_capacity`). Past it
+    /// profile lights; `None`: three per pixel, `passes::scatter::walk_item_capacity`). Past it
     /// a pixel's remaining profile lights are walked whole instead (the same bound, slower), and
     /// the list grows for the frame slot's next frames; a small capacity tests that.
     pub walk_items: Option<u64>,

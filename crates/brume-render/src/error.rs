@@ -29,6 +29,13 @@ pub enum Error {
          lights, or a GPU"
     )]
     Unfinished { pixels: usize },
+    #[error(
+        "{pixels} pixel(s) could not be finished: the frame asked for {asked} cell walks, more than its walk list's {room}, \
+         so those pixels walked their remaining profile lights whole and ran out of lavapipe's loop iterations (65535 per \
+         invocation); no image was made rather than a wrong one. The list has grown: submit the frame again (Renderer::render \
+         does), or start with a larger RendererOptions::walk_items"
+    )]
+    WalkListFull { pixels: usize, asked: u64, room: u64 },
     #[error(transparent)]
     Vulkan(#[from] brume_vk::Error),
     #[error("{0}")]

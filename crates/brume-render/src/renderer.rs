@@ -123,6 +123,9 @@ pub struct Renderer {
     /// more than a frame asked for where one asked for more; a slot grows to it when it is next
     /// submitted.
     walk_room: u64,
+    /// The walks the last frame read asked for and the room its slot's list had, where it asked
+    /// for more.
+    walks_overflowed: Option<(u64, u64)>,
 }
 
 /// One frame's tile lists as the renderer keeps them: the state they were built for, their
@@ -195,6 +198,7 @@ impl Renderer {
             shared: Vec::new(),
             cull_lists: None,
             walk_room: 0,
+            walks_overflowed: None,
         })
     }
 
@@ -461,7 +465,8 @@ impl Renderer {
             }
             None => (0, 0, 0),
         };
-        if walk_items as u64 > capacity {
+        self.walks_overflowed = (walk_items as u64 > capacity).then_some((walk_items as u64, capacity));
+        if self.walks_overflowed.is_some() {
             // That frame walked its remaining lights whole past the list's end (exact, slower):
             // every slot's next frame gets room for a quarter more than it asked for.
             self.walk_room = self.walk_room.max(walk_items as u64 * 5 / 4);
@@ -487,7 +492,7 @@ impl Renderer {
             let first_channel = |px: &[u8]| f32::from_le_bytes([px[0], px[1], px[2], px[3]]);
             let marked = buffer.mapped_bytes()?.chunks_exact(16).filter(|px| first_channel(px) == LOOP_BUDGET_MARK).count();
             if marked > 0 {
-                return Err(Error::Unfinished { pixels: marked });
+                return Err(self.unfinished(marked));
             }
         }
         Ok(times)
@@ -543,7 +548,7 @@ impl Renderer {
         }
         let marked = frame.radiance.iter().filter(|p| p[0] == LOOP_BUDGET_MARK).count();
         if marked > 0 {
-            return Err(Error::Unfinished { pixels: marked });
+            return Err(self.unfinished(marked));
         }
         if self.engine.scatter.is_none() {
             // No scattering: the fogged surface is the whole image and the airlight is zero.
@@ -558,10 +563,28 @@ impl Renderer {
         Ok((frame, times))
     }
 
-    /// Renders one frame and reads it back (submit, then read).
+    /// The error for a frame with `marked` unfinished pixels: `WalkListFull` where its walk
+    /// list filled up (the pixels that walked their lights whole ran out of loop iterations).
+    fn unfinished(&self, marked: usize) -> Error {
+        match self.walks_overflowed {
+            Some((asked, room)) => Error::WalkListFull { pixels: marked, asked, room },
+            None => Error::Unfinished { pixels: marked },
+        }
+    }
+
+    /// Renders one frame and reads it back (submit, then read). A frame whose walk list filled
+    /// up walks its remaining profile lights whole, which on lavapipe can run out of loop
+    /// iterations where the listed walks would not: such a frame is rendered again with the
+    /// list grown (by a quarter more than it asked for each time, up to 4 tries).
     pub fn render(&mut self, state: &FrameState) -> Result<(FrameImages, PassTimes)> {
-        let ticket = self.submit(state)?;
-        self.read(ticket)
+        let mut tries = 1;
+        loop {
+            let ticket = self.submit(state)?;
+            match self.read(ticket) {
+                Err(Error::WalkListFull { .. }) if tries < 4 => tries += 1,
+                result => return result,
+            }
+        }
     }
 
     /// GPU time of the floor pass (reads depth, writes colour), nanoseconds, on slot 0's images

@@ -47,20 +47,20 @@ const WALK_ITEM_BYTES: u64 = 16;
 /// pixel list: `engine::check_device_limits`).
 pub const WALK_STORAGE_RANGE: u64 = 1 << 27;
 
-/// The walks a slot's list holds at first for `pixels` pixels: two per pixel (at 160×90 the
-/// city asks for 2.6 per pixel, the demo 0.7, the sharp spot 0.17; the headlamp pair at
-/// 320×180 0.01). Where a dispatch needs more, the pixels past the last walk that fit walk
+/// The walks a slot's list holds at first for `pixels` pixels: three per pixel (the city asks
+/// for 2.6 per pixel at 160×90 and 2.5 at 1280×720, the demo 0.7, the sharp spot at 160×90
+/// 0.17, the headlamp pair at 320×180 0.01). Where a dispatch needs more, the pixels past the last walk that fit walk
 /// their remaining profile lights whole (`walk_push`: the same bound, slower), and every slot
 /// grows its list for its next frame (`Renderer::walk_room`, `FrameSlot::grow_walk_items`).
 pub fn walk_item_capacity(pixels: u64) -> u64 {
-    (2 * pixels).clamp(1024, MAX_WALK_ITEMS)
+    (3 * pixels).clamp(1024, MAX_WALK_ITEMS)
 }
 
 /// The most walks a walk list holds: those that fit `WALK_STORAGE_RANGE`.
 pub const MAX_WALK_ITEMS: u64 = WALK_STORAGE_RANGE / WALK_ITEM_BYTES;
 
 /// The bytes per pixel of one slot's walk list (at its first capacity).
-pub const WALK_BYTES_PER_PIXEL: u64 = 4 * WALK_PIXEL_UINTS + 2 * WALK_ITEM_BYTES;
+pub const WALK_BYTES_PER_PIXEL: u64 = 4 * WALK_PIXEL_UINTS + 3 * WALK_ITEM_BYTES;
 
 /// The macro definitions of the walk list (`walk_list.glsl`; its capacity is its buffer's length).
 pub fn walk_defines() -> Vec<(String, String)> {
