@@ -4,7 +4,7 @@
 // slice lamp, even where no pixel walked; the walk pass runs it for the listed pixels only.
 // walk_pixels.data: [0, 3) the walk pass's dispatch (groups), [3] the pixels listed, [4]
 // the items asked for (past the list's length where it filled up: the host then grows it for
-// the next frames, FrameSlot::grow_walk_items), then WALK_PIXEL_UINTS per listed pixel: x |
+// the next frames, Renderer::walk_room), then WALK_PIXEL_UINTS per listed pixel: x |
 // y << 16, its last item (or WALK_NONE), and the light position from which the walk pass walks
 // every profile light whole (WALK_NONE: none). walk_items.data: one walk each, (light position,
 // bits of theta from, bits of theta to, the pixel's item before it). A light position is the
