@@ -328,8 +328,8 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     println!("tables     {} KiB; scatter SPIR-V {} bytes", renderer.table_bytes() / 1024, renderer.scatter_spirv_bytes());
     if let (bytes @ 1.., capacity) = renderer.walk_list_bytes() {
         println!(
-            "walk pass  {} pixel(s) and {} walk(s) listed in the last frame's last dispatch; the list: {} KiB per frame slot, \
-             room for {capacity} walks",
+            "walk pass  {} pixel(s) listed in the last frame, at most {} walk(s) in one dispatch; the list: {} KiB per frame \
+             slot, room for {capacity} walks",
             last_times.walk_pixels,
             last_times.walk_items,
             bytes / 1024

@@ -73,8 +73,8 @@ pub struct PassTimes {
     /// device's own clock, nanoseconds): frames are compared with them in `brume bench`.
     pub gpu_start_ns: f64,
     pub gpu_end_ns: f64,
-    /// The pixels that the scatter pass's last dispatch listed for the walk pass, and the walks
-    /// it listed (0 without a walk pass: `passes::scatter::WalkList`).
+    /// The pixels that the scatter pass listed for the walk pass (over its dispatches), and the
+    /// most walks one dispatch asked for (0 without a walk pass: `passes::scatter::WalkList`).
     pub walk_pixels: u32,
     pub walk_items: u32,
 }

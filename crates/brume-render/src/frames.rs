@@ -364,9 +364,6 @@ impl FrameSlot {
                 image.discard_for_compute_writes(d, cb);
             }
             pass.dispatch_batches(d, cb, &s.set, engine.extent, self.light_batches, s.walks.as_ref());
-            if let Some(w) = &s.walks {
-                w.copy_header(d, cb);
-            }
             for image in [&s.out_final, &s.out_airlight] {
                 to_transfer(image, vk::ImageLayout::GENERAL, vk::AccessFlags::SHADER_WRITE, vk::PipelineStageFlags::COMPUTE_SHADER);
             }

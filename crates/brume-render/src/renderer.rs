@@ -460,7 +460,7 @@ impl Renderer {
         let ts = slot.timestamps.read_ns()?;
         let (walk_pixels, walk_items, capacity) = match slot.scatter.as_ref().and_then(|s| s.walks.as_ref()) {
             Some(w) => {
-                let (pixels, items) = w.counts()?;
+                let (pixels, items) = w.counts(slot.light_batches)?;
                 (pixels, items, w.capacity())
             }
             None => (0, 0, 0),

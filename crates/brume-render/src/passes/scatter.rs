@@ -43,15 +43,16 @@ const WALK_PIXEL_UINTS: u64 = 3;
 /// Bytes of one walk item (light position, theta from, theta to, the item before it).
 const WALK_ITEM_BYTES: u64 = 16;
 
-/// The least maxStorageBufferRange that Vulkan allows, which bounds the walk items (and the
-/// pixel list: `engine::check_device_limits`).
+/// The least maxStorageBufferRange that Vulkan allows, which bounds the walk items (the pixel
+/// list is checked against the device's own range when the engine is built).
 pub const WALK_STORAGE_RANGE: u64 = 1 << 27;
 
 /// The walks a slot's list holds at first for `pixels` pixels: three per pixel (the city asks
 /// for 2.6 per pixel at 160×90 and 2.5 at 1280×720, the demo 0.7, the sharp spot at 160×90
-/// 0.17, the headlamp pair at 320×180 0.01). Where a dispatch needs more, the pixels past the last walk that fit walk
-/// their remaining profile lights whole (`walk_push`: the same bound, slower), and every slot
-/// grows its list for its next frame (`Renderer::walk_room`, `FrameSlot::grow_walk_items`).
+/// 0.17, the headlamp pair at 320×180 0.01). Where a dispatch needs more, the pixels past the
+/// last walk that fit walk their remaining profile lights whole (`walk_push`: the same bound,
+/// slower), and every slot grows its list for its next frame (`Renderer::walk_room`,
+/// `FrameSlot::grow_walk_items`).
 pub fn walk_item_capacity(pixels: u64) -> u64 {
     (3 * pixels).clamp(1024, MAX_WALK_ITEMS)
 }
@@ -76,9 +77,14 @@ pub fn walk_defines() -> Vec<(String, String)> {
 pub struct WalkList {
     pub pixels: Buffer,
     pub items: Buffer,
-    /// The header of `pixels` after the frame's last walk pass (`WalkList::counts`).
+    /// The header of `pixels` after each dispatch's walk pass, one after the other
+    /// (`WalkList::counts`).
     pub header: Buffer,
 }
+
+/// The most scatter dispatches a frame records (one per `LIGHTS_PER_DISPATCH` lights of the
+/// largest light capacity), each with a header copied back.
+const MAX_BATCHES: u64 = (crate::engine::MAX_LIGHT_CAPACITY as u64).div_ceil(LIGHTS_PER_DISPATCH as u64) + 1;
 
 impl WalkList {
     /// For `pixels` pixels and `items` walks.
@@ -93,7 +99,7 @@ impl WalkList {
             header: Buffer::new(
                 ctx,
                 "walk list: header",
-                4 * WALK_HEADER_UINTS,
+                4 * WALK_HEADER_UINTS * MAX_BATCHES,
                 vk::BufferUsageFlags::TRANSFER_DST,
                 MemoryLocation::GpuToCpu,
             )?,
@@ -111,11 +117,12 @@ impl WalkList {
         self.items.size() / WALK_ITEM_BYTES
     }
 
-    /// Records the copy of the list's header for `counts` (after the walk pass).
-    pub fn copy_header(&self, device: &ash::Device, cb: vk::CommandBuffer) {
+    /// Records the copy of the list's header for `counts`, after dispatch `batch`'s walk pass.
+    fn copy_header(&self, device: &ash::Device, cb: vk::CommandBuffer, batch: u32) {
         let written =
             [vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::SHADER_WRITE).dst_access_mask(vk::AccessFlags::TRANSFER_READ)];
-        let region = [vk::BufferCopy { src_offset: 0, dst_offset: 0, size: 4 * WALK_HEADER_UINTS }];
+        let bytes = 4 * WALK_HEADER_UINTS;
+        let region = [vk::BufferCopy { src_offset: 0, dst_offset: bytes * batch as u64, size: bytes }];
         unsafe {
             device.cmd_pipeline_barrier(
                 cb,
@@ -130,11 +137,13 @@ impl WalkList {
         }
     }
 
-    /// The pixels listed and the walks taken by the last dispatch of the slot's last frame
-    /// (walks past the capacity included: those pixels walked their lights whole).
-    pub fn counts(&self) -> Result<(u32, u32)> {
-        let h: Vec<u32> = self.header.read(WALK_HEADER_UINTS as usize)?;
-        Ok((h[3], h[4]))
+    /// The pixels listed by the slot's last frame, over its `batches` dispatches, and the most
+    /// walks one dispatch asked for (past the capacity where the list filled up: those pixels
+    /// walked their lights whole).
+    pub fn counts(&self, batches: u32) -> Result<(u32, u32)> {
+        let n = WALK_HEADER_UINTS as usize;
+        let h: Vec<u32> = self.header.read(n * batches.max(1) as usize)?;
+        Ok(h.chunks_exact(n).fold((0, 0), |(pixels, items), c| (pixels + c[3], items.max(c[4]))))
     }
 
     /// Bytes on the device.
@@ -270,13 +279,10 @@ impl ScatterPass {
             let walk = self.walk.as_ref().zip(walks);
             if let Some((_, list)) = walk {
                 // An empty list (no groups yet, one row of them), after the walk pass before
-                // (or the slot's last frame) has read it.
-                barrier(
-                    compute | indirect,
-                    shader_rw | vk::AccessFlags::INDIRECT_COMMAND_READ,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                );
+                // (or the slot's last frame) and the copy of its header have read it.
+                let transfer = vk::PipelineStageFlags::TRANSFER;
+                let read = shader_rw | vk::AccessFlags::INDIRECT_COMMAND_READ | vk::AccessFlags::TRANSFER_READ;
+                barrier(compute | indirect | transfer, read, transfer, vk::AccessFlags::TRANSFER_WRITE);
                 let header = [0u32, 1, 1, 0, 0, 0, 0, 0];
                 unsafe { device.cmd_update_buffer(cb, list.pixels.raw(), 0, bytemuck::cast_slice(&header)) };
                 barrier(vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_WRITE, compute, shader_rw);
@@ -293,6 +299,7 @@ impl ScatterPass {
                     device.cmd_push_constants(cb, pipeline.layout(), vk::ShaderStageFlags::COMPUTE, 0, bytemuck::cast_slice(&range));
                     device.cmd_dispatch_indirect(cb, list.pixels.raw(), 0);
                 }
+                list.copy_header(device, cb, k);
             }
         }
     }
