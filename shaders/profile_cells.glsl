@@ -192,13 +192,17 @@ vec3 cell_walk(float theta0, float theta1, float tp, float h, float T0, vec3 sig
     return sum;
 }
 
+// The arc of a whole ray, (theta at the eye, theta at its end point d; the sky's is pi/2).
+vec2 cell_walk_arc(float tp, float h, float d, float s) {
+    return vec2(safe_atan(-tp, h), d < INF ? safe_atan(s, h) : 0.5 * PI);
+}
+
 #ifndef PROFILE_RAY_METHOD
 vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, float r1, vec3 vl, vec3 hl, int profile,
                              vec3 scale, vec3 sigma_t, vec3 sigma_s) {
-    float theta0 = safe_atan(-tp, h);
-    float theta1 = d < INF ? safe_atan(s, h) : 0.5 * PI;
+    vec2 arc = cell_walk_arc(tp, h, d, s);
     float T0 = eye_T(tp, h, r0);
-    return sigma_s * scale / h * exp(-sigma_t * r0) * cell_walk(theta0, theta1, tp, h, T0, sigma_t, vl, hl, profile);
+    return sigma_s * scale / h * exp(-sigma_t * r0) * cell_walk(arc.x, arc.y, tp, h, T0, sigma_t, vl, hl, profile);
 }
 #endif
 #endif

@@ -25,10 +25,8 @@ layout(push_constant) uniform LightBatch {
 } batch;
 #endif
 
-// The airlight of profile light i from the web walked over theta in [from, to] along the unit ray
-// v to distance d.
-vec3 walk_light(int i, vec3 v, float d, float from, float to) {
-    ProfileRay g = profile_ray(i, frame.eye.xyz, v, d);
+// The airlight of profile light i from the web walked over theta in [from, to] along the ray g.
+vec3 walk_light(int i, ProfileRay g, float from, float to) {
     float T0 = eye_T(g.tp, g.h, g.r0);
     vec3 sigma_t = frame.sigma_t.rgb;
     vec3 walked = cell_walk(from, to, g.tp, g.h, T0, sigma_t, g.vl, g.hl, int(frame.lights[i].profile));
@@ -61,7 +59,10 @@ void walk_pixel(uint k) {
     if (item != WALK_NONE) do {
         uvec4 w = walk_items.data[item];
         // An item of a light that the list filled up on: that light is walked whole below.
-        if (w.x < overflow) sum += walk_light(WALK_LIGHT_AT(w.x), v, d, uintBitsToFloat(w.y), uintBitsToFloat(w.z));
+        if (w.x < overflow) {
+            int i = WALK_LIGHT_AT(w.x);
+            sum += walk_light(i, profile_ray(i, frame.eye.xyz, v, d), uintBitsToFloat(w.y), uintBitsToFloat(w.z));
+        }
         item = w.w;
     } while (item != WALK_NONE);
     // The list was full: every profile light from that position on is walked whole, as `cells`
@@ -74,8 +75,8 @@ void walk_pixel(uint k) {
 #endif
         {
             ProfileRay g = profile_ray(i, frame.eye.xyz, v, d);
-            float theta1 = d < INF ? safe_atan(g.s, g.h) : 0.5 * PI;
-            sum += walk_light(i, v, d, safe_atan(-g.tp, g.h), theta1);
+            vec2 arc = cell_walk_arc(g.tp, g.h, g.d, g.s);
+            sum += walk_light(i, g, arc.x, arc.y);
         }
         ++position;
     } while (position < end);
