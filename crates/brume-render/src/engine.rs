@@ -225,22 +225,8 @@ impl Engine {
             slot_bytes * options.frames_in_flight.max(1) as u64,
             webs.as_ref().map(|(_, d)| d.len() * 4).unwrap_or(0),
             profile_count,
+            if walks { crate::passes::scatter::WalkList::pixel_bytes(pixels) } else { 0 },
         )?;
-        let walk_bytes = crate::passes::scatter::WalkList::pixel_bytes(pixels);
-        let storage_range = ctx.limits().max_storage_buffer_range;
-        if walks && walk_bytes > storage_range {
-            return Err(Error::Scene {
-                path: scene.path.clone(),
-                line: None,
-                message: format!(
-                    "output.width × output.height = {}×{} needs a walk list of {} MiB, above this device's storage buffer limit of {}                      MiB (maxStorageBufferRange); give a smaller output, or --method cells (which lists no walks)",
-                    scene.width,
-                    scene.height,
-                    walk_bytes >> 20,
-                    storage_range >> 20
-                ),
-            });
-        }
         let profile_buffers = if let Some((dir, data)) = webs {
             let mut webs = Buffer::texels(&ctx, "profile webs", (data.len() * 4) as u64, vk::Format::R32_SFLOAT, 4)?;
             webs.write(&data)?;
@@ -322,8 +308,16 @@ const LARGEST_BYTES_PER_PIXEL: u64 = 16;
 /// change and the largest value that fits (issue 15, item 5: past maxStorageBufferRange the
 /// webs rendered garbage when validation was off; 16384² failed with "out of memory").
 /// `slot_bytes`: bytes per pixel of all frame slots together; `profiles`: the entries of the
-/// profile directory (0 without profile lights).
-fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slot_bytes: u64, web_bytes: usize, profiles: usize) -> Result<()> {
+/// profile directory (0 without profile lights); `walk_bytes`: the walk list's pixel entries, a
+/// storage buffer (0 without a walk pass).
+fn check_device_limits(
+    scene: &Scene,
+    limits: &brume_vk::DeviceLimits,
+    slot_bytes: u64,
+    web_bytes: usize,
+    profiles: usize,
+    walk_bytes: u64,
+) -> Result<()> {
     let at = |message: String| Error::Scene { path: scene.path.clone(), line: None, message };
     let side = limits.max_image_dimension_2d;
     for (key, n) in [("output.width", scene.width), ("output.height", scene.height)] {
@@ -389,6 +383,16 @@ fn check_device_limits(scene: &Scene, limits: &brume_vk::DeviceLimits, slot_byte
             limits.max_uniform_buffer_range
         )));
     }
+    if walk_bytes > limits.max_storage_buffer_range {
+        return Err(at(format!(
+            "output.width × output.height = {}×{} needs a walk list of {} MiB, above this device's storage buffer limit of {} MiB \
+             (maxStorageBufferRange); give a smaller output, or --method cells (which lists no walks)",
+            scene.width,
+            scene.height,
+            walk_bytes >> 20,
+            limits.max_storage_buffer_range >> 20
+        )));
+    }
     Ok(())
 }
 
@@ -418,20 +422,23 @@ mod tests {
     /// Issue 15, item 5: every limit a scene can exceed is an error naming it, with what fits.
     #[test]
     fn device_limits_are_checked_with_the_key_and_what_fits() {
-        assert!(check_device_limits(&scene(1280, 720), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, 1 << 20, 1).is_ok());
-        let webs = check_device_limits(&scene(64, 64), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, (512 << 20) + 4, 1).unwrap_err().to_string();
+        assert!(check_device_limits(&scene(1280, 720), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, 1 << 20, 1, 0).is_ok());
+        let webs =
+            check_device_limits(&scene(64, 64), &lavapipe(), 2 * SLOT_BYTES_PER_PIXEL, (512 << 20) + 4, 1, 0).unwrap_err().to_string();
         assert!(webs.contains("maxTexelBufferElements") && webs.contains("512 MiB"), "{webs}");
         // 2 048 entries of 32 bytes fill lavapipe's 64 KiB of uniform buffer; one more does not.
-        assert!(check_device_limits(&scene(64, 64), &lavapipe(), SLOT_BYTES_PER_PIXEL, 1 << 20, 2048).is_ok());
-        let dir = check_device_limits(&scene(64, 64), &lavapipe(), SLOT_BYTES_PER_PIXEL, 1 << 20, 2049).unwrap_err().to_string();
+        assert!(check_device_limits(&scene(64, 64), &lavapipe(), SLOT_BYTES_PER_PIXEL, 1 << 20, 2048, 0).is_ok());
+        let dir = check_device_limits(&scene(64, 64), &lavapipe(), SLOT_BYTES_PER_PIXEL, 1 << 20, 2049, 0).unwrap_err().to_string();
         assert!(dir.contains("maxUniformBufferRange") && dir.contains("2049 profiles"), "{dir}");
-        let big = check_device_limits(&scene(16384, 16384), &lavapipe(), SLOT_BYTES_PER_PIXEL, 0, 0).unwrap_err().to_string();
+        let big = check_device_limits(&scene(16384, 16384), &lavapipe(), SLOT_BYTES_PER_PIXEL, 0, 0, 0).unwrap_err().to_string();
         assert!(big.contains("maxMemoryAllocationSize") && big.contains("11585×11585"), "{big}");
         let small_side = brume_vk::DeviceLimits { max_image_dimension_2d: 4096, ..lavapipe() };
-        let side = check_device_limits(&scene(8000, 100), &small_side, SLOT_BYTES_PER_PIXEL, 0, 0).unwrap_err().to_string();
+        let side = check_device_limits(&scene(8000, 100), &small_side, SLOT_BYTES_PER_PIXEL, 0, 0, 0).unwrap_err().to_string();
         assert!(side.contains("output.width = 8000") && side.contains("maxImageDimension2D"), "{side}");
         let small_heap = brume_vk::DeviceLimits { max_heap_bytes: 1 << 30, ..lavapipe() };
-        let heap = check_device_limits(&scene(4096, 4096), &small_heap, 3 * SLOT_BYTES_PER_PIXEL, 0, 0).unwrap_err().to_string();
+        let heap = check_device_limits(&scene(4096, 4096), &small_heap, 3 * SLOT_BYTES_PER_PIXEL, 0, 0, 0).unwrap_err().to_string();
         assert!(heap.contains("frames in flight") && heap.contains("largest image of this shape"), "{heap}");
+        let walks = check_device_limits(&scene(64, 64), &lavapipe(), SLOT_BYTES_PER_PIXEL, 0, 0, (128 << 20) + 4).unwrap_err().to_string();
+        assert!(walks.contains("maxStorageBufferRange") && walks.contains("--method cells"), "{walks}");
     }
 }

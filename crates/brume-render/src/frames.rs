@@ -226,9 +226,9 @@ impl FrameSlot {
         Ok(slot)
     }
 
-    /// The walks the slot's walk list holds (`None` without a walk pass).
-    pub fn walk_capacity(&self) -> Option<u64> {
-        self.scatter.as_ref().and_then(|s| s.walks.as_ref()).map(|w| w.capacity())
+    /// The slot's walk list (`None` without a walk pass).
+    pub fn walk_list(&self) -> Option<&crate::passes::scatter::WalkList> {
+        self.scatter.as_ref().and_then(|s| s.walks.as_ref())
     }
 
     /// Replaces the slot's walk list's items with room for `items` walks (a frame asked for

@@ -227,7 +227,7 @@ impl Renderer {
     /// Bytes of the first frame slot's walk list on the device (0 without a walk pass), and
     /// the walks it holds.
     pub fn walk_list_bytes(&self) -> (u64, u64) {
-        match self.slots.first().and_then(|s| s.scatter.as_ref()).and_then(|s| s.walks.as_ref()) {
+        match self.slots.first().and_then(|s| s.walk_list()) {
             Some(w) => (w.bytes(), w.capacity()),
             None => (0, 0),
         }
@@ -414,7 +414,7 @@ impl Renderer {
             upload.surface.write(host.surface)?;
             upload.distance.write(host.distance)?;
         }
-        if slot.walk_capacity().is_some_and(|c| c < self.walk_room) {
+        if slot.walk_list().is_some_and(|w| w.capacity() < self.walk_room) {
             slot.grow_walk_items(e, self.walk_room)?;
         }
         // A slot's command buffer copies from the upload buffers or from one shared memory.
@@ -458,7 +458,7 @@ impl Renderer {
         let slot = &mut self.slots[k];
         slot.pending = None;
         let ts = slot.timestamps.read_ns()?;
-        let (walk_pixels, walk_items, capacity) = match slot.scatter.as_ref().and_then(|s| s.walks.as_ref()) {
+        let (walk_pixels, walk_items, capacity) = match slot.walk_list() {
             Some(w) => {
                 let (pixels, items) = w.counts(slot.light_batches)?;
                 (pixels, items, w.capacity())

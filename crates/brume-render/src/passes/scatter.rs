@@ -54,14 +54,17 @@ pub const WALK_STORAGE_RANGE: u64 = 1 << 27;
 /// slower), and every slot grows its list for its next frame (`Renderer::walk_room`,
 /// `FrameSlot::grow_walk_items`).
 pub fn walk_item_capacity(pixels: u64) -> u64 {
-    (3 * pixels).clamp(1024, MAX_WALK_ITEMS)
+    (WALK_ITEMS_PER_PIXEL * pixels).clamp(1024, MAX_WALK_ITEMS)
 }
+
+/// The walks per pixel a list has room for at first (`walk_item_capacity`).
+const WALK_ITEMS_PER_PIXEL: u64 = 3;
 
 /// The most walks a walk list holds: those that fit `WALK_STORAGE_RANGE`.
 pub const MAX_WALK_ITEMS: u64 = WALK_STORAGE_RANGE / WALK_ITEM_BYTES;
 
 /// The bytes per pixel of one slot's walk list (at its first capacity).
-pub const WALK_BYTES_PER_PIXEL: u64 = 4 * WALK_PIXEL_UINTS + 3 * WALK_ITEM_BYTES;
+pub const WALK_BYTES_PER_PIXEL: u64 = 4 * WALK_PIXEL_UINTS + WALK_ITEMS_PER_PIXEL * WALK_ITEM_BYTES;
 
 /// The macro definitions of the walk list (`walk_list.glsl`; its capacity is its buffer's length).
 pub fn walk_defines() -> Vec<(String, String)> {
@@ -270,13 +273,13 @@ impl ScatterPass {
         };
         let shader_rw = vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE;
         let indirect = vk::PipelineStageFlags::DRAW_INDIRECT;
+        let walk = self.walk.as_ref().zip(walks);
         for k in 0..batches {
             if k > 0 {
                 barrier(compute, vk::AccessFlags::SHADER_WRITE, compute, shader_rw);
             }
             let end = if k + 1 == batches { u32::MAX } else { (k + 1) * LIGHTS_PER_DISPATCH };
             let range = [k * LIGHTS_PER_DISPATCH, end];
-            let walk = self.walk.as_ref().zip(walks);
             if let Some((_, list)) = walk {
                 // An empty list (no groups yet, one row of them), after the walk pass before
                 // (or the slot's last frame) and the copy of its header have read it.
