@@ -587,15 +587,10 @@ impl Renderer {
         }
     }
 
-    /// GPU time of the floor pass (reads depth, writes colour), nanoseconds, on slot 0's images
-    /// after a frame; `None` for a variant without a scatter pass. Needs no frame in flight.
-    pub fn floor_pass_ns(&mut self) -> Result<Option<f64>> {
-        Ok(self.floor_pass_times()?.map(|(device, _)| device))
-    }
-
-    /// The floor pass's time from timestamp queries and on the host's clock around its
-    /// submission and wait (nanoseconds), each the mean over the `FLOOR_REPEATS` dispatches of
-    /// one submission.
+    /// The floor pass's time (it reads depth and writes colour) from timestamp queries and on
+    /// the host's clock around its submission and wait (nanoseconds), each the mean over the
+    /// `FLOOR_REPEATS` dispatches of one submission, on slot 0's images after a frame; `None`
+    /// for a variant without a scatter pass. Needs no frame in flight.
     pub fn floor_pass_times(&mut self) -> Result<Option<(f64, f64)>> {
         let Some(floor) = &self.floor else { return Ok(None) };
         if let Some(p) = self.slots.iter().find_map(|s| s.pending) {
