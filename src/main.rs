@@ -275,6 +275,11 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     if against_no_cull && cli.no_cull {
         bail!("--against-no-cull compares culling with none: leave out --no-cull");
     }
+    // (Checked before the scene is read and the renderer built: the help asks for --no-cull
+    // whatever the light count, where culling would be off by itself below cull::MIN_LIGHTS.)
+    if per_light > 0 && !cli.no_cull {
+        bail!("--per-light times a light without culling: add --no-cull");
+    }
     let scene = Scene::load(scene_path)?;
     if per_light > 0 && scene.lights.len() < 2 {
         bail!("--per-light needs a scene with at least two lights: {} has {}", scene_path.display(), scene.lights.len());
@@ -282,9 +287,6 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     let start = std::time::Instant::now();
     let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method.clone())?)?;
     let startup = start.elapsed().as_secs_f64();
-    if per_light > 0 && renderer.variant().cull.is_some() {
-        bail!("--per-light times a light without culling: add --no-cull");
-    }
     let state = FrameState::of_scene(&scene);
     // The first frame builds every lamp's slice tables (as any frame does for lamps the camera
     // moved against); later frames of this still scene keep them.
