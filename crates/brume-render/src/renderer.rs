@@ -152,38 +152,11 @@ impl Renderer {
             slots.push(FrameSlot::new(&engine, engine.light_capacity)?);
         }
         let timeline = TimelineSemaphore::new(&engine.ctx)?;
-        // The floor pass reads slot 0's depth_image: in compositor mode, the distance image.
+        // The floor pass reads slot 0's depth_image (in compositor mode, the distance image); its
+        // command buffer is recorded when it is timed (Renderer::record_floor).
         let floor = match (&engine.scatter, &slots[0].scatter) {
-            (Some(pass), Some(targets)) => {
-                let ctx = &engine.ctx;
-                let d = ctx.device();
-                let cb = ctx.allocate_command_buffer()?;
-                let timestamps = TimestampPool::new(ctx, 2)?;
-                unsafe { d.begin_command_buffer(cb.raw(), &vk::CommandBufferBeginInfo::default()) }?;
-                timestamps.reset(d, cb.raw());
-                targets.out_airlight.discard_for_compute_writes(d, cb.raw());
-                timestamps.write(d, cb.raw(), vk::PipelineStageFlags::TOP_OF_PIPE, 0);
-                for k in 0..FLOOR_REPEATS {
-                    if k > 0 {
-                        // Each dispatch writes the image the one before wrote.
-                        targets.out_airlight.between_compute_writes(d, cb.raw());
-                    }
-                    pass.dispatch(d, cb.raw(), &pass.floor, &targets.set, engine.extent);
-                }
-                // As after the scatter pass, so that both are timed alike.
-                targets.out_airlight.barrier(
-                    d,
-                    cb.raw(),
-                    vk::ImageLayout::GENERAL,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    vk::AccessFlags::SHADER_WRITE,
-                    vk::AccessFlags::TRANSFER_READ,
-                    vk::PipelineStageFlags::COMPUTE_SHADER,
-                    vk::PipelineStageFlags::TRANSFER,
-                );
-                timestamps.write(d, cb.raw(), vk::PipelineStageFlags::BOTTOM_OF_PIPE, 1);
-                unsafe { d.end_command_buffer(cb.raw()) }?;
-                Some(Floor { cb, timestamps })
+            (Some(_), Some(_)) => {
+                Some(Floor { cb: engine.ctx.allocate_command_buffer()?, timestamps: TimestampPool::new(&engine.ctx, 2)? })
             }
             _ => None,
         };
@@ -587,6 +560,40 @@ impl Renderer {
         }
     }
 
+    /// Records the floor pass's command buffer on slot 0's current descriptor set, each time it
+    /// is timed: a frame that grew a table buffer replaced a bound view, and a command buffer
+    /// recorded before it would be invalid (the validation layer's finding).
+    fn record_floor(&self, floor: &Floor) -> Result<()> {
+        let (Some(pass), Some(targets)) = (&self.engine.scatter, &self.slots[0].scatter) else { return Ok(()) };
+        let (d, cb, timestamps) = (self.engine.ctx.device(), &floor.cb, &floor.timestamps);
+        let extent = self.engine.extent;
+        unsafe { d.begin_command_buffer(cb.raw(), &vk::CommandBufferBeginInfo::default()) }?;
+        timestamps.reset(d, cb.raw());
+        targets.out_airlight.discard_for_compute_writes(d, cb.raw());
+        timestamps.write(d, cb.raw(), vk::PipelineStageFlags::TOP_OF_PIPE, 0);
+        for k in 0..FLOOR_REPEATS {
+            if k > 0 {
+                // Each dispatch writes the image the one before wrote.
+                targets.out_airlight.between_compute_writes(d, cb.raw());
+            }
+            pass.dispatch(d, cb.raw(), &pass.floor, &targets.set, extent);
+        }
+        // As after the scatter pass, so that both are timed alike.
+        targets.out_airlight.barrier(
+            d,
+            cb.raw(),
+            vk::ImageLayout::GENERAL,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            vk::AccessFlags::SHADER_WRITE,
+            vk::AccessFlags::TRANSFER_READ,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::PipelineStageFlags::TRANSFER,
+        );
+        timestamps.write(d, cb.raw(), vk::PipelineStageFlags::BOTTOM_OF_PIPE, 1);
+        unsafe { d.end_command_buffer(cb.raw()) }?;
+        Ok(())
+    }
+
     /// The floor pass's time (it reads depth and writes colour) from timestamp queries and on
     /// the host's clock around its submission and wait (nanoseconds), each the mean over the
     /// `FLOOR_REPEATS` dispatches of one submission, on slot 0's images after a frame; `None`
@@ -596,6 +603,7 @@ impl Renderer {
         if let Some(p) = self.slots.iter().find_map(|s| s.pending) {
             return Err(Error::Other(format!("read frame {} before timing the floor pass", p.frame)));
         }
+        self.record_floor(floor)?;
         let start = std::time::Instant::now();
         self.engine.ctx.submit_and_wait(floor.cb.raw())?;
         let host = start.elapsed().as_secs_f64() * 1e9;
