@@ -3,6 +3,7 @@
 mod frame_loop;
 mod per_light;
 mod report;
+mod twin;
 
 use brume_cli::{check_validation, culling_summary, pass_names, render_gpu, render_reference};
 
@@ -149,6 +150,11 @@ enum Command {
         /// --no-cull and at least two lights).
         #[arg(long, default_value_t = 0)]
         per_light: usize,
+        /// Also time, in one run, the scene with `cells` and TWIN.toml (the scene with point
+        /// lights where its profile lights are), one frame of each in turn over --frames rounds,
+        /// and give the ratios (issue 10's figures).
+        #[arg(long, value_name = "TWIN.toml")]
+        twin: Option<PathBuf>,
     },
 }
 
@@ -264,10 +270,11 @@ struct BenchRun {
     frame_loop: usize,
     against_no_cull: bool,
     per_light: usize,
+    twin: Option<PathBuf>,
 }
 
 fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
-    let BenchRun { frames, warmup, no_prune, ref method, frame_loop, against_no_cull, per_light } = *run;
+    let BenchRun { frames, warmup, no_prune, ref method, frame_loop, against_no_cull, per_light, ref twin } = *run;
     let method = method.clone();
     if frames == 0 {
         bail!("--frames must be at least 1");
@@ -284,6 +291,7 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     if per_light > 0 && scene.lights.len() < 2 {
         bail!("--per-light needs a scene with at least two lights: {} has {}", scene_path.display(), scene.lights.len());
     }
+    let twin = twin.as_ref().map(|path| twin::load_twin(&scene, scene_path, path).map(|s| (s, path))).transpose()?;
     let start = std::time::Instant::now();
     let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method.clone())?)?;
     let startup = start.elapsed().as_secs_f64();
@@ -406,9 +414,13 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
         per_light::bench_per_light(&mut renderer, &scene, per_light)?;
         check_validation(&renderer)?;
     }
+    // The benches below build renderers of their own.
+    drop(renderer);
     if frame_loop > 0 {
-        drop(renderer);
-        frame_loop::bench_frame_loop(&scene, &options(cli, no_prune, method)?, frame_loop)?;
+        frame_loop::bench_frame_loop(&scene, &options(cli, no_prune, method.clone())?, frame_loop)?;
+    }
+    if let Some((twin, path)) = &twin {
+        twin::bench_twin(&scene, twin, path, &options(cli, no_prune, method)?, frames)?;
     }
     Ok(())
 }
@@ -560,7 +572,7 @@ fn run(cli: &Cli) -> Result<bool> {
                     .map(|_| true)
             }
         }
-        Command::Bench { scene, frames, warmup, no_prune, method, frame_loop, against_no_cull, per_light } => {
+        Command::Bench { scene, frames, warmup, no_prune, method, frame_loop, against_no_cull, per_light, twin } => {
             let run = BenchRun {
                 frames: *frames,
                 warmup: *warmup,
@@ -569,6 +581,7 @@ fn run(cli: &Cli) -> Result<bool> {
                 frame_loop: *frame_loop,
                 against_no_cull: *against_no_cull,
                 per_light: *per_light,
+                twin: twin.clone(),
             };
             bench(cli, scene, &run).map(|_| true)
         }

@@ -297,6 +297,40 @@ fn paper_methods_refuse_profile_lights() {
     assert!(!out.exists());
 }
 
+/// `brume bench SCENE --twin TWIN` times the scene's profile lights, the same with `cells`, and
+/// the point-light twin in one run: a twin that is not one is refused before anything is
+/// rendered, naming the file and what differs; a real twin prints the three times and ratios.
+/// (Validation on: its floor pass after a profile frame once bound a destroyed buffer view.)
+#[test]
+fn the_twin_bench_needs_a_point_light_twin_of_a_profile_scene() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let bench = |scene: &str, twin: &str| {
+        let (scene, twin) = (format!("{root}/tests/scenes/{scene}"), format!("{root}/tests/scenes/{twin}"));
+        let args = ["bench", scene.as_str(), "--frames", "1", "--warmup", "0", "--twin", twin.as_str()];
+        let result = brume().args(args).output().expect("run brume");
+        let text = format!("{}{}", String::from_utf8_lossy(&result.stdout), String::from_utf8_lossy(&result.stderr));
+        assert!(!text.contains("panicked"), "panic:\n{text}");
+        (result.status.code(), text)
+    };
+    let (code, text) = bench("constant-point.toml", "constant-point.toml");
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("constant-point.toml has no profile light") && !text.contains("median GPU time"), "{text}");
+    let (code, text) = bench("constant-profile.toml", "constant-profile.toml");
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("the twin must have point lights only"), "{text}");
+    for other in ["clear-night.toml", "light-ahead.toml"] {
+        let (code, text) = bench("constant-profile.toml", other);
+        assert_eq!(code, Some(1), "{text}");
+        assert!(text.contains(other) && text.contains("differs only in the light kind"), "{text}");
+    }
+    let (code, text) = bench("constant-profile.toml", "missing.toml");
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("missing.toml"), "{text}");
+    let (code, text) = bench("constant-profile.toml", "constant-point.toml");
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("1 rounds of one frame each") && text.contains("× the table pass") && text.contains("is "), "{text}");
+}
+
 /// `brume bench --per-light` times a light against the floor pass: it needs two lights and no
 /// culling, and says so; with them it prints a light's cost and its ratio to the floor.
 #[test]

@@ -1,0 +1,92 @@
+//! `brume bench PROFILE_SCENE --twin POINT_SCENE`: the three scatter times of issue 10 in one
+//! run: the profile scene with the bench's method, the same scene with `cells` (the exact walk,
+//! the baseline), and its point-light twin (the same scene with point lights where the profile
+//! lights are) with the bench's method.
+//!
+//! Three separate runs leave their ratios to this project's hosts, whose speed swings by 2×
+//! within minutes (README, "Speed"). Here three renderers are built once and render one frame
+//! each in turn, round after round, the order rotating from round to round, and each ratio is
+//! the median of the rounds' ratios.
+
+use crate::median;
+use anyhow::{bail, Context, Result};
+use brume_render::{FrameState, LightKind, Method, Renderer, RendererOptions, Scene};
+use std::path::Path;
+
+/// Loads `twin_path` and checks that it is `scene` with point lights where its profile lights
+/// are: the same image size, lights at the same places, and no profile light; `scene` must have
+/// one.
+pub fn load_twin(scene: &Scene, scene_path: &Path, twin_path: &Path) -> Result<Scene> {
+    let twin = Scene::load(twin_path)?;
+    let profiles = scene.lights.iter().filter(|l| l.kind() == LightKind::Profile).count();
+    if profiles == 0 {
+        bail!("--twin compares profile lights with point lights: {} has no profile light", scene_path.display());
+    }
+    if twin.lights.iter().any(|l| l.kind() == LightKind::Profile) {
+        bail!("--twin {}: the twin must have point lights only (its profile lights are the scene's)", twin_path.display());
+    }
+    if (twin.width, twin.height, twin.lights.len()) != (scene.width, scene.height, scene.lights.len()) {
+        bail!(
+            "--twin {}: {}x{} with {} light(s), where {} is {}x{} with {}: a twin differs only in the light kind",
+            twin_path.display(),
+            twin.width,
+            twin.height,
+            twin.lights.len(),
+            scene_path.display(),
+            scene.width,
+            scene.height,
+            scene.lights.len()
+        );
+    }
+    if let Some(k) = (0..twin.lights.len()).find(|&k| twin.lights[k].position != scene.lights[k].position) {
+        bail!(
+            "--twin {}: light[{k}] is at {:?}, where {}'s is at {:?}: a twin differs only in the light kind",
+            twin_path.display(),
+            twin.lights[k].position,
+            scene_path.display(),
+            scene.lights[k].position
+        );
+    }
+    Ok(twin)
+}
+
+/// Renders `rounds` rounds of one frame each with `method` on `scene`, `cells` on `scene` and
+/// `method` on `twin` (from load_twin), and prints the scatter times and their ratios. `options` are the bench's
+/// (its method is replaced per renderer).
+pub fn bench_twin(scene: &Scene, twin: &Scene, twin_path: &Path, options: &RendererOptions, rounds: usize) -> Result<()> {
+    let cells: Method = "cells".parse().map_err(anyhow::Error::msg)?;
+    let method = options.method.clone();
+    let mut renderers = [
+        (format!("{method}"), Renderer::new(scene, options)?, FrameState::of_scene(scene)),
+        ("cells".to_string(), Renderer::new(scene, &RendererOptions { method: cells, ..options.clone() })?, FrameState::of_scene(scene)),
+        (format!("twin, {method}"), Renderer::new(twin, options)?, FrameState::of_scene(twin)),
+    ];
+    // One frame each first: the slice tables' first build, the pipelines' first use.
+    for (name, renderer, state) in &mut renderers {
+        renderer.render(state).with_context(|| format!("--twin: the first frame of {name}"))?;
+    }
+    let mut times = [Vec::new(), Vec::new(), Vec::new()];
+    for round in 0..rounds {
+        for k in 0..3 {
+            let which = (k + round) % 3;
+            let (name, renderer, state) = &mut renderers[which];
+            let (_, t) = renderer.render(state).with_context(|| format!("--twin: a frame of {name}"))?;
+            times[which].push(t.scatter_ns);
+        }
+    }
+    for (_, renderer, _) in &renderers {
+        brume_cli::check_validation(renderer)?;
+    }
+    let ratio = |a: usize, b: usize| median(times[a].iter().zip(&times[b]).map(|(x, y)| x / y).collect());
+    let ms = |k: usize| median(times[k].clone()) / 1e6;
+    println!(
+        "twin       {}: {} point light(s) where the scene has profile lights; {rounds} rounds of one frame each (the order \
+         rotating), scatter (median):",
+        twin_path.display(),
+        twin.lights.len()
+    );
+    println!("  {:<8} {:>9.3} ms  (the profile lights)", method.to_string(), ms(0));
+    println!("  cells    {:>9.3} ms  ({:.1}× the {method} pass: median of the rounds' ratios)", ms(1), ratio(1, 0));
+    println!("  twin     {:>9.3} ms  (point lights; the profile lights' {method} pass is {:.1}× it)", ms(2), ratio(0, 2));
+    Ok(())
+}
