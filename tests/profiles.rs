@@ -107,6 +107,81 @@ fn a_full_walk_list_walks_the_remaining_lights_whole_and_grows() {
     assert!(next.airlight == images[0].airlight && next.radiance == images[0].radiance, "the grown list's frame differs");
 }
 
+/// A type C web of 0.5° cones out to 40°, dark beyond, and 2.5° planes, with light that
+/// changes from cell to cell, as IES text: a ray's whole arc through it crosses some hundreds of
+/// cells, and the view rays that graze its dark edge are walked.
+fn fine_web_ies() -> String {
+    let vertical: Vec<f64> = (0..=360).map(|k| 0.5 * k as f64).collect();
+    let horizontal: Vec<f64> = (0..=144).map(|k| 2.5 * k as f64).collect();
+    let join = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(" ");
+    let mut text = format!(
+        "IESNA:LM-63-2002\n[TEST] a fine web (tests/profiles.rs)\nTILT=NONE\n1 -1 1 {} {} 1 2 0.1 0.1 0.05\n1 1 60\n{}\n{}\n",
+        vertical.len(),
+        horizontal.len(),
+        join(&vertical),
+        join(&horizontal)
+    );
+    for h in &horizontal {
+        let candela = |v: f64| if v > 40.0 { 0.0 } else { 1000.0 * (1.5 + (7.0 * v.to_radians()).sin() * (3.0 * h.to_radians()).cos()) };
+        text += &format!("{}\n", join(&vertical.iter().map(|&v| candela(v)).collect::<Vec<_>>()));
+    }
+    text
+}
+
+/// Where the walk list fills up, a pixel's remaining profile lights are walked whole, and on
+/// lavapipe that can run out of the invocation's 65535 loop iterations where the listed walks
+/// would not (the city at 1280×720 did). Sixteen lamps of a fine web in a ring 0.4 m around the
+/// eye, aimed 17° out from the view axis, in one dispatch (no culling), with room for one walk:
+/// the first frame is refused as `WalkListFull`, naming the walks it asked for and the room
+/// (on lavapipe, 2026-12-21: 104 and 112 of the 576 pixels unfinished in two runs, as the
+/// order of the atomics decides which pixels overflow; 494 walks asked for, where the frame
+/// needs 3 949 at 493 pixels). `Renderer::render` renders it again with the list grown, and
+/// that image is the one with room for every walk, to the bit, which matches the integrator
+/// (1.6e-4). With 5° planes 16 pixels ran out, and with 12 such lamps none: the scene is sized
+/// to fail with a margin. About a minute, most of it the slice tables of the two renderers.
+#[test]
+fn a_frame_whose_full_walk_list_runs_out_of_loops_is_refused_and_rendered_again() {
+    let dir = temp_dir("fine-web");
+    write(&dir, "fine.ies", &fine_web_ies());
+    let mut toml = String::from(
+        "[output]\nwidth = 32\nheight = 18\n\n[camera]\nposition = [0.0, 1.2, 0.0]\nlook_at = [0.0, 1.2, -10.0]\nvfov_deg = 60.0\n\n\
+         [medium]\nextinction = 0.05\nalbedo = 0.9\nphase = { model = \"isotropic\" }\n",
+    );
+    for k in 0..16 {
+        let a = k as f64 * std::f64::consts::TAU / 16.0;
+        let (x, y, z) = (0.4 * a.cos(), 1.2 + 0.4 * a.sin(), -0.2 - 0.1 * k as f64);
+        let (ax, ay) = (-0.3 * a.cos(), -0.3 * a.sin());
+        toml += &format!(
+            "\n[[light]]\nkind = \"profile\"\nprofile = \"fine.ies\"\nposition = [{x:.3}, {y:.3}, {z:.3}]\naim = [{ax:.3}, {ay:.3}, -1.0]\nup = [0.0, 1.0, 0.0]\n"
+        );
+    }
+    let path = write(&dir, "fine-web.toml", &toml);
+    let scene = brume_render::Scene::load(&path).expect("the fine-web scene");
+    let state = FrameState::of_scene(&scene);
+    let unculled = |walk_items| RendererOptions { cull: None, walk_items, ..options() };
+    let mut roomy = Renderer::new(&scene, &unculled(Some(1 << 16))).expect("renderer with room for every walk");
+    let (full, times) = roomy.render(&state).expect("the frame with room for every walk");
+    println!("room for every walk: {} pixels listed, {} walks", times.walk_pixels, times.walk_items);
+    assert!(times.walk_items > 1, "the scene walks too little to fill a list of one: {times:?}");
+    let mut tight = Renderer::new(&scene, &unculled(Some(1))).expect("renderer with room for one walk");
+    let ticket = tight.submit(&state).expect("submit");
+    match tight.read(ticket) {
+        Err(brume_render::Error::WalkListFull { pixels, asked, room }) => {
+            println!("refused: {pixels} pixels unfinished, {asked} walks asked for, room for {room}");
+            assert!(pixels > 0 && asked > room && room == 1, "{pixels} {asked} {room}");
+        }
+        other => panic!("the frame with room for one walk was not refused as WalkListFull: {:?}", other.map(|(_, t)| t)),
+    }
+    let (again, t) = tight.render(&state).expect("the frame rendered again with the grown list");
+    println!("rendered again: {} walks, room {}", t.walk_items, tight.walk_list_bytes().1);
+    assert!(again.radiance == full.radiance && again.airlight == full.airlight, "the grown list's frame differs");
+    let errors = tight.context().validation_errors() + roomy.context().validation_errors();
+    assert_eq!(errors, 0, "validation errors");
+    let cpu = reference::render(&scene, &state, &|| {});
+    let (_, c) = gpu_against_image(&mut roomy, &state, &cpu, "fine web");
+    assert_layers_within_1e_3(&c, "fine web", &["RGB", "airlight"]);
+}
+
 /// The only type B web committed, a floodlight on a mast beside the road (its shaders hold the
 /// type B code alone). Slice tables 7.7e-3 off before 2026-12-20, at sky pixels beside the lamp
 /// whose only light is a piece in the end region that begins at the web's edge (docs/method.md,

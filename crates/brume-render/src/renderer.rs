@@ -441,8 +441,11 @@ impl Renderer {
         self.walks_overflowed = (walk_items as u64 > capacity).then_some((walk_items as u64, capacity));
         if self.walks_overflowed.is_some() {
             // That frame walked its remaining lights whole past the list's end (exact, slower):
-            // every slot's next frame gets room for a quarter more than it asked for.
-            self.walk_room = self.walk_room.max(walk_items as u64 * 5 / 4);
+            // every slot's next frame gets room for a quarter more than it asked for, and at
+            // least twice the room it had. (A pixel stops asking at its first walk that does
+            // not fit, so the count falls short of the need; the doubling bounds the frames a
+            // list takes to grow to it: Renderer::render's retries.)
+            self.walk_room = self.walk_room.max(walk_items as u64 * 5 / 4).max(2 * capacity);
         }
         let times = PassTimes {
             walk_pixels,
@@ -548,7 +551,8 @@ impl Renderer {
     /// Renders one frame and reads it back (submit, then read). A frame whose walk list filled
     /// up walks its remaining profile lights whole, which on lavapipe can run out of loop
     /// iterations where the listed walks would not: such a frame is rendered again with the
-    /// list grown (by a quarter more than it asked for each time, up to 4 tries).
+    /// list grown (to a quarter more than it asked for and at least twice its room each time,
+    /// up to 4 tries).
     pub fn render(&mut self, state: &FrameState) -> Result<(FrameImages, PassTimes)> {
         let mut tries = 1;
         loop {
