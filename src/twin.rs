@@ -18,8 +18,7 @@ use std::path::Path;
 /// one.
 pub fn load_twin(scene: &Scene, scene_path: &Path, twin_path: &Path) -> Result<Scene> {
     let twin = Scene::load(twin_path)?;
-    let profiles = scene.lights.iter().filter(|l| l.kind() == LightKind::Profile).count();
-    if profiles == 0 {
+    if !scene.lights.iter().any(|l| l.kind() == LightKind::Profile) {
         bail!("--twin compares profile lights with point lights: {} has no profile light", scene_path.display());
     }
     if twin.lights.iter().any(|l| l.kind() == LightKind::Profile) {
@@ -50,9 +49,9 @@ pub fn load_twin(scene: &Scene, scene_path: &Path, twin_path: &Path) -> Result<S
     Ok(twin)
 }
 
-/// Renders `rounds` rounds of one frame each with `method` on `scene`, `cells` on `scene` and
-/// `method` on `twin` (from load_twin), and prints the scatter times and their ratios. `options` are the bench's
-/// (its method is replaced per renderer).
+/// Renders `rounds` rounds of one frame each with the bench's method on `scene`, `cells` on
+/// `scene` and the bench's method on `twin` (from load_twin), and prints the scatter times and
+/// their ratios. `options` are the bench's; the `cells` renderer replaces their method.
 pub fn bench_twin(scene: &Scene, twin: &Scene, twin_path: &Path, options: &RendererOptions, rounds: usize) -> Result<()> {
     let cells: Method = "cells".parse().map_err(anyhow::Error::msg)?;
     let method = options.method.clone();
