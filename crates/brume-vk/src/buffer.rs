@@ -123,9 +123,20 @@ impl Drop for Buffer {
     }
 }
 
+/// Records a global memory barrier: the accesses `src_access` of `src_stage` before it are made
+/// visible to the accesses `dst_access` of `dst_stage` after it.
+pub fn memory_barrier(
+    device: &ash::Device,
+    cb: vk::CommandBuffer,
+    (src_stage, src_access): (vk::PipelineStageFlags, vk::AccessFlags),
+    (dst_stage, dst_access): (vk::PipelineStageFlags, vk::AccessFlags),
+) {
+    let b = vk::MemoryBarrier::default().src_access_mask(src_access).dst_access_mask(dst_access);
+    unsafe { device.cmd_pipeline_barrier(cb, src_stage, dst_stage, vk::DependencyFlags::empty(), &[b], &[], &[]) };
+}
+
 /// Records a barrier that makes writes of `src_stage` (`src_access`) visible to host reads of
 /// mapped memory.
 pub fn barrier_to_host(device: &ash::Device, cb: vk::CommandBuffer, src_stage: vk::PipelineStageFlags, src_access: vk::AccessFlags) {
-    let to_host = vk::MemoryBarrier::default().src_access_mask(src_access).dst_access_mask(vk::AccessFlags::HOST_READ);
-    unsafe { device.cmd_pipeline_barrier(cb, src_stage, vk::PipelineStageFlags::HOST, vk::DependencyFlags::empty(), &[to_host], &[], &[]) };
+    memory_barrier(device, cb, (src_stage, src_access), (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ));
 }

@@ -6,6 +6,7 @@ use crate::error::Result;
 use crate::gpu::interface::{Interface, Slot};
 use crate::gpu::program::{Program, GROUP_SIZE};
 use crate::methods::{FrameBinding, MethodResource};
+use brume_vk::buffer::memory_barrier;
 use brume_vk::pipeline::{DescriptorLayout, DescriptorSet, Pipeline};
 use brume_vk::shader::Stage;
 use brume_vk::{vk, Buffer, Context, MemoryLocation};
@@ -122,22 +123,15 @@ impl WalkList {
 
     /// Records the copy of the list's header for `counts`, after dispatch `batch`'s walk pass.
     fn copy_header(&self, device: &ash::Device, cb: vk::CommandBuffer, batch: u32) {
-        let written =
-            [vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::SHADER_WRITE).dst_access_mask(vk::AccessFlags::TRANSFER_READ)];
         let bytes = 4 * WALK_HEADER_UINTS;
         let region = [vk::BufferCopy { src_offset: 0, dst_offset: bytes * batch as u64, size: bytes }];
-        unsafe {
-            device.cmd_pipeline_barrier(
-                cb,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &written,
-                &[],
-                &[],
-            );
-            device.cmd_copy_buffer(cb, self.pixels.raw(), self.header.raw(), &region);
-        }
+        memory_barrier(
+            device,
+            cb,
+            (vk::PipelineStageFlags::COMPUTE_SHADER, vk::AccessFlags::SHADER_WRITE),
+            (vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_READ),
+        );
+        unsafe { device.cmd_copy_buffer(cb, self.pixels.raw(), self.header.raw(), &region) };
     }
 
     /// The pixels listed by the slot's last frame, over its `batches` dispatches, and the most
@@ -267,10 +261,8 @@ impl ScatterPass {
         let batches = batches.max(1);
         let [x, y, z] = groups(extent);
         let compute = vk::PipelineStageFlags::COMPUTE_SHADER;
-        let barrier = |src_stage, src_access, dst_stage, dst_access| {
-            let b = [vk::MemoryBarrier::default().src_access_mask(src_access).dst_access_mask(dst_access)];
-            unsafe { device.cmd_pipeline_barrier(cb, src_stage, dst_stage, vk::DependencyFlags::empty(), &b, &[], &[]) };
-        };
+        let barrier =
+            |src_stage, src_access, dst_stage, dst_access| memory_barrier(device, cb, (src_stage, src_access), (dst_stage, dst_access));
         let shader_rw = vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE;
         let indirect = vk::PipelineStageFlags::DRAW_INDIRECT;
         let walk = self.walk.as_ref().zip(walks);
