@@ -119,9 +119,9 @@ pub struct Renderer {
     /// The last frame's tile lists (culling) and the state they were built for: a frame of the
     /// same camera, lights and medium reuses them (and the slot that holds them skips the write).
     cull_lists: Option<CullLists>,
-    /// The walks each slot's walk list should hold (walk pass): the first length, or a quarter
-    /// more than a frame asked for where one asked for more; a slot grows to it when it is next
-    /// submitted.
+    /// The walks each slot's walk list should hold (walk pass): 0 (the first length), or after a
+    /// frame that asked for more, a quarter more than it asked for and at least twice its room
+    /// (`finish`); a slot grows to it when it is next submitted.
     walk_room: u64,
     /// The walks the last frame read asked for and the room its slot's list had, where it asked
     /// for more.
