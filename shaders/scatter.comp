@@ -121,17 +121,9 @@ void main() {
     }
     lights_done = i >= count;
 #endif
-    // lavapipe (llvmpipe) ends every loop of an invocation silently once all its loops together
-    // have run 65535 iterations (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop). A loop
-    // whose trip count the compiler cannot know, run after all the work, comes up short exactly
-    // when that budget ran out (two iterations suffice: the first always runs; count + 2 cost the
-    // point lights 25 %); so does a cell walk cut short by its own cap. Such a pixel is
-    // marked -INF, which the host turns into an error instead of a wrong image
-    // (renderer.rs, LOOP_BUDGET_MARK).
-    int two = min(count, 0) + 2;  // 2, but not a constant the compiler could unroll
-    int sentinel = 0;
-    for (int k = 0; k < two; ++k) ++sentinel;
-    bool complete = lights_done && sentinel == two;
+    // A pixel whose loops ran out of lavapipe's budget (pixel.glsl), or whose cell walk was cut
+    // short by its own cap, is marked -INF: the host turns it into an error, not a wrong image.
+    bool complete = lights_done && loop_budget_left();
 #ifdef CELL_MAX_PIECES
     complete = complete && !cell_walk_cut_short;
 #endif

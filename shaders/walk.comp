@@ -80,12 +80,9 @@ void walk_pixel(uint k) {
         }
         ++position;
     } while (position < end);
-    // lavapipe's loop budget, as in scatter.comp: a loop run after all the work comes up short
-    // where it ran out, and so does a walk cut short by its own cap; the pixel is marked.
-    int two = min(int(frame.light_count), 0) + 2;
-    int sentinel = 0;
-    for (int t = 0; t < two; ++t) ++sentinel;
-    bool complete = sentinel == two && !cell_walk_cut_short;
+    // Marked where lavapipe's loop budget ran out (pixel.glsl) or a walk was cut short by its
+    // own cap, as in scatter.comp.
+    bool complete = loop_budget_left() && !cell_walk_cut_short;
     vec4 final_value = imageLoad(out_final, ivec2(px));
     vec3 add = complete ? sum : vec3(-INF);
     imageStore(out_final, ivec2(px), vec4(final_value.rgb + add, final_value.a));

@@ -27,7 +27,8 @@ use brume_vk::query::TimestampPool;
 use brume_vk::sync::TimelineSemaphore;
 use brume_vk::{vk, CommandBuffer, Context};
 
-/// The value `scatter.comp` stores in a pixel whose loops were cut short.
+/// The value `scatter.comp` and `walk.comp` store in a pixel whose loops were cut short
+/// (`pixel.glsl`, `loop_budget_left`).
 pub const LOOP_BUDGET_MARK: f32 = f32::NEG_INFINITY;
 
 /// What changes from frame to frame.
