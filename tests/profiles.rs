@@ -138,7 +138,7 @@ fn fine_web_ies() -> String {
 /// needs 3 949 at 493 pixels). `Renderer::render` renders it again with the list grown, and
 /// that image is the one with room for every walk, to the bit, which matches the integrator
 /// (1.6e-4). With 5° planes 16 pixels ran out, and with 12 such lamps none: the scene is sized
-/// to fail with a margin. About a minute, most of it the slice tables of the two renderers.
+/// to fail with a margin. On a device without a loop budget the first frame must finish. About a minute, most of it the slice tables of the two renderers.
 #[test]
 fn a_frame_whose_full_walk_list_runs_out_of_loops_is_refused_and_rendered_again() {
     let dir = temp_dir("fine-web");
@@ -164,17 +164,22 @@ fn a_frame_whose_full_walk_list_runs_out_of_loops_is_refused_and_rendered_again(
     println!("room for every walk: {} pixels listed, {} walks", times.walk_pixels, times.walk_items);
     assert!(times.walk_items > 1, "the scene walks too little to fill a list of one: {times:?}");
     let mut tight = Renderer::new(&scene, &unculled(Some(1))).expect("renderer with room for one walk");
+    // Only lavapipe has a loop budget (as in tests/hardening.rs): elsewhere such a frame finishes.
+    let lavapipe = tight.context().info().name.contains("llvmpipe");
     let ticket = tight.submit(&state).expect("submit");
     match tight.read(ticket) {
-        Err(brume_render::Error::WalkListFull { pixels, asked, room }) => {
+        Err(brume_render::Error::WalkListFull { pixels, asked, room }) if lavapipe => {
             println!("refused: {pixels} pixels unfinished, {asked} walks asked for, room for {room}");
             assert!(pixels > 0 && asked > room && room == 1, "{pixels} {asked} {room}");
         }
+        Ok(_) if !lavapipe => println!("{}: no loop budget, the frame finished", tight.context().info().name),
         other => panic!("the frame with room for one walk was not refused as WalkListFull: {:?}", other.map(|(_, t)| t)),
     }
-    let (again, t) = tight.render(&state).expect("the frame rendered again with the grown list");
-    println!("rendered again: {} walks, room {}", t.walk_items, tight.walk_list_bytes().1);
-    assert!(again.radiance == full.radiance && again.airlight == full.airlight, "the grown list's frame differs");
+    if lavapipe {
+        let (again, t) = tight.render(&state).expect("the frame rendered again with the grown list");
+        println!("rendered again: {} walks, room {}", t.walk_items, tight.walk_list_bytes().1);
+        assert!(again.radiance == full.radiance && again.airlight == full.airlight, "the grown list's frame differs");
+    }
     let errors = tight.context().validation_errors() + roomy.context().validation_errors();
     assert_eq!(errors, 0, "validation errors");
     let cpu = reference::render(&scene, &state, &|| {});
