@@ -197,12 +197,19 @@ vec2 cell_walk_arc(float tp, float h, float d, float s) {
     return vec2(safe_atan(-tp, h), d < INF ? safe_atan(s, h) : 0.5 * PI);
 }
 
+// What turns a light's integral of w I over its arc into airlight: sigma_s I / h e^{-sigma_t r0}
+// (docs/method.md, "Profile lights"; `scale` the light's intensity). The walk, the slice tables
+// and the walk pass all scale by it.
+vec3 profile_light_scale(vec3 scale, float h, float r0, vec3 sigma_t, vec3 sigma_s) {
+    return sigma_s * scale / h * exp(-sigma_t * r0);
+}
+
 #ifndef PROFILE_RAY_METHOD
 vec3 method_profile_airlight(float tp, float h, float r0, float d, float s, float r1, vec3 vl, vec3 hl, int profile,
                              vec3 scale, vec3 sigma_t, vec3 sigma_s) {
     vec2 arc = cell_walk_arc(tp, h, d, s);
     float T0 = eye_T(tp, h, r0);
-    return sigma_s * scale / h * exp(-sigma_t * r0) * cell_walk(arc.x, arc.y, tp, h, T0, sigma_t, vl, hl, profile);
+    return profile_light_scale(scale, h, r0, sigma_t, sigma_s) * cell_walk(arc.x, arc.y, tp, h, T0, sigma_t, vl, hl, profile);
 }
 #endif
 #endif

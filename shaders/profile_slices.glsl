@@ -757,5 +757,5 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
     // The list was full: the walk pass walks this light whole, tables and all.
     if (walk_overflow != WALK_NONE) return vec3(0.0);
 #endif
-    return sigma_s * frame.lights[i].intensity / g.h * exp(-sigma_t * g.r0) * total;
+    return profile_light_scale(frame.lights[i].intensity, g.h, g.r0, sigma_t, sigma_s) * total;
 }

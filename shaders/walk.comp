@@ -1,7 +1,8 @@
 #version 450
 // Walk pass (WALK_LIST: slice tables with profile lights): the cell walks that the scatter pass
 // listed (walk_list.glsl), one invocation per listed pixel, added to what the scatter pass wrote
-// for it. Each walk is scaled as method_profile_ray scales its light's integral. It runs after
+// for it. Each walk is scaled as method_profile_ray scales its light's integral
+// (profile_light_scale). It runs after
 // each dispatch of the scatter pass, as an indirect dispatch of the groups that pass listed;
 // its bindings are the scatter pass's (interface.glsl).
 #include "interface.glsl"
@@ -30,7 +31,7 @@ vec3 walk_light(int i, ProfileRay g, float from, float to) {
     float T0 = eye_T(g.tp, g.h, g.r0);
     vec3 sigma_t = frame.sigma_t.rgb;
     vec3 walked = cell_walk(from, to, g.tp, g.h, T0, sigma_t, g.vl, g.hl, int(frame.lights[i].profile));
-    return frame.sigma_s.rgb * frame.lights[i].intensity / g.h * exp(-sigma_t * g.r0) * walked;
+    return profile_light_scale(frame.lights[i].intensity, g.h, g.r0, sigma_t, frame.sigma_s.rgb) * walked;
 }
 
 // The walks of listed pixel k, added to its images (marked where lavapipe's loop budget ran out).
