@@ -358,21 +358,19 @@ fn check_device_limits(
     }
     // The webs are one texel buffer of R32F (`passes::raster`, `passes::scatter`).
     let web_limit = (limits.max_texel_buffer_elements * 4).min(limits.max_allocation_bytes);
-    if web_bytes as u64 > web_limit {
-        let files: Vec<String> = scene
+    let files = || {
+        let sizes: Vec<String> = scene
             .profiles
             .iter()
             .map(|p| {
                 format!("{} ({:.1} MiB)", p.path.display(), mib(4 * (p.profile.cd.len() + p.profile.h.len() + p.profile.v.len()) as u64))
             })
             .collect();
-        return Err(at(format!(
-            "the profile webs need {:.1} MiB together, above this device's texel buffer limit of {:.0} MiB (maxTexelBufferElements of 4 bytes): \
-             {}; resample the finest web to fewer angles",
-            mib(web_bytes as u64),
-            mib(web_limit),
-            files.join(", ")
-        )));
+        sizes.join(", ")
+    };
+    let fix = "resample the finest web to fewer angles";
+    if let Some(message) = tables::texel_buffer_excess("the profile webs' buffer", web_bytes as u64, web_limit, fix) {
+        return Err(at(format!("{message}: {}", files())));
     }
     // The profile directory is a uniform buffer (`passes::raster`, `passes::scatter`).
     let dir_bytes = (profiles * std::mem::size_of::<crate::gpu::layout::ProfileEntry>()) as u64;

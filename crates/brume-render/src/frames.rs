@@ -261,13 +261,9 @@ impl FrameSlot {
             let binding = &engine.frame_buffers[k];
             let end = ends[k];
             let limit = engine.ctx.limits().max_texel_buffer_elements * binding.element.format().1;
-            if end > limit {
-                return Err(crate::error::Error::Other(format!(
-                    "the {} table of a frame needs {} MiB, above this device's texel buffer limit of {} MiB (maxTexelBufferElements)",
-                    t.name,
-                    end >> 20,
-                    limit >> 20
-                )));
+            let fix = "render fewer profile lamps in view or a smaller image, or with --method cells, which keeps no slice tables";
+            if let Some(message) = crate::tables::texel_buffer_excess(&format!("the {} table of a frame", t.name), end, limit, fix) {
+                return Err(crate::error::Error::Other(message));
             }
             let contents = &mut self.frame_table_contents[k];
             if contents.len() <= t.index as usize {

@@ -147,17 +147,34 @@ impl Uploaded {
     }
 }
 
-/// A method's table of `texels` texels must fit one texel buffer of the device (`limit`:
-/// maxTexelBufferElements). The great-circle tables of `--method dn` take 2.1 M texels per
-/// profile file, so 63 files on lavapipe's limit of 2^27.
-fn check_texel_limit(name: &str, texels: u64, limit: u64) -> Result<()> {
-    if texels <= limit {
-        return Ok(());
+/// What is wrong where `what` needs `bytes` of one texel buffer and the device allows `limit`
+/// bytes (maxTexelBufferElements texels of the buffer's size), ending with `fix`, what to change;
+/// None where it fits. The profile webs, a method's tables and a frame's tables are each checked
+/// with it.
+pub fn texel_buffer_excess(what: &str, bytes: u64, limit: u64, fix: &str) -> Option<String> {
+    let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+    (bytes > limit).then(|| {
+        format!(
+            "{what} needs {:.1} MiB, above this device's texel buffer limit of {:.0} MiB (maxTexelBufferElements); {fix}",
+            mib(bytes),
+            mib(limit)
+        )
+    })
+}
+
+/// A method's table must fit one texel buffer of the device. The great-circle tables of
+/// `--method dn` take 2.1 M texels per profile file, so 63 files on lavapipe's limit of 2^27.
+fn check_method_table(ctx: &Context, name: &str, texels: u64, texel_bytes: u64) -> Result<()> {
+    let limit = ctx.limits().max_texel_buffer_elements * texel_bytes;
+    match texel_buffer_excess(
+        &format!("the {name} table"),
+        texels * texel_bytes,
+        limit,
+        "render with fewer profile files or another --method",
+    ) {
+        Some(message) => Err(crate::error::Error::Other(message)),
+        None => Ok(()),
     }
-    Err(crate::error::Error::Other(format!(
-        "the {name} table needs {texels} texels, above this device's texel buffer limit of {limit} (maxTexelBufferElements); \
-         render with fewer profile files or another --method"
-    )))
 }
 
 /// Uploads one of a method's tables.
@@ -168,7 +185,7 @@ pub fn upload(ctx: &Context, resource: &crate::methods::MethodResource) -> Resul
             Uploaded::Image(upload_layers(ctx, *width, *height, *texel_floats, &slices)?)
         }
         crate::methods::ResourceData::Texels { texel_floats, values } => {
-            check_texel_limit(resource.name, (values.len() / *texel_floats as usize) as u64, ctx.limits().max_texel_buffer_elements)?;
+            check_method_table(ctx, resource.name, (values.len() / *texel_floats as usize) as u64, 4 * *texel_floats as u64)?;
             let format = float_texel_format(*texel_floats);
             let mut buffer = Buffer::texels(ctx, resource.name, (values.len() * 4) as u64, format, 4 * *texel_floats as u64)?;
             buffer.write(values)?;
@@ -183,8 +200,10 @@ mod tests {
 
     #[test]
     fn a_table_past_the_texel_limit_is_an_error_naming_it() {
-        assert!(check_texel_limit("circle_data", 1 << 27, 1 << 27).is_ok());
-        let message = check_texel_limit("circle_data", (1 << 27) + 1, 1 << 27).unwrap_err().to_string();
-        assert!(message.contains("circle_data") && message.contains("maxTexelBufferElements") && message.contains("--method"), "{message}");
+        let limit = (1u64 << 27) * 16;
+        assert!(texel_buffer_excess("the circle_data table", limit, limit, "render with another --method").is_none());
+        let message = texel_buffer_excess("the circle_data table", limit + 16, limit, "render with another --method").unwrap();
+        assert!(message.contains("circle_data") && message.contains("maxTexelBufferElements") && message.contains("2048 MiB"), "{message}");
+        assert!(message.ends_with("render with another --method"), "{message}");
     }
 }
