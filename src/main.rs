@@ -155,6 +155,10 @@ enum Command {
         /// and give the ratios (issue 10's figures).
         #[arg(long, value_name = "TWIN.toml")]
         twin: Option<PathBuf>,
+        /// Do not time the floor pass after each frame: a frame's passes alone run (for counting
+        /// their instructions, tools/count_instructions.sh).
+        #[arg(long)]
+        no_floor: bool,
     },
 }
 
@@ -271,10 +275,11 @@ struct BenchRun {
     against_no_cull: bool,
     per_light: usize,
     twin: Option<PathBuf>,
+    no_floor: bool,
 }
 
 fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
-    let BenchRun { frames, warmup, no_prune, ref method, frame_loop, against_no_cull, per_light, ref twin } = *run;
+    let BenchRun { frames, warmup, no_prune, ref method, frame_loop, against_no_cull, per_light, ref twin, no_floor } = *run;
     let method = method.clone();
     if frames == 0 {
         bail!("--frames must be at least 1");
@@ -286,6 +291,9 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     // whatever the light count, where culling would be off by itself below cull::MIN_LIGHTS.)
     if per_light > 0 && !cli.no_cull {
         bail!("--per-light times a light without culling: add --no-cull");
+    }
+    if per_light > 0 && no_floor {
+        bail!("--per-light times a light against the floor pass: leave out --no-floor");
     }
     let scene = Scene::load(scene_path)?;
     if per_light > 0 && scene.lights.len() < 2 {
@@ -316,7 +324,7 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
         raster.push(t.raster_ns);
         scatter.push(t.scatter_ns);
         kept_build.push(t.tables_ns);
-        if let Some((f, host)) = renderer.floor_pass_times()? {
+        if let Some((f, host)) = if no_floor { None } else { renderer.floor_pass_times()? } {
             floor.push(f);
             floor_host.push(host);
         }
@@ -373,7 +381,9 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     } else {
         println!("  scatter    not run  (left out: {})", renderer.variant().no_scatter_reason.as_deref().unwrap_or("pruned"));
     }
-    if floor.is_empty() {
+    if no_floor {
+        println!("  floor      not run  (--no-floor)");
+    } else if floor.is_empty() {
         println!("  floor          n/a  (no scatter pass in this variant)");
     } else {
         println!(
@@ -572,7 +582,7 @@ fn run(cli: &Cli) -> Result<bool> {
                     .map(|_| true)
             }
         }
-        Command::Bench { scene, frames, warmup, no_prune, method, frame_loop, against_no_cull, per_light, twin } => {
+        Command::Bench { scene, frames, warmup, no_prune, method, frame_loop, against_no_cull, per_light, twin, no_floor } => {
             let run = BenchRun {
                 frames: *frames,
                 warmup: *warmup,
@@ -582,6 +592,7 @@ fn run(cli: &Cli) -> Result<bool> {
                 against_no_cull: *against_no_cull,
                 per_light: *per_light,
                 twin: twin.clone(),
+                no_floor: *no_floor,
             };
             bench(cli, scene, &run).map(|_| true)
         }

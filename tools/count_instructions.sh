@@ -7,9 +7,15 @@
 #
 #   bash tools/count_instructions.sh BRUME_BINARY SCENE [brume bench options...]
 #
-# It prints the instructions of all shader code (raster, scatter and floor passes, one frame,
-# no warm-up) and of the three largest shader functions. It needs valgrind (apt-get install
-# valgrind) and takes about a minute at 320x180, most of it compiling the shaders under valgrind.
+# It prints the instructions of all shader code (raster, scatter and walk passes, the frame that
+# builds the tables and one more; the floor pass is left out: bench --no-floor), then each entry
+# point that lavapipe calls with all it calls in turn, largest first: on a scene with lights the
+# largest is the scatter pass (a compute shader, called once per workgroup), which is the figure
+# to compare between scenes; the raster pass's fragment shader is called once per tile of
+# fragments. (Its top functions alone can mislead: llvmpipe compiles some texel fetches into a
+# function of their own, which the scatter pass calls.) It needs valgrind (apt-get install
+# valgrind) and takes about a minute at 320x180 on a point-light scene, and ten on a headlamp
+# pair, most of it compiling the shaders and building the tables under valgrind.
 set -euo pipefail
 if [ $# -lt 2 ]; then
     echo "usage: bash tools/count_instructions.sh BRUME_BINARY SCENE [brume bench options...]" >&2
@@ -23,15 +29,21 @@ shift 2
 [ -f "$scene" ] || { echo "error: scene $scene not found" >&2; exit 1; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-if ! valgrind --tool=callgrind --callgrind-out-file="$work/out" "$binary" bench "$scene" --frames 1 --warmup 0 "$@" \
+if ! valgrind --tool=callgrind --callgrind-out-file="$work/out" "$binary" bench "$scene" --frames 1 --warmup 0 --no-floor "$@" \
     > "$work/log" 2>&1; then
     tail -20 "$work/log" >&2
     echo "error: brume bench failed under valgrind (its log is above)" >&2
     exit 1
 fi
 callgrind_annotate --threshold=100 "$work/out" | awk '
-    / \[\?\?\?\]$/ { n = $1; gsub(",", "", n); total += n; if (shown < 3) { top[++shown] = n } }
-    END {
-        printf "shader instructions: %.0f\n", total
-        for (i = 1; i <= shown; i++) printf "  function %d: %.0f\n", i, top[i]
-    }'
+    / \[\?\?\?\]$/ { n = $1; gsub(",", "", n); total += n }
+    END { printf "shader instructions: %.0f\n", total }'
+# In the callers tree, an entry point is a function of no file whose callers are in a library
+# (lavapipe's): its cost there is all it runs, the functions it calls included.
+echo "entry points (each with all it calls), largest first:"
+callgrind_annotate --tree=caller --inclusive=yes --threshold=100 "$work/out" | awk '
+    function flush() { if (jit && entry > 0) printf "  %.0f instructions, %d calls: %s\n", entry, calls, name; entry = 0; calls = 0; jit = 0 }
+    /^$/ { flush(); next }
+    / < / && /\[\// { n = $1; gsub(",", "", n); entry += n; c = $0; sub(/.*\(/, "", c); sub(/x\).*/, "", c); gsub(",", "", c); calls += c; next }
+    / \* / { jit = ($0 ~ /\[\?\?\?\]$/); for (i = 1; i <= NF; i++) if ($i ~ /^\?\?\?:/) name = $i }
+    END { flush() }' | sort -k1 -n -r | head -4
