@@ -331,8 +331,9 @@ fn the_twin_bench_needs_a_point_light_twin_of_a_profile_scene() {
     assert!(text.contains("1 rounds of one frame each") && text.contains("× the table pass") && text.contains("is "), "{text}");
 }
 
-/// `brume bench --per-light` times a light against the floor pass: it needs two lights and no
-/// culling, and says so; with them it prints a light's cost and its ratio to the floor.
+/// `brume bench --per-light` times a light against the floor pass: it needs two lights, no
+/// culling and the floor pass (no `--no-floor`), and says so; with them it prints a light's cost
+/// and its ratio to the floor.
 #[test]
 fn the_per_light_bench_needs_two_lights_and_no_culling() {
     let root = env!("CARGO_MANIFEST_DIR");
@@ -351,7 +352,15 @@ fn the_per_light_bench_needs_two_lights_and_no_culling() {
     let (code, text) = bench("many-lamps.toml", &[]);
     assert_eq!(code, Some(1), "{text}");
     assert!(text.contains("add --no-cull"), "{text}");
+    let (code, text) = bench("light-near-rays.toml", &["--no-cull", "--no-floor"]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("leave out --no-floor"), "{text}");
     let (code, text) = bench("light-near-rays.toml", &["--no-cull"]);
     assert_eq!(code, Some(0), "{text}");
     assert!(text.contains("2 pairs of frames") && text.contains("a light / the floor pass: median"), "{text}");
+    // Without --per-light, --no-floor leaves the floor pass out (tools/count_instructions.sh).
+    let path = format!("{root}/tests/scenes/light-near-rays.toml");
+    let result = brume().args(["bench", path.as_str(), "--frames", "1", "--warmup", "0", "--no-floor"]).output().expect("run brume");
+    let text = String::from_utf8_lossy(&result.stdout);
+    assert!(result.status.success() && text.contains("floor      not run  (--no-floor)"), "{text}");
 }
