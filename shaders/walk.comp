@@ -2,9 +2,8 @@
 // Walk pass (WALK_LIST: slice tables with profile lights): the cell walks that the scatter pass
 // listed (walk_list.glsl), one invocation per listed pixel, added to what the scatter pass wrote
 // for it. Each walk is scaled as method_profile_ray scales its light's integral
-// (profile_light_scale). It runs after
-// each dispatch of the scatter pass, as an indirect dispatch of the groups that pass listed;
-// its bindings are the scatter pass's (interface.glsl).
+// (profile_light_scale). It runs after each dispatch of the scatter pass, as an indirect
+// dispatch of the groups that pass listed; its bindings are the scatter pass's (interface.glsl).
 #include "interface.glsl"
 #include "frame.glsl"
 #include "phase.glsl"
