@@ -343,6 +343,16 @@ impl FrameSlot {
             None => engine.raster.record(d, cb, &self.framebuffer, &self.raster_set, engine.extent),
         }
         self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_RASTER);
+        if let (Some(pass), Some(s)) = (&engine.scatter, &self.scatter) {
+            for image in [&s.out_final, &s.out_airlight] {
+                image.discard_for_compute_writes(d, cb);
+            }
+            pass.dispatch_batches(d, cb, &s.set, engine.extent, self.light_batches, s.walks.as_ref());
+            for image in [&s.out_final, &s.out_airlight] {
+                image.compute_writes_to_transfer_reads(d, cb);
+            }
+        }
+        self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_SCATTER);
         let to_transfer = |image: &Image, from, src_access, src_stage| {
             image.barrier(
                 d,
@@ -355,16 +365,6 @@ impl FrameSlot {
                 vk::PipelineStageFlags::TRANSFER,
             )
         };
-        if let (Some(pass), Some(s)) = (&engine.scatter, &self.scatter) {
-            for image in [&s.out_final, &s.out_airlight] {
-                image.discard_for_compute_writes(d, cb);
-            }
-            pass.dispatch_batches(d, cb, &s.set, engine.extent, self.light_batches, s.walks.as_ref());
-            for image in [&s.out_final, &s.out_airlight] {
-                to_transfer(image, vk::ImageLayout::GENERAL, vk::AccessFlags::SHADER_WRITE, vk::PipelineStageFlags::COMPUTE_SHADER);
-            }
-        }
-        self.timestamps.write(d, cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, TS_SCATTER);
         let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
             | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS
             | vk::PipelineStageFlags::COMPUTE_SHADER;

@@ -583,17 +583,8 @@ impl Renderer {
             }
             pass.dispatch(d, cb.raw(), &pass.floor, &targets.set, extent);
         }
-        // As after the scatter pass, so that both are timed alike.
-        targets.out_airlight.barrier(
-            d,
-            cb.raw(),
-            vk::ImageLayout::GENERAL,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            vk::AccessFlags::SHADER_WRITE,
-            vk::AccessFlags::TRANSFER_READ,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::PipelineStageFlags::TRANSFER,
-        );
+        // As after the scatter pass (FrameSlot::record), so that both are timed alike.
+        targets.out_airlight.compute_writes_to_transfer_reads(d, cb.raw());
         timestamps.write(d, cb.raw(), vk::PipelineStageFlags::BOTTOM_OF_PIPE, 1);
         unsafe { d.end_command_buffer(cb.raw()) }?;
         Ok(())

@@ -135,6 +135,22 @@ impl Image {
         self.barrier(device, cb, vk::ImageLayout::GENERAL, vk::ImageLayout::GENERAL, write, write, compute, compute);
     }
 
+    /// Records that a compute shader's writes to this image (GENERAL) come before transfer reads
+    /// of it (TRANSFER_SRC_OPTIMAL): the read-back after the scatter pass, and the floor pass's
+    /// end, which is timed as the scatter pass is.
+    pub fn compute_writes_to_transfer_reads(&self, device: &ash::Device, cb: vk::CommandBuffer) {
+        self.barrier(
+            device,
+            cb,
+            vk::ImageLayout::GENERAL,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            vk::AccessFlags::SHADER_WRITE,
+            vk::AccessFlags::TRANSFER_READ,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::PipelineStageFlags::TRANSFER,
+        );
+    }
+
     /// Records the transition of an image whose contents are not needed (UNDEFINED) to GENERAL
     /// for compute-shader writes, after earlier transfers from it.
     pub fn discard_for_compute_writes(&self, device: &ash::Device, cb: vk::CommandBuffer) {
