@@ -138,7 +138,8 @@ fn fine_web_ies() -> String {
 /// needs 3 949 at 493 pixels). `Renderer::render` renders it again with the list grown, and
 /// that image is the one with room for every walk, to the bit, which matches the integrator
 /// (1.6e-4). With 5° planes 16 pixels ran out, and with 12 such lamps none: the scene is sized
-/// to fail with a margin. On a device without a loop budget the first frame must finish. About a minute, most of it the slice tables of the two renderers.
+/// to fail with a margin. On a device without a loop budget the first frame must finish. About
+/// a minute, most of it the slice tables of the two renderers.
 #[test]
 fn a_frame_whose_full_walk_list_runs_out_of_loops_is_refused_and_rendered_again() {
     let dir = temp_dir("fine-web");
