@@ -15,8 +15,9 @@
 //   the fine moments of I); from the eye, the weighted mean of I times the exact weight of the
 //   medium (tail.glsl); past the eye, each gamma row's integral scaled by the ratio of the ray's
 //   kernel to the row's before the blend (slice_later_piece);
-// - from psi_lim on, SLICE_END_CELLS cells graded towards the ray's end: on each, I's Legendre
-//   expansion to degree 2 (from its moments) against the kernel's moments (the end table).
+// - from psi_lim on, the end region's SLICE_END_CELLS cells graded towards infinity (cut to the
+//   piece): on each, I's Legendre expansion to degree 2 (from its moments) against the kernel's
+//   moments (the end table).
 // Each is evaluated on both slices around the ray; where they disagree by more than
 // SLICE_DISAGREEMENT (SLICE_DARK_DISAGREEMENT where a dark crossing lies in the ray's body), or
 // the two gamma rows around it disagree on the weighted mean of I from the eye by more than
@@ -485,21 +486,37 @@ float slice_cell(vec3 ii, vec3 dw, float lo, float hi, float sc) {
     return total;
 }
 
-// int_a^b w I dpsi cell by cell (a >= psi_lim), graded towards the ray's end, on slices j0 and
-// j1. The kernel's moments and I's moments are taken once at each cell edge.
+// Edge c of the end region's cells in s = pi - gamma - psi (lookup.rs, end_cell_edge): graded
+// towards the ray's end at infinity, the same for every depth.
+float slice_end_cell_edge(float span, int c) {
+    float f = 1.0 - float(c) / float(SLICE_END_CELLS);
+    return span * f * f;
+}
+
+// The end cell that holds s (lookup.rs, end_cell_span), as a real index: s = span at 0, s = 0 at
+// SLICE_END_CELLS.
+float slice_end_cell_index(float span, float s) {
+    return float(SLICE_END_CELLS) * (1.0 - sqrt(clamp(s / span, 0.0, 1.0)));
+}
+
+// int_a^b w I dpsi cell by cell (a >= psi_lim) on slices j0 and j1: the end region's cells that
+// [a, b] meets, each cut to it (a ray that ends short of infinity runs fewer cells). The
+// kernel's moments and I's moments are taken once at each cell edge.
 vec2 slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
     float end = PI - p.gamma;
     float sa = end - a, sb = max(end - b, 0.0);
+    float span = end - p.psi_lim;
+    int first = min(int(floor(slice_end_cell_index(span, sa))), SLICE_END_CELLS - 1);
+    int last = clamp(int(ceil(slice_end_cell_index(span, sb))) - 1, first, SLICE_END_CELLS - 1);
     float dpsi = PI / float(SLICE_M);
     vec2 total = vec2(0.0);
     float s_prev = sa;
     mat2x3 w_prev = slice_end_at(L, p, ch, sa);
     int m_prev = min(int(floor(a / dpsi)), SLICE_M - 1);
     vec3 g0_prev = slice_moments_at(L, p.j0, m_prev, a), g1_prev = slice_moments_at(L, p.j1, m_prev, a);
-    int c = 1;
+    int c = first;
     do {  // (tested at the end: the piece loop in slice_profile_airlight)
-        float f = 1.0 - float(c) / float(SLICE_END_CELLS);
-        float s = sb + (sa - sb) * f * f;
+        float s = c == last ? sb : slice_end_cell_edge(span, c + 1);
         float hi = end - s, lo = end - s_prev;
         mat2x3 w_here = slice_end_at(L, p, ch, s);
         int m_here = min(int(floor(hi / dpsi)), SLICE_M - 1);
@@ -517,7 +534,7 @@ vec2 slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
         g0_prev = g0;
         g1_prev = g1;
         ++c;
-    } while (c <= SLICE_END_CELLS);
+    } while (c <= last);
     return total;
 }
 

@@ -21,7 +21,7 @@ pub const NEGLIGIBLE_LOG: f64 = 43.5;
 /// headlamp pair: 2.8e-3 at one pixel when such pieces were read from the tables). A short
 /// piece wholly in the end region is read by the end cells, as accurately as a walk.
 pub const SHORT_STEPS: f64 = 3.0;
-/// Cells of the end region (each no longer than about 1/8 of the margin).
+/// Cells of the end region (`end_cell_edge`).
 pub const END_CELLS: usize = 8;
 /// A ray whose integral from its two neighbouring slices' tables differs by more than this
 /// fraction of the larger is walked through the web instead (in any channel). At 0.2 a coarse
@@ -254,15 +254,17 @@ impl LampSlices<'_> {
         [one(p.r0), one(p.r0 + 1)]
     }
 
-    /// ∫_a^b w I dψ cell by cell (a ≥ psi_lim), the cells graded towards the ray's end.
+    /// ∫_a^b w I dψ cell by cell (a ≥ psi_lim): the cells of the end region that [a, b] meets
+    /// (`end_cell_span`), each cut to [a, b].
     fn cells(&self, p: &Place, a: f64, b: f64) -> f64 {
         let end = PI - p.gamma;
         let (sa, sb) = (end - a, (end - b).max(0.0));
+        let span = end - p.psi_lim;
+        let (first, last) = end_cell_span(span, sa, sb);
         let mut total = 0.0;
         let mut prev = (sa, self.end_at(p, sa));
-        for c in 1..=END_CELLS {
-            let f = 1.0 - c as f64 / END_CELLS as f64;
-            let s = sb + (sa - sb) * f * f;
+        for c in first..=last {
+            let s = if c == last { sb } else { end_cell_edge(span, c + 1) };
             let here = (s, self.end_at(p, s));
             total += self.cell(p, end, prev.0, here.0, end_cell_moments(&prev.1, &here.1, p.wr));
             prev = here;
@@ -624,6 +626,26 @@ impl LampSlices<'_> {
         };
         (total * (-self.c).exp() / h, disagree)
     }
+}
+
+/// Edge `c` (0 ..= END_CELLS) of the end region's cells in s = π - γ - ψ, the distance to the
+/// ray's end at infinity: `span` (1 - c/END_CELLS)², from psi_lim (c = 0) to infinity, so the
+/// cells are graded towards infinity, where the kernel is steepest. The edges depend on the ray's
+/// direction only, not on where it ends (docs/method.md, "The end region's cells graded towards
+/// infinity").
+pub fn end_cell_edge(span: f64, c: usize) -> f64 {
+    let f = 1.0 - c as f64 / END_CELLS as f64;
+    span * f * f
+}
+
+/// The first and last end cells (`end_cell_edge`) that the stretch from s = sa down to s = sb
+/// meets, for an end region `span` long (sb <= sa <= span; a stretch within one cell gives one).
+pub fn end_cell_span(span: f64, sa: f64, sb: f64) -> (usize, usize) {
+    let n = END_CELLS as f64;
+    let u = |s: f64| n * (1.0 - (s / span).clamp(0.0, 1.0).sqrt());
+    let first = (u(sa).floor().max(0.0) as usize).min(END_CELLS - 1);
+    let last = ((u(sb).ceil() as usize).saturating_sub(1)).clamp(first, END_CELLS - 1);
+    (first, last)
 }
 
 /// The kernel's moments ∫ w s^k ds over one end cell, from the end table's running integrals at
