@@ -368,13 +368,6 @@ vec2 slice_kernel_ratios(SlicePlace p, float c, float psi) {
     return exp(slice_kernel_gaps(p, c, psi)) * ph.x / ph.yz;
 }
 
-// One part [lo, hi] of a piece past the eye, on slices j0 and j1: each row's integral scaled by
-// its kernel ratio at the part's middle, then blended between the rows.
-vec2 slice_later_part(SlicePlace p, SliceRows lo, SliceRows hi, vec2 ratio) {
-    vec2 d0 = (hi.f0 - lo.f0) * ratio, d1 = (hi.f1 - lo.f1) * ratio;
-    return vec2(mix(d0.x, d0.y, p.wk), mix(d1.x, d1.y, p.wk));
-}
-
 // int_a^b w I dpsi from the body for a piece that begins past the eye (0 < a < b <= psi_lim),
 // on slices j0 and j1 (lookup.rs, LampSlices::later_piece: far along the ray the kernel changes
 // by a quarter or more from one gamma row to the next, and a linear blend misses its curve).
@@ -382,28 +375,32 @@ vec2 slice_later_part(SlicePlace p, SliceRows lo, SliceRows hi, vec2 ratio) {
 // piece (its medium's part, slice_kernel_gaps), each with the ratio factored out at its middle;
 // where that would take more than SLICE_LATER_MAX_PARTS, `walk` is set (the ray is walked).
 // at_b: the rows at b; c = sigma_t r0 of the channel.
+// The parts' sum, each row's r_q (F(x_q) - F(x_{q-1})) over parts q = 1..n from x_0 = a to
+// x_n = b, is summed as r_n F(b) - r_1 F(a) + sum over q = 2..n of (r_{q-1} - r_q) F(x_{q-1}),
+// so that each trip reads the rows once, at its part's start, and b's come from the caller.
+// (A trip that also read them at its end, where it was not the last, read them a third time
+// for a piece of one part: llvmpipe runs that read masked.)
 vec2 slice_later_piece(SliceLampGpu L, SlicePlace p, int ch, float a, float b, SliceRows at_b, float c, inout bool walk) {
     vec2 spread = abs(slice_kernel_gaps(p, c, b) - slice_kernel_gaps(p, c, a));
     float want = ceil(max(spread.x, spread.y) / SLICE_LATER_PART_SPREAD);
     walk = walk || !(want <= float(SLICE_LATER_MAX_PARTS));
     int parts = int(clamp(want, 1.0, float(SLICE_LATER_MAX_PARTS)));
-    SliceRows prev = slice_body_rows(L, p, ch, a);
-    float lo = a;
-    vec2 total = vec2(0.0);
-    // One loop for all the parts, the last one ending at b. (A loop of their own for the parts
-    // before the last ran its body once, masked, in every group of pixels, even where no lane
-    // needed it: 79 M of the headlamp pair's 1 244 M instructions; one loop saves 15 M of them.)
+    vec2 sum0 = vec2(0.0), sum1 = vec2(0.0);  // per gamma row, on slices j0 and j1
+    vec2 ratio_before = vec2(0.0);
     int q = 1;
     do {
+        float lo = a + (b - a) * float(q - 1) / float(parts);
         float hi = q < parts ? a + (b - a) * float(q) / float(parts) : b;
-        SliceRows here = at_b;
-        if (q < parts) here = slice_body_rows(L, p, ch, hi);
-        total += slice_later_part(p, prev, here, slice_kernel_ratios(p, c, 0.5 * (lo + hi)));
-        prev = here;
-        lo = hi;
+        vec2 ratio = slice_kernel_ratios(p, c, 0.5 * (lo + hi));
+        SliceRows at_lo = slice_body_rows(L, p, ch, lo);
+        sum0 += (ratio_before - ratio) * at_lo.f0;
+        sum1 += (ratio_before - ratio) * at_lo.f1;
+        ratio_before = ratio;
         ++q;
     } while (q <= parts);
-    return total;
+    sum0 += ratio_before * at_b.f0;
+    sum1 += ratio_before * at_b.f1;
+    return vec2(mix(sum0.x, sum0.y, p.wk), mix(sum1.x, sum1.y, p.wk));
 }
 
 // The panel totals of I's moments on slice j (the last fine node of panel m).
