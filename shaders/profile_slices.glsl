@@ -503,7 +503,7 @@ vec2 slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
     float end = PI - p.gamma;
     float sa = end - a, sb = max(end - b, 0.0);
     float span = end - p.psi_lim;
-    int first = min(int(floor(slice_end_cell_index(span, sa))), SLICE_END_CELLS - 1);
+    int first = clamp(int(floor(slice_end_cell_index(span, sa))), 0, SLICE_END_CELLS - 1);
     int last = clamp(int(ceil(slice_end_cell_index(span, sb))) - 1, first, SLICE_END_CELLS - 1);
     float dpsi = PI / float(SLICE_M);
     vec2 total = vec2(0.0);

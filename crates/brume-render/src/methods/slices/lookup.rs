@@ -630,9 +630,9 @@ impl LampSlices<'_> {
 
 /// Edge `c` (0 ..= END_CELLS) of the end region's cells in s = π - γ - ψ, the distance to the
 /// ray's end at infinity: `span` (1 - c/END_CELLS)², from psi_lim (c = 0) to infinity, so the
-/// cells are graded towards infinity, where the kernel is steepest. The edges depend on the ray's
-/// direction only, not on where it ends (docs/method.md, "The end region's cells graded towards
-/// infinity").
+/// cells are graded towards infinity, where the kernel is steepest. The edges depend on the
+/// ray's direction only, not on where it ends (docs/method.md, "The pair's scatter pass taken
+/// apart, and two changes").
 pub fn end_cell_edge(span: f64, c: usize) -> f64 {
     let f = 1.0 - c as f64 / END_CELLS as f64;
     span * f * f

@@ -509,4 +509,25 @@ mod tests {
         assert!((lookup::row_disagreement(&SliceLayout::DEFAULT) - lookup::ROW_DISAGREEMENT).abs() < 1e-15);
         assert!((lookup::row_disagreement(&far) - lookup::ROW_DISAGREEMENT * 31.0 / 63.0).abs() < 1e-15);
     }
+
+    #[test]
+    fn the_end_cells_are_fixed_per_ray_and_a_stretch_runs_only_those_it_meets() {
+        use lookup::{end_cell_edge, end_cell_span, END_CELLS};
+        let span = 0.4;
+        // Graded towards infinity (s = 0): from the region's start to its end, narrowing.
+        assert_eq!((end_cell_edge(span, 0), end_cell_edge(span, END_CELLS)), (span, 0.0));
+        let widths: Vec<f64> = (0..END_CELLS).map(|c| end_cell_edge(span, c) - end_cell_edge(span, c + 1)).collect();
+        assert!(widths.windows(2).all(|w| w[1] < w[0]), "{widths:?}");
+        // The whole region to infinity: every cell.
+        assert_eq!(end_cell_span(span, span, 0.0), (0, END_CELLS - 1));
+        // A ray that ends on edge 4 runs cells 0 to 3, and one just past it cell 4 as well.
+        let e4 = end_cell_edge(span, 4);
+        assert_eq!(end_cell_span(span, span, e4), (0, 3));
+        assert_eq!(end_cell_span(span, span, e4 * 0.999), (0, 4));
+        // A stretch within one cell (a short piece in the end region): that cell alone.
+        let (lo, hi) = (end_cell_edge(span, 3), end_cell_edge(span, 2));
+        assert_eq!(end_cell_span(span, lo + 0.7 * (hi - lo), lo + 0.2 * (hi - lo)), (2, 2));
+        // Where the stretch starts past psi_lim, the cells before it are not run.
+        assert_eq!(end_cell_span(span, 0.5 * (hi + lo), 0.0), (2, END_CELLS - 1));
+    }
 }
