@@ -4,6 +4,7 @@
 
 pub mod build;
 pub mod lookup;
+pub mod records;
 
 use crate::camera::CameraBasis;
 use crate::gpu::layout::SliceLampGpu;

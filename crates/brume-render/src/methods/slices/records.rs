@@ -1,0 +1,469 @@
+//! Pixel records: for a profile lamp fixed to the camera (the ego car's headlamps), each
+//! pixel's running integral of the airlight along its ray, from the eye to infinity, kept at a
+//! few knots. Every view ray of such a lamp is the same in every frame; only where it ends
+//! changes. A frame then reads the airlight at the ray's end by one cubic Hermite between the
+//! two knots around it (`shaders/pixel_records.glsl`), in place of the slice tables' pieces,
+//! crossings and end cells (docs/method.md, "Pixel records for lamps fixed to the camera").
+//!
+//! Built here in f64, once per pose: the ray is walked through the web as the integrator and
+//! the shader's cell walk cut it (the web's lines, the medium's scales, at most 0.1 rad),
+//! each piece by 3-point Gauss–Legendre, halved while the cubic across it misreads its middle;
+//! then knots are kept greedily, a stretch growing while the cubic through its two ends reads
+//! the running integral at every piece end and middle inside it to `TOLERANCE`.
+
+use crate::camera::CameraBasis;
+use crate::methods::slices::build::kernel;
+use brume_photometry::{LightFrame, Profile};
+use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, sub, Vec3};
+use brume_tables::Phase;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+/// The most the cubic between two knots may be off the walked running integral, relative to
+/// it, at any piece end or middle between them (with the floor below). The GPU tests hold
+/// the whole pixel to 1e-3; this leaves the rest to f32 and to the walk's own error.
+pub const TOLERANCE: f64 = 2e-4;
+/// ... where the running integral is above this fraction of the ray's whole (below it, that
+/// fraction times TOLERANCE absolute): a pixel whose airlight is 1e-9 of its ray's whole is
+/// far below the 1e-6 of an image's largest that a comparison counts.
+pub const FLOOR: f64 = 1e-9;
+/// The most halvings of one piece (a piece that still misreads after them is kept as it is).
+const MAX_HALVINGS: u32 = 12;
+/// No piece is longer than this (radians of ψ), as in the shader's walk (CELL_MAX_STEP).
+const MAX_STEP: f64 = 0.1;
+
+const GL_X: [f64; 3] = [0.112701665379258, 0.5, 0.887298334620742];
+const GL_W: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
+
+/// One knot: ψ, the running integral G up to it (the airlight per unit σs and intensity
+/// scale), and its slope dG/dψ just before and just after it (the light may step at the web's
+/// edge).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Knot {
+    pub psi: f64,
+    pub g: f64,
+    pub left: f64,
+    pub right: f64,
+}
+
+/// The cubic Hermite between knots `a` and `b` at ψ (clamped to them).
+pub fn hermite(a: &Knot, b: &Knot, psi: f64) -> f64 {
+    let h = b.psi - a.psi;
+    if h <= 0.0 {
+        return b.g;
+    }
+    let t = ((psi - a.psi) / h).clamp(0.0, 1.0);
+    let h00 = (2.0 * t - 3.0) * t * t + 1.0;
+    let h10 = ((t - 2.0) * t + 1.0) * t;
+    let h01 = (3.0 - 2.0 * t) * t * t;
+    let h11 = (t - 1.0) * t * t;
+    h00 * a.g + h10 * h * a.right + h01 * b.g + h11 * h * b.left
+}
+
+/// The running integral at ψ read from a ray's knots (ascending, the first at ψ = 0).
+pub fn read(knots: &[Knot], psi: f64) -> f64 {
+    if knots.len() < 2 {
+        return knots.first().map_or(0.0, |k| k.g);
+    }
+    let at = knots.partition_point(|k| k.psi <= psi).clamp(1, knots.len() - 1);
+    hermite(&knots[at - 1], &knots[at], psi)
+}
+
+/// One view ray seen from one lamp: ψ from the eye (0) to infinity (π - γ).
+pub struct RayFromLamp<'a> {
+    pub profile: &'a Profile,
+    pub frame: &'a LightFrame,
+    pub phase: Phase,
+    /// Lamp to eye, unit.
+    pub e: Vec3,
+    /// The ray's direction in its slice, perpendicular to `e`.
+    pub f: Vec3,
+    pub gamma: f64,
+    pub r0: f64,
+    pub sigma_t: f64,
+}
+
+impl<'a> RayFromLamp<'a> {
+    /// The ray from `eye` along unit `v`, seen from the lamp at `lamp`.
+    pub fn new(profile: &'a Profile, frame: &'a LightFrame, phase: Phase, sigma_t: f64, eye: Vec3, lamp: Vec3, v: Vec3) -> Self {
+        let to_eye = sub(eye, lamp);
+        let r0 = norm(to_eye);
+        let e = scale(to_eye, 1.0 / r0);
+        let gamma = norm(cross(v, e)).atan2(-dot(v, e));
+        let along = add(v, scale(e, gamma.cos()));
+        // A ray along e has no slice of its own: any direction perpendicular to e serves.
+        let f = if norm(along) > 0.0 {
+            normalize(along)
+        } else {
+            normalize(cross(e, if e[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }))
+        };
+        RayFromLamp { profile, frame, phase, e, f, gamma, r0, sigma_t }
+    }
+
+    /// ψ at distance `d` along the ray (infinity: π - γ).
+    pub fn psi_at(&self, d: f64) -> f64 {
+        if !d.is_finite() {
+            return PI - self.gamma;
+        }
+        let (s, c) = self.gamma.sin_cos();
+        (d * s).atan2(self.r0 - d * c)
+    }
+
+    /// dG/dψ: the kernel times I, times e^{-σt r0} / h.
+    pub fn slope(&self, psi: f64) -> f64 {
+        let dir = add(scale(self.e, psi.cos()), scale(self.f, psi.sin()));
+        let c = self.sigma_t * self.r0;
+        self.scale() * kernel(&self.phase, c, self.gamma, psi) * self.profile.at_direction(self.frame.to_local(dir))
+    }
+
+    /// e^{-σt r0} / h, h the lamp's distance from the ray's line.
+    fn scale(&self) -> f64 {
+        let h = (self.r0 * self.gamma.sin()).max(1e-12 * self.r0);
+        (-self.sigma_t * self.r0).exp() / h
+    }
+
+    /// Where the walk cuts the ray: the web's lines, the medium's scales (the 1/r² peak's tails,
+    /// attenuation lengths), ascending, from 0 to π - γ.
+    fn breaks(&self) -> Vec<f64> {
+        let end = PI - self.gamma;
+        let mut breaks = vec![0.0, end];
+        let local = |w: Vec3| self.frame.to_local(w);
+        breaks.extend(
+            self.profile
+                .arc_crossings(local(scale(self.e, -1.0)), local(scale(self.f, -1.0)), -0.5 * PI, end - 0.5 * PI)
+                .into_iter()
+                .map(|t| t + 0.5 * PI),
+        );
+        for k in -1..=3 {
+            let t = 10f64.powi(k).atan();
+            breaks.extend([0.5 * PI - self.gamma - t, 0.5 * PI - self.gamma + t]);
+        }
+        if self.sigma_t > 0.0 {
+            let (s, c) = self.gamma.sin_cos();
+            for u in std::iter::once(0.25).chain((1..=32).map(f64::from)).map(|k| k / self.sigma_t) {
+                breaks.push((u * s).atan2(self.r0 - u * c));
+            }
+        }
+        breaks.retain(|t| *t >= 0.0 && *t <= end);
+        breaks.sort_by(f64::total_cmp);
+        breaks.dedup();
+        breaks
+    }
+
+    fn gauss(&self, a: f64, b: f64) -> f64 {
+        (0..3).map(|q| GL_W[q] * self.slope(a + (b - a) * GL_X[q])).sum::<f64>() * (b - a)
+    }
+
+    /// Whether ψ lies outside the web's measured angles, where I = 0. A piece lies wholly inside
+    /// one cell of the web or wholly outside it (the breaks hold every line of the web), so its
+    /// middle tells.
+    fn dark_at(&self, psi: f64) -> bool {
+        !self.profile.is_inside(self.frame.to_local(add(scale(self.e, psi.cos()), scale(self.f, psi.sin()))))
+    }
+
+    /// The walked running integral at every piece end (as knots, with the slopes on each side)
+    /// and at every piece's middle.
+    pub fn walk(&self) -> (Vec<Knot>, Vec<(f64, f64)>) {
+        let mut pieces = Vec::new();
+        for w in self.breaks().windows(2) {
+            let parts = ((w[1] - w[0]) / MAX_STEP).ceil().max(1.0) as usize;
+            let len = (w[1] - w[0]) / parts as f64;
+            for q in 0..parts {
+                pieces.push((w[0] + len * q as f64, if q + 1 == parts { w[1] } else { w[0] + len * (q + 1) as f64 }));
+            }
+        }
+        let mut ends = vec![Knot { psi: 0.0, g: 0.0, left: 0.0, right: 0.0 }];
+        let mut middles = Vec::new();
+        let mut total = 0.0;
+        let mut stack: Vec<(f64, f64, u32)> = pieces.iter().rev().map(|&(a, b)| (a, b, 0)).collect();
+        while let Some((a, b, depth)) = stack.pop() {
+            if b <= a {
+                continue;
+            }
+            let m = 0.5 * (a + b);
+            if depth == 0 && self.dark_at(m) {
+                middles.push((m, total));
+                ends.push(Knot { psi: b, g: total, left: 0.0, right: 0.0 });
+                continue;
+            }
+            // The slopes a hair inside the piece (I may step at its ends).
+            let eps = 1e-10 * (b - a);
+            let (right, left) = (self.slope(a + eps), self.slope(b - eps));
+            let to_m = self.gauss(a, m);
+            let whole = to_m + self.gauss(m, b);
+            let ka = Knot { psi: a, g: total, left: 0.0, right };
+            let kb = Knot { psi: b, g: total + whole, left, right: 0.0 };
+            let miss = (hermite(&ka, &kb, m) - (total + to_m)).abs();
+            if depth < MAX_HALVINGS && miss > 0.25 * TOLERANCE * (total + to_m).abs() {
+                stack.push((m, b, depth + 1));
+                stack.push((a, m, depth + 1));
+                continue;
+            }
+            ends.last_mut().expect("the first knot is at 0").right = right;
+            middles.push((m, total + to_m));
+            total += whole;
+            ends.push(Knot { psi: b, g: total, left, right: 0.0 });
+        }
+        (ends, middles)
+    }
+
+    /// The ray's knots: the walk's piece ends, thinned greedily to those the cubic needs.
+    pub fn knots(&self) -> Vec<Knot> {
+        let (ends, middles) = self.walk();
+        thin(&ends, &middles)
+    }
+}
+
+/// Keeps from `ends` (piece ends; `middles[p]` lies inside piece p, between ends p and p + 1)
+/// the knots that the cubic between consecutive ones needs to read every end and middle to
+/// TOLERANCE (relative, with FLOOR of the whole).
+pub fn thin(ends: &[Knot], middles: &[(f64, f64)]) -> Vec<Knot> {
+    let whole = ends.last().map_or(0.0, |k| k.g.abs());
+    let floor = FLOOR * whole;
+    let within = |read: f64, exact: f64| (read - exact).abs() <= TOLERANCE * exact.abs().max(floor);
+    // Whether the cubic from end `a` to end `b` reads every end and middle between them.
+    let spans = |a: usize, b: usize| {
+        let (ka, kb) = (&ends[a], &ends[b]);
+        ends[a + 1..b].iter().all(|k| within(hermite(ka, kb, k.psi), k.g))
+            && middles[a..b].iter().all(|&(p, g)| within(hermite(ka, kb, p), g))
+    };
+    let last = ends.len().saturating_sub(1);
+    let mut kept = vec![0usize];
+    let mut from = 0;
+    while from < last {
+        // The farthest end the cubic from `from` reaches: doubling the stretch while it holds,
+        // then halving the gap to the first that did not (each test reads the whole stretch).
+        let (mut good, mut step) = (from + 1, 1);
+        let mut bad = loop {
+            let next = (from + 2 * step).min(last);
+            if next == good || !spans(from, next) {
+                break if next == good { last + 1 } else { next };
+            }
+            good = next;
+            step *= 2;
+            if good == last {
+                break last + 1;
+            }
+        };
+        while bad - good > 1 && bad <= last {
+            let mid = (good + bad) / 2;
+            if spans(from, mid) {
+                good = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        kept.push(good);
+        from = good;
+    }
+    kept.into_iter().map(|k| ends[k]).collect()
+}
+
+/// One lamp's records for every pixel of a camera: `heads[2 p]` the first knot of pixel p
+/// (its index in `knots`), `heads[2 p + 1]` its count (0: no light on that ray).
+pub struct PixelRecord {
+    pub heads: Vec<u32>,
+    /// (ψ, G, slope before, slope after) per knot, f32 for the GPU.
+    pub knots: Vec<[f32; 4]>,
+    /// The most knots of one pixel.
+    pub max_count: u32,
+}
+
+impl PixelRecord {
+    pub fn bytes(&self) -> usize {
+        self.heads.len() * 4 + self.knots.len() * 16
+    }
+}
+
+/// The records of the lamp at `lamp` (its profile oriented by `frame`) for every pixel of
+/// `camera`, in a grey medium of extinction `sigma_t`.
+pub fn build(camera: &CameraBasis, profile: &Profile, frame: &LightFrame, phase: Phase, sigma_t: f64, lamp: Vec3) -> PixelRecord {
+    let pixels = camera.width as usize * camera.height as usize;
+    let rays: Vec<Vec<Knot>> = (0..pixels)
+        .into_par_iter()
+        .map(|p| {
+            let (i, j) = ((p % camera.width as usize) as u32, (p / camera.width as usize) as u32);
+            let v = normalize(camera.ray(i, j));
+            let knots = RayFromLamp::new(profile, frame, phase, sigma_t, camera.eye, lamp, v).knots();
+            // A ray that no light reaches needs no knot.
+            if knots.last().is_some_and(|k| k.g > 0.0) {
+                knots
+            } else {
+                Vec::new()
+            }
+        })
+        .collect();
+    let mut heads = Vec::with_capacity(2 * pixels);
+    let mut knots = Vec::new();
+    let mut max_count = 0;
+    for ray in rays {
+        heads.extend([knots.len() as u32, ray.len() as u32]);
+        max_count = max_count.max(ray.len() as u32);
+        knots.extend(ray.iter().map(|k| [k.psi as f32, k.g as f32, k.left as f32, k.right as f32]));
+    }
+    PixelRecord { heads, knots, max_count }
+}
+
+/// The records of a renderer's lamps fixed to the camera, kept by pose from frame to frame,
+/// and this frame's records packed for the GPU.
+pub struct Records<K> {
+    /// This frame's records by pose (the last frame's while a frame is prepared).
+    cache: Vec<(K, Arc<PixelRecord>)>,
+    next: Vec<(K, Arc<PixelRecord>)>,
+    /// The last packed set (its records' Arcs, so that an address is never a freed record's),
+    /// and its two buffers: not packed, nor written to the device, again while it is the same.
+    packed: Option<(Vec<Arc<PixelRecord>>, Arc<Vec<u8>>, Arc<Vec<u8>>)>,
+    /// Records built by the last frame.
+    pub built: usize,
+}
+
+/// The two zero knots that end `pixel_knots`, which a ray without light reads.
+const END_KNOTS: usize = 2;
+
+impl<K> Records<K> {
+    pub fn new() -> Records<K> {
+        Records { cache: Vec::new(), next: Vec::new(), packed: None, built: 0 }
+    }
+
+    /// The record of the lamp at pose `key` for this frame: kept from the last frame, or one
+    /// this frame already has, or built now where `fixed` (the lamp held this pose relative to
+    /// the camera in the last frame too); `None` otherwise.
+    pub fn for_lamp(
+        &mut self,
+        key: K,
+        fixed: bool,
+        matches: impl Fn(&K, &K) -> bool,
+        build: impl FnOnce() -> PixelRecord,
+    ) -> Option<Arc<PixelRecord>> {
+        let found = self.next.iter().chain(&self.cache).find(|(k, _)| matches(k, &key)).map(|(_, r)| r.clone());
+        let record = match found {
+            Some(r) => r,
+            None if fixed => {
+                self.built += 1;
+                Arc::new(build())
+            }
+            None => return None,
+        };
+        if !self.next.iter().any(|(k, _)| matches(k, &key)) {
+            self.next.push((key, record.clone()));
+        }
+        Some(record)
+    }
+
+    /// Ends the frame's requests: the records not asked for are dropped.
+    pub fn end_frame(&mut self) {
+        self.cache = std::mem::take(&mut self.next);
+    }
+
+    /// The bytes of this frame's records.
+    pub fn bytes(&self) -> usize {
+        self.cache.iter().map(|(_, r)| r.bytes()).sum()
+    }
+
+    /// Packs the lamps' records (each distinct one once): per lamp, where its heads begin in
+    /// `pixel_heads` (NO_PIXEL_RECORD without one), and the two buffers.
+    pub fn pack(&mut self, per_lamp: &[Option<Arc<PixelRecord>>]) -> (Vec<u32>, Arc<Vec<u8>>, Arc<Vec<u8>>) {
+        let mut distinct: Vec<Arc<PixelRecord>> = Vec::new();
+        let mut at = Vec::with_capacity(per_lamp.len());
+        for r in per_lamp {
+            at.push(r.as_ref().map(|r| match distinct.iter().position(|d| Arc::ptr_eq(d, r)) {
+                Some(k) => k,
+                None => {
+                    distinct.push(r.clone());
+                    distinct.len() - 1
+                }
+            }));
+        }
+        let heads_at: Vec<u32> = distinct.iter().scan(0u32, |n, r| Some(std::mem::replace(n, *n + r.heads.len() as u32))).collect();
+        let offsets = at.iter().map(|k| k.map_or(NO_PIXEL_RECORD, |k| heads_at[k])).collect();
+        let same = self
+            .packed
+            .as_ref()
+            .is_some_and(|(p, _, _)| p.len() == distinct.len() && p.iter().zip(&distinct).all(|(a, b)| Arc::ptr_eq(a, b)));
+        if !same {
+            let mut heads: Vec<u32> = Vec::new();
+            let mut knots: Vec<[f32; 4]> = Vec::new();
+            for r in &distinct {
+                let base = knots.len() as u32;
+                heads.extend(r.heads.chunks(2).flat_map(|h| [h[0] + base, h[1]]));
+                knots.extend(&r.knots);
+            }
+            if heads.is_empty() {
+                heads.extend([0, 0]);
+            }
+            knots.extend([[0.0f32; 4]; END_KNOTS]);
+            let bytes = |b: &[u8]| Arc::new(b.to_vec());
+            self.packed = Some((distinct, bytes(bytemuck::cast_slice(&heads)), bytes(bytemuck::cast_slice(&knots))));
+        }
+        let (_, heads, knots) = self.packed.as_ref().expect("packed above");
+        (offsets, heads.clone(), knots.clone())
+    }
+}
+
+/// A lamp without a record this frame (`record_heads` of `SliceLampGpu`).
+pub const NO_PIXEL_RECORD: u32 = u32::MAX;
+
+/// The first step of the binary search over a pixel's knots for a record whose pixels have at
+/// most `max_count` knots: the largest power of two at most the last stretch's index.
+pub fn search_steps(max_count: u32) -> u32 {
+    let last = max_count.saturating_sub(2);
+    if last == 0 {
+        0
+    } else {
+        1 << (31 - last.leading_zeros())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cubic through the knots reads the running integral at any ψ to the tolerance: checked
+    /// against adaptive Gauss–Kronrod quadrature of the slope from the eye (cut only at the web's
+    /// lines), independent of the walk, at 400 points of each of five rays of a low beam in HG
+    /// fog: along the road through the cut-off, across the beam, beside it, and down through the
+    /// light under the lamps.
+    #[test]
+    fn the_knots_read_the_running_integral_anywhere_on_the_ray() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/profiles/lowbeam.ies");
+        let profile = Profile::load(&path).expect("lowbeam.ies");
+        let frame = LightFrame::new([0.0, 0.0, -1.0], [0.0, 1.0, 0.0]).expect("frame");
+        let phase = Phase::HenyeyGreenstein { g: 0.8 };
+        let (eye, lamp) = ([1.4, 1.2, 0.0], [1.05, 0.65, -1.8]);
+        for v in [[0.0, -0.05, -1.0], [0.1, -0.2, -1.0], [-0.3, 0.02, -1.0], [0.0, -0.3, -1.0], [0.3, -0.1, -1.0]] {
+            let ray = RayFromLamp::new(&profile, &frame, phase, 0.03, eye, lamp, normalize(v));
+            let knots = ray.knots();
+            let whole = knots.last().expect("knots").g;
+            assert!(whole > 0.0 && knots.len() < 64, "{v:?}: {} knots, whole {whole:e}", knots.len());
+            let end = PI - ray.gamma;
+            let local = |w: Vec3| frame.to_local(w);
+            let lines: Vec<f64> = profile
+                .arc_crossings(local(scale(ray.e, -1.0)), local(scale(ray.f, -1.0)), -0.5 * PI, end - 0.5 * PI)
+                .into_iter()
+                .map(|t| t + 0.5 * PI)
+                .collect();
+            let mut worst = 0.0f64;
+            for q in 1..=400 {
+                let psi = end * q as f64 / 400.0;
+                let mut breaks = vec![0.0];
+                breaks.extend(lines.iter().copied().filter(|&t| t < psi));
+                breaks.push(psi);
+                let exact = brume_tables::quad::integrate(|x| ray.slope(x), &breaks, 1e-10, 0.0, 100_000).value;
+                if exact > 1e-6 * whole {
+                    worst = worst.max((read(&knots, psi) - exact).abs() / exact);
+                }
+            }
+            assert!(worst < 2.0 * TOLERANCE, "{v:?}: the knots read {worst:.2e} off the quadrature");
+        }
+    }
+
+    /// A ray that sees no light has no knot; thinning keeps the first and last ends.
+    #[test]
+    fn thinning_keeps_both_ends_of_a_straight_run() {
+        let ends: Vec<Knot> = (0..10).map(|k| Knot { psi: k as f64, g: k as f64, left: 1.0, right: 1.0 }).collect();
+        let middles: Vec<(f64, f64)> = (0..9).map(|k| (k as f64 + 0.5, k as f64 + 0.5)).collect();
+        let kept = thin(&ends, &middles);
+        assert_eq!(kept.iter().map(|k| k.psi).collect::<Vec<_>>(), vec![0.0, 9.0]);
+    }
+}
