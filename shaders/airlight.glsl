@@ -98,12 +98,18 @@ ProfileRay profile_ray(int i, vec3 eye, vec3 v, float d) {
 
 // Airlight of profile light i along the ray eye + u v (v unit), u in [0, d].
 vec3 profile_airlight(int i, vec3 eye, vec3 v, float d, vec3 sigma_t, vec3 sigma_s) {
+#ifdef PIXEL_RECORDS_ONLY
+    // Every profile lamp of the frame has pixel records (pixel_records.glsl): the variant of
+    // the scatter pass without the slice tables' code.
+    return pixel_record_airlight(i, record_lamp(i), eye, v, d, sigma_s);
+#else
     ProfileRay g = profile_ray(i, eye, v, d);
 #ifdef PROFILE_RAY_METHOD
     return method_profile_ray(i, eye, v, g, sigma_t, sigma_s);
 #else
     return method_profile_airlight(g.tp, g.h, g.r0, g.d, g.s, g.r1, g.vl, g.hl, int(frame.lights[i].profile),
                                    frame.lights[i].intensity, sigma_t, sigma_s);
+#endif
 #endif
 }
 #endif

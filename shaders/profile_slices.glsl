@@ -26,6 +26,9 @@
 // slice_lamps, slice_floats and slice_uints are declared in the generated interface.glsl.
 #include "tail.glsl"
 #include "profile_cells.glsl"
+#ifdef PIXEL_RECORDS
+#include "pixel_records.glsl"
+#endif
 
 const int SLICE_MAX_CUTS = 10;
 
@@ -159,12 +162,12 @@ SliceLampGpu slice_lamp(int i) {
     L.fine_offset = t.x;
     L.cells_offset = t.y;
     L.slices = t.z;
-    L.pad0 = t.w;
+    L.record_heads = t.w;
     t = texelFetch(slice_lamps, at + 8);
     L.gammas = t.x;
     L.row_disagreement = uintBitsToFloat(t.y);
     L.short_body = uintBitsToFloat(t.z);
-    L.pad = t.w;
+    L.record_steps = t.w;
     return L;
 }
 
@@ -629,6 +632,12 @@ float slice_light_end(int profile, vec4 range, ProfileRay g, float theta0, float
 // The airlight of profile light i (see airlight.glsl for g).
 vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
     SliceLampGpu L = slice_lamp(i);
+#ifdef PIXEL_RECORDS
+    // A lamp fixed to the camera whose pixel records are built (pixel_records.glsl). On
+    // lavapipe the code below still runs, masked: a frame whose profile lamps all have records
+    // runs the variant without it (PIXEL_RECORDS_ONLY, airlight.glsl).
+    if (L.record_heads != NO_PIXEL_RECORD) return pixel_record_airlight(i, RecordLamp(L.e, L.record_heads, L.record_steps), eye, v, g.d, sigma_s);
+#endif
     float gamma = safe_atan(length(cross(v, L.e)), -dot(v, L.e));
     vec3 along = v + cos(gamma) * L.e;
     vec3 f = length(along) > 0.0 ? normalize(along) : L.b1;

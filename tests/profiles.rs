@@ -312,6 +312,66 @@ fn camera_fixed_headlamps_keep_their_slice_tables() {
     }
 }
 
+/// Pixel records (`RendererOptions::pixel_records`): the ego car's two low beams ride with a
+/// camera that drives 2.5 m a frame over three frames. The first frame reads the slice tables;
+/// the second finds the lamps where they were relative to the camera, builds each one's record
+/// and reads it; the third keeps the records. Every frame against the integrator, and the
+/// frames read from records with the scatter pass's variant that has no slice code.
+#[test]
+fn lamps_fixed_to_a_moving_camera_are_read_from_their_pixel_records() {
+    let scene = scene("headlamps.toml");
+    let mut renderer = Renderer::new(&scene, &RendererOptions { pixel_records: true, ..options() }).expect("renderer");
+    for step in 0..3 {
+        let mut state = FrameState::of_scene(&scene);
+        for light in &mut state.lights {
+            light.position[2] -= 2.5 * step as f64;
+        }
+        state.camera.position[2] -= 2.5 * step as f64;
+        state.camera.look_at[2] -= 2.5 * step as f64;
+        let label = format!("records, frame {step}");
+        let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, &label);
+        assert_within_1e_3(&c, &label);
+        let stats = renderer.frame_table_stats().expect("profile lights have per-frame tables");
+        let (recorded, built) = [(0, 0), (2, 2), (2, 0)][step];
+        assert_eq!((stats.recorded, stats.records_built), (recorded, built), "{label}: {stats:?}");
+        eprintln!("{label}: {} bytes of records; max relative error {:.3e}", stats.record_bytes, max_of(&c, "RGB"));
+    }
+}
+
+/// Pixel records on the profile scenes with their own hard cases: the sharp-edged spot whose
+/// cone edge the view rays run along, profile-extreme (a lamp 3 cm beside the rays, one 2 km
+/// away, one 2 cm from the eye), the floodlight (a type B web), the demo scene (street lights
+/// and headlamps, point lights beside them), and the small scenes that property tests found
+/// hard for the slice tables (`found/`: dense fog behind the eye, coarse webs, the antipode in
+/// view; not the 1280×720 horizon cone). The camera is still, so every lamp holds its pose and
+/// the second frame reads them all from records, with the scatter pass's variant that has no
+/// slice code; that frame against the integrator, in every layer that has samples. The sharp
+/// spot's airlight layer is held to the bound of `sharp_edged_spot_matches_the_integrator`
+/// (1.5e-3: its one road pixel where f32 depth is the limit).
+#[test]
+fn profile_scenes_read_from_pixel_records_match_the_integrator() {
+    let found = ["antipode-in-view", "behind-eye", "coarse-sphere", "corner-lit", "dense-behind-2", "dense-behind", "dense-coarse"]
+        .into_iter()
+        .chain(["dense-far", "end-window", "quadrant-coarse", "slices-seam"])
+        .map(|n| format!("found/{n}.toml"));
+    let named = ["sharp-spot.toml", "profile-extreme.toml", "floodlight.toml", "night-road-fog-small.toml"].map(String::from);
+    for name in named.into_iter().chain(found) {
+        let scene = scene(&name);
+        let mut renderer = Renderer::new(&scene, &RendererOptions { pixel_records: true, ..options() }).expect("renderer");
+        let state = FrameState::of_scene(&scene);
+        renderer.render(&state).expect("the first frame");
+        let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, &format!("{name}, records"));
+        let stats = renderer.frame_table_stats().expect("profile lights have per-frame tables");
+        let lamps = state.lights.iter().filter(|l| matches!(l.emitter, Emitter::Profile { .. })).count();
+        assert_eq!(stats.recorded, lamps - stats.skipped, "{name}: every lamp with tables read from its record: {stats:?}");
+        let bound = |layer: &str| if name == "sharp-spot.toml" && layer == "airlight" { 1.5e-3 } else { 1e-3 };
+        assert!(c.layer("airlight").expect("layer").samples > 0, "{name}: no airlight compared");
+        for l in c.layers.iter().filter(|l| l.samples > 0) {
+            assert!(l.max < bound(l.layer), "{name}: {} max relative error {:.3e} at pixel {}", l.layer, l.max, l.worst_pixel);
+        }
+    }
+}
+
 /// The f64 mirror of the slice tables on every pixel of a scene of profile lights: per pixel,
 /// its relative error against the integrator's airlight (red; samples above 1e-6 of the
 /// largest) and whether any lamp's ray was walked because its two neighbouring slices disagree.

@@ -93,7 +93,7 @@ fn light_kinds_a_scene_lacks_are_left_out_of_the_shaders_and_bindings() {
         v.method = method.parse().unwrap();
         let s = scene(name);
         let profile_lights = s.lights.iter().filter(|l| l.kind() == LightKind::Profile).count();
-        let inputs = MethodInputs { phases: &v.phases, profiles: &s.profiles, kinds: &v.light_kinds, profile_lights };
+        let inputs = MethodInputs { phases: &v.phases, profiles: &s.profiles, kinds: &v.light_kinds, profile_lights, pixel_records: false };
         let resources = v.method.imp().resources(&inputs);
         let frame_buffers = v.method.imp().frame_tables(&inputs).map(|t| t.buffers()).unwrap_or_default();
         let interface = ScatterPass::interface(

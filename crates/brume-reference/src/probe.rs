@@ -219,7 +219,8 @@ impl Probe {
             compositor: false,
             cull: None,
         };
-        let inputs = MethodInputs { phases: &variant.phases, profiles: &[], kinds: &variant.light_kinds, profile_lights: 0 };
+        let inputs =
+            MethodInputs { phases: &variant.phases, profiles: &[], kinds: &variant.light_kinds, profile_lights: 0, pixel_records: false };
         let resources = method.imp().resources(&inputs);
         let c = vk::ShaderStageFlags::COMPUTE;
         let mut interface = Interface::new();

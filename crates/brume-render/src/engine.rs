@@ -44,6 +44,13 @@ pub struct RendererOptions {
     /// a pixel's remaining profile lights are walked whole instead (the same bound, slower), and
     /// the list grows for the frame slot's next frames; a small capacity tests that.
     pub walk_items: Option<u64>,
+    /// Pixel records for profile lamps fixed to the camera (off by default): a lamp at the same
+    /// pose relative to the camera as in the frame before gets, once, a record per pixel of its
+    /// ray's airlight, built on the host (seconds per lamp at 320×180 on two cores; about 16
+    /// times that at 1280×720), and is read from it from then on at a fraction of the slice
+    /// tables' cost (`methods/slices/records.rs`; docs/method.md, "Pixel records for lamps
+    /// fixed to the camera"). Grey media only (the record holds one channel).
+    pub pixel_records: bool,
 }
 
 pub const DEFAULT_LIGHT_CAPACITY: usize = 256;
@@ -70,6 +77,7 @@ impl Default for RendererOptions {
             cull: Some(crate::cull::CullSettings::default()),
             light_capacity: None,
             walk_items: None,
+            pixel_records: false,
         }
     }
 }
@@ -170,7 +178,13 @@ impl Engine {
         let phases: &[Phase] = &variant.phases;
         // Any light of a frame may be a profile light when the scene has them.
         let profile_lights = if variant.has_kind(LightKind::Profile) { capacity } else { 0 };
-        let inputs = MethodInputs { phases, profiles: &scene.profiles, kinds: &variant.light_kinds, profile_lights };
+        let inputs = MethodInputs {
+            phases,
+            profiles: &scene.profiles,
+            kinds: &variant.light_kinds,
+            profile_lights,
+            pixel_records: options.pixel_records,
+        };
         let resources = if variant.scatter { method.imp().resources(&inputs) } else { Vec::new() };
         let frame_tables = if variant.scatter { method.imp().frame_tables(&inputs) } else { None };
         let mut frame_buffers = frame_tables.as_ref().map(|t| t.buffers()).unwrap_or_default();
@@ -198,7 +212,8 @@ impl Engine {
             if walks {
                 program.defines.extend(crate::passes::scatter::walk_defines());
             }
-            let shaders = ScatterShaders::compile(&program, walks)?;
+            let records = method.imp().keeps_pixel_records(&inputs);
+            let shaders = ScatterShaders::compile(&program, walks, records)?;
             Some((interface, shaders))
         } else {
             None

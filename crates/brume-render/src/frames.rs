@@ -89,6 +89,9 @@ pub struct FrameSlot {
     /// The scatter pass's dispatches as recorded (`ScatterPass::batches`: one per
     /// `LIGHTS_PER_DISPATCH` lights without culling); re-recorded when a frame needs another count.
     pub light_batches: u32,
+    /// Whether the scatter pass is recorded as its variant for frames read wholly from pixel
+    /// records (`ScatterPass::scatter_records`).
+    pub records_only: bool,
 }
 
 impl FrameSlot {
@@ -221,6 +224,7 @@ impl FrameSlot {
             pending: None,
             recorded_for: None,
             light_batches: 1,
+            records_only: false,
         };
         slot.record(engine, None)?;
         Ok(slot)
@@ -347,7 +351,7 @@ impl FrameSlot {
             for image in [&s.out_final, &s.out_airlight] {
                 image.discard_for_compute_writes(d, cb);
             }
-            pass.dispatch_batches(d, cb, &s.set, engine.extent, self.light_batches, s.walks.as_ref());
+            pass.dispatch_batches(d, cb, &s.set, engine.extent, self.light_batches, s.walks.as_ref(), self.records_only);
             for image in [&s.out_final, &s.out_airlight] {
                 image.compute_writes_to_transfer_reads(d, cb);
             }

@@ -212,6 +212,12 @@ impl Renderer {
         self.engine.table_bytes
     }
 
+    /// Whether it keeps pixel records of profile lamps fixed to the camera
+    /// (`RendererOptions::pixel_records`, where the method and scene have them).
+    pub fn keeps_pixel_records(&self) -> bool {
+        self.engine.scatter.as_ref().is_some_and(|s| s.scatter_records.is_some())
+    }
+
     /// What the method's last per-frame table build made (profile lights' slice tables).
     pub fn frame_table_stats(&self) -> Option<crate::methods::FrameTableStats> {
         self.frame_tables.as_ref().map(|t| t.stats())
@@ -370,6 +376,7 @@ impl Renderer {
             cull_ns = start.elapsed().as_secs_f64() * 1e9;
         }
         let mut tables_ns = 0.0;
+        let mut records_only = false;
         if let Some(t) = &mut self.frame_tables {
             let start = std::time::Instant::now();
             let needed = e.variant.cull.and(self.cull_lists.as_ref()).map(|c| c.needed.as_slice());
@@ -381,6 +388,7 @@ impl Renderer {
                 needed,
             };
             let data = t.prepare(&inputs)?;
+            records_only = t.records_only();
             slot.write_frame_tables(e, &data)?;
             tables_ns = start.elapsed().as_secs_f64() * 1e9;
         }
@@ -393,8 +401,9 @@ impl Renderer {
         }
         // A slot's command buffer copies from the upload buffers or from one shared memory.
         let batches = crate::passes::scatter::ScatterPass::batches(e.variant.cull.is_some(), state.lights.len());
-        if slot.recorded_for != shared || slot.light_batches != batches {
+        if slot.recorded_for != shared || slot.light_batches != batches || slot.records_only != records_only {
             slot.light_batches = batches;
+            slot.records_only = records_only;
             slot.record(e, shared.map(|k| &self.shared[k]))?;
             slot.recorded_for = shared;
         }

@@ -157,14 +157,18 @@ gpu_struct! {
         fine_offset: u32 => "uint",
         cells_offset: u32 => "uint",
         slices: u32 => "uint",
-        pad0: u32 => "uint",
+        /// Where the lamp's pixel records begin in `pixel_heads` (`NO_PIXEL_RECORD`: it has
+        /// none this frame; methods/slices/records.rs).
+        record_heads: u32 => "uint",
         /// Its γ rows, how far apart their means may be before a ray is walked
         /// (`lookup::row_disagreement`), and the length in ψ below which a piece with a body is
         /// held to the slices' stricter agreement (`SliceLayout::short_body_panels`).
         gammas: u32 => "uint",
         row_disagreement: f32 => "float",
         short_body: f32 => "float",
-        pad: u32 => "uint",
+        /// The first step of the binary search over a pixel's knots: the largest power of two
+        /// below the lamp's most knots in one pixel (0 without records).
+        record_steps: u32 => "uint",
     }
 }
 
@@ -245,11 +249,11 @@ mod tests {
             ("fine_offset", 112),
             ("cells_offset", 116),
             ("slices", 120),
-            ("pad0", 124),
+            ("record_heads", 124),
             ("gammas", 128),
             ("row_disagreement", 132),
             ("short_body", 136),
-            ("pad", 140),
+            ("record_steps", 140),
         ];
         let fields: Vec<(&str, usize)> = SliceLampGpu::fields().iter().map(|f| (f.name, f.offset)).collect();
         assert_eq!(fields, shader);

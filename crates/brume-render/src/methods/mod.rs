@@ -38,6 +38,8 @@ pub struct MethodInputs<'a> {
     pub kinds: &'a [LightKind],
     /// How many of a frame's lights may be profile lights (the light capacity, or 0).
     pub profile_lights: usize,
+    /// Pixel records for lamps fixed to the camera (`RendererOptions::pixel_records`).
+    pub pixel_records: bool,
 }
 
 /// The data of a table a method reads.
@@ -152,6 +154,11 @@ pub trait FrameTables: Send {
     fn prepare(&mut self, frame: &FrameInputs) -> crate::error::Result<Vec<FrameBuffer>>;
     /// What the last `prepare` built, for `brume bench` and `--explain`.
     fn stats(&self) -> FrameTableStats;
+    /// Whether every profile lamp that the last `prepare`'s frame evaluates has pixel records,
+    /// so that the scatter pass may run its variant without the slice tables' code.
+    fn records_only(&self) -> bool {
+        false
+    }
 }
 
 /// What a method's last per-frame build made.
@@ -165,6 +172,10 @@ pub struct FrameTableStats {
     pub bytes: usize,
     /// Lamps left without tables: no pixel of the frame may evaluate them (culling).
     pub skipped: usize,
+    /// Lamps read from pixel records this frame, records built for it, and their bytes.
+    pub recorded: usize,
+    pub records_built: usize,
+    pub record_bytes: usize,
 }
 
 /// An airlight method.
@@ -191,6 +202,12 @@ pub trait AirlightMethod: fmt::Debug + Send + Sync {
     /// Whether its scatter pass lists the cell walks that some rays need, for the walk pass
     /// (`shaders/walk.comp`) to run after it, instead of walking them itself.
     fn lists_walks(&self, _inputs: &MethodInputs) -> bool {
+        false
+    }
+    /// Whether it keeps pixel records of profile lamps fixed to the camera
+    /// (`methods/slices/records.rs`): the scatter pass then has a second variant, for frames
+    /// whose profile lamps all have records (`FrameTables::records_only`).
+    fn keeps_pixel_records(&self, _inputs: &MethodInputs) -> bool {
         false
     }
 }

@@ -73,6 +73,9 @@ impl AirlightMethod for Table {
         }
         if !self.walk && inputs.kinds.contains(&LightKind::Profile) {
             d.extend(super::slices::defines(inputs.profiles));
+            if inputs.pixel_records {
+                d.push(("PIXEL_RECORDS".into(), "1".into()));
+            }
         }
         d
     }
@@ -96,6 +99,10 @@ impl AirlightMethod for Table {
     // "The walks in a pass of their own").
     fn lists_walks(&self, inputs: &MethodInputs) -> bool {
         !self.walk && inputs.kinds.contains(&LightKind::Profile)
+    }
+
+    fn keeps_pixel_records(&self, inputs: &MethodInputs) -> bool {
+        inputs.pixel_records && self.lists_walks(inputs)
     }
 }
 

@@ -18,15 +18,27 @@ pub struct ScatterShaders {
     pub scatter: Vec<u32>,
     pub floor: Vec<u32>,
     pub walk: Option<Vec<u32>>,
+    /// The scatter pass for frames whose profile lamps all have pixel records
+    /// (`PIXEL_RECORDS_ONLY`: without the slice tables' code, which llvmpipe would run masked).
+    pub scatter_records: Option<Vec<u32>>,
 }
 
 impl ScatterShaders {
-    /// `walks`: whether `program` has the walk list (`walk_defines`).
-    pub fn compile(program: &Program, walks: bool) -> Result<ScatterShaders> {
+    /// `walks`: whether `program` has the walk list (`walk_defines`); `records`: whether the
+    /// method keeps pixel records (`AirlightMethod::keeps_pixel_records`).
+    pub fn compile(program: &Program, walks: bool, records: bool) -> Result<ScatterShaders> {
+        let scatter_records = if records {
+            let mut only = program.clone();
+            only.defines.push(("PIXEL_RECORDS_ONLY".into(), "1".into()));
+            Some(only.compile("scatter.comp", Stage::Compute)?)
+        } else {
+            None
+        };
         Ok(ScatterShaders {
             scatter: program.compile("scatter.comp", Stage::Compute)?,
             floor: program.compile("floor.comp", Stage::Compute)?,
             walk: if walks { Some(program.compile("walk.comp", Stage::Compute)?) } else { None },
+            scatter_records,
         })
     }
 }
@@ -175,6 +187,8 @@ pub struct ScatterPass {
     pub floor: Pipeline,
     /// The walk pass, where the method lists its walks.
     pub walk: Option<Pipeline>,
+    /// The scatter pass for frames read wholly from pixel records (`ScatterShaders`).
+    pub scatter_records: Option<Pipeline>,
 }
 
 impl ScatterPass {
@@ -225,7 +239,11 @@ impl ScatterPass {
             Some(spirv) => Some(Pipeline::compute(ctx, spirv, &set_layout, LIGHT_BATCH_BYTES)?),
             None => None,
         };
-        Ok(ScatterPass { interface, set_layout, scatter, floor, walk })
+        let scatter_records = match &shaders.scatter_records {
+            Some(spirv) => Some(Pipeline::compute(ctx, spirv, &set_layout, LIGHT_BATCH_BYTES)?),
+            None => None,
+        };
+        Ok(ScatterPass { interface, set_layout, scatter, floor, walk, scatter_records })
     }
 
     pub fn interface_ref(&self) -> &Interface {
@@ -249,6 +267,8 @@ impl ScatterPass {
     /// (the last one's range runs to the end of the frame's lights, and a range past them adds
     /// nothing, so any count gives the whole sum), each after the one before it has written its
     /// images; with a walk list, each followed by the walk pass over the pixels it listed.
+    /// `records_only`: the frame's profile lamps all have pixel records (`scatter_records`).
+    #[allow(clippy::too_many_arguments)]
     pub fn dispatch_batches(
         &self,
         device: &ash::Device,
@@ -257,7 +277,9 @@ impl ScatterPass {
         extent: vk::Extent2D,
         batches: u32,
         walks: Option<&WalkList>,
+        records_only: bool,
     ) {
+        let scatter = if records_only { self.scatter_records.as_ref().unwrap_or(&self.scatter) } else { &self.scatter };
         let batches = batches.max(1);
         let [x, y, z] = groups(extent);
         let compute = vk::PipelineStageFlags::COMPUTE_SHADER;
@@ -282,9 +304,9 @@ impl ScatterPass {
                 unsafe { device.cmd_update_buffer(cb, list.pixels.raw(), 0, bytemuck::cast_slice(&header)) };
                 barrier(vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_WRITE, compute, shader_rw);
             }
-            self.scatter.bind(device, cb, set.raw());
+            scatter.bind(device, cb, set.raw());
             unsafe {
-                device.cmd_push_constants(cb, self.scatter.layout(), vk::ShaderStageFlags::COMPUTE, 0, bytemuck::cast_slice(&range));
+                device.cmd_push_constants(cb, scatter.layout(), vk::ShaderStageFlags::COMPUTE, 0, bytemuck::cast_slice(&range));
                 device.cmd_dispatch(cb, x, y, z);
             }
             if let Some((pipeline, list)) = walk {

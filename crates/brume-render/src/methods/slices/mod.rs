@@ -320,6 +320,9 @@ pub struct SliceTables {
     /// (The lamps' Arcs are kept, so that an address is never a freed lamp's.)
     packed: Vec<(Vec<std::sync::Arc<Vec<u8>>>, std::sync::Arc<Vec<u8>>)>,
     stats: crate::methods::FrameTableStats,
+    /// Pixel records of lamps fixed to the camera (`RendererOptions::pixel_records`).
+    records: Option<records::Records<PoseKey>>,
+    records_only: bool,
 }
 
 /// The most bytes in one block of the float tables. The blocks lie at multiples of this in one
@@ -332,7 +335,14 @@ pub const FLOAT_BUFFER_BYTES: usize = 1 << 27;
 pub const MAX_FLOAT_BUFFERS: u32 = 16;
 
 pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
-    Box::new(SliceTables { phase: inputs.phases[0], cache: Vec::new(), packed: Vec::new(), stats: Default::default() })
+    Box::new(SliceTables {
+        phase: inputs.phases[0],
+        cache: Vec::new(),
+        packed: Vec::new(),
+        stats: Default::default(),
+        records: inputs.pixel_records.then(records::Records::new),
+        records_only: false,
+    })
 }
 
 impl FrameTables for SliceTables {
@@ -342,6 +352,18 @@ impl FrameTables for SliceTables {
             FrameBinding { name: "slice_floats", element: FrameElement::Vec4 },
             FrameBinding { name: "slice_uints", element: FrameElement::Uint },
         ]
+        .into_iter()
+        .chain(
+            self.records
+                .is_some()
+                .then_some([
+                    FrameBinding { name: "pixel_heads", element: FrameElement::Uint },
+                    FrameBinding { name: "pixel_knots", element: FrameElement::Vec4 },
+                ])
+                .into_iter()
+                .flatten(),
+        )
+        .collect()
     }
 
     fn prepare(&mut self, frame: &FrameInputs) -> crate::error::Result<Vec<FrameBuffer>> {
@@ -350,6 +372,11 @@ impl FrameTables for SliceTables {
         let mut built = 0;
         let mut cache: Vec<(PoseKey, std::sync::Arc<LampTables>, PackedFloats)> = Vec::new();
         let mut tables: Vec<Option<(std::sync::Arc<LampTables>, PackedFloats)>> = Vec::with_capacity(frame.lights.len());
+        // Per light: its pixel record this frame, where it has one.
+        let mut recorded: Vec<Option<std::sync::Arc<records::PixelRecord>>> = vec![None; frame.lights.len()];
+        if let Some(r) = &mut self.records {
+            r.built = 0;
+        }
         let mut skipped = 0;
         for (i, light) in frame.lights.iter().enumerate() {
             let Emitter::Profile { profile, frame: light_frame } = &light.emitter else {
@@ -363,13 +390,22 @@ impl FrameTables for SliceTables {
                 continue;
             }
             let key = PoseKey::new(camera, light, sigma_t);
+            // The last frame's tables of a lamp at this pose, wherever it was in the list.
+            let kept = self.cache.iter().find(|(k, _, _)| k.matches(&key)).map(|(_, t, p)| (t.clone(), p.clone()));
+            // A lamp at the pose (relative to the camera) it held in the last frame is fixed to
+            // the camera: its pixel record is built now, once, in a grey medium
+            // (records.rs; the record holds one channel).
+            let grey = sigma_t[0] == sigma_t[1] && sigma_t[1] == sigma_t[2];
+            if let (Some(r), true) = (&mut self.records, grey) {
+                let build =
+                    || records::build(camera, &frame.profiles[*profile].profile, light_frame, self.phase, sigma_t[0], light.position);
+                recorded[i] = r.for_lamp(PoseKey { values: key.values.clone() }, kept.is_some(), PoseKey::matches, build);
+            }
             // A lamp that shares another's pose and profile in this frame shares its tables.
             if let Some((_, t, packed)) = cache.iter().find(|(k, _, _)| k.matches(&key)) {
                 tables.push(Some((t.clone(), packed.clone())));
                 continue;
             }
-            // The last frame's tables of a lamp at this pose, wherever it was in the list.
-            let kept = self.cache.iter().find(|(k, _, _)| k.matches(&key)).map(|(_, t, p)| (t.clone(), p.clone()));
             let (t, packed) = match kept {
                 Some(found) => found,
                 None => {
@@ -396,7 +432,11 @@ impl FrameTables for SliceTables {
         self.cache = cache;
         let floats: Vec<Option<&PackedFloats>> = tables.iter().map(|t| t.as_ref().map(|(_, p)| p)).collect();
         let groups = pack_groups(&floats, MAX_FLOAT_BUFFERS, FLOAT_BUFFER_BYTES)?;
-        let mut lamps = vec![SliceLampGpu::default(); frame.lights.len().max(1)];
+        let mut lamps = vec![SliceLampGpu { record_heads: records::NO_PIXEL_RECORD, ..Default::default() }; frame.lights.len().max(1)];
+        let packed_records = self.records.as_mut().map(|r| {
+            r.end_frame();
+            r.pack(&recorded)
+        });
         let mut uints: Vec<u32> = Vec::new();
         for (i, entry) in tables.iter().enumerate() {
             let Some((t, packed)) = entry else { continue };
@@ -427,6 +467,10 @@ impl FrameTables for SliceTables {
                 g.c[ch] = (sigma_t[ch] * fr.r0) as f32;
             }
             g.fine_offset = base + packed.fine;
+            if let (Some((heads_at, _, _)), Some(r)) = (&packed_records, &recorded[i]) {
+                g.record_heads = heads_at[i];
+                g.record_steps = records::search_steps(r.max_count);
+            }
             g.cells_offset = uints.len() as u32;
             uints.extend(&t.cell_offset);
             uints.extend(&t.cell_level);
@@ -455,7 +499,15 @@ impl FrameTables for SliceTables {
             slices: self.cache.iter().map(|(_, t, _)| t.slices()).sum(),
             bytes: self.cache.iter().map(|(_, t, _)| t.bytes()).sum(),
             skipped,
+            recorded: recorded.iter().filter(|r| r.is_some()).count(),
+            records_built: self.records.as_ref().map_or(0, |r| r.built),
+            record_bytes: self.records.as_ref().map_or(0, |r| r.bytes()),
         };
+        // The scatter pass may leave the slices' code out where every lamp with tables this
+        // frame is read from its record.
+        self.records_only = self.records.is_some()
+            && tables.iter().any(|t| t.is_some())
+            && tables.iter().zip(&recorded).all(|(t, r)| t.is_none() || r.is_some());
         let mut out = vec![
             FrameBuffer { name: "slice_lamps", index: 0, offset: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&lamps).to_vec()) },
             FrameBuffer { name: "slice_uints", index: 0, offset: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&uints).to_vec()) },
@@ -464,7 +516,15 @@ impl FrameTables for SliceTables {
             let offset = (k * FLOAT_BUFFER_BYTES) as u64;
             out.push(FrameBuffer { name: "slice_floats", index: k as u32, offset, bytes: bytes.clone() });
         }
+        if let Some((_, heads, knots)) = packed_records {
+            out.push(FrameBuffer { name: "pixel_heads", index: 0, offset: 0, bytes: heads });
+            out.push(FrameBuffer { name: "pixel_knots", index: 0, offset: 0, bytes: knots });
+        }
         Ok(out)
+    }
+
+    fn records_only(&self) -> bool {
+        self.records_only
     }
 
     fn stats(&self) -> crate::methods::FrameTableStats {
