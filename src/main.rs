@@ -35,6 +35,12 @@ struct Cli {
     /// add (default 1e-4).
     #[arg(long, global = true, value_name = "E")]
     cull_epsilon: Option<f64>,
+    /// Pixel records for profile lamps fixed to the camera: a lamp found at the pose relative to
+    /// the camera that it held in the frame before gets a record per pixel of its ray's
+    /// airlight, built once on the host, and is read from it after (grey media; docs/method.md,
+    /// "Pixel records for lamps fixed to the camera").
+    #[arg(long, global = true)]
+    pixel_records: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -159,13 +165,25 @@ enum Command {
         /// their instructions, tools/count_instructions.sh).
         #[arg(long)]
         no_floor: bool,
+        /// After the warm-up frames, print "bench: warm-up done" on stderr and wait SECONDS
+        /// before the timed frames: tools/count_instructions.sh turns callgrind's counting on
+        /// there, so that a build on the host in the warm-up (pixel records) is not run under
+        /// its instrumentation.
+        #[arg(long, value_name = "SECONDS", default_value_t = 0)]
+        pause_after_warmup: u64,
     },
 }
 
 fn options(cli: &Cli, no_prune: bool, method: Method) -> Result<RendererOptions> {
     // From the environment, with BRUME_VALIDATION checked: a value it does not understand is an
     // error, not "off".
-    let mut options = RendererOptions { prune: !no_prune, method, context: brume_vk::ContextOptions::from_env()?, ..Default::default() };
+    let mut options = RendererOptions {
+        prune: !no_prune,
+        method,
+        context: brume_vk::ContextOptions::from_env()?,
+        pixel_records: cli.pixel_records,
+        ..Default::default()
+    };
     if let Some(d) = &cli.device {
         options.context.device = Some(d.clone());
     }
@@ -276,10 +294,12 @@ struct BenchRun {
     per_light: usize,
     twin: Option<PathBuf>,
     no_floor: bool,
+    pause_after_warmup: u64,
 }
 
 fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
-    let BenchRun { frames, warmup, no_prune, ref method, frame_loop, against_no_cull, per_light, ref twin, no_floor } = *run;
+    let BenchRun { frames, warmup, no_prune, ref method, frame_loop, against_no_cull, per_light, ref twin, no_floor, pause_after_warmup } =
+        *run;
     let method = method.clone();
     if frames == 0 {
         bail!("--frames must be at least 1");
@@ -308,8 +328,17 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     // moved against); later frames of this still scene keep them.
     let (_, first) = renderer.render(&state)?;
     let first_stats = renderer.frame_table_stats();
+    // The frame that built pixel records (the second: the lamps held their pose), if any.
+    let mut records_built = None;
     for _ in 1..warmup {
-        renderer.render(&state)?;
+        let (_, t) = renderer.render(&state)?;
+        if let Some(s) = renderer.frame_table_stats().filter(|s| s.records_built > 0) {
+            records_built = Some((s, t.tables_ns));
+        }
+    }
+    if pause_after_warmup > 0 {
+        eprintln!("bench: warm-up done");
+        std::thread::sleep(std::time::Duration::from_secs(pause_after_warmup));
     }
     let (mut raster, mut scatter, mut floor, mut kept_build) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut cull_build = Vec::new();
@@ -363,6 +392,13 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
             first.tables_ns / 1e9,
             median(kept_build.clone()) / 1e9
         );
+    }
+    if let Some(s) = renderer.frame_table_stats().filter(|_| cli.pixel_records) {
+        let built = match records_built {
+            Some((b, ns)) => format!("{} built in {:.3} s on the host (f64), once", b.records_built, ns / 1e9),
+            None => "none built in the warm-up frames (give --warmup 2 or more)".to_string(),
+        };
+        println!("records    {} lamp(s) read from pixel records in the last frame, {} KiB; {built}", s.recorded, s.record_bytes / 1024);
     }
     if renderer.variant().cull.is_some() {
         for (k, line) in culling_summary(&renderer, &last).iter().enumerate() {
@@ -582,7 +618,19 @@ fn run(cli: &Cli) -> Result<bool> {
                     .map(|_| true)
             }
         }
-        Command::Bench { scene, frames, warmup, no_prune, method, frame_loop, against_no_cull, per_light, twin, no_floor } => {
+        Command::Bench {
+            scene,
+            frames,
+            warmup,
+            no_prune,
+            method,
+            frame_loop,
+            against_no_cull,
+            per_light,
+            twin,
+            no_floor,
+            pause_after_warmup,
+        } => {
             let run = BenchRun {
                 frames: *frames,
                 warmup: *warmup,
@@ -593,6 +641,7 @@ fn run(cli: &Cli) -> Result<bool> {
                 per_light: *per_light,
                 twin: twin.clone(),
                 no_floor: *no_floor,
+                pause_after_warmup: *pause_after_warmup,
             };
             bench(cli, scene, &run).map(|_| true)
         }

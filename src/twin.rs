@@ -1,12 +1,13 @@
-//! `brume bench PROFILE_SCENE --twin POINT_SCENE`: the three scatter times of issue 10 in one
-//! run: the profile scene with the bench's method, the same scene with `cells` (the exact walk,
-//! the baseline), and its point-light twin (the same scene with point lights where the profile
-//! lights are) with the bench's method.
+//! `brume bench PROFILE_SCENE --twin POINT_SCENE`: the scatter times of issue 10 in one run: the
+//! profile scene with the bench's method, the same scene with `cells` (the exact walk, the
+//! baseline), its point-light twin (the same scene with point lights where the profile lights
+//! are) with the bench's method, and, where the method keeps them, the profile scene read from
+//! pixel records (its lamps held still against the camera, as the ego car's headlamps are).
 //!
-//! Three separate runs leave their ratios to this project's hosts, whose speed swings by 2×
-//! within minutes (README, "Speed"). Here three renderers are built once and render one frame
-//! each in turn, round after round, the order rotating from round to round, and each ratio is
-//! the median of the rounds' ratios.
+//! Separate runs leave their ratios to this project's hosts, whose speed swings by 2× within
+//! minutes (README, "Speed"). Here the renderers are built once and render one frame each in
+//! turn, round after round, the order rotating from round to round, and each ratio is the
+//! median of the rounds' ratios.
 
 use crate::median;
 use anyhow::{bail, Context, Result};
@@ -55,19 +56,37 @@ pub fn load_twin(scene: &Scene, scene_path: &Path, twin_path: &Path) -> Result<S
 pub fn bench_twin(scene: &Scene, twin: &Scene, twin_path: &Path, options: &RendererOptions, rounds: usize) -> Result<()> {
     let cells: Method = "cells".parse().map_err(anyhow::Error::msg)?;
     let method = options.method.clone();
-    let mut renderers = [
-        (format!("{method}"), Renderer::new(scene, options)?, FrameState::of_scene(scene)),
-        ("cells".to_string(), Renderer::new(scene, &RendererOptions { method: cells, ..options.clone() })?, FrameState::of_scene(scene)),
-        (format!("twin, {method}"), Renderer::new(twin, options)?, FrameState::of_scene(twin)),
+    // Without records (whatever the bench was given), and a fourth renderer with them.
+    let plain = RendererOptions { pixel_records: false, ..options.clone() };
+    let mut renderers = vec![
+        (format!("{method}"), Renderer::new(scene, &plain)?, FrameState::of_scene(scene)),
+        ("cells".to_string(), Renderer::new(scene, &RendererOptions { method: cells, ..plain.clone() })?, FrameState::of_scene(scene)),
+        (format!("twin, {method}"), Renderer::new(twin, &plain)?, FrameState::of_scene(twin)),
     ];
-    // One frame each first: the slice tables' first build, the pipelines' first use.
+    let records = Renderer::new(scene, &RendererOptions { pixel_records: true, ..plain.clone() })?;
+    let with_records = records.keeps_pixel_records();
+    if with_records {
+        renderers.push((format!("{method}, pixel records"), records, FrameState::of_scene(scene)));
+    } else {
+        drop(records);
+    }
+    // One frame each first: the slice tables' first build, the pipelines' first use; and a
+    // second for the records, which that frame builds (the lamps held their pose).
     for (name, renderer, state) in &mut renderers {
         renderer.render(state).with_context(|| format!("--twin: the first frame of {name}"))?;
     }
-    let mut times = [Vec::new(), Vec::new(), Vec::new()];
+    let mut record_build = None;
+    if with_records {
+        let (_, renderer, state) = &mut renderers[3];
+        let (_, t) = renderer.render(state).context("--twin: the frame that builds the pixel records")?;
+        let stats = renderer.frame_table_stats().expect("profile lamps have frame tables");
+        record_build = Some((t.tables_ns, stats));
+    }
+    let n = renderers.len();
+    let mut times = vec![Vec::new(); n];
     for round in 0..rounds {
-        for k in 0..3 {
-            let which = (k + round) % 3;
+        for k in 0..n {
+            let which = (k + round) % n;
             let (name, renderer, state) = &mut renderers[which];
             let (_, t) = renderer.render(state).with_context(|| format!("--twin: a frame of {name}"))?;
             times[which].push(t.scatter_ns);
@@ -87,5 +106,16 @@ pub fn bench_twin(scene: &Scene, twin: &Scene, twin_path: &Path, options: &Rende
     println!("  {:<8} {:>9.3} ms  (the profile lights)", method.to_string(), ms(0));
     println!("  cells    {:>9.3} ms  ({:.1}× the {method} pass: median of the rounds' ratios)", ms(1), ratio(1, 0));
     println!("  twin     {:>9.3} ms  (point lights; the profile lights' {method} pass is {:.1}× it)", ms(2), ratio(0, 2));
+    if let Some((build_ns, stats)) = record_build {
+        println!(
+            "  records  {:>9.3} ms  (read from pixel records, the lamps fixed to the camera: {:.1}× the twin; {} record(s) of {} KiB \
+             built once on the host in {:.1} s)",
+            ms(3),
+            ratio(3, 2),
+            stats.recorded,
+            stats.record_bytes / 1024,
+            build_ns / 1e9
+        );
+    }
     Ok(())
 }

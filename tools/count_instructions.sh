@@ -6,6 +6,7 @@
 # project's shared hosts swing by 2x, so it shows a change of a few per cent in one run.
 #
 #   bash tools/count_instructions.sh BRUME_BINARY SCENE [brume bench options...]
+#   AFTER_WARMUP=W bash tools/count_instructions.sh ...: the 2 frames after W warm-up frames
 #
 # It prints the instructions of all shader code (raster, scatter and walk passes, the frame that
 # builds the tables and one more; the floor pass is left out: bench --no-floor), then each entry
@@ -29,11 +30,31 @@ shift 2
 [ -f "$scene" ] || { echo "error: scene $scene not found" >&2; exit 1; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-if ! valgrind --tool=callgrind --callgrind-out-file="$work/out" "$binary" bench "$scene" --frames 1 --warmup 0 --no-floor "$@" \
-    > "$work/log" 2>&1; then
-    tail -20 "$work/log" >&2
-    echo "error: brume bench failed under valgrind (its log is above)" >&2
-    exit 1
+if [ -z "${AFTER_WARMUP:-}" ]; then
+    if ! valgrind --tool=callgrind --callgrind-out-file="$work/out" "$binary" bench "$scene" --frames 1 --warmup 0 --no-floor "$@" \
+        > "$work/log" 2>&1; then
+        tail -20 "$work/log" >&2
+        echo "error: brume bench failed under valgrind (its log is above)" >&2
+        exit 1
+    fi
+else
+    # AFTER_WARMUP=W: count only the 2 frames after W warm-up frames (with --pixel-records, the
+    # records are built on the host in the second frame, which callgrind's instrumentation
+    # would slow 50-fold): counting is turned on when the bench says its warm-up is done.
+    command -v callgrind_control > /dev/null || { echo "error: callgrind_control is not installed (valgrind)" >&2; exit 1; }
+    valgrind --tool=callgrind --instr-atstart=no --callgrind-out-file="$work/out" "$binary" bench "$scene" --frames 2 \
+        --warmup "$AFTER_WARMUP" --no-floor --pause-after-warmup 30 "$@" > "$work/log" 2>&1 &
+    pid=$!
+    until grep -q "bench: warm-up done" "$work/log"; do
+        kill -0 "$pid" 2> /dev/null || { tail -20 "$work/log" >&2; echo "error: brume bench ended before its warm-up was done" >&2; exit 1; }
+        sleep 1
+    done
+    callgrind_control -i on "$pid" > /dev/null
+    if ! wait "$pid"; then
+        tail -20 "$work/log" >&2
+        echo "error: brume bench failed under valgrind (its log is above)" >&2
+        exit 1
+    fi
 fi
 callgrind_annotate --threshold=100 "$work/out" | awk '
     / \[\?\?\?\]$/ { n = $1; gsub(",", "", n); total += n }
