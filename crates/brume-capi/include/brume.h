@@ -41,6 +41,13 @@ typedef struct BrumeOpenOptions {
                                 * 1021); 0 for the default: 256, or the scene's lights if more.
                                 * A version 1 struct (12 bytes) is still accepted and gets the
                                 * default. */
+    uint32_t pixel_records;    /* since version 3: 1 for pixel records of profile lamps fixed to
+                                * the camera (the ego car's headlamps): a lamp found at the pose
+                                * relative to the camera that it held in the frame before gets a
+                                * record per pixel, built once on the host (seconds per lamp),
+                                * and is read from it after at about a point light's cost; grey
+                                * fog only. 0 (the default, and for a version 2 struct of 16
+                                * bytes): none. */
 } BrumeOpenOptions;
 
 /* Loads the scene and builds the device, tables and pipelines (standalone mode). *out is NULL

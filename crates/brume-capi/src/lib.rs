@@ -76,10 +76,15 @@ pub struct BrumeOpenOptions {
     pub frames_in_flight: u32,
     /// Version 2: the most lights a frame may have; 0 for the default, 256.
     pub light_capacity: u32,
+    /// Version 3: 1 for pixel records of profile lamps fixed to the camera
+    /// (`RendererOptions::pixel_records`), 0 (the default) for none.
+    pub pixel_records: u32,
 }
 
 /// The size of version 1 of `BrumeOpenOptions` (without `light_capacity`), still accepted.
 const OPEN_OPTIONS_V1_BYTES: usize = 12;
+/// The size of version 2 (without `pixel_records`), still accepted.
+const OPEN_OPTIONS_V2_BYTES: usize = 16;
 
 /// The host's depth-buffer convention, version 1 (its size).
 #[repr(C)]
@@ -126,6 +131,7 @@ pub struct BrumeRenderer {
     state: FrameState,
     frames_in_flight: usize,
     light_capacity: usize,
+    pixel_records: bool,
     /// Per light of `state`, the scene light it was made from (its kind, profile and intensity
     /// at a scale of 1).
     templates: Vec<usize>,
@@ -145,6 +151,7 @@ impl BrumeRenderer {
                 compositor: mode == Mode::Compositor,
                 frames_in_flight: self.frames_in_flight,
                 light_capacity: Some(self.light_capacity),
+                pixel_records: self.pixel_records,
                 ..RendererOptions::default()
             };
             *slot = Some(Renderer::new(&self.scene, &options).map_err(|e| Fail(BRUME_FAILED, e.to_string()))?);
@@ -217,8 +224,8 @@ pub unsafe extern "C" fn brume_open_with(
             return Err(invalid(format!("{f}: scene_toml_path is NULL")));
         }
         // 0: the default, resolved once the scene is loaded.
-        let (mode, frames_in_flight, light_capacity) = match options.as_ref() {
-            None => (Mode::Standalone, 2, 0),
+        let (mode, frames_in_flight, light_capacity, pixel_records) = match options.as_ref() {
+            None => (Mode::Standalone, 2, 0, false),
             Some(o) => {
                 if (o.struct_size as usize) < OPEN_OPTIONS_V1_BYTES {
                     return Err(invalid(format!(
@@ -241,13 +248,17 @@ pub unsafe extern "C" fn brume_open_with(
                     return Err(invalid(format!("{f}: options->frames_in_flight = {n} must be 1 to 4 (0 for 2)")));
                 }
                 // A version 1 client's struct ends before light_capacity.
-                let capacity =
-                    if (o.struct_size as usize) < std::mem::size_of::<BrumeOpenOptions>() { 0 } else { o.light_capacity as usize };
+                let capacity = if (o.struct_size as usize) < OPEN_OPTIONS_V2_BYTES { 0 } else { o.light_capacity as usize };
+                // A version 2 client's struct ends before pixel_records.
+                let records = if (o.struct_size as usize) < std::mem::size_of::<BrumeOpenOptions>() { 0 } else { o.pixel_records };
+                if records > 1 {
+                    return Err(invalid(format!("{f}: options->pixel_records = {records} must be 0 (off) or 1 (on)")));
+                }
                 let max = brume_render::engine::MAX_LIGHT_CAPACITY;
                 if capacity > max {
                     return Err(invalid(format!("{f}: options->light_capacity = {capacity} must be at most {max} (0 for the default)")));
                 }
-                (mode, n, capacity)
+                (mode, n, capacity, records == 1)
             }
         };
         let path = CStr::from_ptr(scene_toml_path).to_str().map_err(|_| invalid(format!("{f}: scene_toml_path is not UTF-8")))?;
@@ -261,7 +272,8 @@ pub unsafe extern "C" fn brume_open_with(
             )));
         }
         let templates = (0..scene.lights.len()).collect();
-        let mut r = BrumeRenderer { scene, state, frames_in_flight, light_capacity, templates, standalone: None, compositor: None };
+        let mut r =
+            BrumeRenderer { scene, state, frames_in_flight, light_capacity, pixel_records, templates, standalone: None, compositor: None };
         r.renderer(mode)?;
         *out = Box::into_raw(Box::new(r));
         Ok(())

@@ -16,7 +16,8 @@ fn scene_path() -> PathBuf {
 
 fn open(capacity: u32, struct_size: u32) -> (*mut BrumeRenderer, i32) {
     let path = CString::new(scene_path().to_str().unwrap()).unwrap();
-    let options = BrumeOpenOptions { struct_size, mode: BRUME_MODE_STANDALONE, frames_in_flight: 1, light_capacity: capacity };
+    let options =
+        BrumeOpenOptions { struct_size, mode: BRUME_MODE_STANDALONE, frames_in_flight: 1, light_capacity: capacity, pixel_records: 0 };
     let mut r = std::ptr::null_mut();
     let rc = unsafe { brume_open_with(path.as_ptr(), &options, &mut r) };
     (r, rc)
@@ -106,4 +107,46 @@ fn lights_added_and_removed_through_the_c_abi_match_a_renderer_built_for_them() 
     let (_, rc) = open(max as u32 + 1, v2);
     assert_eq!(rc, BRUME_INVALID_ARGUMENT);
     assert!(message().contains(&format!("at most {max}")), "{}", message());
+}
+
+/// `BrumeOpenOptions::pixel_records` (version 3): the headlamps, whose lamps hold their pose
+/// against the still camera, are read from pixel records from the second frame on (the same
+/// image as the slice tables' to their error, each bounded against the integrator in
+/// tests/profiles.rs); a value other than 0 or 1 is refused, and a version 2 struct (16 bytes)
+/// is still accepted.
+#[test]
+fn pixel_records_are_an_open_option() {
+    std::env::set_var("BRUME_VALIDATION", "1");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/scenes/headlamps.toml");
+    let path = CString::new(path.to_str().unwrap()).unwrap();
+    let open_with = |struct_size: u32, pixel_records: u32| {
+        let options = BrumeOpenOptions { struct_size, mode: BRUME_MODE_STANDALONE, frames_in_flight: 1, light_capacity: 0, pixel_records };
+        let mut r = std::ptr::null_mut();
+        let rc = unsafe { brume_open_with(path.as_ptr(), &options, &mut r) };
+        (r, rc)
+    };
+    let size = std::mem::size_of::<BrumeOpenOptions>() as u32;
+    let (r, rc) = open_with(size, 2);
+    assert!(rc == BRUME_INVALID_ARGUMENT && r.is_null() && message().contains("pixel_records = 2"), "{}", message());
+    let (w, h) = (160usize, 90usize);
+    let frames = |struct_size: u32, pixel_records: u32| {
+        let (r, rc) = open_with(struct_size, pixel_records);
+        assert_eq!(rc, BRUME_OK, "{}", message());
+        let mut rgba = vec![0f32; w * h * 4];
+        for _ in 0..3 {
+            assert_eq!(unsafe { brume_render(r, rgba.as_mut_ptr(), rgba.len()) }, BRUME_OK, "{}", message());
+        }
+        unsafe { brume_close(r) };
+        rgba
+    };
+    let (records, tables) = (frames(size, 1), frames(16, 1));
+    // Over the values above 1e-6 of the largest, as the comparisons with the integrator count.
+    let largest = tables.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    let mut worst = 0.0f64;
+    for (a, b) in records.iter().zip(&tables).filter(|(_, b)| b.abs() > 1e-6 * largest) {
+        worst = worst.max(((a - b) / b).abs() as f64);
+    }
+    println!("pixel records against the slice tables through the C ABI: max relative difference {worst:.2e}");
+    // Each method is within 7e-4 of the integrator on this scene; the two differ.
+    assert!(worst > 0.0 && worst < 1.5e-3, "{worst:e}");
 }

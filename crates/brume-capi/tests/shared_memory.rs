@@ -30,6 +30,7 @@ fn a_host_s_shared_memory_gives_the_composite_of_its_data() {
         mode: BRUME_MODE_COMPOSITOR,
         frames_in_flight: 2,
         light_capacity: 0,
+        pixel_records: 0,
     };
     let mut r = std::ptr::null_mut();
     assert_eq!(unsafe { brume_open_with(scene.as_ptr(), &options, &mut r) }, BRUME_OK, "{}", message());
