@@ -265,7 +265,11 @@ impl FrameSlot {
             let binding = &engine.frame_buffers[k];
             let end = ends[k];
             let limit = engine.ctx.limits().max_texel_buffer_elements * binding.element.format().1;
-            let fix = "render fewer profile lamps in view or a smaller image, or with --method cells, which keeps no slice tables";
+            let fix = if t.name.starts_with("pixel_") {
+                "leave out --pixel-records (RendererOptions::pixel_records), or render a smaller image or fewer lamps fixed to the camera"
+            } else {
+                "render fewer profile lamps in view or a smaller image, or with --method cells, which keeps no slice tables"
+            };
             if let Some(message) = crate::tables::texel_buffer_excess(&format!("the {} table of a frame", t.name), end, limit, fix) {
                 return Err(crate::error::Error::Other(message));
             }

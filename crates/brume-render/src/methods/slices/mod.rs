@@ -399,7 +399,7 @@ impl FrameTables for SliceTables {
             if let (Some(r), true) = (&mut self.records, grey) {
                 let build =
                     || records::build(camera, &frame.profiles[*profile].profile, light_frame, self.phase, sigma_t[0], light.position);
-                recorded[i] = r.for_lamp(PoseKey { values: key.values.clone() }, kept.is_some(), PoseKey::matches, build);
+                recorded[i] = r.for_lamp(key.clone(), kept.is_some(), PoseKey::matches, build);
             }
             // A lamp that shares another's pose and profile in this frame shares its tables.
             if let Some((_, t, packed)) = cache.iter().find(|(k, _, _)| k.matches(&key)) {
