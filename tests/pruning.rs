@@ -192,6 +192,18 @@ fn the_all_features_variant_renders_the_same_images() {
     }
 }
 
+/// The same for profile lights: the slice tables of the all-features variant are built with
+/// the scene's phase function (they were built with the first one compiled in, isotropic, and
+/// the headlamps in HG fog came out 15× too bright), and its image is within 1e-3 of the
+/// integrator.
+#[test]
+fn the_all_features_variant_renders_profile_lights() {
+    let scene = scene("headlamps.toml");
+    let mut full = Renderer::new(&scene, &RendererOptions { prune: false, ..options() }).unwrap();
+    let (_, c) = gpu_against_reference(&scene, &mut full, &FrameState::of_scene(&scene), "headlamps, all features");
+    assert_within_1e_3(&c, "headlamps, all features");
+}
+
 #[test]
 fn unrequested_layers_are_not_written() {
     let dir = temp_dir("layers");

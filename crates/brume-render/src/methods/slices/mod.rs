@@ -313,7 +313,6 @@ impl PackedFloats {
 /// each lamp kept by pose: a lamp fixed to the camera (the ego car's headlamps) is built once,
 /// wherever it lies in a frame's list of lights.
 pub struct SliceTables {
-    phase: Phase,
     cache: Vec<(PoseKey, std::sync::Arc<LampTables>, PackedFloats)>,
     /// The last frame's packed buffers and the lamps' floats in each, so that a buffer whose
     /// lamps are all kept is not packed (nor written to the device) again.
@@ -336,7 +335,6 @@ pub const MAX_FLOAT_BUFFERS: u32 = 16;
 
 pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
     Box::new(SliceTables {
-        phase: inputs.phases[0],
         cache: Vec::new(),
         packed: Vec::new(),
         stats: Default::default(),
@@ -367,6 +365,9 @@ impl FrameTables for SliceTables {
     }
 
     fn prepare(&mut self, frame: &FrameInputs) -> crate::error::Result<Vec<FrameBuffer>> {
+        // The scene's phase function (a frame's is the renderer's: Renderer::check_state), not
+        // the first compiled in, which the all-features variant (--no-prune) lists as isotropic.
+        let phase = frame.medium.phase;
         let camera = frame.camera;
         let sigma_t = frame.medium.extinction;
         let mut built = 0;
@@ -398,7 +399,7 @@ impl FrameTables for SliceTables {
             let grey = sigma_t[0] == sigma_t[1] && sigma_t[1] == sigma_t[2];
             if let (Some(r), true) = (&mut self.records, grey) {
                 let build =
-                    || records::build(camera, &frame.profiles[*profile].profile, light_frame, self.phase, sigma_t[0], light.position);
+                    || records::build(camera, &frame.profiles[*profile].profile, light_frame, phase, sigma_t[0], light.position);
                 recorded[i] = r.for_lamp(key.clone(), kept.is_some(), PoseKey::matches, build);
             }
             // A lamp that shares another's pose and profile in this frame shares its tables.
@@ -413,7 +414,7 @@ impl FrameTables for SliceTables {
                     let t = std::sync::Arc::new(build_lamp(
                         &frame.profiles[*profile].profile,
                         light_frame,
-                        &self.phase,
+                        &phase,
                         sigma_t,
                         camera.eye,
                         light.position,
