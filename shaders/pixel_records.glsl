@@ -27,8 +27,9 @@ RecordLamp record_lamp(int i) {
 }
 
 // G at psi on the pixel's ray. The last knot at or below psi is found by a binary search of
-// fixed steps (the lamp's record_steps, halved to 1); a ray without light has no knots, and
-// reads the two zero knots that end pixel_knots.
+// fixed steps (the lamp's record_steps, halved to 1). A ray without light has no knots: it reads
+// two knots that are not its own (the next ray's, or the two zero knots that end pixel_knots)
+// and gives 0.
 float pixel_record_read(RecordLamp r, uint pixel, float psi) {
     uint first = texelFetch(pixel_heads, int(r.heads + 2u * pixel)).x;
     uint count = texelFetch(pixel_heads, int(r.heads + 2u * pixel + 1u)).x;
@@ -42,7 +43,8 @@ float pixel_record_read(RecordLamp r, uint pixel, float psi) {
     float h = b.x - a.x;
     float t = h > 0.0 ? clamp((psi - a.x) / h, 0.0, 1.0) : 1.0;
     float h00 = (2.0 * t - 3.0) * t * t + 1.0, h10 = ((t - 2.0) * t + 1.0) * t, h01 = (3.0 - 2.0 * t) * t * t, h11 = (t - 1.0) * t * t;
-    return h00 * a.y + h10 * h * a.w + h01 * b.y + h11 * h * b.z;
+    float g = h00 * a.y + h10 * h * a.w + h01 * b.y + h11 * h * b.z;
+    return count > 0u ? g : 0.0;
 }
 
 // The airlight of profile light i, which has a record, along the ray eye + u v (v unit), u in

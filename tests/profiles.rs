@@ -287,6 +287,18 @@ fn one_renderer_follows_moving_and_turning_headlamps() {
     assert!(err.contains("light[1]") && err.contains("shader code was left out"), "{err}");
 }
 
+/// The scene's state with the camera and its lamps driven 2.5 m along -z for each `step`: the
+/// lamps hold their pose against the camera (the ego car's headlamps).
+fn driven(scene: &brume_render::Scene, step: usize) -> FrameState {
+    let mut state = FrameState::of_scene(scene);
+    for light in &mut state.lights {
+        light.position[2] -= 2.5 * step as f64;
+    }
+    state.camera.position[2] -= 2.5 * step as f64;
+    state.camera.look_at[2] -= 2.5 * step as f64;
+    state
+}
+
 /// The ego car's headlamps move with the camera: their slice tables are built on the first frame
 /// and kept after it, and the kept tables still give the integrator's image.
 #[test]
@@ -294,12 +306,7 @@ fn camera_fixed_headlamps_keep_their_slice_tables() {
     let scene = scene("headlamps.toml");
     let mut renderer = Renderer::new(&scene, &options()).expect("renderer");
     for step in 0..3 {
-        let mut state = FrameState::of_scene(&scene);
-        for light in &mut state.lights {
-            light.position[2] -= 2.5 * step as f64;
-        }
-        state.camera.position[2] -= 2.5 * step as f64;
-        state.camera.look_at[2] -= 2.5 * step as f64;
+        let state = driven(&scene, step);
         if step < 2 {
             renderer.render(&state).expect("frame");
         } else {
@@ -315,19 +322,14 @@ fn camera_fixed_headlamps_keep_their_slice_tables() {
 /// Pixel records (`RendererOptions::pixel_records`): the ego car's two low beams ride with a
 /// camera that drives 2.5 m a frame over three frames. The first frame reads the slice tables;
 /// the second finds the lamps where they were relative to the camera, builds each one's record
-/// and reads it; the third keeps the records. Every frame against the integrator, and the
-/// frames read from records with the scatter pass's variant that has no slice code.
+/// and reads it; the third keeps the records. Every frame against the integrator; the frames
+/// whose lamps are all read from records run the scatter pass's variant without slice code.
 #[test]
 fn lamps_fixed_to_a_moving_camera_are_read_from_their_pixel_records() {
     let scene = scene("headlamps.toml");
     let mut renderer = Renderer::new(&scene, &RendererOptions { pixel_records: true, ..options() }).expect("renderer");
     for step in 0..3 {
-        let mut state = FrameState::of_scene(&scene);
-        for light in &mut state.lights {
-            light.position[2] -= 2.5 * step as f64;
-        }
-        state.camera.position[2] -= 2.5 * step as f64;
-        state.camera.look_at[2] -= 2.5 * step as f64;
+        let state = driven(&scene, step);
         let label = format!("records, frame {step}");
         let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, &label);
         assert_within_1e_3(&c, &label);

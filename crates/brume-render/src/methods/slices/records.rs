@@ -318,7 +318,8 @@ pub struct Records<K> {
     pub built: usize,
 }
 
-/// The two zero knots that end `pixel_knots`, which a ray without light reads.
+/// The two zero knots that end `pixel_knots`: a ray without light (no knots of its own, its
+/// first at the next ray's) reads two knots in the buffer, whichever ray's, and gives 0.
 const END_KNOTS: usize = 2;
 
 impl<K> Records<K> {
