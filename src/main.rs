@@ -37,8 +37,9 @@ struct Cli {
     cull_epsilon: Option<f64>,
     /// Pixel records for profile lamps fixed to the camera: a lamp found at the pose relative to
     /// the camera that it held in the frame before gets a record per pixel of its ray's
-    /// airlight, built once on the host, and is read from it after (grey media; docs/method.md,
-    /// "Pixel records for lamps fixed to the camera").
+    /// airlight, built once on the host in the background (the slice tables serve it
+    /// meanwhile), and is read from it after (grey media; docs/method.md, "Pixel records for
+    /// lamps fixed to the camera").
     #[arg(long, global = true)]
     pixel_records: bool,
     #[command(subcommand)]
@@ -328,13 +329,14 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     // moved against); later frames of this still scene keep them.
     let (_, first) = renderer.render(&state)?;
     let first_stats = renderer.frame_table_stats();
-    // The frame that built pixel records (the second: the lamps held their pose), if any.
-    let mut records_built = None;
     for _ in 1..warmup {
-        let (_, t) = renderer.render(&state)?;
-        if let Some(s) = renderer.frame_table_stats().filter(|s| s.records_built > 0) {
-            records_built = Some((s, t.tables_ns));
-        }
+        renderer.render(&state)?;
+    }
+    // The second frame started the pixel records (the lamps held their pose): the timed frames
+    // read them.
+    let mut records_built = None;
+    if cli.pixel_records {
+        renderer.wait_for_pixel_records();
     }
     if pause_after_warmup > 0 {
         eprintln!("bench: warm-up done");
@@ -352,6 +354,9 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
         cull_build.push(t.cull_ns);
         raster.push(t.raster_ns);
         scatter.push(t.scatter_ns);
+        if let Some(s) = renderer.frame_table_stats().filter(|s| s.records_built > 0) {
+            records_built = Some(s);
+        }
         kept_build.push(t.tables_ns);
         if let Some((f, host)) = if no_floor { None } else { renderer.floor_pass_times()? } {
             floor.push(f);
@@ -395,8 +400,10 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     }
     if let Some(s) = renderer.frame_table_stats().filter(|_| cli.pixel_records) {
         let built = match records_built {
-            Some((b, ns)) => format!("{} built in {:.3} s on the host (f64), once", b.records_built, ns / 1e9),
-            None => "none built in the warm-up frames (give --warmup 2 or more)".to_string(),
+            Some(b) => {
+                format!("{} built at once in the background on the host (f64), once, in {:.3} s", b.records_built, b.record_build_seconds)
+            }
+            None => "none built (give --warmup 2 or more: the second frame starts them)".to_string(),
         };
         println!("records    {} lamp(s) read from pixel records in the last frame, {} KiB; {built}", s.recorded, s.record_bytes / 1024);
     }

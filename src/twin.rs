@@ -78,9 +78,11 @@ pub fn bench_twin(scene: &Scene, twin: &Scene, twin_path: &Path, options: &Rende
     let mut record_build = None;
     if with_records {
         let (_, renderer, state) = &mut renderers[3];
-        let (_, t) = renderer.render(state).context("--twin: the frame that builds the pixel records")?;
+        renderer.render(state).context("--twin: the frame that starts the pixel records")?;
+        renderer.wait_for_pixel_records();
+        renderer.render(state).context("--twin: the first frame read from pixel records")?;
         let stats = renderer.frame_table_stats().expect("profile lamps have frame tables");
-        record_build = Some((t.tables_ns, stats));
+        record_build = Some(stats);
     }
     let n = renderers.len();
     let mut times = vec![Vec::new(); n];
@@ -106,15 +108,15 @@ pub fn bench_twin(scene: &Scene, twin: &Scene, twin_path: &Path, options: &Rende
     println!("  {:<8} {:>9.3} ms  (the profile lights)", method.to_string(), ms(0));
     println!("  cells    {:>9.3} ms  ({:.1}× the {method} pass: median of the rounds' ratios)", ms(1), ratio(1, 0));
     println!("  twin     {:>9.3} ms  (point lights; the profile lights' {method} pass is {:.1}× it)", ms(2), ratio(0, 2));
-    if let Some((build_ns, stats)) = record_build {
+    if let Some(stats) = record_build {
         println!(
             "  records  {:>9.3} ms  (read from pixel records, the lamps fixed to the camera: {:.1}× the twin; {} record(s) of {} KiB \
-             built once on the host in {:.1} s)",
+             built at once in the background on the host, once, in {:.1} s)",
             ms(3),
             ratio(3, 2),
             stats.recorded,
             stats.record_bytes / 1024,
-            build_ns / 1e9
+            stats.record_build_seconds
         );
     }
     Ok(())

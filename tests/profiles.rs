@@ -320,22 +320,27 @@ fn camera_fixed_headlamps_keep_their_slice_tables() {
 }
 
 /// Pixel records (`RendererOptions::pixel_records`): the ego car's two low beams ride with a
-/// camera that drives 2.5 m a frame over three frames. The first frame reads the slice tables;
-/// the second finds the lamps where they were relative to the camera, builds each one's record
-/// and reads it; the third keeps the records. Every frame against the integrator; the frames
-/// whose lamps are all read from records run the scatter pass's variant without slice code.
+/// camera that drives 2.5 m a frame over four frames. The first frame reads the slice tables;
+/// the second finds the lamps where they were relative to the camera and starts each one's
+/// record in the background, reading the tables still; the test then waits for the builds
+/// (`Renderer::wait_for_pixel_records`), and the third and fourth frames read the records.
+/// Every frame against the integrator; the frames whose lamps are all read from records run the
+/// scatter pass's variant without slice code.
 #[test]
 fn lamps_fixed_to_a_moving_camera_are_read_from_their_pixel_records() {
     let scene = scene("headlamps.toml");
     let mut renderer = Renderer::new(&scene, &RendererOptions { pixel_records: true, ..options() }).expect("renderer");
-    for step in 0..3 {
+    for step in 0..4 {
         let state = driven(&scene, step);
         let label = format!("records, frame {step}");
         let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, &label);
         assert_within_1e_3(&c, &label);
         let stats = renderer.frame_table_stats().expect("profile lights have per-frame tables");
-        let (recorded, built) = [(0, 0), (2, 2), (2, 0)][step];
-        assert_eq!((stats.recorded, stats.records_built), (recorded, built), "{label}: {stats:?}");
+        let (recorded, built, pending) = [(0, 0, 0), (0, 0, 2), (2, 2, 0), (2, 0, 0)][step];
+        assert_eq!((stats.recorded, stats.records_built, stats.records_pending), (recorded, built, pending), "{label}: {stats:?}");
+        if step == 1 {
+            renderer.wait_for_pixel_records();
+        }
         eprintln!("{label}: {} bytes of records; max relative error {:.3e}", stats.record_bytes, max_of(&c, "RGB"));
     }
 }
@@ -345,9 +350,10 @@ fn lamps_fixed_to_a_moving_camera_are_read_from_their_pixel_records() {
 /// away, one 2 cm from the eye), the floodlight (a type B web), the demo scene (street lights
 /// and headlamps, point lights beside them), and the small scenes that property tests found
 /// hard for the slice tables (`found/`: dense fog behind the eye, coarse webs, the antipode in
-/// view; not the 1280×720 horizon cone). The camera is still, so every lamp holds its pose and
-/// the second frame reads them all from records, with the scatter pass's variant that has no
-/// slice code; that frame against the integrator, in every layer that has samples. The sharp
+/// view; not the 1280×720 horizon cone). The camera is still, so every lamp holds its pose: the
+/// second frame starts their records, and after the test waits for them the third reads them
+/// all from records, with the scatter pass's variant that has no slice code; that frame
+/// against the integrator, in every layer that has samples. The sharp
 /// spot's airlight layer is held to the bound of `sharp_edged_spot_matches_the_integrator`
 /// (1.5e-3: its one road pixel where f32 depth is the limit).
 #[test]
@@ -362,6 +368,8 @@ fn profile_scenes_read_from_pixel_records_match_the_integrator() {
         let mut renderer = Renderer::new(&scene, &RendererOptions { pixel_records: true, ..options() }).expect("renderer");
         let state = FrameState::of_scene(&scene);
         renderer.render(&state).expect("the first frame");
+        renderer.render(&state).expect("the frame that starts the records");
+        renderer.wait_for_pixel_records();
         let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, &format!("{name}, records"));
         let stats = renderer.frame_table_stats().expect("profile lights have per-frame tables");
         let lamps = state.lights.iter().filter(|l| matches!(l.emitter, Emitter::Profile { .. })).count();

@@ -46,10 +46,11 @@ pub struct RendererOptions {
     pub walk_items: Option<u64>,
     /// Pixel records for profile lamps fixed to the camera (off by default): a lamp at the same
     /// pose relative to the camera as in the frame before gets, once, a record per pixel of its
-    /// ray's airlight, built on the host (seconds per lamp at 320×180 on two cores; about 16
-    /// times that at 1280×720), and is read from it from then on at a fraction of the slice
-    /// tables' cost (`methods/slices/records.rs`; docs/method.md, "Pixel records for lamps
-    /// fixed to the camera"). Grey media only (the record holds one channel).
+    /// ray's airlight, built on the host in the background (seconds per lamp at 320×180 on two
+    /// cores; about 16 times that at 1280×720; the slice tables serve it meanwhile, and
+    /// `Renderer::wait_for_pixel_records` waits), and is read from it from then on at a
+    /// fraction of the slice tables' cost (`methods/slices/records.rs`; docs/method.md, "Pixel
+    /// records for lamps fixed to the camera"). Grey media only (the record holds one channel).
     pub pixel_records: bool,
 }
 

@@ -212,6 +212,14 @@ impl Renderer {
         self.engine.table_bytes
     }
 
+    /// Waits for the pixel records being built in the background (`RendererOptions::pixel_records`),
+    /// so that the next frame reads their lamps from them; a frame does not wait for them.
+    pub fn wait_for_pixel_records(&mut self) {
+        if let Some(t) = &mut self.frame_tables {
+            t.wait_for_background_builds();
+        }
+    }
+
     /// Whether it keeps pixel records of profile lamps fixed to the camera
     /// (`RendererOptions::pixel_records`, where the method and scene have them).
     pub fn keeps_pixel_records(&self) -> bool {

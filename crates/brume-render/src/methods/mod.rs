@@ -159,6 +159,9 @@ pub trait FrameTables: Send {
     fn records_only(&self) -> bool {
         false
     }
+    /// Waits for what it builds in the background (pixel records), so that the next frame has
+    /// it.
+    fn wait_for_background_builds(&mut self) {}
 }
 
 /// What a method's last per-frame build made.
@@ -172,9 +175,13 @@ pub struct FrameTableStats {
     pub bytes: usize,
     /// Lamps left without tables: no pixel of the frame may evaluate them (culling).
     pub skipped: usize,
-    /// Lamps read from pixel records this frame, records built for it, and their bytes.
+    /// Lamps read from pixel records this frame; records whose build (in the background)
+    /// finished since the frame before, and the longest of those builds' seconds (they run at
+    /// once, sharing the host's cores); builds still running; the bytes of this frame's records.
     pub recorded: usize,
     pub records_built: usize,
+    pub record_build_seconds: f64,
+    pub records_pending: usize,
     pub record_bytes: usize,
 }
 

@@ -375,9 +375,6 @@ impl FrameTables for SliceTables {
         let mut tables: Vec<Option<(std::sync::Arc<LampTables>, PackedFloats)>> = Vec::with_capacity(frame.lights.len());
         // Per light: its pixel record this frame, where it has one.
         let mut recorded: Vec<Option<std::sync::Arc<records::PixelRecord>>> = vec![None; frame.lights.len()];
-        if let Some(r) = &mut self.records {
-            r.built = 0;
-        }
         let mut skipped = 0;
         for (i, light) in frame.lights.iter().enumerate() {
             let Emitter::Profile { profile, frame: light_frame } = &light.emitter else {
@@ -394,13 +391,19 @@ impl FrameTables for SliceTables {
             // The last frame's tables of a lamp at this pose, wherever it was in the list.
             let kept = self.cache.iter().find(|(k, _, _)| k.matches(&key)).map(|(_, t, p)| (t.clone(), p.clone()));
             // A lamp at the pose (relative to the camera) it held in the last frame is fixed to
-            // the camera: its pixel record is built now, once, in a grey medium
+            // the camera: its pixel record is built, once, in the background, in a grey medium
             // (records.rs; the record holds one channel).
             let grey = sigma_t[0] == sigma_t[1] && sigma_t[1] == sigma_t[2];
             if let (Some(r), true) = (&mut self.records, grey) {
-                let build =
-                    || records::build(camera, &frame.profiles[*profile].profile, light_frame, phase, sigma_t[0], light.position);
-                recorded[i] = r.for_lamp(key.clone(), kept.is_some(), PoseKey::matches, build);
+                let inputs = || records::RecordInputs {
+                    camera: *camera,
+                    profile: frame.profiles[*profile].profile.clone(),
+                    frame: *light_frame,
+                    phase,
+                    sigma_t: sigma_t[0],
+                    lamp: light.position,
+                };
+                recorded[i] = r.for_lamp(key.clone(), kept.is_some(), PoseKey::matches, inputs);
             }
             // A lamp that shares another's pose and profile in this frame shares its tables.
             if let Some((_, t, packed)) = cache.iter().find(|(k, _, _)| k.matches(&key)) {
@@ -438,6 +441,7 @@ impl FrameTables for SliceTables {
             r.end_frame();
             r.pack(&recorded)
         });
+        let (records_built, record_build_seconds) = self.records.as_mut().map_or((0, 0.0), |r| r.take_built());
         let mut uints: Vec<u32> = Vec::new();
         for (i, entry) in tables.iter().enumerate() {
             let Some((t, packed)) = entry else { continue };
@@ -501,7 +505,9 @@ impl FrameTables for SliceTables {
             bytes: self.cache.iter().map(|(_, t, _)| t.bytes()).sum(),
             skipped,
             recorded: recorded.iter().filter(|r| r.is_some()).count(),
-            records_built: self.records.as_ref().map_or(0, |r| r.built),
+            records_built,
+            record_build_seconds,
+            records_pending: self.records.as_ref().map_or(0, |r| r.pending()),
             record_bytes: self.records.as_ref().map_or(0, |r| r.bytes()),
         };
         // The scatter pass may leave the slices' code out where every lamp with tables this
@@ -526,6 +532,12 @@ impl FrameTables for SliceTables {
 
     fn records_only(&self) -> bool {
         self.records_only
+    }
+
+    fn wait_for_background_builds(&mut self) {
+        if let Some(r) = &mut self.records {
+            r.wait();
+        }
     }
 
     fn stats(&self) -> crate::methods::FrameTableStats {

@@ -5,11 +5,12 @@
 //! two knots around it (`shaders/pixel_records.glsl`), in place of the slice tables' pieces,
 //! crossings and end cells (docs/method.md, "Pixel records for lamps fixed to the camera").
 //!
-//! Built here in f64, once per pose: the ray is walked through the web as the integrator and
-//! the shader's cell walk cut it (the web's lines, the medium's scales, at most 0.1 rad),
-//! each piece by 3-point Gauss–Legendre, halved while the cubic across it misreads its middle;
-//! then knots are kept greedily, a stretch growing while the cubic through its two ends reads
-//! the running integral at every piece end and middle inside it to `TOLERANCE`.
+//! Built here in f64, once per pose, on a thread of its own (`Records`: no frame waits for it;
+//! the slice tables serve the lamp until it is done). The ray is walked through the web as the
+//! integrator and the shader's cell walk cut it (the web's lines, the medium's scales, at most
+//! 0.1 rad), each piece by 3-point Gauss–Legendre, halved while the cubic across it misreads
+//! its middle; then knots are kept greedily, a stretch growing while the cubic through its two
+//! ends reads the running integral at every piece end and middle inside it to `TOLERANCE`.
 
 use crate::camera::CameraBasis;
 use crate::methods::slices::build::kernel;
@@ -18,6 +19,7 @@ use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, sub, Vec3};
 use brume_tables::Phase;
 use rayon::prelude::*;
 use std::f64::consts::PI;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 /// The most the cubic between two knots may be off the walked running integral, relative to
@@ -268,6 +270,8 @@ pub struct PixelRecord {
     pub knots: Vec<[f32; 4]>,
     /// The most knots of one pixel.
     pub max_count: u32,
+    /// How long its build took (host wall clock).
+    pub build_seconds: f64,
 }
 
 impl PixelRecord {
@@ -279,10 +283,28 @@ impl PixelRecord {
 /// The records of the lamp at `lamp` (its profile oriented by `frame`) for every pixel of
 /// `camera`, in a grey medium of extinction `sigma_t`.
 pub fn build(camera: &CameraBasis, profile: &Profile, frame: &LightFrame, phase: Phase, sigma_t: f64, lamp: Vec3) -> PixelRecord {
+    build_unless(camera, profile, frame, phase, sigma_t, lamp, &AtomicBool::new(false))
+}
+
+/// The same, given up early (an empty record) once `cancel` is set: a build in the background
+/// whose lamp has left its pose.
+fn build_unless(
+    camera: &CameraBasis,
+    profile: &Profile,
+    frame: &LightFrame,
+    phase: Phase,
+    sigma_t: f64,
+    lamp: Vec3,
+    cancel: &AtomicBool,
+) -> PixelRecord {
+    let start = std::time::Instant::now();
     let pixels = camera.width as usize * camera.height as usize;
     let rays: Vec<Vec<Knot>> = (0..pixels)
         .into_par_iter()
         .map(|p| {
+            if cancel.load(Ordering::Relaxed) {
+                return Vec::new();
+            }
             let (i, j) = ((p % camera.width as usize) as u32, (p / camera.width as usize) as u32);
             let v = normalize(camera.ray(i, j));
             let knots = RayFromLamp::new(profile, frame, phase, sigma_t, camera.eye, lamp, v).knots();
@@ -302,7 +324,26 @@ pub fn build(camera: &CameraBasis, profile: &Profile, frame: &LightFrame, phase:
         max_count = max_count.max(ray.len() as u32);
         knots.extend(ray.iter().map(|k| [k.psi as f32, k.g as f32, k.left as f32, k.right as f32]));
     }
-    PixelRecord { heads, knots, max_count }
+    PixelRecord { heads, knots, max_count, build_seconds: start.elapsed().as_secs_f64() }
+}
+
+/// What a lamp's record is built from, owned, for a build on another thread.
+pub struct RecordInputs {
+    pub camera: CameraBasis,
+    pub profile: Arc<Profile>,
+    pub frame: LightFrame,
+    pub phase: Phase,
+    pub sigma_t: f64,
+    pub lamp: Vec3,
+}
+
+/// A record being built on a thread of its own.
+struct Pending<K> {
+    key: K,
+    handle: std::thread::JoinHandle<PixelRecord>,
+    cancel: Arc<AtomicBool>,
+    /// Whether this frame asked for it (one not asked for is given up at the frame's end).
+    asked: bool,
 }
 
 /// The records of a renderer's lamps fixed to the camera, kept by pose from frame to frame,
@@ -311,50 +352,121 @@ pub struct Records<K> {
     /// This frame's records by pose (the last frame's while a frame is prepared).
     cache: Vec<(K, Arc<PixelRecord>)>,
     next: Vec<(K, Arc<PixelRecord>)>,
+    /// Records being built in the background, by pose: the slice tables serve their lamps
+    /// until they are done (`for_lamp`), so no frame waits seconds for one.
+    pending: Vec<Pending<K>>,
     /// The last packed set (its records' Arcs, so that an address is never a freed record's),
     /// and its two buffers: not packed, nor written to the device, again while it is the same.
     packed: Option<(Vec<Arc<PixelRecord>>, Arc<Vec<u8>>, Arc<Vec<u8>>)>,
-    /// Records built by the last frame.
-    pub built: usize,
+    /// Builds finished since the last frame's count (`take_built`), and the longest's seconds.
+    built: usize,
+    build_seconds: f64,
+}
+
+impl<K> Drop for Records<K> {
+    /// Builds still running are given up and waited for (each stops within a pixel's walk), so
+    /// that none outlives the renderer.
+    fn drop(&mut self) {
+        for p in &self.pending {
+            p.cancel.store(true, Ordering::Relaxed);
+        }
+        for p in self.pending.drain(..) {
+            let _ = p.handle.join();
+        }
+    }
 }
 
 /// The two zero knots that end `pixel_knots`: a ray without light (no knots of its own, its
 /// first at the next ray's) reads two knots in the buffer, whichever ray's, and gives 0.
 const END_KNOTS: usize = 2;
 
-impl<K> Records<K> {
+impl<K: Clone> Records<K> {
     pub fn new() -> Records<K> {
-        Records { cache: Vec::new(), next: Vec::new(), packed: None, built: 0 }
+        Records { cache: Vec::new(), next: Vec::new(), pending: Vec::new(), packed: None, built: 0, build_seconds: 0.0 }
     }
 
-    /// The record of the lamp at pose `key` for this frame: kept from the last frame, or one
-    /// this frame already has, or built now where `fixed` (the lamp held this pose relative to
-    /// the camera in the last frame too); `None` otherwise.
+    /// The record of the lamp at pose `key` for this frame: kept from the last frame, one this
+    /// frame already has, or one whose build in the background has finished. Where the lamp is
+    /// `fixed` (it held this pose against the camera in the last frame too) and has none, its
+    /// build starts on a thread of its own; until it is done the lamp has no record (`None`:
+    /// the slice tables serve it).
     pub fn for_lamp(
         &mut self,
         key: K,
         fixed: bool,
         matches: impl Fn(&K, &K) -> bool,
-        build: impl FnOnce() -> PixelRecord,
+        inputs: impl FnOnce() -> RecordInputs,
     ) -> Option<Arc<PixelRecord>> {
-        let found = self.next.iter().chain(&self.cache).find(|(k, _)| matches(k, &key)).map(|(_, r)| r.clone());
-        let record = match found {
-            Some(r) => r,
-            None if fixed => {
-                self.built += 1;
-                Arc::new(build())
+        if let Some(r) = self.next.iter().chain(&self.cache).find(|(k, _)| matches(k, &key)).map(|(_, r)| r.clone()) {
+            if !self.next.iter().any(|(k, _)| matches(k, &key)) {
+                self.next.push((key, r.clone()));
             }
-            None => return None,
-        };
-        if !self.next.iter().any(|(k, _)| matches(k, &key)) {
-            self.next.push((key, record.clone()));
+            return Some(r);
         }
-        Some(record)
+        if let Some(at) = self.pending.iter().position(|p| matches(&p.key, &key)) {
+            if !self.pending[at].handle.is_finished() {
+                self.pending[at].asked = true;
+                return None;
+            }
+            let done = self.pending.swap_remove(at);
+            let record = self.finished(done);
+            self.next.push((key, record.clone()));
+            return Some(record);
+        }
+        if fixed {
+            let inputs = inputs();
+            let cancel = Arc::new(AtomicBool::new(false));
+            let flag = cancel.clone();
+            let handle = std::thread::spawn(move || {
+                let i = inputs;
+                build_unless(&i.camera, &i.profile, &i.frame, i.phase, i.sigma_t, i.lamp, &flag)
+            });
+            self.pending.push(Pending { key, handle, cancel, asked: true });
+        }
+        None
     }
 
-    /// Ends the frame's requests: the records not asked for are dropped.
+    /// Ends the frame's requests: the records not asked for are dropped, and the builds not
+    /// asked for are given up.
     pub fn end_frame(&mut self) {
         self.cache = std::mem::take(&mut self.next);
+        for p in self.pending.iter().filter(|p| !p.asked) {
+            p.cancel.store(true, Ordering::Relaxed);
+        }
+        self.pending.retain(|p| p.asked);
+        for p in &mut self.pending {
+            p.asked = false;
+        }
+    }
+
+    /// Waits for the builds in the background: the next frame reads their lamps from them.
+    pub fn wait(&mut self) {
+        for p in std::mem::take(&mut self.pending) {
+            let key = p.key.clone();
+            let record = self.finished(p);
+            self.cache.push((key, record));
+        }
+    }
+
+    /// A finished build's record, counted.
+    fn finished(&mut self, p: Pending<K>) -> Arc<PixelRecord> {
+        let record = p.handle.join().expect("a pixel record's build does not panic");
+        self.built += 1;
+        self.build_seconds = self.build_seconds.max(record.build_seconds);
+        Arc::new(record)
+    }
+
+    /// The builds finished since the last call, and the longest's seconds (they run at once,
+    /// sharing the host's cores).
+    pub fn take_built(&mut self) -> (usize, f64) {
+        let out = (self.built, self.build_seconds);
+        (self.built, self.build_seconds) = (0, 0.0);
+        out
+    }
+
+    /// Builds still running.
+    pub fn pending(&self) -> usize {
+        self.pending.len()
     }
 
     /// The bytes of this frame's records.
