@@ -44,8 +44,9 @@ typedef struct BrumeOpenOptions {
     uint32_t pixel_records;    /* since version 3: 1 for pixel records of profile lamps fixed to
                                 * the camera (the ego car's headlamps): a lamp found at the pose
                                 * relative to the camera that it held in the frame before gets a
-                                * record per pixel, built once on the host (seconds per lamp),
-                                * and is read from it after at about a point light's cost; grey
+                                * record per pixel, built once on the host in the background
+                                * (seconds per lamp; brume_wait_pixel_records waits), and is
+                                * read from it after at about a point light's cost; grey
                                 * fog only. 0 (the default, and for a version 2 struct of 16
                                 * bytes): none. */
 } BrumeOpenOptions;
@@ -148,6 +149,12 @@ int32_t brume_import_host_memory(BrumeRenderer *r, const BrumeHostMemory *memory
 int32_t brume_submit_composite_shared(BrumeRenderer *r, uint32_t id, uint64_t *ticket);
 /* Waits for a frame without copying it anywhere. */
 int32_t brume_wait(BrumeRenderer *r, uint64_t ticket);
+
+/* Waits for the pixel records being built in the background (BrumeOpenOptions::pixel_records),
+ * so that the next frame reads their lamps from them. A frame never waits for them itself: a
+ * lamp is read from the slice tables until its record is done (seconds after the second frame
+ * that finds it at the same pose against the camera). */
+int32_t brume_wait_pixel_records(BrumeRenderer *r);
 
 #ifdef __cplusplus
 }

@@ -893,3 +893,20 @@ pub unsafe extern "C" fn brume_wait(r: *mut BrumeRenderer, ticket: u64) -> i32 {
         check_validation(renderer, f)
     })
 }
+
+/// Waits for the pixel records being built in the background (`BrumeOpenOptions::pixel_records`)
+/// of both pipelines, so that the next frame reads their lamps from them. A frame never waits
+/// for them itself: until a record is done its lamp is read from the slice tables.
+///
+/// # Safety
+/// `r` valid.
+#[no_mangle]
+pub unsafe extern "C" fn brume_wait_pixel_records(r: *mut BrumeRenderer) -> i32 {
+    guard(|| {
+        let r = renderer_mut(r, "brume_wait_pixel_records")?;
+        for renderer in [&mut r.standalone, &mut r.compositor].into_iter().flatten() {
+            renderer.wait_for_pixel_records();
+        }
+        Ok(())
+    })
+}

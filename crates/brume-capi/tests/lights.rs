@@ -110,7 +110,8 @@ fn lights_added_and_removed_through_the_c_abi_match_a_renderer_built_for_them() 
 }
 
 /// `BrumeOpenOptions::pixel_records` (version 3): the headlamps, whose lamps hold their pose
-/// against the still camera, are read from pixel records from the second frame on (the same
+/// against the still camera, start their pixel records in the second frame, and after
+/// `brume_wait_pixel_records` the third is read from them (the same
 /// image as the slice tables' to their error, each bounded against the integrator in
 /// tests/profiles.rs); a value other than 0 or 1 is refused, and a version 2 struct (16 bytes)
 /// is still accepted.
@@ -128,13 +129,18 @@ fn pixel_records_are_an_open_option() {
     let size = std::mem::size_of::<BrumeOpenOptions>() as u32;
     let (r, rc) = open_with(size, 2);
     assert!(rc == BRUME_INVALID_ARGUMENT && r.is_null() && message().contains("pixel_records = 2"), "{}", message());
+    assert_eq!(unsafe { brume_wait_pixel_records(std::ptr::null_mut()) }, BRUME_INVALID_ARGUMENT);
     let (w, h) = (160usize, 90usize);
     let frames = |struct_size: u32, pixel_records: u32| {
         let (r, rc) = open_with(struct_size, pixel_records);
         assert_eq!(rc, BRUME_OK, "{}", message());
         let mut rgba = vec![0f32; w * h * 4];
-        for _ in 0..3 {
+        for frame in 0..3 {
             assert_eq!(unsafe { brume_render(r, rgba.as_mut_ptr(), rgba.len()) }, BRUME_OK, "{}", message());
+            // The second frame starts the records (a version 2 struct asks for none).
+            if frame == 1 {
+                assert_eq!(unsafe { brume_wait_pixel_records(r) }, BRUME_OK, "{}", message());
+            }
         }
         unsafe { brume_close(r) };
         rgba
