@@ -99,6 +99,64 @@ pub fn kernel_end(gamma: f64, c: f64) -> f64 {
     2.0 * (a * s + NEGLIGIBLE_LOG * (1.0 + cos)).atan2(a * (1.0 + cos)) - gamma
 }
 
+/// 3-point Gauss–Legendre on [0, 1]: the walks' rule on each piece (the shader's CELL_GL).
+pub const GL3_X: [f64; 3] = [0.112701665379258, 0.5, 0.887298334620742];
+pub const GL3_W: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
+
+/// A view ray seen from a lamp, as the walks through the web cut it: ψ from the eye along the
+/// half circle cos ψ e + sin ψ f (e: lamp to eye, unit; f: the ray's direction in its slice).
+pub struct WalkedRay<'a> {
+    pub profile: &'a Profile,
+    pub light: &'a LightFrame,
+    pub e: Vec3,
+    pub f: Vec3,
+    pub gamma: f64,
+    /// The eye's distance from the lamp, and the medium's extinction.
+    pub r0: f64,
+    pub sigma_t: f64,
+}
+
+impl WalkedRay<'_> {
+    /// [a, b] cut where the shader's walk cuts it (`shaders/profile_cells.glsl`): at every line
+    /// of the web (between two, I is smooth), at the 1/r² peak's tails, at a quarter and at
+    /// whole attenuation lengths along the ray (up to 32), and into pieces of at most 0.1 rad
+    /// (the shader's CELL_MAX_STEP), ascending.
+    pub fn pieces(&self, a: f64, b: f64) -> Vec<(f64, f64)> {
+        let local = |w: Vec3| self.light.to_local(w);
+        let mut breaks = vec![a, b];
+        breaks.extend(
+            self.profile
+                .arc_crossings(local(scale(self.e, -1.0)), local(scale(self.f, -1.0)), a - 0.5 * PI, b - 0.5 * PI)
+                .into_iter()
+                .map(|t| t + 0.5 * PI),
+        );
+        // The 1/r² peak's tails: θ = ±atan 10^k about the closest approach (ψ = π/2 - γ).
+        for k in -1..=3 {
+            let t = 10f64.powi(k).atan();
+            breaks.extend([0.5 * PI - self.gamma - t, 0.5 * PI - self.gamma + t]);
+        }
+        // Distance u along the ray: u = 1/4 of an attenuation length, then every one up to 32.
+        if self.sigma_t > 0.0 {
+            let (sg, cg) = self.gamma.sin_cos();
+            for u in std::iter::once(0.25).chain((1..=32).map(f64::from)).map(|k| k / self.sigma_t) {
+                breaks.push((u * sg).atan2(self.r0 - u * cg));
+            }
+        }
+        breaks.retain(|t| *t >= a && *t <= b);
+        breaks.sort_by(f64::total_cmp);
+        breaks.dedup();
+        let mut pieces = Vec::new();
+        for w in breaks.windows(2) {
+            let parts = ((w[1] - w[0]) / 0.1).ceil().max(1.0) as usize;
+            let len = (w[1] - w[0]) / parts as f64;
+            for q in 0..parts {
+                pieces.push((w[0] + len * q as f64, if q + 1 == parts { w[1] } else { w[0] + len * (q + 1) as f64 }));
+            }
+        }
+        pieces
+    }
+}
+
 /// Where a ray falls in the tables.
 #[derive(Clone, Copy)]
 struct Place {
@@ -314,37 +372,13 @@ impl LampSlices<'_> {
     fn walk(&self, p: &Place, a: f64, b: f64) -> f64 {
         let fr = &self.frame;
         let dir = |psi: f64| self.light.to_local(add(scale(fr.e, psi.cos()), scale(p.f, psi.sin())));
-        let mut breaks = vec![a, b];
-        breaks.extend(
-            self.profile
-                .arc_crossings(self.light.to_local(scale(fr.e, -1.0)), self.light.to_local(scale(p.f, -1.0)), a - 0.5 * PI, b - 0.5 * PI)
-                .into_iter()
-                .map(|t| t + 0.5 * PI),
-        );
-        // The 1/r² peak's tails: θ = ±atan 10^k about the closest approach (ψ = π/2 - γ).
-        for k in -1..=3 {
-            let t = 10f64.powi(k).atan();
-            breaks.extend([0.5 * PI - p.gamma - t, 0.5 * PI - p.gamma + t]);
-        }
-        // Distance u along the ray: u = 1/4 of an attenuation length, then every one up to 32.
-        let sigma_t = self.c / fr.r0;
-        let (sg, cg) = p.gamma.sin_cos();
-        for u in std::iter::once(0.25).chain((1..=32).map(f64::from)).map(|k| k / sigma_t) {
-            breaks.push((u * sg).atan2(fr.r0 - u * cg));
-        }
-        breaks.retain(|t| *t >= a && *t <= b);
-        breaks.sort_by(f64::total_cmp);
-        let (x, w) = ([0.112701665379258, 0.5, 0.887298334620742], [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0]);
+        let ray =
+            WalkedRay { profile: self.profile, light: self.light, e: fr.e, f: p.f, gamma: p.gamma, r0: fr.r0, sigma_t: self.c / fr.r0 };
         let mut sum = 0.0;
-        for piece in breaks.windows(2) {
-            // No piece longer than the shader's CELL_MAX_STEP.
-            let parts = ((piece[1] - piece[0]) / 0.1).ceil().max(1.0);
-            let len = (piece[1] - piece[0]) / parts;
-            for k in 0..parts as usize {
-                for q in 0..3 {
-                    let psi = piece[0] + len * (k as f64 + x[q]);
-                    sum += len * w[q] * kernel(&self.phase, self.c, p.gamma, psi) * self.profile.at_direction(dir(psi));
-                }
+        for (lo, hi) in ray.pieces(a, b) {
+            for q in 0..3 {
+                let psi = lo + (hi - lo) * GL3_X[q];
+                sum += (hi - lo) * GL3_W[q] * kernel(&self.phase, self.c, p.gamma, psi) * self.profile.at_direction(dir(psi));
             }
         }
         sum

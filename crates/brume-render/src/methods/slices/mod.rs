@@ -320,7 +320,7 @@ pub struct SliceTables {
     packed: Vec<(Vec<std::sync::Arc<Vec<u8>>>, std::sync::Arc<Vec<u8>>)>,
     stats: crate::methods::FrameTableStats,
     /// Pixel records of lamps fixed to the camera (`RendererOptions::pixel_records`).
-    records: Option<records::Records<PoseKey>>,
+    records: Option<records::Records>,
     records_only: bool,
 }
 
@@ -376,6 +376,8 @@ impl FrameTables for SliceTables {
         // Per light: its pixel record this frame, where it has one.
         let mut recorded: Vec<Option<std::sync::Arc<records::PixelRecord>>> = vec![None; frame.lights.len()];
         let mut skipped = 0;
+        // Records hold one channel: a grey medium only.
+        let grey = sigma_t[0] == sigma_t[1] && sigma_t[1] == sigma_t[2];
         for (i, light) in frame.lights.iter().enumerate() {
             let Emitter::Profile { profile, frame: light_frame } = &light.emitter else {
                 tables.push(None);
@@ -391,9 +393,7 @@ impl FrameTables for SliceTables {
             // The last frame's tables of a lamp at this pose, wherever it was in the list.
             let kept = self.cache.iter().find(|(k, _, _)| k.matches(&key)).map(|(_, t, p)| (t.clone(), p.clone()));
             // A lamp at the pose (relative to the camera) it held in the last frame is fixed to
-            // the camera: its pixel record is built, once, in the background, in a grey medium
-            // (records.rs; the record holds one channel).
-            let grey = sigma_t[0] == sigma_t[1] && sigma_t[1] == sigma_t[2];
+            // the camera: its pixel record is built, once, in the background (records.rs).
             if let (Some(r), true) = (&mut self.records, grey) {
                 let inputs = || records::RecordInputs {
                     camera: *camera,
@@ -403,7 +403,7 @@ impl FrameTables for SliceTables {
                     sigma_t: sigma_t[0],
                     lamp: light.position,
                 };
-                recorded[i] = r.for_lamp(key.clone(), kept.is_some(), PoseKey::matches, inputs);
+                recorded[i] = r.for_lamp(key.clone(), kept.is_some(), inputs);
             }
             // A lamp that shares another's pose and profile in this frame shares its tables.
             if let Some((_, t, packed)) = cache.iter().find(|(k, _, _)| k.matches(&key)) {

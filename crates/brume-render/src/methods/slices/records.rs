@@ -14,6 +14,8 @@
 
 use crate::camera::CameraBasis;
 use crate::methods::slices::build::kernel;
+use crate::methods::slices::lookup::{WalkedRay, GL3_W, GL3_X};
+use crate::methods::slices::PoseKey;
 use brume_photometry::{LightFrame, Profile};
 use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, sub, Vec3};
 use brume_tables::Phase;
@@ -32,11 +34,6 @@ pub const TOLERANCE: f64 = 2e-4;
 pub const FLOOR: f64 = 1e-9;
 /// The most halvings of one piece (a piece that still misreads after them is kept as it is).
 const MAX_HALVINGS: u32 = 12;
-/// No piece is longer than this (radians of ψ), as in the shader's walk (CELL_MAX_STEP).
-const MAX_STEP: f64 = 0.1;
-
-const GL_X: [f64; 3] = [0.112701665379258, 0.5, 0.887298334620742];
-const GL_W: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
 
 /// One knot: ψ, the running integral G up to it (the airlight per unit σs and intensity
 /// scale), and its slope dG/dψ just before and just after it (the light may step at the web's
@@ -125,36 +122,8 @@ impl<'a> RayFromLamp<'a> {
         (-self.sigma_t * self.r0).exp() / h
     }
 
-    /// Where the walk cuts the ray: the web's lines, the medium's scales (the 1/r² peak's tails,
-    /// attenuation lengths), ascending, from 0 to π - γ.
-    fn breaks(&self) -> Vec<f64> {
-        let end = PI - self.gamma;
-        let mut breaks = vec![0.0, end];
-        let local = |w: Vec3| self.frame.to_local(w);
-        breaks.extend(
-            self.profile
-                .arc_crossings(local(scale(self.e, -1.0)), local(scale(self.f, -1.0)), -0.5 * PI, end - 0.5 * PI)
-                .into_iter()
-                .map(|t| t + 0.5 * PI),
-        );
-        for k in -1..=3 {
-            let t = 10f64.powi(k).atan();
-            breaks.extend([0.5 * PI - self.gamma - t, 0.5 * PI - self.gamma + t]);
-        }
-        if self.sigma_t > 0.0 {
-            let (s, c) = self.gamma.sin_cos();
-            for u in std::iter::once(0.25).chain((1..=32).map(f64::from)).map(|k| k / self.sigma_t) {
-                breaks.push((u * s).atan2(self.r0 - u * c));
-            }
-        }
-        breaks.retain(|t| *t >= 0.0 && *t <= end);
-        breaks.sort_by(f64::total_cmp);
-        breaks.dedup();
-        breaks
-    }
-
     fn gauss(&self, a: f64, b: f64) -> f64 {
-        (0..3).map(|q| GL_W[q] * self.slope(a + (b - a) * GL_X[q])).sum::<f64>() * (b - a)
+        (0..3).map(|q| GL3_W[q] * self.slope(a + (b - a) * GL3_X[q])).sum::<f64>() * (b - a)
     }
 
     /// Whether ψ lies outside the web's measured angles, where I = 0. A piece lies wholly inside
@@ -167,14 +136,16 @@ impl<'a> RayFromLamp<'a> {
     /// The walked running integral at every piece end (as knots, with the slopes on each side)
     /// and at every piece's middle.
     pub fn walk(&self) -> (Vec<Knot>, Vec<(f64, f64)>) {
-        let mut pieces = Vec::new();
-        for w in self.breaks().windows(2) {
-            let parts = ((w[1] - w[0]) / MAX_STEP).ceil().max(1.0) as usize;
-            let len = (w[1] - w[0]) / parts as f64;
-            for q in 0..parts {
-                pieces.push((w[0] + len * q as f64, if q + 1 == parts { w[1] } else { w[0] + len * (q + 1) as f64 }));
-            }
-        }
+        let walked = WalkedRay {
+            profile: self.profile,
+            light: self.frame,
+            e: self.e,
+            f: self.f,
+            gamma: self.gamma,
+            r0: self.r0,
+            sigma_t: self.sigma_t,
+        };
+        let pieces = walked.pieces(0.0, PI - self.gamma);
         let mut ends = vec![Knot { psi: 0.0, g: 0.0, left: 0.0, right: 0.0 }];
         let mut middles = Vec::new();
         let mut total = 0.0;
@@ -338,8 +309,8 @@ pub struct RecordInputs {
 }
 
 /// A record being built on a thread of its own.
-struct Pending<K> {
-    key: K,
+struct Pending {
+    key: PoseKey,
     handle: std::thread::JoinHandle<PixelRecord>,
     cancel: Arc<AtomicBool>,
     /// Whether this frame asked for it (one not asked for is given up at the frame's end).
@@ -348,13 +319,13 @@ struct Pending<K> {
 
 /// The records of a renderer's lamps fixed to the camera, kept by pose from frame to frame,
 /// and this frame's records packed for the GPU.
-pub struct Records<K> {
+pub(super) struct Records {
     /// This frame's records by pose (the last frame's while a frame is prepared).
-    cache: Vec<(K, Arc<PixelRecord>)>,
-    next: Vec<(K, Arc<PixelRecord>)>,
+    cache: Vec<(PoseKey, Arc<PixelRecord>)>,
+    next: Vec<(PoseKey, Arc<PixelRecord>)>,
     /// Records being built in the background, by pose: the slice tables serve their lamps
     /// until they are done (`for_lamp`), so no frame waits seconds for one.
-    pending: Vec<Pending<K>>,
+    pending: Vec<Pending>,
     /// The last packed set (its records' Arcs, so that an address is never a freed record's),
     /// and its two buffers: not packed, nor written to the device, again while it is the same.
     packed: Option<(Vec<Arc<PixelRecord>>, Arc<Vec<u8>>, Arc<Vec<u8>>)>,
@@ -363,7 +334,7 @@ pub struct Records<K> {
     build_seconds: f64,
 }
 
-impl<K> Drop for Records<K> {
+impl Drop for Records {
     /// Builds still running are given up and waited for (each stops within a pixel's walk), so
     /// that none outlives the renderer.
     fn drop(&mut self) {
@@ -380,8 +351,8 @@ impl<K> Drop for Records<K> {
 /// first at the next ray's) reads two knots in the buffer, whichever ray's, and gives 0.
 const END_KNOTS: usize = 2;
 
-impl<K: Clone> Records<K> {
-    pub fn new() -> Records<K> {
+impl Records {
+    pub fn new() -> Records {
         Records { cache: Vec::new(), next: Vec::new(), pending: Vec::new(), packed: None, built: 0, build_seconds: 0.0 }
     }
 
@@ -390,20 +361,14 @@ impl<K: Clone> Records<K> {
     /// `fixed` (it held this pose against the camera in the last frame too) and has none, its
     /// build starts on a thread of its own; until it is done the lamp has no record (`None`:
     /// the slice tables serve it).
-    pub fn for_lamp(
-        &mut self,
-        key: K,
-        fixed: bool,
-        matches: impl Fn(&K, &K) -> bool,
-        inputs: impl FnOnce() -> RecordInputs,
-    ) -> Option<Arc<PixelRecord>> {
-        if let Some(r) = self.next.iter().chain(&self.cache).find(|(k, _)| matches(k, &key)).map(|(_, r)| r.clone()) {
-            if !self.next.iter().any(|(k, _)| matches(k, &key)) {
+    pub fn for_lamp(&mut self, key: PoseKey, fixed: bool, inputs: impl FnOnce() -> RecordInputs) -> Option<Arc<PixelRecord>> {
+        if let Some(r) = self.next.iter().chain(&self.cache).find(|(k, _)| k.matches(&key)).map(|(_, r)| r.clone()) {
+            if !self.next.iter().any(|(k, _)| k.matches(&key)) {
                 self.next.push((key, r.clone()));
             }
             return Some(r);
         }
-        if let Some(at) = self.pending.iter().position(|p| matches(&p.key, &key)) {
+        if let Some(at) = self.pending.iter().position(|p| p.key.matches(&key)) {
             if !self.pending[at].handle.is_finished() {
                 self.pending[at].asked = true;
                 return None;
@@ -449,7 +414,7 @@ impl<K: Clone> Records<K> {
     }
 
     /// A finished build's record, counted.
-    fn finished(&mut self, p: Pending<K>) -> Arc<PixelRecord> {
+    fn finished(&mut self, p: Pending) -> Arc<PixelRecord> {
         let record = p.handle.join().expect("a pixel record's build does not panic");
         self.built += 1;
         self.build_seconds = self.build_seconds.max(record.build_seconds);
