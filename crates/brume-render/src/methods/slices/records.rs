@@ -69,18 +69,11 @@ pub fn read(knots: &[Knot], psi: f64) -> f64 {
     hermite(&knots[at - 1], &knots[at], psi)
 }
 
-/// One view ray seen from one lamp: ψ from the eye (0) to infinity (π - γ).
+/// One view ray seen from one lamp: ψ from the eye (0) to infinity (π - γ), as the walk cuts
+/// it, in a medium of this phase function.
 pub struct RayFromLamp<'a> {
-    pub profile: &'a Profile,
-    pub frame: &'a LightFrame,
+    pub walked: WalkedRay<'a>,
     pub phase: Phase,
-    /// Lamp to eye, unit.
-    pub e: Vec3,
-    /// The ray's direction in its slice, perpendicular to `e`.
-    pub f: Vec3,
-    pub gamma: f64,
-    pub r0: f64,
-    pub sigma_t: f64,
 }
 
 impl<'a> RayFromLamp<'a> {
@@ -97,29 +90,29 @@ impl<'a> RayFromLamp<'a> {
         } else {
             normalize(cross(e, if e[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }))
         };
-        RayFromLamp { profile, frame, phase, e, f, gamma, r0, sigma_t }
+        RayFromLamp { walked: WalkedRay { profile, light: frame, e, f, gamma, r0, sigma_t }, phase }
     }
 
     /// ψ at distance `d` along the ray (infinity: π - γ).
     pub fn psi_at(&self, d: f64) -> f64 {
         if !d.is_finite() {
-            return PI - self.gamma;
+            return PI - self.walked.gamma;
         }
-        let (s, c) = self.gamma.sin_cos();
-        (d * s).atan2(self.r0 - d * c)
+        let (s, c) = self.walked.gamma.sin_cos();
+        (d * s).atan2(self.walked.r0 - d * c)
     }
 
     /// dG/dψ: the kernel times I, times e^{-σt r0} / h.
     pub fn slope(&self, psi: f64) -> f64 {
-        let dir = add(scale(self.e, psi.cos()), scale(self.f, psi.sin()));
-        let c = self.sigma_t * self.r0;
-        self.scale() * kernel(&self.phase, c, self.gamma, psi) * self.profile.at_direction(self.frame.to_local(dir))
+        let dir = add(scale(self.walked.e, psi.cos()), scale(self.walked.f, psi.sin()));
+        let c = self.walked.sigma_t * self.walked.r0;
+        self.scale() * kernel(&self.phase, c, self.walked.gamma, psi) * self.walked.profile.at_direction(self.walked.light.to_local(dir))
     }
 
     /// e^{-σt r0} / h, h the lamp's distance from the ray's line.
     fn scale(&self) -> f64 {
-        let h = (self.r0 * self.gamma.sin()).max(1e-12 * self.r0);
-        (-self.sigma_t * self.r0).exp() / h
+        let h = (self.walked.r0 * self.walked.gamma.sin()).max(1e-12 * self.walked.r0);
+        (-self.walked.sigma_t * self.walked.r0).exp() / h
     }
 
     fn gauss(&self, a: f64, b: f64) -> f64 {
@@ -130,22 +123,13 @@ impl<'a> RayFromLamp<'a> {
     /// one cell of the web or wholly outside it (the breaks hold every line of the web), so its
     /// middle tells.
     fn dark_at(&self, psi: f64) -> bool {
-        !self.profile.is_inside(self.frame.to_local(add(scale(self.e, psi.cos()), scale(self.f, psi.sin()))))
+        !self.walked.profile.is_inside(self.walked.light.to_local(add(scale(self.walked.e, psi.cos()), scale(self.walked.f, psi.sin()))))
     }
 
     /// The walked running integral at every piece end (as knots, with the slopes on each side)
     /// and at every piece's middle.
     pub fn walk(&self) -> (Vec<Knot>, Vec<(f64, f64)>) {
-        let walked = WalkedRay {
-            profile: self.profile,
-            light: self.frame,
-            e: self.e,
-            f: self.f,
-            gamma: self.gamma,
-            r0: self.r0,
-            sigma_t: self.sigma_t,
-        };
-        let pieces = walked.pieces(0.0, PI - self.gamma);
+        let pieces = self.walked.pieces(0.0, PI - self.walked.gamma);
         let mut ends = vec![Knot { psi: 0.0, g: 0.0, left: 0.0, right: 0.0 }];
         let mut middles = Vec::new();
         let mut total = 0.0;
@@ -514,10 +498,10 @@ mod tests {
             let knots = ray.knots();
             let whole = knots.last().expect("knots").g;
             assert!(whole > 0.0 && knots.len() < 64, "{v:?}: {} knots, whole {whole:e}", knots.len());
-            let end = PI - ray.gamma;
+            let end = PI - ray.walked.gamma;
             let local = |w: Vec3| frame.to_local(w);
             let lines: Vec<f64> = profile
-                .arc_crossings(local(scale(ray.e, -1.0)), local(scale(ray.f, -1.0)), -0.5 * PI, end - 0.5 * PI)
+                .arc_crossings(local(scale(ray.walked.e, -1.0)), local(scale(ray.walked.f, -1.0)), -0.5 * PI, end - 0.5 * PI)
                 .into_iter()
                 .map(|t| t + 0.5 * PI)
                 .collect();
