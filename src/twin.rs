@@ -70,8 +70,8 @@ pub fn bench_twin(scene: &Scene, twin: &Scene, twin_path: &Path, options: &Rende
     } else {
         drop(records);
     }
-    // One frame each first: the slice tables' first build, the pipelines' first use; and a
-    // second for the records, which that frame builds (the lamps held their pose).
+    // One frame each first: the slice tables' first build, the pipelines' first use; then, for
+    // the records, a second, which starts their build (the lamps held their pose), and a wait.
     for (name, renderer, state) in &mut renderers {
         renderer.render(state).with_context(|| format!("--twin: the first frame of {name}"))?;
     }
