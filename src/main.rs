@@ -172,6 +172,12 @@ enum Command {
         /// its instrumentation.
         #[arg(long, value_name = "SECONDS", default_value_t = 0)]
         pause_after_warmup: u64,
+        /// Lights (0-based, as the scene lists them: --moving-lights 2,3) that move 0.25 m per
+        /// frame against the camera's forward direction, as an oncoming car's lamps do, while the
+        /// others hold their pose against the camera: a frame that mixes lamps read from pixel
+        /// records with lamps whose slice tables are built for that frame.
+        #[arg(long, value_name = "K,...", value_delimiter = ',')]
+        moving_lights: Vec<usize>,
     },
 }
 
@@ -296,11 +302,26 @@ struct BenchRun {
     twin: Option<PathBuf>,
     no_floor: bool,
     pause_after_warmup: u64,
+    moving_lights: Vec<usize>,
 }
 
+/// How far `brume bench --moving-lights` moves those lights each frame (m): 15 m/s at 60 Hz.
+const MOVING_LIGHT_STEP: f64 = 0.25;
+
 fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
-    let BenchRun { frames, warmup, no_prune, ref method, frame_loop, against_no_cull, per_light, ref twin, no_floor, pause_after_warmup } =
-        *run;
+    let BenchRun {
+        frames,
+        warmup,
+        no_prune,
+        ref method,
+        frame_loop,
+        against_no_cull,
+        per_light,
+        ref twin,
+        no_floor,
+        pause_after_warmup,
+        ref moving_lights,
+    } = *run;
     let method = method.clone();
     if frames == 0 {
         bail!("--frames must be at least 1");
@@ -320,17 +341,38 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     if per_light > 0 && scene.lights.len() < 2 {
         bail!("--per-light needs a scene with at least two lights: {} has {}", scene_path.display(), scene.lights.len());
     }
+    if let Some(&k) = moving_lights.iter().find(|&&k| k >= scene.lights.len()) {
+        bail!("--moving-lights {k}: {} has {} light(s), numbered from 0", scene_path.display(), scene.lights.len());
+    }
+    if !moving_lights.is_empty() && (twin.is_some() || against_no_cull || per_light > 0 || frame_loop > 0) {
+        bail!("--moving-lights times the scene's own frames: leave out --twin, --against-no-cull, --per-light and --frame-loop");
+    }
     let twin = twin.as_ref().map(|path| twin::load_twin(&scene, scene_path, path).map(|s| (s, path))).transpose()?;
     let start = std::time::Instant::now();
     let mut renderer = Renderer::new(&scene, &options(cli, no_prune, method.clone())?)?;
     let startup = start.elapsed().as_secs_f64();
     let state = FrameState::of_scene(&scene);
+    // Frame n's state: the scene's, with the moving lights moved n steps.
+    let forward = brume_tables::vec3::normalize(brume_tables::vec3::sub(state.camera.look_at, state.camera.position));
+    let state_at = |n: usize| {
+        let mut s = state.clone();
+        for &k in moving_lights {
+            let p = &mut s.lights[k].position;
+            *p = brume_tables::vec3::sub(*p, brume_tables::vec3::scale(forward, MOVING_LIGHT_STEP * n as f64));
+        }
+        s
+    };
+    let mut frame_number = 0;
+    let mut next_state = || {
+        frame_number += 1;
+        state_at(frame_number - 1)
+    };
     // The first frame builds every lamp's slice tables (as any frame does for lamps the camera
-    // moved against); later frames of this still scene keep them.
-    let (_, first) = renderer.render(&state)?;
+    // moved against); later frames of this still scene keep them, but for the moving lights'.
+    let (_, first) = renderer.render(&next_state())?;
     let first_stats = renderer.frame_table_stats();
     for _ in 1..warmup {
-        renderer.render(&state)?;
+        renderer.render(&next_state())?;
     }
     // The second frame started the pixel records (the lamps held their pose): the timed frames
     // read them.
@@ -348,7 +390,7 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     let mut last = brume_render::FrameImages::default();
     let mut last_times = first;
     for _ in 0..frames {
-        let (image, t) = renderer.render(&state)?;
+        let (image, t) = renderer.render(&next_state())?;
         last = image;
         last_times = t;
         cull_build.push(t.cull_ns);
@@ -371,6 +413,13 @@ fn bench(cli: &Cli, scene_path: &PathBuf, run: &BenchRun) -> Result<()> {
     println!("method     {method}");
     println!("variant    {}", if no_prune { "all features (--no-prune)" } else { "pruned to the scene" });
     println!("passes     {}", pass_names(&renderer));
+    if !moving_lights.is_empty() {
+        let names: Vec<String> = moving_lights.iter().map(|k| format!("light[{k}]")).collect();
+        println!(
+            "moving     {} {MOVING_LIGHT_STEP} m a frame against the camera's forward direction (a new pose against the camera every frame)",
+            names.join(", ")
+        );
+    }
     let sources: Vec<String> = renderer.table_sources().iter().map(|(t, s)| format!("{t} {s}")).collect();
     println!(
         "start-up   {:.3} s (device, tables, pipelines); tables: {}",
@@ -637,6 +686,7 @@ fn run(cli: &Cli) -> Result<bool> {
             twin,
             no_floor,
             pause_after_warmup,
+            moving_lights,
         } => {
             let run = BenchRun {
                 frames: *frames,
@@ -649,6 +699,7 @@ fn run(cli: &Cli) -> Result<bool> {
                 twin: twin.clone(),
                 no_floor: *no_floor,
                 pause_after_warmup: *pause_after_warmup,
+                moving_lights: moving_lights.clone(),
             };
             bench(cli, scene, &run).map(|_| true)
         }

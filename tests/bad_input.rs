@@ -331,6 +331,32 @@ fn the_twin_bench_needs_a_point_light_twin_of_a_profile_scene() {
     assert!(text.contains("1 rounds of one frame each") && text.contains("× the table pass") && text.contains("is "), "{text}");
 }
 
+/// `brume bench --moving-lights K,...` moves those lights each frame: an index past the scene's
+/// lights, or another bench that renders frames of its own, is refused before anything is
+/// rendered; a good one says which lights move.
+#[test]
+fn the_moving_lights_bench_needs_lights_of_the_scene() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let bench = |extra: &[&str]| {
+        let path = format!("{root}/tests/scenes/light-near-rays.toml");
+        let mut args = vec!["bench", path.as_str(), "--frames", "1", "--warmup", "1"];
+        args.extend(extra);
+        let result = brume().args(&args).output().expect("run brume");
+        let text = format!("{}{}", String::from_utf8_lossy(&result.stdout), String::from_utf8_lossy(&result.stderr));
+        assert!(!text.contains("panicked"), "panic:\n{text}");
+        (result.status.code(), text)
+    };
+    let (code, text) = bench(&["--moving-lights", "0,7"]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("--moving-lights 7") && text.contains("light-near-rays.toml has 2 light(s)"), "{text}");
+    let (code, text) = bench(&["--moving-lights", "1", "--frame-loop", "2"]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("leave out --twin, --against-no-cull, --per-light and --frame-loop"), "{text}");
+    let (code, text) = bench(&["--moving-lights", "1"]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("moving     light[1] 0.25 m a frame") && text.contains("median GPU time"), "{text}");
+}
+
 /// `brume bench --per-light` times a light against the floor pass: it needs two lights, no
 /// culling and the floor pass (no `--no-floor`), and says so; with them it prints a light's cost
 /// and its ratio to the floor.
