@@ -99,9 +99,10 @@ ProfileRay profile_ray(int i, vec3 eye, vec3 v, float d) {
 // Airlight of profile light i along the ray eye + u v (v unit), u in [0, d].
 vec3 profile_airlight(int i, vec3 eye, vec3 v, float d, vec3 sigma_t, vec3 sigma_s) {
 #ifdef PIXEL_RECORDS_ONLY
-    // Every profile lamp of the frame has pixel records (pixel_records.glsl): the variant of
-    // the scatter pass without the slice tables' code.
-    return pixel_record_airlight(i, record_lamp(i), eye, v, d, sigma_s);
+    // The variant of the scatter pass without the slice tables' code, for a frame whose profile
+    // lamps are all read from pixel records, apart from this loop (pixel_records.glsl), or
+    // culled: none reaches here.
+    return vec3(0.0);
 #else
     ProfileRay g = profile_ray(i, eye, v, d);
 #ifdef PROFILE_RAY_METHOD
@@ -112,4 +113,14 @@ vec3 profile_airlight(int i, vec3 eye, vec3 v, float d, vec3 sigma_t, vec3 sigma
 #endif
 #endif
 }
+#endif
+
+// The light loop's light at `position` without culling, and the lamps that the frame reads from
+// pixel records outside that loop and the tile lists (pixel_records.glsl).
+#ifdef PIXEL_RECORDS
+#define UNCULLED_LIGHT(position) unrecorded_light(uint(position))
+#define RECORDED_LAMPS recorded_lamp_count()
+#else
+#define UNCULLED_LIGHT(position) int(position)
+#define RECORDED_LAMPS 0u
 #endif

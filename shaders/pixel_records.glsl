@@ -50,14 +50,39 @@ float pixel_record_read(RecordLamp r, uint pixel, float psi) {
 // The airlight of profile light i, which has a record, along the ray eye + u v (v unit), u in
 // [0, d], at this invocation's pixel (the scatter pass's).
 vec3 pixel_record_airlight(int i, RecordLamp r, vec3 eye, vec3 v, float d, vec3 sigma_s) {
-#ifdef WALK_LIST
-    // The walk list was full at an earlier light: the walk pass walks this one whole.
-    if (walk_overflow != WALK_NONE) return vec3(0.0);
-#endif
     uvec2 px = gl_GlobalInvocationID.xy;
     vec3 x1 = eye + (d < INF ? d : 0.0) * v - frame.lights[i].position;
     // psi of the ray's end seen from the lamp; past every knot for the sky.
     float psi = d < INF ? safe_atan(length(cross(r.e, x1)), dot(r.e, x1)) : 4.0;
     float g = pixel_record_read(r, px.y * frame.width + px.x, psi);
     return sigma_s * frame.lights[i].intensity * g;
+}
+
+// The frame's lamps read from pixel records are evaluated apart from its other lights, so that
+// a frame that mixes them with lamps read from the slice tables runs the slices' code for those
+// alone (llvmpipe runs a loop body's code for every light it visits, masked or not: docs/method.md,
+// "Mixed frames: pixel records beside slice tables"). light_order (R32UI, methods/slices/mod.rs,
+// `light_order`): [0] their count n, [1, n] their indices, then the other lights' indices in
+// order: the light loop's without culling (with culling, the tile lists leave them out).
+uint recorded_lamp_count() {
+    return texelFetch(light_order, 0).x;
+}
+
+// The light at `position` of the light loop without culling.
+int unrecorded_light(uint position) {
+    return int(texelFetch(light_order, int(1u + recorded_lamp_count() + position)).x);
+}
+
+// The airlight of every lamp read from pixel records along the pixel's ray.
+vec3 recorded_lamps_airlight(vec3 eye, vec3 v, float d, vec3 sigma_s) {
+    uint n = recorded_lamp_count();
+    vec3 air = vec3(0.0);
+    uint k = 0u;
+    // (Tested at the end, as scatter.comp's light loops are.)
+    if (k < n) do {
+        int i = int(texelFetch(light_order, int(1u + k)).x);
+        air += pixel_record_airlight(i, record_lamp(i), eye, v, d, sigma_s);
+        ++k;
+    } while (k < n);
+    return air;
 }

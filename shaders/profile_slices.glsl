@@ -631,13 +631,9 @@ float slice_light_end(int profile, vec4 range, ProfileRay g, float theta0, float
 
 // The airlight of profile light i (see airlight.glsl for g).
 vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec3 sigma_s) {
+    // (A lamp read from its pixel records is never here: the scatter pass reads it in a loop of
+    // its own, pixel_records.glsl.)
     SliceLampGpu L = slice_lamp(i);
-#ifdef PIXEL_RECORDS
-    // A lamp fixed to the camera whose pixel records are built (pixel_records.glsl). On
-    // lavapipe the code below still runs, masked: a frame whose profile lamps all have records
-    // runs the variant without it (PIXEL_RECORDS_ONLY, airlight.glsl).
-    if (L.record_heads != NO_PIXEL_RECORD) return pixel_record_airlight(i, RecordLamp(L.e, L.record_heads, L.record_steps), eye, v, g.d, sigma_s);
-#endif
     float gamma = safe_atan(length(cross(v, L.e)), -dot(v, L.e));
     vec3 along = v + cos(gamma) * L.e;
     vec3 f = length(along) > 0.0 ? normalize(along) : L.b1;

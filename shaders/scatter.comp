@@ -70,6 +70,10 @@ void main() {
     int i = 0;
     bool lights_done;
 #ifdef CULL
+#ifdef PIXEL_RECORDS
+    // The lamps read from pixel records, which the tile lists leave out.
+    air = recorded_lamps_airlight(frame.eye.xyz, v, d, frame.sigma_s.rgb);
+#endif
     // The tile's lights, the largest bound on their airlight first; stop once the bound of what
     // is left is at most CULL_EPSILON of what the pixel has (cull.glsl).
     uvec2 list = cull_list(px, d, 0u);
@@ -95,9 +99,11 @@ void main() {
         } while (i < count);
     }
     lights_done = stopped || i == count;
-    float evaluated = float(stopped ? i + 1 : i);
+    // (The walk pass takes the lamps read from records off again: walk.comp.)
+    float evaluated = float(stopped ? i + 1 : i) + float(RECORDED_LAMPS);
 #else
-    int count = int(min(batch.end, frame.light_count));
+    // The lights of the loop (those not read from pixel records) at [first, end).
+    int count = int(min(batch.end, frame.light_count - RECORDED_LAMPS));
     i = int(batch.first);
     float evaluated = 0.0;
     if (i > 0) {
@@ -106,6 +112,13 @@ void main() {
         air = before.rgb;
         evaluated = before.a;
     }
+#ifdef PIXEL_RECORDS
+    else {
+        // The first batch adds the lamps read from pixel records.
+        air = recorded_lamps_airlight(frame.eye.xyz, v, d, frame.sigma_s.rgb);
+        evaluated = float(RECORDED_LAMPS);
+    }
+#endif
     evaluated += float(max(count - i, 0));
     // (Tested at the end, as above: a for loop here cost the street with one point light 71 ms
     // against 55 ms this way, with seven 147 against 127 ms; docs/culling.md, "A loop's last
@@ -115,7 +128,7 @@ void main() {
 #ifdef WALK_LIST
             walk_position = uint(i);
 #endif
-            air += airlight_of(i, v, d);
+            air += airlight_of(UNCULLED_LIGHT(i), v, d);
             ++i;
         } while (i < count);
     }

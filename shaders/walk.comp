@@ -46,13 +46,14 @@ void walk_pixel(uint k) {
     float d = pixel_distance(px, len);
     vec4 air = imageLoad(out_airlight, ivec2(px));
 #ifdef CULL
-    // A position is a place in the pixel's tile list; the scatter pass evaluated air.a of them.
+    // A position is a place in the pixel's tile list; the scatter pass evaluated air.a of them,
+    // and the lamps read from pixel records before them.
     uint list = cull_list(px, d, 0u).x;
-    uint end = uint(air.a);
+    uint end = uint(air.a) - RECORDED_LAMPS;
 #define WALK_LIGHT_AT(position) int(cull_entry(list + 2u * (position)))
 #else
-    uint end = min(batch.end, frame.light_count);
-#define WALK_LIGHT_AT(position) int(position)
+    uint end = min(batch.end, frame.light_count - RECORDED_LAMPS);
+#define WALK_LIGHT_AT(position) UNCULLED_LIGHT(position)
 #endif
     vec3 sum = vec3(0.0);
     // (Both loops test their condition at the end, as the scatter pass's light loops do.)

@@ -45,10 +45,15 @@ pub fn culling_summary(renderer: &Renderer, frame: &FrameImages) -> Vec<String> 
     let needed = renderer.cull_needed();
     let lights = needed.len();
     let (listed_mean, listed_max) = stats(&listed);
+    // Lamps read from pixel records are in no list either: every pixel reads them, apart.
+    let recorded = renderer.frame_table_stats().map_or(0, |s| s.recorded);
+    let unlisted = needed.iter().filter(|&&n| !n).count();
     let mut lines = vec![format!(
-        "{} tiles: lights listed per tile mean {listed_mean:.1}, max {listed_max} of {lights}; {} light(s) in no tile's list (culled from the whole frame)",
+        "{} tiles: lights listed per tile mean {listed_mean:.1}, max {listed_max} of {lights}; {} light(s) in no tile's list (culled \
+         from the whole frame){}",
         listed.len(),
-        needed.iter().filter(|&&n| !n).count()
+        unlisted - recorded.min(unlisted),
+        if recorded > 0 { format!(", {recorded} more read from pixel records at every pixel, outside the lists") } else { String::new() }
     )];
     let evaluated: Vec<f64> = frame.lights_evaluated.iter().map(|&x| x as f64).collect();
     if !evaluated.is_empty() {

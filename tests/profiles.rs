@@ -345,6 +345,43 @@ fn lamps_fixed_to_a_moving_camera_are_read_from_their_pixel_records() {
     }
 }
 
+/// A mixed frame: the ego car's headlamps ride with a moving camera while two street lights stay
+/// on the road, so their pose against the camera changes every frame. Once their records are
+/// built the headlamps are read from them, in the scatter pass's loop of its own and outside the
+/// tile lists, and get no slice tables; the street lights get tables built for each frame. Each frame against the integrator (which fails on a validation error),
+/// culled (four lamps) and not.
+#[test]
+fn a_frame_mixing_recorded_and_moving_lamps_matches_the_integrator() {
+    let scene = scene("headlamps-and-street-lights.toml");
+    for cull in [true, false] {
+        let mut o = RendererOptions { pixel_records: true, ..options() };
+        if !cull {
+            o.cull = None;
+        }
+        let mut renderer = Renderer::new(&scene, &o).expect("renderer");
+        assert_eq!(renderer.variant().cull.is_some(), cull);
+        for step in 0..4 {
+            // The camera and the headlamps 2.5 m along -z per step; the street lights stay.
+            let mut state = driven(&scene, step);
+            for light in &mut state.lights[2..] {
+                light.position[2] += 2.5 * step as f64;
+            }
+            let label = format!("mixed frame {step}, {}", if cull { "culled" } else { "not culled" });
+            let (_, c) = gpu_against_reference(&scene, &mut renderer, &state, &label);
+            assert_within_1e_3(&c, &label);
+            let stats = renderer.frame_table_stats().expect("profile lights have per-frame tables");
+            // (recorded, records built, pending, slice tables built, kept)
+            let expected = [(0, 0, 0, 4, 0), (0, 0, 2, 2, 2), (2, 2, 0, 2, 0), (2, 0, 0, 2, 0)][step];
+            let seen = (stats.recorded, stats.records_built, stats.records_pending, stats.built, stats.kept);
+            assert_eq!(seen, expected, "{label}: {stats:?}");
+            if step == 1 {
+                renderer.wait_for_pixel_records();
+            }
+            eprintln!("{label}: max relative error {:.3e}", max_of(&c, "RGB"));
+        }
+    }
+}
+
 /// Pixel records on the profile scenes with their own hard cases: the sharp-edged spot whose
 /// cone edge the view rays run along, profile-extreme (a lamp 3 cm beside the rays, one 2 km
 /// away, one 2 cm from the eye), the floodlight (a type B web), the demo scene (street lights

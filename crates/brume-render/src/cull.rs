@@ -178,9 +178,12 @@ pub struct TileLists {
 
 /// The tile lists of one frame. `nearest`: the least distance of any pixel's surface (the near
 /// plane's, `camera::NEAR`; 0 when the host gives the distances, in compositor mode).
+/// `outside[i]` (where it is given): light i is in no airlight list, as the scatter pass reads
+/// it from its pixel records in a loop of its own (the surface lists still hold it).
 pub fn build(
     camera: &CameraBasis,
     lights: &[Light],
+    outside: &[bool],
     profiles: &[ProfileRef],
     medium: &Medium,
     settings: &CullSettings,
@@ -241,7 +244,7 @@ pub fn build(
             for (b, &depth) in DEPTH_BUCKETS.iter().enumerate() {
                 bounds.clear();
                 for (i, (s, factor)) in seen.iter().enumerate() {
-                    if *factor > 0.0 {
+                    if *factor > 0.0 && !outside.get(i).copied().unwrap_or(false) {
                         bounds.push((factor * s.inverse_square_bound(depth), i as u32));
                     }
                 }
@@ -419,7 +422,7 @@ mod tests {
         let medium = Medium { extinction: [0.03; 3], albedo: [0.9; 3], phase: brume_tables::Phase::Isotropic };
         let light = |z: f64, cd: f64| Light { position: [3.0, 5.0, z], intensity: [cd; 3], emitter: Emitter::Point };
         let lights = vec![light(-300.0, 5000.0), light(-20.0, 5000.0), light(-60.0, 0.0), light(30.0, 3000.0)];
-        let lists = build(&cam, &lights, &[], &medium, &CullSettings::default(), crate::camera::NEAR);
+        let lists = build(&cam, &lights, &[], &[], &medium, &CullSettings::default(), crate::camera::NEAR);
         let (nx, ny) = tile_counts(100, 60, 16);
         assert_eq!(lists.listed.len(), (nx * ny) as usize);
         // The airlight lists, then the surface lists (the same three lights, never cut).
@@ -437,6 +440,14 @@ mod tests {
             assert!(n == 3 || k < airlight_lists, "surface lists are not cut");
         }
         assert_eq!(lists.needed, vec![true, true, false, true]);
+        // A light read from pixel records is in no airlight list, and in every surface list.
+        let lists = build(&cam, &lights, &[false, true], &[], &medium, &CullSettings::default(), crate::camera::NEAR);
+        for k in 0..2 * airlight_lists {
+            let (base, n) = (lists.words[2 * k] as usize, lists.words[2 * k + 1] as usize);
+            let entries: Vec<u32> = (0..n).map(|j| lists.words[base + 2 * j]).collect();
+            assert_eq!(entries.contains(&1), k >= airlight_lists, "list {k}: {entries:?}");
+        }
+        assert_eq!(lists.needed, vec![true, false, false, true]);
     }
 
     /// A list is cut only where every pixel stops: after its last entry, the bound of the rest
@@ -455,7 +466,7 @@ mod tests {
             .collect();
         lights.push(Light { position: [3.9, 5.9, -4000.0], intensity: [1e6; 3], emitter: Emitter::Point });
         let settings = CullSettings::default();
-        let lists = build(&cam, &lights, &[], &medium, &settings, crate::camera::NEAR);
+        let lists = build(&cam, &lights, &[], &[], &medium, &settings, crate::camera::NEAR);
         let (nx, ny) = tile_counts(100, 60, 16);
         let buckets = DEPTH_BUCKETS.len();
         let mut cut = 0;

@@ -133,6 +133,8 @@ pub struct Renderer {
 /// bytes (shared with the slots that hold them), and `cull::TileLists`' `listed` and `needed`.
 struct CullLists {
     state: FrameState,
+    /// The lights they leave out: those read from pixel records (`FrameTables::read_from_records`).
+    outside: Vec<bool>,
     bytes: std::sync::Arc<Vec<u8>>,
     listed: Vec<u32>,
     needed: Vec<bool>,
@@ -367,16 +369,27 @@ impl Renderer {
         }
         let e = &self.engine;
         let camera = CameraBasis::new(&state.camera, e.extent.width, e.extent.height);
-        // The tile lists first: a profile lamp that no list holds needs no slice tables.
+        let inputs = |needed| crate::methods::FrameInputs {
+            camera: &camera,
+            lights: &state.lights,
+            profiles: &e.profiles,
+            medium: &state.medium,
+            needed,
+        };
+        // The lamps read from pixel records, which the scatter pass evaluates outside the tile
+        // lists; then the tile lists: a profile lamp that no list holds needs no slice tables.
+        let mut outside = self.frame_tables.as_mut().map(|t| t.read_from_records(&inputs(None))).unwrap_or_default();
+        outside.resize(state.lights.len(), false);
         let mut cull_ns = 0.0;
         if let Some(settings) = &e.variant.cull {
             let start = std::time::Instant::now();
-            if !self.cull_lists.as_ref().is_some_and(|c| &c.state == state) {
+            if !self.cull_lists.as_ref().is_some_and(|c| &c.state == state && c.outside == outside) {
                 // The host's distances may be anything from 0; a raster pass's are at least the near plane's.
                 let nearest = if e.variant.compositor { 0.0 } else { crate::camera::NEAR * (1.0 - 1e-6) };
-                let lists = crate::cull::build(&camera, &state.lights, &e.profiles, &state.medium, settings, nearest);
+                let lists = crate::cull::build(&camera, &state.lights, &outside, &e.profiles, &state.medium, settings, nearest);
                 let bytes = std::sync::Arc::new(bytemuck::cast_slice::<u32, u8>(&lists.words).to_vec());
-                self.cull_lists = Some(CullLists { state: state.clone(), bytes, listed: lists.listed, needed: lists.needed });
+                let (listed, needed) = (lists.listed, lists.needed);
+                self.cull_lists = Some(CullLists { state: state.clone(), outside, bytes, listed, needed });
             }
             let lists = self.cull_lists.as_ref().expect("built above");
             let bytes = lists.bytes.clone();
@@ -388,14 +401,7 @@ impl Renderer {
         if let Some(t) = &mut self.frame_tables {
             let start = std::time::Instant::now();
             let needed = e.variant.cull.and(self.cull_lists.as_ref()).map(|c| c.needed.as_slice());
-            let inputs = crate::methods::FrameInputs {
-                camera: &camera,
-                lights: &state.lights,
-                profiles: &e.profiles,
-                medium: &state.medium,
-                needed,
-            };
-            let data = t.prepare(&inputs)?;
+            let data = t.prepare(&inputs(needed))?;
             records_only = t.records_only();
             slot.write_frame_tables(e, &data)?;
             tables_ns = start.elapsed().as_secs_f64() * 1e9;

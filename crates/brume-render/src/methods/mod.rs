@@ -150,12 +150,21 @@ pub struct FrameBinding {
 pub trait FrameTables: Send {
     /// The buffers it fills, bound by these names in the scatter pass.
     fn buffers(&self) -> Vec<FrameBinding>;
+    /// Decides, before the tile lists are built, which lights the frame reads from pixel
+    /// records (per light; empty: none), and keeps that for its `prepare`. The scatter pass
+    /// evaluates those lamps in a loop of their own, and the tile lists leave them out
+    /// (docs/method.md, "Mixed frames: pixel records beside slice tables"). `frame.needed` is
+    /// not known yet.
+    fn read_from_records(&mut self, _frame: &FrameInputs) -> Vec<bool> {
+        Vec::new()
+    }
     /// Their contents for one frame: one `FrameBuffer` per buffer of `buffers`.
     fn prepare(&mut self, frame: &FrameInputs) -> crate::error::Result<Vec<FrameBuffer>>;
     /// What the last `prepare` built, for `brume bench` and `--explain`.
     fn stats(&self) -> FrameTableStats;
-    /// Whether every profile lamp that the last `prepare`'s frame evaluates has pixel records,
-    /// so that the scatter pass may run its variant without the slice tables' code.
+    /// Whether the last `prepare`'s frame reads profile lamps from pixel records and has no
+    /// profile lamp for the slice tables, so that the scatter pass may run its variant without
+    /// the slice tables' code.
     fn records_only(&self) -> bool {
         false
     }

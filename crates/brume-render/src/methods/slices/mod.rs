@@ -321,6 +321,8 @@ pub struct SliceTables {
     stats: crate::methods::FrameTableStats,
     /// Pixel records of lamps fixed to the camera (`RendererOptions::pixel_records`).
     records: Option<records::Records>,
+    /// Per light, its record this frame, as `read_from_records` decided it for `prepare`.
+    recorded: Option<Vec<Option<std::sync::Arc<records::PixelRecord>>>>,
     records_only: bool,
 }
 
@@ -339,6 +341,7 @@ pub fn frame_tables(inputs: &MethodInputs) -> Box<dyn FrameTables> {
         packed: Vec::new(),
         stats: Default::default(),
         records: inputs.pixel_records.then(records::Records::new),
+        recorded: None,
         records_only: false,
     })
 }
@@ -357,11 +360,19 @@ impl FrameTables for SliceTables {
                 .then_some([
                     FrameBinding { name: "pixel_heads", element: FrameElement::Uint },
                     FrameBinding { name: "pixel_knots", element: FrameElement::Vec4 },
+                    FrameBinding { name: "light_order", element: FrameElement::Uint },
                 ])
                 .into_iter()
                 .flatten(),
         )
         .collect()
+    }
+
+    fn read_from_records(&mut self, frame: &FrameInputs) -> Vec<bool> {
+        let recorded = self.records_of_frame(frame);
+        let read = recorded.iter().map(|r| r.is_some()).collect();
+        self.recorded = Some(recorded);
+        read
     }
 
     fn prepare(&mut self, frame: &FrameInputs) -> crate::error::Result<Vec<FrameBuffer>> {
@@ -373,16 +384,23 @@ impl FrameTables for SliceTables {
         let mut built = 0;
         let mut cache: Vec<(PoseKey, std::sync::Arc<LampTables>, PackedFloats)> = Vec::new();
         let mut tables: Vec<Option<(std::sync::Arc<LampTables>, PackedFloats)>> = Vec::with_capacity(frame.lights.len());
-        // Per light: its pixel record this frame, where it has one.
-        let mut recorded: Vec<Option<std::sync::Arc<records::PixelRecord>>> = vec![None; frame.lights.len()];
+        // Per light: its pixel record this frame, where it has one (decided before the tile
+        // lists, which leave such lamps out).
+        let recorded = match self.recorded.take() {
+            Some(r) => r,
+            None => self.records_of_frame(frame),
+        };
         let mut skipped = 0;
-        // Records hold one channel: a grey medium only.
-        let grey = sigma_t[0] == sigma_t[1] && sigma_t[1] == sigma_t[2];
         for (i, light) in frame.lights.iter().enumerate() {
             let Emitter::Profile { profile, frame: light_frame } = &light.emitter else {
                 tables.push(None);
                 continue;
             };
+            // Read from its record: the scatter pass reads no slice table of it.
+            if recorded[i].is_some() {
+                tables.push(None);
+                continue;
+            }
             // Culled from every pixel's list: the shader never reads its tables.
             if frame.needed.is_some_and(|n| !n[i]) {
                 tables.push(None);
@@ -392,19 +410,6 @@ impl FrameTables for SliceTables {
             let key = PoseKey::new(camera, light, sigma_t);
             // The last frame's tables of a lamp at this pose, wherever it was in the list.
             let kept = self.cache.iter().find(|(k, _, _)| k.matches(&key)).map(|(_, t, p)| (t.clone(), p.clone()));
-            // A lamp at the pose (relative to the camera) it held in the last frame is fixed to
-            // the camera: its pixel record is built, once, in the background (records.rs).
-            if let (Some(r), true) = (&mut self.records, grey) {
-                let inputs = || records::RecordInputs {
-                    camera: *camera,
-                    profile: frame.profiles[*profile].profile.clone(),
-                    frame: *light_frame,
-                    phase,
-                    sigma_t: sigma_t[0],
-                    lamp: light.position,
-                };
-                recorded[i] = r.for_lamp(key.clone(), kept.is_some(), inputs);
-            }
             // A lamp that shares another's pose and profile in this frame shares its tables.
             if let Some((_, t, packed)) = cache.iter().find(|(k, _, _)| k.matches(&key)) {
                 tables.push(Some((t.clone(), packed.clone())));
@@ -444,8 +449,16 @@ impl FrameTables for SliceTables {
         let (records_built, record_build_seconds) = self.records.as_mut().map_or((0, 0.0), |r| r.take_built());
         let mut uints: Vec<u32> = Vec::new();
         for (i, entry) in tables.iter().enumerate() {
-            let Some((t, packed)) = entry else { continue };
             let light = &frame.lights[i];
+            // A lamp read from its record: its direction to the eye and where its record lies.
+            if let (Some((heads_at, _, _)), Some(r)) = (&packed_records, &recorded[i]) {
+                let g = &mut lamps[i];
+                g.e = normalize(sub(camera.eye, light.position)).map(|x| x as f32);
+                g.record_heads = heads_at[i];
+                g.record_steps = records::search_steps(r.max_count);
+                continue;
+            }
+            let Some((t, packed)) = entry else { continue };
             let (block, base) = groups.place[i];
             // Float offsets in the one texel buffer that holds every block.
             let base = block * (FLOAT_BUFFER_BYTES / 4) as u32 + base;
@@ -472,10 +485,6 @@ impl FrameTables for SliceTables {
                 g.c[ch] = (sigma_t[ch] * fr.r0) as f32;
             }
             g.fine_offset = base + packed.fine;
-            if let (Some((heads_at, _, _)), Some(r)) = (&packed_records, &recorded[i]) {
-                g.record_heads = heads_at[i];
-                g.record_steps = records::search_steps(r.max_count);
-            }
             g.cells_offset = uints.len() as u32;
             uints.extend(&t.cell_offset);
             uints.extend(&t.cell_level);
@@ -510,11 +519,9 @@ impl FrameTables for SliceTables {
             records_pending: self.records.as_ref().map_or(0, |r| r.pending()),
             record_bytes: self.records.as_ref().map_or(0, |r| r.bytes()),
         };
-        // The scatter pass may leave the slices' code out where every lamp with tables this
-        // frame is read from its record.
-        self.records_only = self.records.is_some()
-            && tables.iter().any(|t| t.is_some())
-            && tables.iter().zip(&recorded).all(|(t, r)| t.is_none() || r.is_some());
+        // The scatter pass may leave the slices' code out where no lamp of the frame has
+        // tables and some are read from records.
+        self.records_only = recorded.iter().any(|r| r.is_some()) && tables.iter().all(|t| t.is_none());
         let mut out = vec![
             FrameBuffer { name: "slice_lamps", index: 0, offset: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&lamps).to_vec()) },
             FrameBuffer { name: "slice_uints", index: 0, offset: 0, bytes: std::sync::Arc::new(bytemuck::cast_slice(&uints).to_vec()) },
@@ -526,6 +533,13 @@ impl FrameTables for SliceTables {
         if let Some((_, heads, knots)) = packed_records {
             out.push(FrameBuffer { name: "pixel_heads", index: 0, offset: 0, bytes: heads });
             out.push(FrameBuffer { name: "pixel_knots", index: 0, offset: 0, bytes: knots });
+            let order = light_order(&recorded);
+            out.push(FrameBuffer {
+                name: "light_order",
+                index: 0,
+                offset: 0,
+                bytes: std::sync::Arc::new(bytemuck::cast_slice(&order).to_vec()),
+            });
         }
         Ok(out)
     }
@@ -545,9 +559,56 @@ impl FrameTables for SliceTables {
     }
 }
 
+impl SliceTables {
+    /// Per light, its pixel record this frame, where it has one (records.rs). A lamp at the
+    /// pose (relative to the camera) it held in the last frame is fixed to the camera: its
+    /// record's build starts then, once, in the background.
+    fn records_of_frame(&mut self, frame: &FrameInputs) -> Vec<Option<std::sync::Arc<records::PixelRecord>>> {
+        let mut recorded = vec![None; frame.lights.len()];
+        let sigma_t = frame.medium.extinction;
+        // Records hold one channel: a grey medium only.
+        let grey = sigma_t[0] == sigma_t[1] && sigma_t[1] == sigma_t[2];
+        let Some(r) = self.records.as_mut().filter(|_| grey) else { return recorded };
+        for (i, light) in frame.lights.iter().enumerate() {
+            let Emitter::Profile { profile, frame: light_frame } = &light.emitter else { continue };
+            let key = PoseKey::new(frame.camera, light, sigma_t);
+            // The last frame had tables at this pose: the lamp held it.
+            let fixed = self.cache.iter().any(|(k, _, _)| k.matches(&key));
+            let inputs = || records::RecordInputs {
+                camera: *frame.camera,
+                profile: frame.profiles[*profile].profile.clone(),
+                frame: *light_frame,
+                phase: frame.medium.phase,
+                sigma_t: sigma_t[0],
+                lamp: light.position,
+            };
+            recorded[i] = r.for_lamp(key, fixed, inputs);
+        }
+        recorded
+    }
+}
+
+/// `light_order` (shaders/pixel_records.glsl): the count of lights read from records, their
+/// indices, then the indices of the others, in order (the scatter pass's light loop without
+/// culling).
+fn light_order<T>(recorded: &[Option<T>]) -> Vec<u32> {
+    let from_records = (0..recorded.len() as u32).filter(|&i| recorded[i as usize].is_some());
+    let others = (0..recorded.len() as u32).filter(|&i| recorded[i as usize].is_none());
+    let mut order = vec![from_records.clone().count() as u32];
+    order.extend(from_records.chain(others));
+    order
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_light_order_lists_the_recorded_lamps_first_and_then_the_others() {
+        let recorded = [None, Some(()), None, Some(()), None];
+        assert_eq!(light_order(&recorded), vec![2, 1, 3, 0, 2, 4]);
+        assert_eq!(light_order::<()>(&[None, None]), vec![0, 0, 1]);
+    }
 
     fn floats(n: usize) -> PackedFloats {
         PackedFloats { bytes: std::sync::Arc::new(vec![0u8; 4 * n]), kernels: Vec::new(), fine: 0 }
