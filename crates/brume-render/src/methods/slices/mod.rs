@@ -322,7 +322,7 @@ pub struct SliceTables {
     /// Pixel records of lamps fixed to the camera (`RendererOptions::pixel_records`).
     records: Option<records::Records>,
     /// Per light, its record this frame, as `read_from_records` decided it for `prepare`.
-    recorded: Option<Vec<Option<std::sync::Arc<records::PixelRecord>>>>,
+    recorded: Option<LampRecords>,
     records_only: bool,
 }
 
@@ -563,7 +563,7 @@ impl SliceTables {
     /// Per light, its pixel record this frame, where it has one (records.rs). A lamp at the
     /// pose (relative to the camera) it held in the last frame is fixed to the camera: its
     /// record's build starts then, once, in the background.
-    fn records_of_frame(&mut self, frame: &FrameInputs) -> Vec<Option<std::sync::Arc<records::PixelRecord>>> {
+    fn records_of_frame(&mut self, frame: &FrameInputs) -> LampRecords {
         let mut recorded = vec![None; frame.lights.len()];
         let sigma_t = frame.medium.extinction;
         // Records hold one channel: a grey medium only.
@@ -587,6 +587,9 @@ impl SliceTables {
         recorded
     }
 }
+
+/// Per light of a frame, its pixel record, where it has one.
+type LampRecords = Vec<Option<std::sync::Arc<records::PixelRecord>>>;
 
 /// `light_order` (shaders/pixel_records.glsl): the count of lights read from records, their
 /// indices, then the indices of the others, in order (the scatter pass's light loop without
