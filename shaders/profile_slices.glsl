@@ -135,6 +135,7 @@ struct SlicePlace {
     // (slice_kernel_ratios).
     vec3 half_sin, half_cos, sin_g;
     float psi_lim;  // the body serves psi <= psi_lim
+    bool unconverged;  // in a base cell whose refinement did not converge (SLICE_UNCONVERGED_CELL)
 };
 
 // Lamp i's tables (SliceLampGpu of gpu/layout.rs, 144 bytes, in its field order): nine RGBA32UI
@@ -230,7 +231,11 @@ SlicePlace slice_place(SliceLampGpu L, float gamma, float phi, float c_min) {
     SlicePlace p;
     float fc = phi / (2.0 * PI) * float(SLICE_BASE);
     int cell = int(floor(fc)) % SLICE_BASE;
-    int parts = 1 << int(slice_u(L.cells_offset + uint(SLICE_BASE + cell)));
+    // The cell's level, and whether its refinement stopped unconverged (methods/slices/build.rs,
+    // UNCONVERGED_CELL).
+    uint level = slice_u(L.cells_offset + uint(SLICE_BASE + cell));
+    p.unconverged = level >= SLICE_UNCONVERGED_CELL;
+    int parts = 1 << int(level & (SLICE_UNCONVERGED_CELL - 1u));
     float fsub = (fc - floor(fc)) * float(parts);
     int sub = min(int(floor(fsub)), parts - 1);
     p.j0 = int(slice_u(L.cells_offset + uint(cell))) + sub;
@@ -586,7 +591,8 @@ bool slice_short_body_piece(SliceLampGpu L, SlicePlace p, float a, float b) {
 }
 
 // How far apart the ray's two slices may be before it is walked: SLICE_DARK_DISAGREEMENT where
-// a dark crossing lies in its body (from the eye to psi_lim), where each slice's light ends
+// they lie in a cell whose refinement did not converge, where a dark crossing lies in its body
+// (from the eye to psi_lim), where each slice's light ends
 // moves faster than linearly with phi near a grazing crossing, or where a short piece is read
 // by the end cells or, for a far lamp, by the body (`short_piece`: it begins or ends at the
 // ray's crossing of an edge and each slice's light at its own, a sliver that is a large share of
@@ -596,7 +602,7 @@ float slice_disagreement(SlicePlace p, bool short_piece) {
 #ifdef SLICE_DARK_EDGES
     for (int k = 1; k < slice_n_dark; ++k) dark_in_body = dark_in_body || (slice_dark[k] > 0.0 && slice_dark[k] < p.psi_lim);
 #endif
-    return dark_in_body || short_piece ? SLICE_DARK_DISAGREEMENT : SLICE_DISAGREEMENT;
+    return p.unconverged || dark_in_body || short_piece ? SLICE_DARK_DISAGREEMENT : SLICE_DISAGREEMENT;
 }
 
 // Whether a piece (its midpoint w) lies inside the edges where the light may step (`range`:

@@ -560,7 +560,10 @@ aim = [1.0, 0.2, 0.0]
 /// blended the mean's numerator and denominator between γ rows apart; now the rows' means), and
 /// 4.0e-3 on `end-window` (a coarse type A web seen only near the rays' ends: slices 16 %
 /// apart blended, now walked at 10 %; and the end table's γ rows, 10 % apart, blended linearly
-/// where the kernel changes like an exponential: 1.3e-3, now blended geometrically).
+/// where the kernel changes like an exponential: 1.3e-3, now blended geometrically). Found
+/// apart from the property test: 1.9e-3 on `oncoming-low-beam` (an oncoming car's low beams,
+/// sky rays along their cut-off plane: the slices' cells there stopped near the last level's
+/// gate, and their rays are now walked where the slices are 2 % apart, not 5 %).
 #[test]
 fn scenes_the_property_test_found_match_the_integrator() {
     for (name, methods) in [
@@ -575,6 +578,7 @@ fn scenes_the_property_test_found_match_the_integrator() {
         ("found/dense-behind-2.toml", &["table", "cells"][..]),
         ("found/coarse-sphere.toml", &["table", "cells"][..]),
         ("found/end-window.toml", &["table", "cells"][..]),
+        ("found/oncoming-low-beam.toml", &["table", "cells"][..]),
     ] {
         let scene = scene(name);
         let state = brume_render::FrameState::of_scene(&scene);
@@ -584,6 +588,7 @@ fn scenes_the_property_test_found_match_the_integrator() {
             let mut renderer = brume_render::Renderer::new(&scene, &options).unwrap();
             let (_, c) = gpu_against_image(&mut renderer, &state, &cpu, &format!("{name}, {method}"));
             let l = c.layer("RGB").unwrap();
+            eprintln!("{name}, {method}: max relative error {:.3e}", l.max);
             assert!(l.max < 1e-3, "{name}, {method}: max relative error {:.3e}", l.max);
         }
     }

@@ -47,12 +47,13 @@ fn main() {
             use brume_render::methods::slices::build::*;
             let mut hist = [0usize; 8];
             for &l in &tables.cell_level {
-                hist[l as usize] += 1;
+                hist[(l & CELL_LEVEL_BITS) as usize] += 1;
             }
             eprintln!("lamp at {:?}: levels {:?}", light.position, hist);
             let fr = &tables.frame;
             let mut shown = 0;
             for (c, &lv) in tables.cell_level.iter().enumerate() {
+                let lv = lv & CELL_LEVEL_BITS;
                 if lv < layout.max_level || shown >= 6 {
                     continue;
                 }
@@ -113,7 +114,8 @@ fn main() {
                     let cell = (phi / (2.0 * std::f64::consts::PI) * layout.base_slices as f64) as usize;
                     eprintln!(
                         "lamp {:?}: gamma {gamma:.4} phi {phi:.4}, base cell {cell} at level {}",
-                        light.position, tables.cell_level[cell]
+                        light.position,
+                        tables.cell_level[cell] & brume_render::methods::slices::build::CELL_LEVEL_BITS
                     );
                     let h = (fr.r0 * gamma.sin()).max(1e-12 * fr.r0);
                     let scale_f = (-tables.kernels[0].c).exp() / h;
@@ -125,7 +127,9 @@ fn main() {
                     let slice_phi = |j: usize| {
                         let c = tables.cell_offset.partition_point(|&o| o as usize <= j) - 1;
                         let step = 2.0 * std::f64::consts::PI / layout.base_slices as f64;
-                        step * (c as f64 + (j - tables.cell_offset[c] as usize) as f64 / (1u64 << tables.cell_level[c]) as f64)
+                        step * (c as f64
+                            + (j - tables.cell_offset[c] as usize) as f64
+                                / (1u64 << (tables.cell_level[c] & brume_render::methods::slices::build::CELL_LEVEL_BITS)) as f64)
                     };
                     let (j0, j1, wj, readings) = lk.slice_readings(v, cpu.depth[k] as f64, camera.eye, light.position);
                     for (a, b, r0, r1) in readings {

@@ -38,6 +38,20 @@ use std::f64::consts::PI;
 /// the sharp spot, the stiff profile scene, constant-profile and the `found/` scenes; 2 moved
 /// the sharp spot's worst from 5.873e-2 to 5.876e-2); 3 keeps a point in hand.
 pub const SLICE_GAUSS_POINTS: usize = 3;
+/// Set in a base cell's `cell_level` where the last level's gate (`last_level_tolerance`)
+/// stopped its refinement with the last test above `UNCONVERGED_ABOVE`: a cell that came close
+/// to needing the last level and did not get it. The low bits are the level
+/// (`CELL_LEVEL_BITS`). A ray whose slices lie in such a cell is walked where they are more
+/// than DARK_DISAGREEMENT apart, rather than DISAGREEMENT (lookup.rs, `disagreement`;
+/// docs/method.md, "Rays in cells that did not converge").
+pub const UNCONVERGED_CELL: u32 = 1 << 16;
+/// See `UNCONVERGED_CELL`: chosen on an oncoming low beam whose rays along its cut-off plane
+/// were 3.5e-3 off (flagged from 5e-3: 6.9e-4, the headlamps' and the demo's walks 312 → 363);
+/// flagging every cell that stopped unconverged also fixes it, but walks the high beams' rays
+/// 2.2× as often, for no gain in their error.
+pub const UNCONVERGED_ABOVE: f64 = 5e-3;
+/// The bits of `cell_level` that hold the level.
+pub const CELL_LEVEL_BITS: u32 = UNCONVERGED_CELL - 1;
 /// Panels dimmer than this fraction of a slice's brightest do not drive its refinement.
 pub const DIM_PANEL: f64 = 1e-2;
 /// The web is continued this many degrees beyond its edges (faded to 0).
@@ -409,11 +423,14 @@ pub fn intensity_tables(profile: &Profile, light: &LightFrame, frame: &SliceFram
             let mut current: Vec<(f64, SliceData)> = vec![(lo, base[c].clone()), (hi, base[(c + 1) % j0].clone())];
             // The previous level's test (the error of the slices that this level added).
             let mut worst_before = f64::INFINITY;
+            // Whether the last level's gate stopped the cell with its test near the gate's bound.
+            let mut unconverged = false;
             while level < layout.max_level {
                 // The last level only where the level before it was still far off: testing
                 // every cell that reaches the level before it would cost the build that
                 // level's slices again.
                 if level + 1 == layout.max_level && worst_before <= layout.last_level_tolerance {
+                    unconverged = worst_before > UNCONVERGED_ABOVE;
                     break;
                 }
                 let mids: Vec<(f64, SliceData)> = current
@@ -441,7 +458,7 @@ pub fn intensity_tables(profile: &Profile, light: &LightFrame, frame: &SliceFram
             // Interior slices only: the ends are the base slices.
             let inner: Vec<(f64, SliceData)> = current.into_iter().skip(1).collect::<Vec<_>>();
             let inner = inner[..inner.len() - 1].to_vec();
-            (level, inner)
+            (if unconverged { level | UNCONVERGED_CELL } else { level }, inner)
         })
         .collect();
     let mut out = IntensityTables { phi: Vec::new(), cell_offset: Vec::new(), cell_level: Vec::new(), mu: Vec::new(), fine: Vec::new() };

@@ -2,7 +2,9 @@
 //! `shaders/profile_slices.glsl`, so that tests can tell the method's own error (this against
 //! the integrator) from the shader's (the GPU against this).
 
-use super::build::{kernel, legendre, ray_slice, SliceFrame, SliceLayout, END_VALUES, FINE_VALUES, MOMENTS};
+use super::build::{
+    kernel, legendre, ray_slice, SliceFrame, SliceLayout, CELL_LEVEL_BITS, END_VALUES, FINE_VALUES, MOMENTS, UNCONVERGED_CELL,
+};
 use brume_photometry::{LightFrame, Profile};
 use brume_tables::vec3::{add, angle, scale, sub, Vec3};
 use brume_tables::Phase;
@@ -173,6 +175,9 @@ struct Place {
     wr: f64,
     /// The ray's own slice direction.
     f: Vec3,
+    /// Whether its slices lie in a base cell whose refinement did not converge
+    /// (`UNCONVERGED_CELL`).
+    unconverged: bool,
 }
 
 impl LampSlices<'_> {
@@ -180,7 +185,8 @@ impl LampSlices<'_> {
         let l = &self.layout;
         let fc = phi / (2.0 * PI) * l.base_slices as f64;
         let cell = (fc.floor() as usize) % l.base_slices;
-        let parts = 1usize << self.cell_level[cell];
+        let parts = 1usize << (self.cell_level[cell] & CELL_LEVEL_BITS);
+        let unconverged = self.cell_level[cell] & UNCONVERGED_CELL != 0;
         let fsub = (fc - fc.floor()) * parts as f64;
         let sub = (fsub.floor() as usize).min(parts - 1);
         let j0 = self.cell_offset[cell] as usize + sub;
@@ -203,7 +209,7 @@ impl LampSlices<'_> {
         }
         let fr = self.frame.end_row(l, gamma);
         let r0 = (fr.floor() as usize).min(l.end_gammas - 2);
-        Place { j0, j1, wj: fsub - sub as f64, k0, wk: fk - k0 as f64, gamma, psi_lim, r0, wr: fr - r0 as f64, f }
+        Place { j0, j1, wj: fsub - sub as f64, k0, wk: fk - k0 as f64, gamma, psi_lim, r0, wr: fr - r0 as f64, f, unconverged }
     }
 
     fn fine_at(&self, j: usize, m: usize, i: usize, v: usize) -> f64 {
@@ -429,8 +435,11 @@ impl LampSlices<'_> {
         a < p.psi_lim && b - a < self.layout.short_body_panels * self.layout.panel_width()
     }
 
-    /// How far apart the ray's two slices may be before it is walked: DARK_DISAGREEMENT where a
-    /// dark crossing lies in its body (from the eye to psi_lim), where a piece read (`read`)
+    /// How far apart the ray's two slices may be before it is walked: DARK_DISAGREEMENT where
+    /// they lie in a cell whose refinement did not converge (an oncoming low beam's rays along
+    /// its cut-off plane, whose slices 2-5 % apart blended 3.5e-3 off: docs/method.md, "Rays in
+    /// cells that did not converge"), where a dark crossing lies in its body (from the eye to
+    /// psi_lim), where a piece read (`read`)
     /// is short and wholly in the end region, or where it is a far lamp's short body piece
     /// (`is_short_body_piece`); DISAGREEMENT elsewhere. Such a piece begins at the
     /// ray's crossing of an edge, and each slice's light at its own: the sliver between them is
@@ -438,7 +447,8 @@ impl LampSlices<'_> {
     /// floodlight's beam edge seen past the lamp, `tests/scenes/floodlight.toml`: slices 6 %
     /// apart blended 7.7e-3 off).
     fn disagreement(&self, p: &Place, dark: &[f64], read: &[(f64, f64)]) -> f64 {
-        if dark.iter().any(|&x| x > 0.0 && x < p.psi_lim)
+        if p.unconverged
+            || dark.iter().any(|&x| x > 0.0 && x < p.psi_lim)
             || read.iter().any(|&(a, b)| self.is_short_end_piece(p, a, b) || self.is_short_body_piece(p, a, b))
         {
             DARK_DISAGREEMENT

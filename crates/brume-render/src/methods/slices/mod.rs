@@ -63,6 +63,7 @@ pub fn defines(profiles: &[crate::scene::ProfileRef]) -> Vec<(String, String)> {
             ("SLICE_END_CELLS".into(), lookup::END_CELLS.to_string()),
             ("SLICE_DISAGREEMENT".into(), f(lookup::DISAGREEMENT)),
             ("SLICE_DARK_DISAGREEMENT".into(), f(lookup::DARK_DISAGREEMENT)),
+            ("SLICE_UNCONVERGED_CELL".into(), format!("{}u", build::UNCONVERGED_CELL)),
             ("SLICE_LATER_PART_SPREAD".into(), f(lookup::LATER_PART_SPREAD)),
             ("SLICE_LATER_MAX_PARTS".into(), lookup::LATER_MAX_PARTS.to_string()),
             ("SLICE_STEEP_E_FOLDS".into(), f(lookup::STEEP_KERNEL_E_FOLDS)),
@@ -184,7 +185,7 @@ impl LampTables {
     }
 
     pub fn slices(&self) -> usize {
-        self.cell_offset.len() + self.cell_level.iter().map(|&l| (1usize << l) - 1).sum::<usize>()
+        self.cell_offset.len() + self.cell_level.iter().map(|&l| (1usize << (l & build::CELL_LEVEL_BITS)) - 1).sum::<usize>()
     }
 
     pub fn bytes(&self) -> usize {
