@@ -119,6 +119,11 @@ pub struct WalkedRay<'a> {
 }
 
 impl WalkedRay<'_> {
+    /// The direction at ψ along the half circle, in the light's frame.
+    pub fn local_direction(&self, psi: f64) -> Vec3 {
+        self.light.to_local(add(scale(self.e, psi.cos()), scale(self.f, psi.sin())))
+    }
+
     /// [a, b] cut where the shader's walk cuts it (`shaders/profile_cells.glsl`): at every line
     /// of the web (between two, I is smooth), at the 1/r² peak's tails, at a quarter and at
     /// whole attenuation lengths along the ray (up to 32), and into pieces of at most 0.1 rad
@@ -377,14 +382,14 @@ impl LampSlices<'_> {
     /// do not resolve them, and for rays whose slices disagree.
     fn walk(&self, p: &Place, a: f64, b: f64) -> f64 {
         let fr = &self.frame;
-        let dir = |psi: f64| self.light.to_local(add(scale(fr.e, psi.cos()), scale(p.f, psi.sin())));
         let ray =
             WalkedRay { profile: self.profile, light: self.light, e: fr.e, f: p.f, gamma: p.gamma, r0: fr.r0, sigma_t: self.c / fr.r0 };
         let mut sum = 0.0;
         for (lo, hi) in ray.pieces(a, b) {
             for q in 0..3 {
                 let psi = lo + (hi - lo) * GL3_X[q];
-                sum += (hi - lo) * GL3_W[q] * kernel(&self.phase, self.c, p.gamma, psi) * self.profile.at_direction(dir(psi));
+                sum +=
+                    (hi - lo) * GL3_W[q] * kernel(&self.phase, self.c, p.gamma, psi) * self.profile.at_direction(ray.local_direction(psi));
             }
         }
         sum

@@ -596,11 +596,8 @@ type LampRecords = Vec<Option<std::sync::Arc<records::PixelRecord>>>;
 /// indices, then the indices of the others, in order (the scatter pass's light loop without
 /// culling).
 fn light_order<T>(recorded: &[Option<T>]) -> Vec<u32> {
-    let from_records = (0..recorded.len() as u32).filter(|&i| recorded[i as usize].is_some());
-    let others = (0..recorded.len() as u32).filter(|&i| recorded[i as usize].is_none());
-    let mut order = vec![from_records.clone().count() as u32];
-    order.extend(from_records.chain(others));
-    order
+    let (from_records, others): (Vec<u32>, Vec<u32>) = (0..recorded.len() as u32).partition(|&i| recorded[i as usize].is_some());
+    std::iter::once(from_records.len() as u32).chain(from_records).chain(others).collect()
 }
 
 #[cfg(test)]

@@ -104,9 +104,8 @@ impl<'a> RayFromLamp<'a> {
 
     /// dG/dψ: the kernel times I, times e^{-σt r0} / h.
     pub fn slope(&self, psi: f64) -> f64 {
-        let dir = add(scale(self.walked.e, psi.cos()), scale(self.walked.f, psi.sin()));
         let c = self.walked.sigma_t * self.walked.r0;
-        self.scale() * kernel(&self.phase, c, self.walked.gamma, psi) * self.walked.profile.at_direction(self.walked.light.to_local(dir))
+        self.scale() * kernel(&self.phase, c, self.walked.gamma, psi) * self.walked.profile.at_direction(self.walked.local_direction(psi))
     }
 
     /// e^{-σt r0} / h, h the lamp's distance from the ray's line.
@@ -123,7 +122,7 @@ impl<'a> RayFromLamp<'a> {
     /// one cell of the web or wholly outside it (the breaks hold every line of the web), so its
     /// middle tells.
     fn dark_at(&self, psi: f64) -> bool {
-        !self.walked.profile.is_inside(self.walked.light.to_local(add(scale(self.walked.e, psi.cos()), scale(self.walked.f, psi.sin()))))
+        !self.walked.profile.is_inside(self.walked.local_direction(psi))
     }
 
     /// The walked running integral at every piece end (as knots, with the slopes on each side)
