@@ -504,42 +504,62 @@ float slice_end_cell_index(float span, float s) {
     return float(SLICE_END_CELLS) * (1.0 - sqrt(clamp(s / span, 0.0, 1.0)));
 }
 
+// int w I over the last end cell by the one-point rule of its kernel's moments dw (int w s^k
+// over the cell): w's whole weight at its mean s (exact for I linear in s), I from the web on the
+// ray's own arc (omega = sin(theta) v - cos(theta) h, theta = theta_end - s), the same for both
+// slices. The cell is narrower than the tables' fine step, whose I cannot follow the light there
+// (lookup.rs, direct_cell).
+float slice_direct_cell(int profile, vec3 dw, float theta_end, vec3 vl, vec3 hl) {
+    if (!(dw.x > 0.0)) return 0.0;
+    float theta = theta_end - dw.y / dw.x;
+    return dw.x * profile_at(profile, sin(theta) * vl - cos(theta) * hl);
+}
+
 // int_a^b w I dpsi cell by cell (a >= psi_lim) on slices j0 and j1: the end region's cells that
 // [a, b] meets, each cut to it (a ray that ends short of infinity runs fewer cells). The
-// kernel's moments and I's moments are taken once at each cell edge.
-vec2 slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b) {
+// kernel's moments and I's moments are taken once at each cell edge. The last cell (towards
+// infinity) is read from the web itself (slice_direct_cell), the same for both slices.
+vec2 slice_cells(SliceLampGpu L, SlicePlace p, int ch, float a, float b, int profile, float theta0, vec3 vl, vec3 hl) {
     float end = PI - p.gamma;
     float sa = end - a, sb = max(end - b, 0.0);
     float span = end - p.psi_lim;
     int first = clamp(int(floor(slice_end_cell_index(span, sa))), 0, SLICE_END_CELLS - 1);
     int last = clamp(int(ceil(slice_end_cell_index(span, sb))) - 1, first, SLICE_END_CELLS - 1);
+    // The cells fitted from the tables.
+    int last_fitted = min(last, SLICE_END_CELLS - 2);
     float dpsi = PI / float(SLICE_M);
     vec2 total = vec2(0.0);
     float s_prev = sa;
     mat2x3 w_prev = slice_end_at(L, p, ch, sa);
-    int m_prev = min(int(floor(a / dpsi)), SLICE_M - 1);
-    vec3 g0_prev = slice_moments_at(L, p.j0, m_prev, a), g1_prev = slice_moments_at(L, p.j1, m_prev, a);
-    int c = first;
-    do {  // (tested at the end: the piece loop in slice_profile_airlight)
-        float s = c == last ? sb : slice_end_cell_edge(span, c + 1);
-        float hi = end - s, lo = end - s_prev;
-        mat2x3 w_here = slice_end_at(L, p, ch, s);
-        int m_here = min(int(floor(hi / dpsi)), SLICE_M - 1);
-        vec3 g0 = slice_moments_at(L, p.j0, m_here, hi), g1 = slice_moments_at(L, p.j1, m_here, hi);
-        if (hi > lo) {
-            vec3 dw = slice_end_cell(w_prev, w_here, p.wr);
-            float sc = 0.5 * (s_prev + s);
-            mat2x3 ii = slice_intensity_over(L, p, lo, m_prev, g0_prev, g1_prev, hi, m_here, g0, g1);
-            total.x += slice_cell(ii[0], dw, lo, hi, sc);
-            total.y += slice_cell(ii[1], dw, lo, hi, sc);
-        }
-        s_prev = s;
-        w_prev = w_here;
-        m_prev = m_here;
-        g0_prev = g0;
-        g1_prev = g1;
-        ++c;
-    } while (c <= last);
+    if (first <= last_fitted) {
+        int m_prev = min(int(floor(a / dpsi)), SLICE_M - 1);
+        vec3 g0_prev = slice_moments_at(L, p.j0, m_prev, a), g1_prev = slice_moments_at(L, p.j1, m_prev, a);
+        int c = first;
+        do {  // (tested at the end: the piece loop in slice_profile_airlight)
+            float s = c == last ? sb : slice_end_cell_edge(span, c + 1);
+            float hi = end - s, lo = end - s_prev;
+            mat2x3 w_here = slice_end_at(L, p, ch, s);
+            int m_here = min(int(floor(hi / dpsi)), SLICE_M - 1);
+            vec3 g0 = slice_moments_at(L, p.j0, m_here, hi), g1 = slice_moments_at(L, p.j1, m_here, hi);
+            if (hi > lo) {
+                vec3 dw = slice_end_cell(w_prev, w_here, p.wr);
+                float sc = 0.5 * (s_prev + s);
+                mat2x3 ii = slice_intensity_over(L, p, lo, m_prev, g0_prev, g1_prev, hi, m_here, g0, g1);
+                total.x += slice_cell(ii[0], dw, lo, hi, sc);
+                total.y += slice_cell(ii[1], dw, lo, hi, sc);
+            }
+            s_prev = s;
+            w_prev = w_here;
+            m_prev = m_here;
+            g0_prev = g0;
+            g1_prev = g1;
+            ++c;
+        } while (c <= last_fitted);
+    }
+    if (last == SLICE_END_CELLS - 1 && s_prev > sb) {
+        float direct = slice_direct_cell(profile, slice_end_cell(w_prev, slice_end_at(L, p, ch, sb), p.wr), theta0 + end, vl, hl);
+        total += vec2(direct);
+    }
     return total;
 }
 
@@ -742,7 +762,7 @@ vec3 method_profile_ray(int i, vec3 eye, vec3 v, ProfileRay g, vec3 sigma_t, vec
                     rows_disagree = rows_disagree || sigma_t[ch] * g.h * 0.5 * (1.0 + Ta * Ta) * (PI / float(SLICE_M)) > SLICE_STEEP_E_FOLDS;
                 }
             }
-            if (b > a_cells && !walk_end) part += slice_cells(L, p, ch, a_cells, b);
+            if (b > a_cells && !walk_end) part += slice_cells(L, p, ch, a_cells, b, profile, theta0, g.vl, g.hl);
             from_j0[ch] += part.x;
             from_j1[ch] += part.y;
             ++ch;

@@ -563,7 +563,9 @@ aim = [1.0, 0.2, 0.0]
 /// where the kernel changes like an exponential: 1.3e-3, now blended geometrically). Found
 /// apart from the property test: 1.9e-3 on `oncoming-low-beam` (an oncoming car's low beams,
 /// sky rays along their cut-off plane: the slices' cells there stopped near the last level's
-/// gate, and their rays are now walked where the slices are 2 % apart, not 5 %).
+/// gate, and their rays are now walked where the slices are 2 % apart, not 5 %), and 1.5e-3 on
+/// `high-beams-sky` (a sky ray 7 mm from a high beam, all of whose light lies in the end
+/// region: its last end cell, narrower than the tables' fine step, is now read from the web).
 #[test]
 fn scenes_the_property_test_found_match_the_integrator() {
     for (name, methods) in [
@@ -579,6 +581,7 @@ fn scenes_the_property_test_found_match_the_integrator() {
         ("found/coarse-sphere.toml", &["table", "cells"][..]),
         ("found/end-window.toml", &["table", "cells"][..]),
         ("found/oncoming-low-beam.toml", &["table", "cells"][..]),
+        ("found/high-beams-sky.toml", &["table", "cells"][..]),
     ] {
         let scene = scene(name);
         let state = brume_render::FrameState::of_scene(&scene);

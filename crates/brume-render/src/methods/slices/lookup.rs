@@ -23,8 +23,11 @@ pub const NEGLIGIBLE_LOG: f64 = 43.5;
 /// headlamp pair: 2.8e-3 at one pixel when such pieces were read from the tables). A short
 /// piece wholly in the end region is read by the end cells, as accurately as a walk.
 pub const SHORT_STEPS: f64 = 3.0;
-/// Cells of the end region (`end_cell_edge`).
-pub const END_CELLS: usize = 8;
+/// Cells of the end region (`end_cell_edge`), the last read from the web (`direct_cell`). With
+/// the last cell fitted from the tables as the others, 8 were needed (6: `headlamps.toml`
+/// 7.9e-4, 4: 1.5e-3); with it read from the web, 7 give the same figures (6: the headlamp pair
+/// 9.7e-4).
+pub const END_CELLS: usize = 7;
 /// A ray whose integral from its two neighbouring slices' tables differs by more than this
 /// fraction of the larger is walked through the web instead (in any channel). At 0.2 a coarse
 /// type A web's slices 16 % apart blended 4e-3 off (`found/end-window.toml`); at 0.1 a
@@ -324,7 +327,8 @@ impl LampSlices<'_> {
     }
 
     /// ∫_a^b w I dψ cell by cell (a ≥ psi_lim): the cells of the end region that [a, b] meets
-    /// (`end_cell_span`), each cut to [a, b].
+    /// (`end_cell_span`), each cut to [a, b]; the last one (towards infinity) read from the web
+    /// (`direct_cell`).
     fn cells(&self, p: &Place, a: f64, b: f64) -> f64 {
         let end = PI - p.gamma;
         let (sa, sb) = (end - a, (end - b).max(0.0));
@@ -335,10 +339,31 @@ impl LampSlices<'_> {
         for c in first..=last {
             let s = if c == last { sb } else { end_cell_edge(span, c + 1) };
             let here = (s, self.end_at(p, s));
-            total += self.cell(p, end, prev.0, here.0, end_cell_moments(&prev.1, &here.1, p.wr));
+            let dw = end_cell_moments(&prev.1, &here.1, p.wr);
+            total += if c == END_CELLS - 1 { self.direct_cell(p, end, dw) } else { self.cell(p, end, prev.0, here.0, dw) };
             prev = here;
         }
         total
+    }
+
+    /// ∫ w I over the last end cell (towards infinity) by the one-point rule of its kernel's
+    /// moments `dw`: all of w's weight at its mean s (exact for I linear in s), I from the web on
+    /// the ray's own arc, so the same for both slices. The cell is span/49 wide, mostly narrower
+    /// than the tables' fine step, whose I cannot follow the light there: a high beam's sky ray
+    /// 7 mm from the lamp, all of whose light lies in the end region, was 3.6 % off in this cell
+    /// and 1.5e-3 in all (`found/high-beams-sky.toml`; docs/method.md, "The last end cell read
+    /// from the web"). Two nodes (the mean ± the spread, exact for I quadratic) gave the same
+    /// figures on every scene at twice the web's look-ups.
+    fn direct_cell(&self, p: &Place, end: f64, dw: [f64; 3]) -> f64 {
+        if !(dw[0] > 0.0) {
+            return 0.0;
+        }
+        let mean = dw[1] / dw[0];
+        let fr = &self.frame;
+        let ray =
+            WalkedRay { profile: self.profile, light: self.light, e: fr.e, f: p.f, gamma: p.gamma, r0: fr.r0, sigma_t: self.c / fr.r0 };
+        let at = |s: f64| self.profile.at_direction(ray.local_direction(end - s));
+        dw[0] * at(mean)
     }
 
     /// One end cell from s_hi (its near edge) to s_lo (its far edge), with the kernel's moments
