@@ -346,6 +346,12 @@ impl LampSlices<'_> {
         total
     }
 
+    /// The ray at `p` as the walk and the last end cell read it: on its own arc, through the web.
+    fn walked_ray(&self, p: &Place) -> WalkedRay<'_> {
+        let fr = &self.frame;
+        WalkedRay { profile: self.profile, light: self.light, e: fr.e, f: p.f, gamma: p.gamma, r0: fr.r0, sigma_t: self.c / fr.r0 }
+    }
+
     /// ∫ w I over the last end cell (towards infinity) by the one-point rule of its kernel's
     /// moments `dw`: all of w's weight at its mean s (exact for I linear in s), I from the web on
     /// the ray's own arc, so the same for both slices. The cell is span/49 wide, mostly narrower
@@ -359,9 +365,7 @@ impl LampSlices<'_> {
             return 0.0;
         }
         let mean = dw[1] / dw[0];
-        let fr = &self.frame;
-        let ray =
-            WalkedRay { profile: self.profile, light: self.light, e: fr.e, f: p.f, gamma: p.gamma, r0: fr.r0, sigma_t: self.c / fr.r0 };
+        let ray = self.walked_ray(p);
         let at = |s: f64| self.profile.at_direction(ray.local_direction(end - s));
         dw[0] * at(mean)
     }
@@ -406,9 +410,7 @@ impl LampSlices<'_> {
     /// attenuation length long. For pieces shorter than a fine step of the tables, whose moments
     /// do not resolve them, and for rays whose slices disagree.
     fn walk(&self, p: &Place, a: f64, b: f64) -> f64 {
-        let fr = &self.frame;
-        let ray =
-            WalkedRay { profile: self.profile, light: self.light, e: fr.e, f: p.f, gamma: p.gamma, r0: fr.r0, sigma_t: self.c / fr.r0 };
+        let ray = self.walked_ray(p);
         let mut sum = 0.0;
         for (lo, hi) in ray.pieces(a, b) {
             for q in 0..3 {
