@@ -215,13 +215,18 @@ impl Profile {
 
     /// Candela at angles `h`, `v` (degrees, in this profile's system); 0 outside the web.
     pub fn at_angles(&self, h: f64, v: f64) -> f64 {
+        self.at_angles_near(h, v, &mut WebCursor::default())
+    }
+
+    /// [`Profile::at_angles`], starting the search of the web's lines from `cursor`'s cell.
+    fn at_angles_near(&self, h: f64, v: f64, cursor: &mut WebCursor) -> f64 {
         let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
         let (h0, h1, v0, v1) = (self.h[0], *self.h.last().unwrap(), self.v[0], *self.v.last().unwrap());
         if !(h >= h0 && h <= h1 && v >= v0 && v <= v1) {
             return 0.0;
         }
-        let (hi, hf) = crate::locate(&self.h, h);
-        let (vi, vf) = crate::locate(&self.v, v);
+        let (hi, hf) = crate::locate_near(&self.h, h, &mut cursor.h);
+        let (vi, vf) = crate::locate_near(&self.v, v, &mut cursor.v);
         self.bilinear(hi, hf, vi, vf)
     }
 
@@ -417,7 +422,7 @@ impl Profile {
     /// computation of the direction's angles.
     pub fn extended_and_within(&self, local: [f64; 3], fade_deg: f64, open: DarkSides) -> (f64, bool) {
         let (h, v) = self.angles_of(local);
-        self.extended_and_within_angles(h, v, fade_deg, open, 0.0)
+        self.extended_and_within_angles(h, v, fade_deg, open, 0.0, &mut WebCursor::default())
     }
 
     /// [`Profile::extended_and_within`] plus, past an edge where the light may step, the edge
@@ -427,11 +432,32 @@ impl Profile {
     /// kink (docs/method.md, "A type B floodlight"). Past a dark side nothing is carried: the
     /// light is 0 there (its edge line is), and the tables read through it uncut.
     pub fn extended_with_carry(&self, local: [f64; 3], fade_deg: f64, open: DarkSides, carry: f64) -> (f64, bool) {
-        let (h, v) = self.angles_of(local);
-        self.extended_and_within_angles(h, v, fade_deg, open, carry)
+        self.extended_with_carry_near(local, fade_deg, open, carry, &mut WebCursor::default())
     }
 
-    fn extended_and_within_angles(&self, h: f64, v: f64, fade_deg: f64, open: DarkSides, carry: f64) -> (f64, bool) {
+    /// [`Profile::extended_with_carry`] for a walk along an arc: the web's cell is looked for
+    /// first where `cursor` (the walk's last) left it. The same values.
+    pub fn extended_with_carry_near(
+        &self,
+        local: [f64; 3],
+        fade_deg: f64,
+        open: DarkSides,
+        carry: f64,
+        cursor: &mut WebCursor,
+    ) -> (f64, bool) {
+        let (h, v) = self.angles_of(local);
+        self.extended_and_within_angles(h, v, fade_deg, open, carry, cursor)
+    }
+
+    fn extended_and_within_angles(
+        &self,
+        h: f64,
+        v: f64,
+        fade_deg: f64,
+        open: DarkSides,
+        carry: f64,
+        cursor: &mut WebCursor,
+    ) -> (f64, bool) {
         let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
         let (h0, h1) = (self.h[0], *self.h.last().unwrap());
         let (v0, v1) = (self.v[0], *self.v.last().unwrap());
@@ -450,7 +476,7 @@ impl Profile {
         if f == 0.0 {
             return (0.0, inside);
         }
-        let edge = self.at_angles(h.clamp(h0, h1), v.clamp(v0, v1));
+        let edge = self.at_angles_near(h.clamp(h0, h1), v.clamp(v0, v1), cursor);
         if out_h == 0.0 && out_v == 0.0 {
             return (edge, inside);
         }
@@ -459,8 +485,8 @@ impl Profile {
         if carry == 0.0 || (!carry_h && !carry_v) {
             return (edge * f, inside);
         }
-        let (hi, hf) = edge_cell(&self.h, if carry_h { h } else { h.clamp(h0, h1) });
-        let (vi, vf) = edge_cell(&self.v, if carry_v { v } else { v.clamp(v0, v1) });
+        let (hi, hf) = edge_cell(&self.h, if carry_h { h } else { h.clamp(h0, h1) }, &mut cursor.h);
+        let (vi, vf) = edge_cell(&self.v, if carry_v { v } else { v.clamp(v0, v1) }, &mut cursor.v);
         let patch = self.bilinear(hi, hf, vi, vf);
         ((edge + (patch - edge) * carry) * f, inside)
     }
@@ -485,9 +511,17 @@ impl Profile {
     }
 }
 
+/// Where a walk over the web last found itself: the cell's H (or C) and V (or γ) index, from
+/// which the next look-up searches ([`Profile::extended_with_carry_near`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WebCursor {
+    h: usize,
+    v: usize,
+}
+
 /// The cell of `grid` holding `x` and the fraction across it, the fraction below 0 or above 1
 /// beyond the grid's ends (the end cell carried on); a grid of one line has no cells.
-fn edge_cell(grid: &[f64], x: f64) -> (usize, f64) {
+fn edge_cell(grid: &[f64], x: f64, hint: &mut usize) -> (usize, f64) {
     let n = grid.len();
     if n == 1 {
         return (0, 0.0);
@@ -498,7 +532,7 @@ fn edge_cell(grid: &[f64], x: f64) -> (usize, f64) {
     if x > grid[n - 1] {
         return (n - 2, (x - grid[n - 2]) / (grid[n - 1] - grid[n - 2]));
     }
-    crate::locate(grid, x)
+    crate::locate_near(grid, x, hint)
 }
 
 /// Which boundary lines of a web are dark ([`Profile::dark_sides`]): `h` its first and last H

@@ -60,9 +60,10 @@ fn main() {
                 shown += 1;
                 let dphi = 2.0 * std::f64::consts::PI / layout.base_slices as f64 / (1u32 << lv) as f64;
                 let phi = 2.0 * std::f64::consts::PI * c as f64 / layout.base_slices as f64;
-                let a = slice_intensity(prof, frame, fr, &layout, phi);
-                let b = slice_intensity(prof, frame, fr, &layout, phi + dphi);
-                let m = slice_intensity(prof, frame, fr, &layout, phi + 0.5 * dphi);
+                let points = ArcPoints::new(&layout);
+                let a = slice_intensity(prof, frame, fr, &layout, &points, phi);
+                let b = slice_intensity(prof, frame, fr, &layout, &points, phi + dphi);
+                let m = slice_intensity(prof, frame, fr, &layout, &points, phi + 0.5 * dphi);
                 let (e, pm, pi) = interpolation_error_at(&m, &a, &b, &layout);
                 let psi = (pm as f64 + (pi as f64 + 0.5) / layout.fine as f64) * layout.panel_width();
                 let dir = add(scale(fr.e, psi.cos()), scale(fr.slice_direction(phi), psi.sin()));

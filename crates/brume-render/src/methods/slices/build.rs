@@ -26,7 +26,7 @@
 //! tables hold the web continued without a step (`Profile::extended_at_direction`) and the
 //! shader cuts each ray at its own edge crossings.
 
-use brume_photometry::{LightFrame, Profile};
+use brume_photometry::{LightFrame, Profile, WebCursor};
 use brume_tables::paper::gauss_legendre;
 use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, Vec3};
 use brume_tables::Phase;
@@ -269,13 +269,61 @@ pub struct KernelTables {
 /// 2 across such an edge.
 pub type SliceData = (Vec<f64>, Vec<f64>, Vec<u8>);
 
-/// The moments of the web (continued past its edges) along the slice at φ.
-pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame, layout: &SliceLayout, phi: f64) -> SliceData {
+/// ψ with its (sin ψ, cos ψ) at every fine node of a slice and at the Gauss–Legendre points of
+/// a fine cell that no line of the web crosses: the same on every slice of a build, so made
+/// once per build (`sin_cos` was a tenth of the build).
+pub struct ArcPoints {
+    /// `[m][i]`, i = 0..=fine.
+    nodes: Vec<(f64, (f64, f64))>,
+    /// `[m][i][q]`.
+    gauss: Vec<(f64, (f64, f64))>,
+}
+
+impl ArcPoints {
+    pub fn new(layout: &SliceLayout) -> ArcPoints {
+        let fine = layout.fine;
+        let (gx, _) = gauss_legendre(SLICE_GAUSS_POINTS);
+        let with_sin_cos = |psi: f64| (psi, psi.sin_cos());
+        let mut nodes = Vec::with_capacity(layout.panels * (fine + 1));
+        let mut gauss = Vec::with_capacity(layout.panels * fine * gx.len());
+        for m in 0..layout.panels {
+            let node = |i: usize| fine_node(layout, m, i);
+            nodes.extend((0..=fine).map(|i| with_sin_cos(node(i))));
+            for i in 0..fine {
+                let (u0, u1) = (node(i), node(i + 1));
+                gauss.extend(gx.iter().map(|&x| with_sin_cos(gauss_point(u0, u1, x))));
+            }
+        }
+        ArcPoints { nodes, gauss }
+    }
+}
+
+/// ψ of fine node i of panel m.
+fn fine_node(layout: &SliceLayout, m: usize, i: usize) -> f64 {
+    let dpsi = layout.panel_width();
+    m as f64 * dpsi + dpsi * i as f64 / layout.fine as f64
+}
+
+/// The Gauss–Legendre point at `x` ∈ [-1, 1] on [u0, u1].
+fn gauss_point(u0: f64, u1: f64, x: f64) -> f64 {
+    0.5 * (u0 + u1) + 0.5 * (u1 - u0) * x
+}
+
+/// The moments of the web (continued past its edges) along the slice at φ; `points` is
+/// `ArcPoints::new(layout)`.
+pub fn slice_intensity(
+    profile: &Profile,
+    light: &LightFrame,
+    frame: &SliceFrame,
+    layout: &SliceLayout,
+    points: &ArcPoints,
+    phi: f64,
+) -> SliceData {
     let (m_count, fine) = (layout.panels, layout.fine);
     let dpsi = layout.panel_width();
     let (gx, gw) = gauss_legendre(SLICE_GAUSS_POINTS);
     let f = frame.slice_direction(phi);
-    let local = |psi: f64| light.to_local(add(scale(frame.e, psi.cos()), scale(f, psi.sin())));
+    let local = |(sin, cos): (f64, f64)| light.to_local(add(scale(frame.e, cos), scale(f, sin)));
     // Within the edges where I may step: a dark edge (the light fading to 0, as at a trimmed
     // web's end) is no edge for the tables, so the refinement treats the light there as inside.
     let dark = profile.dark_sides();
@@ -286,10 +334,13 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
     let (arc_v, arc_h) = (light.to_local(scale(frame.e, -1.0)), light.to_local(scale(f, -1.0)));
     let stepping: Vec<f64> =
         profile.edge_crossings_by_kind(arc_v, arc_h, -0.5 * PI, 0.5 * PI).0.into_iter().map(|t| t + 0.5 * PI).collect();
-    let at = |psi: f64| {
+    // Along the slice the web's cell changes only at a crossing: each look-up starts from the
+    // last one's cell.
+    let mut cursor = WebCursor::default();
+    let mut at = |(psi, sin_cos): (f64, (f64, f64))| {
         let t = (stepping.iter().map(|&c| (psi - c).abs()).fold(f64::INFINITY, f64::min) / CARRY_DEG.to_radians()).min(1.0);
         // A smoothstep: 1 with zero slope at the crossing, 0 from CARRY_DEG on.
-        profile.extended_with_carry(local(psi), FADE_DEG, dark, (1.0 - t) * (1.0 - t) * (1.0 + 2.0 * t))
+        profile.extended_with_carry_near(local(sin_cos), FADE_DEG, dark, (1.0 - t) * (1.0 - t) * (1.0 + 2.0 * t), &mut cursor)
     };
     let breaks: Vec<f64> = profile.arc_crossings(arc_v, arc_h, -0.5 * PI, 0.5 * PI).into_iter().map(|t| t + 0.5 * PI).collect();
     let mut mu = vec![0.0; m_count * MOMENTS];
@@ -297,13 +348,13 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
     let mut inside = vec![0u8; m_count * fine];
     let mut next_break = 0;
     // (I, inside the measured web) at the last node: each node is looked up once.
-    let mut at_lo = at(0.0);
+    let mut at_lo = at(points.nodes[0]);
     // The fine cell's pieces between crossings (one buffer for the slice).
     let mut edges: Vec<f64> = Vec::new();
     for m in 0..m_count {
         let start = m as f64 * dpsi;
         let mut running = [0.0; MOMENTS];
-        let node = |i: usize| start + dpsi * i as f64 / fine as f64;
+        let node = |i: usize| points.nodes[m * (fine + 1) + i].0;
         let store = |fv: &mut Vec<f64>, i: usize, running: &[f64; MOMENTS], value: f64| {
             let at = (m * (fine + 1) + i) * FINE_VALUES;
             fv[at..at + MOMENTS].copy_from_slice(running);
@@ -323,7 +374,7 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
                 b += 1;
             }
             edges.push(hi);
-            let (start_at, end_at) = (at_lo, at(hi));
+            let (start_at, end_at) = (at_lo, at(points.nodes[m * (fine + 1) + i + 1]));
             at_lo = end_at;
             if start_at.0 == 0.0 && end_at.0 == 0.0 && edges.len() == 2 {
                 // Beyond the continued web at both ends, and no web line between: nothing to
@@ -336,11 +387,18 @@ pub fn slice_intensity(profile: &Profile, light: &LightFrame, frame: &SliceFrame
             // 0.35°), so a few Gauss–Legendre points integrate it; they and the cell's ends tell
             // whether it lies inside the measured web.
             let (mut all_in, mut any_in) = (start_at.1 && end_at.1, start_at.1 || end_at.1);
+            let unbroken = edges.len() == 2;
             for w in edges.windows(2) {
                 let (u0, u1) = (w[0], w[1]);
                 for q in 0..gx.len() {
-                    let psi = 0.5 * (u0 + u1) + 0.5 * (u1 - u0) * gx[q];
-                    let (value, inside) = at(psi);
+                    let point = if unbroken {
+                        points.gauss[(m * fine + i) * gx.len() + q]
+                    } else {
+                        let psi = gauss_point(u0, u1, gx[q]);
+                        (psi, psi.sin_cos())
+                    };
+                    let psi = point.0;
+                    let (value, inside) = at(point);
                     all_in &= inside;
                     any_in |= inside;
                     let weight = 0.5 * (u1 - u0) * gw[q] * value;
@@ -412,7 +470,9 @@ pub fn interpolation_error_at(mid: &SliceData, left: &SliceData, right: &SliceDa
 pub fn intensity_tables(profile: &Profile, light: &LightFrame, frame: &SliceFrame, layout: &SliceLayout) -> IntensityTables {
     let j0 = layout.base_slices;
     let base_phi = |c: usize| 2.0 * PI * c as f64 / j0 as f64;
-    let base: Vec<SliceData> = (0..j0).into_par_iter().map(|c| slice_intensity(profile, light, frame, layout, base_phi(c))).collect();
+    let points = ArcPoints::new(layout);
+    let base: Vec<SliceData> =
+        (0..j0).into_par_iter().map(|c| slice_intensity(profile, light, frame, layout, &points, base_phi(c))).collect();
     // Each base cell: its level and its interior slices (φ, data), in order.
     let cells: Vec<(u32, Vec<(f64, SliceData)>)> = (0..j0)
         .into_par_iter()
@@ -437,7 +497,7 @@ pub fn intensity_tables(profile: &Profile, light: &LightFrame, frame: &SliceFram
                     .windows(2)
                     .map(|w| {
                         let phi = 0.5 * (w[0].0 + w[1].0);
-                        (phi, slice_intensity(profile, light, frame, layout, phi))
+                        (phi, slice_intensity(profile, light, frame, layout, &points, phi))
                     })
                     .collect();
                 let worst =
