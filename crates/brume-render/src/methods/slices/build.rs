@@ -36,8 +36,11 @@ use std::f64::consts::PI;
 /// Gauss–Legendre points per piece of a fine cell (between web crossings) for I's moments:
 /// 6, 4, 3 and 2 give the same images to four digits (f64 mirror: headlamps, the small demo,
 /// the sharp spot, the stiff profile scene, constant-profile and the `found/` scenes; 2 moved
-/// the sharp spot's worst from 5.873e-2 to 5.876e-2); 3 keeps a point in hand.
-pub const SLICE_GAUSS_POINTS: usize = 3;
+/// the sharp spot's worst from 5.873e-2 to 5.876e-2, an early version of the method). Two:
+/// on all 21 profile-only scenes the mirror's worst moved by at most 1e-7 from three's
+/// (floodlight 8.017e-4 → 8.018e-4), and the build does a fifth fewer instructions
+/// (docs/method.md, "The build on the host").
+pub const SLICE_GAUSS_POINTS: usize = 2;
 /// Set in a base cell's `cell_level` where the last level's gate (`last_level_tolerance`)
 /// stopped its refinement with the last test above `UNCONVERGED_ABOVE`: a cell that came close
 /// to needing the last level and did not get it. The low bits are the level
