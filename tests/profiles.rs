@@ -56,6 +56,39 @@ fn the_demo_scene_matches_the_integrator() {
     assert_within_1e_3(&c, "night road in fog");
 }
 
+/// Lamps out of view whose light crosses the image: a street light just passed overhead and an
+/// overtaking car's low beams beside and behind the eye. Their slice tables hold only the
+/// slices of the image's rays (`slices::needed_cells`): 2 998 slices stored where every cell
+/// built held 5 086, and the f64 mirror's figures the same to the last digit (8.59e-4). The
+/// GPU: 8.5e-4 on lavapipe.
+#[test]
+fn lamps_out_of_view_hold_only_the_slices_of_the_image_and_match_the_integrator() {
+    use brume_render::camera::CameraBasis;
+    use brume_render::methods::slices;
+    let name = "lamps-out-of-view.toml";
+    let scene = scene(name);
+    let state = FrameState::of_scene(&scene);
+    let camera = CameraBasis::new(&state.camera, scene.width, scene.height);
+    let medium = &scene.medium;
+    for light in &state.lights {
+        let Emitter::Profile { profile, frame } = &light.emitter else { panic!("{name}: profile lights only") };
+        let layout = slices::layout_for(medium.extinction, camera.eye, light.position);
+        let t =
+            slices::build_lamp(&scene.profiles[*profile].profile, frame, &medium.phase, medium.extinction, &camera, light.position, layout);
+        // Cells that no ray reads point at one shared slice of zeros, and are built no further.
+        let last = *t.cell_offset.iter().max().expect("cells") as usize;
+        let shared = t.cell_offset.iter().filter(|&&o| o as usize == last).count();
+        assert!(
+            last + 1 == t.slices() && shared > t.cell_offset.len() / 4,
+            "{name}: lamp at {:?}: {shared} cells share slice {last} of {}",
+            light.position,
+            t.slices()
+        );
+    }
+    let c = with_method(name, "table");
+    assert_within_1e_3(&c, "lamps out of view");
+}
+
 /// A sharp-edged spot beside the eye whose cone edge the view rays run along (issue 10). The
 /// slice tables: 6.9e-4 at worst, p99 4.7e-4 on lavapipe (2026-12-18) since rays whose body
 /// crosses the dark edge are walked where their slices are 2 % apart; 1.0e-2 before that, 5.9e-2
@@ -435,18 +468,15 @@ fn mirror_against_integrator(name: &str) -> Vec<(f64, bool)> {
     for light in &state.lights {
         let Emitter::Profile { profile, frame } = &light.emitter else { panic!("{name}: profile lights only") };
         let prof = &scene.profiles[*profile].profile;
-        let eye_to_lamp = std::array::from_fn(|k| light.position[k] - camera.eye[k]);
-        let gammas = slices::gamma_range(&camera, eye_to_lamp);
-        let (eye, up) = (camera.eye, camera.up);
-        let layout = slices::layout_for(medium.extinction, eye, light.position);
-        let tables = slices::build_lamp(prof, frame, &medium.phase, medium.extinction, eye, light.position, up, gammas, layout);
+        let layout = slices::layout_for(medium.extinction, camera.eye, light.position);
+        let tables = slices::build_lamp(prof, frame, &medium.phase, medium.extinction, &camera, light.position, layout);
         let lookup = tables.lookup(0, prof, frame, medium.phase);
         for j in 0..scene.height {
             for i in 0..scene.width {
                 let k = (j * scene.width + i) as usize;
                 let r = camera.ray(i, j);
                 let n = r.iter().map(|x| x * x).sum::<f64>().sqrt();
-                let (a, w) = lookup.airlight_and_walked(eye, r.map(|x| x / n), cpu.depth[k] as f64, light.position);
+                let (a, w) = lookup.airlight_and_walked(camera.eye, r.map(|x| x / n), cpu.depth[k] as f64, light.position);
                 mine[k] += light.intensity[0] * medium.scattering()[0] * a;
                 walked[k] |= w;
             }

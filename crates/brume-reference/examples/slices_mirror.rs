@@ -183,10 +183,9 @@ fn main() {
 /// One profile light's tables for this camera.
 fn build(scene: &Scene, camera: &CameraBasis, light: &Light, layout_of: &dyn Fn(SliceLayout) -> SliceLayout) -> slices::LampTables {
     let Emitter::Profile { profile, frame } = &light.emitter else { panic!("profile lights only") };
-    let gammas = slices::gamma_range(camera, sub(light.position, camera.eye));
     let (phase, sigma_t) = (&scene.medium.phase, scene.medium.extinction);
     let layout = layout_of(slices::layout_for(sigma_t, camera.eye, light.position));
-    slices::build_lamp(&scene.profiles[*profile].profile, frame, phase, sigma_t, camera.eye, light.position, camera.up, gammas, layout)
+    slices::build_lamp(&scene.profiles[*profile].profile, frame, phase, sigma_t, camera, light.position, layout)
 }
 
 /// `BUILD_ONLY=N`: builds every lamp's tables N times and prints the host time per build of

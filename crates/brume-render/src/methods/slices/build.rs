@@ -469,21 +469,37 @@ pub fn interpolation_error_at(mid: &SliceData, left: &SliceData, right: &SliceDa
 }
 
 /// Intensity tables of a profile light for a slice frame: the base slices, and the cells
-/// between them refined where neighbouring slices do not interpolate.
-pub fn intensity_tables(profile: &Profile, light: &LightFrame, frame: &SliceFrame, layout: &SliceLayout) -> IntensityTables {
+/// between them refined where neighbouring slices do not interpolate; only the base cells
+/// that are `needed` (`needed_cells`), the others pointing at one slice of zeros that no ray
+/// reads.
+pub fn intensity_tables(
+    profile: &Profile,
+    light: &LightFrame,
+    frame: &SliceFrame,
+    layout: &SliceLayout,
+    needed: &[bool],
+) -> IntensityTables {
     let j0 = layout.base_slices;
     let base_phi = |c: usize| 2.0 * PI * c as f64 / j0 as f64;
     let points = ArcPoints::new(layout);
-    let base: Vec<SliceData> =
-        (0..j0).into_par_iter().map(|c| slice_intensity(profile, light, frame, layout, &points, base_phi(c))).collect();
+    // A base slice is built where it bounds a needed cell.
+    let bounds_needed = |c: usize| needed[c] || needed[(c + j0 - 1) % j0];
+    let base: Vec<Option<SliceData>> = (0..j0)
+        .into_par_iter()
+        .map(|c| bounds_needed(c).then(|| slice_intensity(profile, light, frame, layout, &points, base_phi(c))))
+        .collect();
+    let base_slice = |c: usize| base[c % j0].clone().expect("the base slices of a needed cell are built");
     // Each base cell: its level and its interior slices (φ, data), in order.
     let cells: Vec<(u32, Vec<(f64, SliceData)>)> = (0..j0)
         .into_par_iter()
         .map(|c| {
+            if !needed[c] {
+                return (0, Vec::new());
+            }
             let (lo, hi) = (base_phi(c), base_phi(c) + 2.0 * PI / j0 as f64);
             let mut level = 0;
             // The slices of the cell at the current level, both ends included.
-            let mut current: Vec<(f64, SliceData)> = vec![(lo, base[c].clone()), (hi, base[(c + 1) % j0].clone())];
+            let mut current: Vec<(f64, SliceData)> = vec![(lo, base_slice(c)), (hi, base_slice(c + 1))];
             // The previous level's test (the error of the slices that this level added).
             let mut worst_before = f64::INFINITY;
             // Whether the last level's gate stopped the cell with its test near the gate's bound.
@@ -525,14 +541,28 @@ pub fn intensity_tables(profile: &Profile, light: &LightFrame, frame: &SliceFram
         })
         .collect();
     let mut out = IntensityTables { phi: Vec::new(), cell_offset: Vec::new(), cell_level: Vec::new(), mu: Vec::new(), fine: Vec::new() };
-    for (c, (level, inner)) in cells.into_iter().enumerate() {
-        out.cell_offset.push(out.phi.len() as u32);
+    // The cells without slices of their own, to be pointed at the slice of zeros.
+    let mut unbuilt = Vec::new();
+    for ((c, (level, inner)), first) in cells.into_iter().enumerate().zip(base) {
         out.cell_level.push(level);
-        for (phi, (mu, fine, _)) in std::iter::once((base_phi(c), base[c].clone())).chain(inner) {
+        out.cell_offset.push(out.phi.len() as u32);
+        let Some(first) = first else {
+            unbuilt.push(c);
+            continue;
+        };
+        for (phi, (mu, fine, _)) in std::iter::once((base_phi(c), first)).chain(inner) {
             out.phi.push(phi);
             out.mu.extend(mu);
             out.fine.extend(fine);
         }
+    }
+    if !unbuilt.is_empty() {
+        let at = out.phi.len() as u32;
+        unbuilt.iter().for_each(|&c| out.cell_offset[c] = at);
+        // No φ: it is no slice of the lamp's.
+        out.phi.push(f64::NAN);
+        out.mu.extend(std::iter::repeat(0.0).take(layout.panels * MOMENTS));
+        out.fine.extend(std::iter::repeat(0.0).take(layout.panels * (layout.fine + 1) * FINE_VALUES));
     }
     out
 }

@@ -95,18 +95,61 @@ pub fn gamma_range(camera: &CameraBasis, eye_to_lamp: [f64; 3]) -> (f64, f64) {
         }
     }
     // The lamp in view: rays at every γ down to 0; the point opposite it in view: up to π.
-    let in_view = |d: [f64; 3]| {
-        let f = dot(d, camera.forward);
-        f > 0.0 && (dot(d, camera.right) / f / camera.tan_half_h).abs() <= 1.0 && (dot(d, camera.up) / f / camera.tan_half_v).abs() <= 1.0
-    };
-    if in_view(to_lamp) {
+    if in_view(camera, to_lamp) {
         lo = 0.0;
     }
-    if in_view(scale(to_lamp, -1.0)) {
+    if in_view(camera, scale(to_lamp, -1.0)) {
         hi = PI;
     }
     let pad = 0.02 * (hi - lo) + 1e-3;
     ((lo - pad).max(0.0), (hi + pad).min(PI))
+}
+
+/// Whether the direction `d` from the eye lies in the image.
+fn in_view(camera: &CameraBasis, d: Vec3) -> bool {
+    let f = dot(d, camera.forward);
+    f > 0.0 && (dot(d, camera.right) / f / camera.tan_half_h).abs() <= 1.0 && (dot(d, camera.up) / f / camera.tan_half_v).abs() <= 1.0
+}
+
+/// Base cells of φ beyond the image's on each side that are built all the same (a ray on the
+/// image's very edge, in f32, against its border traced in f64).
+pub const PHI_MARGIN_CELLS: usize = 1;
+
+/// Which base cells of φ (`frame`'s slices, `base_slices` to the turn) hold the slice of some
+/// ray of the image: every cell where the lamp or the point opposite it is in view, otherwise
+/// those the image's border sweeps, and `PHI_MARGIN_CELLS` beside them. The border is enough:
+/// each half-plane of φ (bounded by the line through the lamp and the eye) meets the image in a
+/// convex piece or not at all, so φ over the image takes its extremes on the border. Between two
+/// of its samples the border runs along a great circle that misses that line, over less than a
+/// half turn, so φ moves the short way round (docs/method.md, "Only the slices the image
+/// needs").
+pub fn needed_cells(camera: &CameraBasis, frame: &SliceFrame, base_slices: usize) -> Vec<bool> {
+    if in_view(camera, scale(frame.e, -1.0)) || in_view(camera, frame.e) {
+        return vec![true; base_slices];
+    }
+    let (w, h) = (camera.width as f64, camera.height as f64);
+    let n = 64;
+    // The border once round, clockwise from the top left corner.
+    let border = (0..n).map(|i| (w * i as f64 / n as f64, 0.0)).chain((0..n).map(|i| (w, h * i as f64 / n as f64)));
+    let border =
+        border.chain((0..n).map(|i| (w * (n - i) as f64 / n as f64, h))).chain((0..n).map(|i| (0.0, h * (n - i) as f64 / n as f64)));
+    let cell_of = |(px, py): (f64, f64)| {
+        let phi = build::ray_slice(frame, normalize(camera.ray_at(px, py))).1;
+        let fc = phi / (2.0 * PI) * base_slices as f64;
+        (fc.floor() as usize).min(base_slices - 1)
+    };
+    let cells: Vec<usize> = border.map(cell_of).collect();
+    let mut needed = vec![false; base_slices];
+    for (k, &a) in cells.iter().enumerate() {
+        let b = cells[(k + 1) % cells.len()];
+        // From a to b the short way round, with the margin on both sides.
+        let forward = (b + base_slices - a) % base_slices;
+        let (start, steps) = if forward <= base_slices / 2 { (a, forward) } else { (b, base_slices - forward) };
+        for step in 0..=steps + 2 * PHI_MARGIN_CELLS {
+            needed[(start + base_slices + step - PHI_MARGIN_CELLS) % base_slices] = true;
+        }
+    }
+    needed
 }
 
 /// The layout of a lamp's tables: `SliceLayout::FAR` for a lamp more than
@@ -116,26 +159,26 @@ pub fn layout_for(sigma_t: [f64; 3], eye: Vec3, lamp: Vec3) -> SliceLayout {
     SliceLayout::for_extinction(sigma_t.iter().fold(0.0f64, |m, &s| m.max(s)) * r0)
 }
 
-/// Builds every table of one lamp for one eye position; `reference` (the camera's up) fixes
-/// φ = 0, so that a lamp riding with the camera gets the same tables in every frame.
-#[allow(clippy::too_many_arguments)]
+/// Builds every table of one lamp at `lamp` for one camera: the γ rows and the slices its
+/// image needs (`gamma_range`, `needed_cells`). The camera's up fixes φ = 0, so that a lamp
+/// riding with the camera gets the same tables in every frame.
 pub fn build_lamp(
     profile: &Profile,
     light: &LightFrame,
     phase: &Phase,
     sigma_t: [f64; 3],
-    eye: Vec3,
+    camera: &CameraBasis,
     lamp: Vec3,
-    reference: Vec3,
-    gammas: (f64, f64),
     layout: SliceLayout,
 ) -> LampTables {
-    let mut frame = SliceFrame::new(eye, lamp, reference, gammas.0, gammas.1, 0.0);
+    let gammas = gamma_range(camera, sub(lamp, camera.eye));
+    let mut frame = SliceFrame::new(camera.eye, lamp, camera.up, gammas.0, gammas.1, 0.0);
     // The cells reach back to the margin before the ray's end, plus a step of γ (the widest
     // step is the last).
     let dg = frame.gamma_at(&layout, layout.gammas - 1) - frame.gamma_at(&layout, layout.gammas - 2);
     frame.end_span = ((lookup::MARGIN_STEPS + 2.0) * dg + lookup::MIN_MARGIN).min(PI);
-    let intensity = build::intensity_tables(profile, light, &frame, &layout);
+    let needed = needed_cells(camera, &frame, layout.base_slices);
+    let intensity = build::intensity_tables(profile, light, &frame, &layout, &needed);
     let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
     let mut kernels: Vec<KernelSet> = Vec::new();
     let mut channel_kernel = [0; 3];
@@ -184,8 +227,9 @@ impl LampTables {
         }
     }
 
+    /// The slices stored (the slice of zeros that unneeded cells point at included).
     pub fn slices(&self) -> usize {
-        self.cell_offset.len() + self.cell_level.iter().map(|&l| (1usize << (l & build::CELL_LEVEL_BITS)) - 1).sum::<usize>()
+        self.fine.len() / (self.layout.panels * (self.layout.fine + 1) * build::FINE_VALUES)
     }
 
     pub fn bytes(&self) -> usize {
@@ -419,16 +463,13 @@ impl FrameTables for SliceTables {
             let (t, packed) = match kept {
                 Some(found) => found,
                 None => {
-                    let gammas = gamma_range(camera, sub(light.position, camera.eye));
                     let t = std::sync::Arc::new(build_lamp(
                         &frame.profiles[*profile].profile,
                         light_frame,
                         &phase,
                         sigma_t,
-                        camera.eye,
+                        camera,
                         light.position,
-                        camera.up,
-                        gammas,
                         layout_for(sigma_t, camera.eye, light.position),
                     ));
                     built += 1;
@@ -627,6 +668,52 @@ mod tests {
         assert!(too_few.contains("light[4]") && too_few.contains("1 blocks"), "{too_few}");
         let too_big = pack_groups(&[Some(&floats(40))], 4, 128).err().expect("one lamp above a buffer").to_string();
         assert!(too_big.contains("light[0]"), "{too_big}");
+    }
+
+    #[test]
+    fn every_ray_of_the_image_lies_in_a_needed_cell_and_a_lamp_out_of_view_needs_few() {
+        use crate::scene::CameraDesc;
+        let j0 = SliceLayout::DEFAULT.base_slices;
+        // (camera position, look-at, vertical fov, lamp): lamps beside, above, behind and just
+        // outside the image's edge and corner, and some in view.
+        let cases: [([f64; 3], [f64; 3], f64, [f64; 3]); 8] = [
+            ([1.4, 1.2, 0.0], [1.4, 1.0, -50.0], 45.0, [-3.9, 5.9, -4.0]),
+            ([1.4, 1.2, 0.0], [1.4, 1.0, -50.0], 45.0, [3.5, 0.7, 1.0]),
+            ([1.4, 1.2, 0.0], [1.4, 1.0, -50.0], 45.0, [1.4, 1.2, 10.0]),
+            ([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], 60.0, [0.0, 0.5774 + 1e-3, -1.0]),
+            ([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], 60.0, [1.0264, 0.5774 + 1e-3, -1.0]),
+            ([0.0, 0.0, 0.0], [0.3, -0.2, -1.0], 20.0, [-2.0, 3.0, 1.0]),
+            ([1.4, 1.2, 0.0], [1.4, 1.0, -50.0], 45.0, [1.05, 0.65, -1.8]),
+            ([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], 60.0, [0.0, 0.2, 5.0]),
+        ];
+        for (k, (position, look_at, vfov_deg, lamp)) in cases.into_iter().enumerate() {
+            let camera = CameraBasis::new(&CameraDesc { position, look_at, up: [0.0, 1.0, 0.0], vfov_deg }, 64, 36);
+            let g = gamma_range(&camera, sub(lamp, camera.eye));
+            let frame = SliceFrame::new(camera.eye, lamp, camera.up, g.0, g.1, 0.0);
+            let needed = needed_cells(&camera, &frame, j0);
+            let in_view = |d: Vec3| in_view(&camera, d);
+            let to_lamp = sub(lamp, camera.eye);
+            if in_view(to_lamp) || in_view(scale(to_lamp, -1.0)) {
+                assert!(needed.iter().all(|&n| n), "case {k}: the lamp or its opposite is in view");
+                continue;
+            }
+            let count = needed.iter().filter(|&&n| n).count();
+            assert!(count <= j0 / 2 + 2 * PHI_MARGIN_CELLS + 1, "case {k}: {count} of {j0} cells for a lamp out of view");
+            // Every pixel's centre and corners, as `lookup::LampSlices::place` finds their cell.
+            for j in 0..=2 * camera.height {
+                for i in 0..=2 * camera.width {
+                    let v = normalize(camera.ray_at(i as f64 / 2.0, j as f64 / 2.0));
+                    let phi = build::ray_slice(&frame, v).1;
+                    let cell = ((phi / (2.0 * PI) * j0 as f64).floor() as usize) % j0;
+                    assert!(
+                        needed[cell],
+                        "case {k}: the ray through ({}, {}) lies in cell {cell}, not built",
+                        i as f64 / 2.0,
+                        j as f64 / 2.0
+                    );
+                }
+            }
+        }
     }
 
     #[test]
