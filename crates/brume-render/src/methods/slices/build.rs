@@ -512,8 +512,10 @@ pub fn intensity_tables(
                     unconverged = worst_before > UNCONVERGED_ABOVE;
                     break;
                 }
+                // In parallel too: a cell that refines deeply would otherwise leave the other
+                // cores idle at the build's end.
                 let mids: Vec<(f64, SliceData)> = current
-                    .windows(2)
+                    .par_windows(2)
                     .map(|w| {
                         let phi = 0.5 * (w[0].0 + w[1].0);
                         (phi, slice_intensity(profile, light, frame, layout, &points, phi))
@@ -579,19 +581,19 @@ pub fn kernel_tables(phase: &Phase, c: f64, frame: &SliceFrame, layout: &SliceLa
     let (gx, gw) = gauss_legendre(16);
     let mut coef = vec![0.0; layout.gammas * layout.panels * MOMENTS];
     let mut end = vec![0.0; layout.end_gammas * layout.end_nodes * END_VALUES];
-    for k in 0..layout.gammas {
+    coef.par_chunks_mut(layout.panels * MOMENTS).enumerate().for_each(|(k, row)| {
         let gamma = frame.gamma_at(layout, k);
         for m in 0..layout.panels {
             let start = m as f64 * dpsi;
             for q in 0..gx.len() {
                 let w = kernel(phase, c, gamma, start + 0.5 * dpsi * (gx[q] + 1.0));
                 for l in 0..MOMENTS {
-                    coef[(k * layout.panels + m) * MOMENTS + l] += (2 * l + 1) as f64 / 2.0 * gw[q] * w * legendre(l, gx[q]);
+                    row[m * MOMENTS + l] += (2 * l + 1) as f64 / 2.0 * gw[q] * w * legendre(l, gx[q]);
                 }
             }
         }
-    }
-    for r in 0..layout.end_gammas {
+    });
+    end.par_chunks_mut(layout.end_nodes * END_VALUES).enumerate().for_each(|(r, row)| {
         let gamma = frame.end_gamma(layout, r);
         // From the end: s = π - γ - ψ.
         let w_at = |s: f64| kernel(phase, c, gamma, PI - gamma - s);
@@ -606,14 +608,10 @@ pub fn kernel_tables(phase: &Phase, c: f64, frame: &SliceFrame, layout: &SliceLa
                 acc1 += wq * x;
                 acc2 += wq * x * x;
             }
-            let at = (r * layout.end_nodes + i) * END_VALUES;
-            end[at] = acc0;
-            end[at + 1] = w_at(s);
-            end[at + 2] = acc1;
-            end[at + 3] = acc2;
+            row[i * END_VALUES..(i + 1) * END_VALUES].copy_from_slice(&[acc0, w_at(s), acc1, acc2]);
             prev = s;
         }
-    }
+    });
     KernelTables { coef, end }
 }
 
