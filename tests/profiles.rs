@@ -56,7 +56,7 @@ fn the_demo_scene_matches_the_integrator() {
     assert_within_1e_3(&c, "night road in fog");
 }
 
-/// Lamps out of view whose light crosses the image: a street light just passed overhead and an
+/// Lamps out of view whose light crosses the image: a street light overhead, 2 m ahead, and an
 /// overtaking car's low beams beside and behind the eye. Their slice tables hold only the
 /// slices of the image's rays (`slices::needed_cells`): 2 998 slices stored where every cell
 /// built held 5 086, and the f64 mirror's figures the same to the last digit (8.59e-4). The
