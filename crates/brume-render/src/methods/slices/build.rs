@@ -563,8 +563,8 @@ pub fn intensity_tables(
         unbuilt.iter().for_each(|&c| out.cell_offset[c] = at);
         // No φ: it is no slice of the lamp's.
         out.phi.push(f64::NAN);
-        out.mu.extend(std::iter::repeat(0.0).take(layout.panels * MOMENTS));
-        out.fine.extend(std::iter::repeat(0.0).take(layout.panels * (layout.fine + 1) * FINE_VALUES));
+        out.mu.resize(out.mu.len() + layout.panels * MOMENTS, 0.0);
+        out.fine.resize(out.fine.len() + layout.panels * (layout.fine + 1) * FINE_VALUES, 0.0);
     }
     out
 }

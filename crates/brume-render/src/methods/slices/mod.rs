@@ -676,7 +676,8 @@ mod tests {
         let j0 = SliceLayout::DEFAULT.base_slices;
         // (camera position, look-at, vertical fov, lamp): lamps beside, above, behind and just
         // outside the image's edge and corner, and some in view.
-        let cases: [([f64; 3], [f64; 3], f64, [f64; 3]); 8] = [
+        type Case = ([f64; 3], [f64; 3], f64, [f64; 3]);
+        let cases: [Case; 8] = [
             ([1.4, 1.2, 0.0], [1.4, 1.0, -50.0], 45.0, [-3.9, 5.9, -4.0]),
             ([1.4, 1.2, 0.0], [1.4, 1.0, -50.0], 45.0, [3.5, 0.7, 1.0]),
             ([1.4, 1.2, 0.0], [1.4, 1.0, -50.0], 45.0, [1.4, 1.2, 10.0]),
