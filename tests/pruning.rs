@@ -43,6 +43,7 @@ const EXPECTED: &[Expected] = &[
     ("tests/scenes/floodlight.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/headlamps-and-street-lights.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/three-webs.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
+    ("tests/scenes/lamps-out-of-view.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["profile"]),
     ("tests/scenes/constant-point.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
     ("tests/scenes/many-lamps.toml", true, &["isotropic"], true, &["surface", "airlight", "depth"], &["point"]),
     ("tests/scenes/cull-adversarial.toml", true, &["hg"], true, &["surface", "airlight", "depth"], &["point"]),
