@@ -149,6 +149,13 @@ impl SliceLayout {
     pub fn panel_width(&self) -> f64 {
         PI / self.panels as f64
     }
+
+    /// The base cell that holds the slice at φ ∈ [0, 2π] (2π is cell 0's start), and the
+    /// fraction of the way across it.
+    pub fn base_cell(&self, phi: f64) -> (usize, f64) {
+        let fc = phi / (2.0 * PI) * self.base_slices as f64;
+        ((fc.floor() as usize) % self.base_slices, fc - fc.floor())
+    }
 }
 
 /// The frame of a lamp's slices, and the γ range of its tables.
@@ -280,6 +287,9 @@ pub struct ArcPoints {
     nodes: Vec<(f64, (f64, f64))>,
     /// `[m][i][q]`.
     gauss: Vec<(f64, (f64, f64))>,
+    /// Fine cells per panel, Gauss points per piece.
+    fine: usize,
+    per_piece: usize,
 }
 
 impl ArcPoints {
@@ -297,7 +307,17 @@ impl ArcPoints {
                 gauss.extend(gx.iter().map(|&x| with_sin_cos(gauss_point(u0, u1, x))));
             }
         }
-        ArcPoints { nodes, gauss }
+        ArcPoints { nodes, gauss, fine, per_piece: gx.len() }
+    }
+
+    /// Fine node i (0..=fine) of panel m.
+    fn node(&self, m: usize, i: usize) -> (f64, (f64, f64)) {
+        self.nodes[m * (self.fine + 1) + i]
+    }
+
+    /// Gauss point q of fine cell i of panel m, where no web line crosses the cell.
+    fn gauss(&self, m: usize, i: usize, q: usize) -> (f64, (f64, f64)) {
+        self.gauss[(m * self.fine + i) * self.per_piece + q]
     }
 }
 
@@ -351,13 +371,13 @@ pub fn slice_intensity(
     let mut inside = vec![0u8; m_count * fine];
     let mut next_break = 0;
     // (I, inside the measured web) at the last node: each node is looked up once.
-    let mut at_lo = at(points.nodes[0]);
+    let mut at_lo = at(points.node(0, 0));
     // The fine cell's pieces between crossings (one buffer for the slice).
     let mut edges: Vec<f64> = Vec::new();
     for m in 0..m_count {
         let start = m as f64 * dpsi;
         let mut running = [0.0; MOMENTS];
-        let node = |i: usize| points.nodes[m * (fine + 1) + i].0;
+        let node = |i: usize| points.node(m, i).0;
         let store = |fv: &mut Vec<f64>, i: usize, running: &[f64; MOMENTS], value: f64| {
             let at = (m * (fine + 1) + i) * FINE_VALUES;
             fv[at..at + MOMENTS].copy_from_slice(running);
@@ -377,7 +397,7 @@ pub fn slice_intensity(
                 b += 1;
             }
             edges.push(hi);
-            let (start_at, end_at) = (at_lo, at(points.nodes[m * (fine + 1) + i + 1]));
+            let (start_at, end_at) = (at_lo, at(points.node(m, i + 1)));
             at_lo = end_at;
             if start_at.0 == 0.0 && end_at.0 == 0.0 && edges.len() == 2 {
                 // Beyond the continued web at both ends, and no web line between: nothing to
@@ -395,7 +415,7 @@ pub fn slice_intensity(
                 let (u0, u1) = (w[0], w[1]);
                 for q in 0..gx.len() {
                     let point = if unbroken {
-                        points.gauss[(m * fine + i) * gx.len() + q]
+                        points.gauss(m, i, q)
                     } else {
                         let psi = gauss_point(u0, u1, gx[q]);
                         (psi, psi.sin_cos())

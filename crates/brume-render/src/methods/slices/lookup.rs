@@ -191,11 +191,10 @@ struct Place {
 impl LampSlices<'_> {
     fn place(&self, gamma: f64, phi: f64, f: Vec3) -> Place {
         let l = &self.layout;
-        let fc = phi / (2.0 * PI) * l.base_slices as f64;
-        let cell = (fc.floor() as usize) % l.base_slices;
+        let (cell, across) = l.base_cell(phi);
         let parts = 1usize << (self.cell_level[cell] & CELL_LEVEL_BITS);
         let unconverged = self.cell_level[cell] & UNCONVERGED_CELL != 0;
-        let fsub = (fc - fc.floor()) * parts as f64;
+        let fsub = across * parts as f64;
         let sub = (fsub.floor() as usize).min(parts - 1);
         let j0 = self.cell_offset[cell] as usize + sub;
         let j1 = if sub + 1 < parts { j0 + 1 } else { self.cell_offset[(cell + 1) % l.base_slices] as usize };

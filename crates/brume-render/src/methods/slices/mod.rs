@@ -80,19 +80,13 @@ pub fn defines(profiles: &[crate::scene::ProfileRef]) -> Vec<(String, String)> {
 /// is (a lamp behind the eye: the image's border alone misses that γ peaks inside it).
 pub fn gamma_range(camera: &CameraBasis, eye_to_lamp: [f64; 3]) -> (f64, f64) {
     let to_lamp = normalize(eye_to_lamp);
-    let (w, h) = (camera.width, camera.height);
     let mut lo = f64::INFINITY;
     let mut hi: f64 = 0.0;
-    let n = 64;
-    for i in 0..=n {
-        let x = w as f64 * i as f64 / n as f64;
-        let y = h as f64 * i as f64 / n as f64;
-        for (px, py) in [(x, 0.0), (x, h as f64), (0.0, y), (w as f64, y)] {
-            let v = normalize(camera.ray_at(px, py));
-            let g = dot(v, to_lamp).clamp(-1.0, 1.0).acos();
-            lo = lo.min(g);
-            hi = hi.max(g);
-        }
+    for (px, py) in border(camera) {
+        let v = normalize(camera.ray_at(px, py));
+        let g = dot(v, to_lamp).clamp(-1.0, 1.0).acos();
+        lo = lo.min(g);
+        hi = hi.max(g);
     }
     // The lamp in view: rays at every γ down to 0; the point opposite it in view: up to π.
     if in_view(camera, to_lamp) {
@@ -105,6 +99,21 @@ pub fn gamma_range(camera: &CameraBasis, eye_to_lamp: [f64; 3]) -> (f64, f64) {
     ((lo - pad).max(0.0), (hi + pad).min(PI))
 }
 
+/// Samples of the image's border per edge (`border`).
+const BORDER_STEPS: usize = 64;
+
+/// The image's border once round in pixel coordinates, clockwise from the top left corner,
+/// `BORDER_STEPS` samples to an edge, each corner once.
+fn border(camera: &CameraBasis) -> impl Iterator<Item = (f64, f64)> {
+    let (w, h, n) = (camera.width as f64, camera.height as f64, BORDER_STEPS);
+    let along = move |length: f64, i: usize| length * i as f64 / n as f64;
+    let top = (0..n).map(move |i| (along(w, i), 0.0));
+    let right = (0..n).map(move |i| (w, along(h, i)));
+    let bottom = (0..n).map(move |i| (along(w, n - i), h));
+    let left = (0..n).map(move |i| (0.0, along(h, n - i)));
+    top.chain(right).chain(bottom).chain(left)
+}
+
 /// Whether the direction `d` from the eye lies in the image.
 fn in_view(camera: &CameraBasis, d: Vec3) -> bool {
     let f = dot(d, camera.forward);
@@ -115,7 +124,7 @@ fn in_view(camera: &CameraBasis, d: Vec3) -> bool {
 /// image's very edge, in f32, against its border traced in f64).
 pub const PHI_MARGIN_CELLS: usize = 1;
 
-/// Which base cells of φ (`frame`'s slices, `base_slices` to the turn) hold the slice of some
+/// Which base cells of φ (`frame`'s slices, `layout`'s base cells) hold the slice of some
 /// ray of the image: every cell where the lamp or the point opposite it is in view, otherwise
 /// those the image's border sweeps, and `PHI_MARGIN_CELLS` beside them. The border is enough:
 /// each half-plane of φ (bounded by the line through the lamp and the eye) meets the image in a
@@ -123,22 +132,13 @@ pub const PHI_MARGIN_CELLS: usize = 1;
 /// of its samples the border runs along a great circle that misses that line, over less than a
 /// half turn, so φ moves the short way round (docs/method.md, "Only the slices the image
 /// needs").
-pub fn needed_cells(camera: &CameraBasis, frame: &SliceFrame, base_slices: usize) -> Vec<bool> {
+pub fn needed_cells(camera: &CameraBasis, frame: &SliceFrame, layout: &SliceLayout) -> Vec<bool> {
+    let base_slices = layout.base_slices;
     if in_view(camera, scale(frame.e, -1.0)) || in_view(camera, frame.e) {
         return vec![true; base_slices];
     }
-    let (w, h) = (camera.width as f64, camera.height as f64);
-    let n = 64;
-    // The border once round, clockwise from the top left corner.
-    let border = (0..n).map(|i| (w * i as f64 / n as f64, 0.0)).chain((0..n).map(|i| (w, h * i as f64 / n as f64)));
-    let border =
-        border.chain((0..n).map(|i| (w * (n - i) as f64 / n as f64, h))).chain((0..n).map(|i| (0.0, h * (n - i) as f64 / n as f64)));
-    let cell_of = |(px, py): (f64, f64)| {
-        let phi = build::ray_slice(frame, normalize(camera.ray_at(px, py))).1;
-        let fc = phi / (2.0 * PI) * base_slices as f64;
-        (fc.floor() as usize).min(base_slices - 1)
-    };
-    let cells: Vec<usize> = border.map(cell_of).collect();
+    let cell_of = |(px, py): (f64, f64)| layout.base_cell(build::ray_slice(frame, normalize(camera.ray_at(px, py))).1).0;
+    let cells: Vec<usize> = border(camera).map(cell_of).collect();
     let mut needed = vec![false; base_slices];
     for (k, &a) in cells.iter().enumerate() {
         let b = cells[(k + 1) % cells.len()];
@@ -177,7 +177,7 @@ pub fn build_lamp(
     // step is the last).
     let dg = frame.gamma_at(&layout, layout.gammas - 1) - frame.gamma_at(&layout, layout.gammas - 2);
     frame.end_span = ((lookup::MARGIN_STEPS + 2.0) * dg + lookup::MIN_MARGIN).min(PI);
-    let needed = needed_cells(camera, &frame, layout.base_slices);
+    let needed = needed_cells(camera, &frame, &layout);
     let intensity = build::intensity_tables(profile, light, &frame, &layout, &needed);
     let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
     let mut kernels: Vec<KernelSet> = Vec::new();
@@ -673,7 +673,8 @@ mod tests {
     #[test]
     fn every_ray_of_the_image_lies_in_a_needed_cell_and_a_lamp_out_of_view_needs_few() {
         use crate::scene::CameraDesc;
-        let j0 = SliceLayout::DEFAULT.base_slices;
+        let layout = SliceLayout::DEFAULT;
+        let j0 = layout.base_slices;
         // (camera position, look-at, vertical fov, lamp): lamps beside, above, behind and just
         // outside the image's edge and corner, and some in view.
         type Case = ([f64; 3], [f64; 3], f64, [f64; 3]);
@@ -691,21 +692,19 @@ mod tests {
             let camera = CameraBasis::new(&CameraDesc { position, look_at, up: [0.0, 1.0, 0.0], vfov_deg }, 64, 36);
             let g = gamma_range(&camera, sub(lamp, camera.eye));
             let frame = SliceFrame::new(camera.eye, lamp, camera.up, g.0, g.1, 0.0);
-            let needed = needed_cells(&camera, &frame, j0);
-            let in_view = |d: Vec3| in_view(&camera, d);
+            let needed = needed_cells(&camera, &frame, &layout);
             let to_lamp = sub(lamp, camera.eye);
-            if in_view(to_lamp) || in_view(scale(to_lamp, -1.0)) {
+            if in_view(&camera, to_lamp) || in_view(&camera, scale(to_lamp, -1.0)) {
                 assert!(needed.iter().all(|&n| n), "case {k}: the lamp or its opposite is in view");
                 continue;
             }
             let count = needed.iter().filter(|&&n| n).count();
             assert!(count <= j0 / 2 + 2 * PHI_MARGIN_CELLS + 1, "case {k}: {count} of {j0} cells for a lamp out of view");
-            // Every pixel's centre and corners, as `lookup::LampSlices::place` finds their cell.
+            // Every pixel's centre and corners, in the cell that `lookup::LampSlices::place` reads.
             for j in 0..=2 * camera.height {
                 for i in 0..=2 * camera.width {
                     let v = normalize(camera.ray_at(i as f64 / 2.0, j as f64 / 2.0));
-                    let phi = build::ray_slice(&frame, v).1;
-                    let cell = ((phi / (2.0 * PI) * j0 as f64).floor() as usize) % j0;
+                    let cell = layout.base_cell(build::ray_slice(&frame, v).1).0;
                     assert!(
                         needed[cell],
                         "case {k}: the ray through ({}, {}) lies in cell {cell}, not built",
