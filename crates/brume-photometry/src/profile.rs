@@ -361,14 +361,14 @@ impl Profile {
             System::C => [0.0, 0.0, 1.0],
         };
         let mut out = Vec::new();
-        // Roots of A sin θ - B cos θ = c in (theta0, theta1).
-        let mut roots = |a: f64, b: f64, c: f64| {
-            let r = a.hypot(b);
+        // Roots of A sin θ - B cos θ = c in (theta0, theta1), where A sin θ - B cos θ =
+        // r sin(θ - φ) (`polar` gives r and φ).
+        let polar = |a: f64, b: f64| (a.hypot(b), b.atan2(a));
+        let mut roots = |(r, phi): (f64, f64), c: f64| {
             if !(r > 0.0) || c.abs() > r {
                 return;
             }
-            let phi = b.atan2(a);
-            let s = (c / r).clamp(-1.0, 1.0).asin();
+            let s = if c == 0.0 { 0.0 } else { (c / r).clamp(-1.0, 1.0).asin() };
             for root in [phi + s, phi + PI - s] {
                 let mut x = root + 2.0 * PI * ((theta0 - root) / (2.0 * PI)).ceil();
                 while x < theta1 {
@@ -386,12 +386,14 @@ impl Profile {
                 System::B => [0.0, c, -s],
                 System::C => [c, -s, 0.0],
             };
-            roots(dot(v, m), dot(h_hat, m), 0.0);
+            roots(polar(dot(v, m), dot(h_hat, m)), 0.0);
         }
+        // Every cone is about the same axis: one r and φ for all.
+        let about_axis = polar(dot(v, axis), dot(h_hat, axis));
         for &angle in cones {
             let x = angle.to_radians();
             let value = if self.system == System::C { x.cos() } else { x.sin() };
-            roots(dot(v, axis), dot(h_hat, axis), value);
+            roots(about_axis, value);
         }
         out.sort_by(f64::total_cmp);
         out.dedup();

@@ -327,6 +327,20 @@ fn fine_node(layout: &SliceLayout, m: usize, i: usize) -> f64 {
     m as f64 * dpsi + dpsi * i as f64 / layout.fine as f64
 }
 
+/// (sin ψ, cos ψ) from those of a `near` ψ0 ≤ ψ at most a fine cell (0.35°) before it, by the
+/// angle sum with the series of the small difference (to δ⁷ and δ⁸, whose next terms are below
+/// 1e-22 for δ < 0.01): within an ulp or two of `sin_cos`, at a fifth of its cost (`sin_cos`
+/// was a twentieth of the build; docs/method.md, "The build on the host").
+fn sin_cos_near(psi: f64, near: (f64, (f64, f64))) -> (f64, f64) {
+    let (psi0, (s0, c0)) = near;
+    let d = psi - psi0;
+    debug_assert!(d.abs() < 0.01, "ψ {psi} is {d} from the point it is taken from");
+    let z = d * d;
+    let sin_d = d * (1.0 - z / 6.0 * (1.0 - z / 20.0 * (1.0 - z / 42.0)));
+    let cos_d = 1.0 - z / 2.0 * (1.0 - z / 12.0 * (1.0 - z / 30.0 * (1.0 - z / 56.0)));
+    (s0 * cos_d + c0 * sin_d, c0 * cos_d - s0 * sin_d)
+}
+
 /// The Gauss–Legendre point at `x` ∈ [-1, 1] on [u0, u1].
 fn gauss_point(u0: f64, u1: f64, x: f64) -> f64 {
     0.5 * (u0 + u1) + 0.5 * (u1 - u0) * x
@@ -346,7 +360,9 @@ pub fn slice_intensity(
     let dpsi = layout.panel_width();
     let (gx, gw) = gauss_legendre(SLICE_GAUSS_POINTS);
     let f = frame.slice_direction(phi);
-    let local = |(sin, cos): (f64, f64)| light.to_local(add(scale(frame.e, cos), scale(f, sin)));
+    // The light's frame is linear: ω(ψ) = cos ψ e + sin ψ f there from e and f there.
+    let (e_local, f_local) = (light.to_local(frame.e), light.to_local(f));
+    let local = |(sin, cos): (f64, f64)| add(scale(e_local, cos), scale(f_local, sin));
     // Within the edges where I may step: a dark edge (the light fading to 0, as at a trimmed
     // web's end) is no edge for the tables, so the refinement treats the light there as inside.
     let dark = profile.dark_sides();
@@ -354,7 +370,7 @@ pub fn slice_intensity(
     // slope is carried over CARRY_DEG of the arc (Profile::extended_with_carry).
     // ω(ψ) = cos ψ e + sin ψ f is the arc of `arc_crossings` and `edge_crossings_by_kind` with
     // v = -e, ĥ = -f, θ = ψ - π/2.
-    let (arc_v, arc_h) = (light.to_local(scale(frame.e, -1.0)), light.to_local(scale(f, -1.0)));
+    let (arc_v, arc_h) = (scale(e_local, -1.0), scale(f_local, -1.0));
     let stepping: Vec<f64> =
         profile.edge_crossings_by_kind(arc_v, arc_h, -0.5 * PI, 0.5 * PI).0.into_iter().map(|t| t + 0.5 * PI).collect();
     // Along the slice the web's cell changes only at a crossing: each look-up starts from the
@@ -418,7 +434,7 @@ pub fn slice_intensity(
                         points.gauss(m, i, q)
                     } else {
                         let psi = gauss_point(u0, u1, gx[q]);
-                        (psi, psi.sin_cos())
+                        (psi, sin_cos_near(psi, points.node(m, i)))
                     };
                     let psi = point.0;
                     let (value, inside) = at(point);
@@ -595,6 +611,36 @@ impl IntensityTables {
     }
 }
 
+/// A point s of the end table (a Gauss point of the piece before a node, or the node), with
+/// what the kernel there needs that does not depend on γ: along the ray γ + ψ = π - s, so
+/// cos((γ + ψ)/2) = sin(s/2) and the phase function's angle is π - s. Made once per table, not
+/// once per row (the end table's 256 rows made three quarters of the kernel's trigonometry).
+struct EndPoint {
+    s: f64,
+    /// The Gauss weight times half the piece (0 at a node).
+    weight: f64,
+    sin_half_s: f64,
+    phase: f64,
+}
+
+/// The end table's points, node by node: each node's Gauss points, then the node.
+struct EndPoints(Vec<EndPoint>);
+
+impl EndPoints {
+    fn new(phase: &Phase, frame: &SliceFrame, layout: &SliceLayout, gx: &[f64], gw: &[f64]) -> EndPoints {
+        let point = |s: f64, weight: f64| EndPoint { s, weight, sin_half_s: (0.5 * s).sin(), phase: phase.eval(-s.cos()) };
+        let mut points = Vec::with_capacity(layout.end_nodes * (gx.len() + 1));
+        let mut prev = 0.0;
+        for i in 0..layout.end_nodes {
+            let s = frame.end_s(layout, i);
+            points.extend(gx.iter().zip(gw).map(|(&x, &w)| point(0.5 * (prev + s) + 0.5 * (s - prev) * x, 0.5 * (s - prev) * w)));
+            points.push(point(s, 0.0));
+            prev = s;
+        }
+        EndPoints(points)
+    }
+}
+
 /// Kernel tables for `c = σt r0` and the phase function.
 pub fn kernel_tables(phase: &Phase, c: f64, frame: &SliceFrame, layout: &SliceLayout) -> KernelTables {
     let dpsi = layout.panel_width();
@@ -613,23 +659,27 @@ pub fn kernel_tables(phase: &Phase, c: f64, frame: &SliceFrame, layout: &SliceLa
             }
         }
     });
+    let points = EndPoints::new(phase, frame, layout, &gx, &gw);
     end.par_chunks_mut(layout.end_nodes * END_VALUES).enumerate().for_each(|(r, row)| {
         let gamma = frame.end_gamma(layout, r);
-        // From the end: s = π - γ - ψ.
-        let w_at = |s: f64| kernel(phase, c, gamma, PI - gamma - s);
-        let (mut acc0, mut acc1, mut acc2) = (0.0, 0.0, 0.0);
-        let mut prev = 0.0;
-        for i in 0..layout.end_nodes {
-            let s = frame.end_s(layout, i);
-            for q in 0..gx.len() {
-                let x = 0.5 * (prev + s) + 0.5 * (s - prev) * gx[q];
-                let wq = 0.5 * (s - prev) * gw[q] * w_at(x);
-                acc0 += wq;
-                acc1 += wq * x;
-                acc2 += wq * x * x;
+        let (a, cos_half_gamma) = (c * gamma.sin(), (0.5 * gamma).cos());
+        // `kernel` at ψ = π - γ - s, where γ + ψ = π - s.
+        let w_at = |p: &EndPoint| {
+            let psi = PI - gamma - p.s;
+            if gamma + psi >= PI {
+                return 0.0;
             }
-            row[i * END_VALUES..(i + 1) * END_VALUES].copy_from_slice(&[acc0, w_at(s), acc1, acc2]);
-            prev = s;
+            (-a * (0.5 * psi).sin() / (p.sin_half_s * cos_half_gamma)).exp() * p.phase
+        };
+        let (mut acc0, mut acc1, mut acc2) = (0.0, 0.0, 0.0);
+        for (i, node) in points.0.chunks_exact(gx.len() + 1).enumerate() {
+            for p in &node[..gx.len()] {
+                let wq = p.weight * w_at(p);
+                acc0 += wq;
+                acc1 += wq * p.s;
+                acc2 += wq * p.s * p.s;
+            }
+            row[i * END_VALUES..(i + 1) * END_VALUES].copy_from_slice(&[acc0, w_at(&node[gx.len()]), acc1, acc2]);
         }
     });
     KernelTables { coef, end }
@@ -679,4 +729,76 @@ pub fn ray_slice(frame: &SliceFrame, v: Vec3) -> (f64, f64, Vec3) {
         phi += 2.0 * PI;
     }
     (gamma, phi, f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sin_cos_near_a_known_point_is_sin_cos() {
+        let layout = SliceLayout::DEFAULT;
+        let points = ArcPoints::new(&layout);
+        let mut worst: f64 = 0.0;
+        for m in 0..layout.panels {
+            for i in 0..layout.fine {
+                let (lo, hi) = (points.node(m, i).0, points.node(m, i + 1).0);
+                for k in 0..=64 {
+                    let psi = lo + (hi - lo) * k as f64 / 64.0;
+                    let (s, c) = sin_cos_near(psi, points.node(m, i));
+                    let (s_exact, c_exact) = psi.sin_cos();
+                    worst = worst.max((s - s_exact).abs()).max((c - c_exact).abs());
+                }
+            }
+        }
+        assert!(worst < 4.5e-16, "{worst}");
+        assert!(worst > 0.0, "the comparison compared something");
+    }
+
+    /// The end table from its shared points against `kernel` at every point, for phase
+    /// functions from forward to murky and kernels from thin to stiff, γ from 0 (a ray through
+    /// the lamp) up.
+    #[test]
+    fn the_end_table_is_the_kernels_integral() {
+        let layout = SliceLayout::DEFAULT;
+        let (gx, gw) = gauss_legendre(16);
+        for phase in [Phase::Isotropic, Phase::HenyeyGreenstein { g: 0.9 }, Phase::NishitaMurky] {
+            for c in [0.0, 0.3, 40.0] {
+                for (gamma_lo, gamma_hi) in [(0.0, 1.2), (0.4, 2.9)] {
+                    let frame = SliceFrame::new([0.0; 3], [0.0, 0.0, 3.0], [0.0, 1.0, 0.0], gamma_lo, gamma_hi, 0.3);
+                    let end = kernel_tables(&phase, c, &frame, &layout).end;
+                    for r in 0..layout.end_gammas {
+                        let gamma = frame.end_gamma(&layout, r);
+                        let w_at = |s: f64| kernel(&phase, c, gamma, PI - gamma - s);
+                        let (mut acc, mut prev) = ([0.0; 3], 0.0);
+                        for i in 0..layout.end_nodes {
+                            let s = frame.end_s(&layout, i);
+                            for q in 0..gx.len() {
+                                let x = 0.5 * (prev + s) + 0.5 * (s - prev) * gx[q];
+                                let wq = 0.5 * (s - prev) * gw[q] * w_at(x);
+                                acc = [acc[0] + wq, acc[1] + wq * x, acc[2] + wq * x * x];
+                            }
+                            let expected = [acc[0], w_at(s), acc[1], acc[2]];
+                            let got = &end[(r * layout.end_nodes + i) * END_VALUES..][..END_VALUES];
+                            // Near the end `kernel`'s α = γ + (π - γ - s) loses cos(α/2)'s
+                            // digits (about 1e-16/s relative in the exponent, -ln w(s) at
+                            // most); the table's sin(s/2) does not.
+                            let tolerance = 1e-13 + 1e-15 / s.max(1e-300) * (1.0 + expected[1].ln().abs());
+                            for v in 0..END_VALUES {
+                                let d = (got[v] - expected[v]).abs();
+                                // (inf × 0 is NaN, and NaN.max(0) is 0: a zero must then be met exactly.)
+                                assert!(
+                                    d <= (tolerance * expected[v].abs()).max(0.0) + 1e-300,
+                                    "{phase:?} c {c} γ {gamma} s {s} value {v}: {} against {}",
+                                    got[v],
+                                    expected[v]
+                                );
+                            }
+                            prev = s;
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
