@@ -10,6 +10,7 @@
 //! crate reads all of this (`lidrs` has no licence and only type C, `eulumdat` is AGPL), so it
 //! is written here.
 
+pub mod arctan;
 pub mod ies;
 pub mod ldt;
 pub mod profile;
