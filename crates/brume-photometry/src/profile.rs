@@ -482,14 +482,15 @@ impl Profile {
         };
         let (out_h, out_v) = (outside(h, h0, h1), outside(v, v0, v1));
         let inside = self.within(h, v, open);
+        if out_h == 0.0 && out_v == 0.0 {
+            // Within the web (where the fade below is 1): most of a walk's look-ups.
+            return (self.at_angles_near(h, v, cursor), inside);
+        }
         let f = (1.0 - out_h / fade_deg).max(0.0) * (1.0 - out_v / fade_deg).max(0.0);
         if f == 0.0 {
             return (0.0, inside);
         }
         let edge = self.at_angles_near(h.clamp(h0, h1), v.clamp(v0, v1), cursor);
-        if out_h == 0.0 && out_v == 0.0 {
-            return (edge, inside);
-        }
         let side = |x: f64, lo: f64| usize::from(x > lo);
         let (carry_h, carry_v) = (out_h > 0.0 && !open.h[side(h, h0)], out_v > 0.0 && !open.v[side(v, v0)]);
         if carry == 0.0 || (!carry_h && !carry_v) {
