@@ -10,7 +10,6 @@
 //! crate reads all of this (`lidrs` has no licence and only type C, `eulumdat` is AGPL), so it
 //! is written here.
 
-pub mod arctan;
 pub mod ies;
 pub mod ldt;
 pub mod profile;

@@ -242,16 +242,11 @@ impl Profile {
 
     /// The profile's angles of a direction in the light's frame (need not be unit length).
     pub fn angles_of(&self, local: [f64; 3]) -> (f64, f64) {
-        self.angles_by(local, |y, x| [y[0].atan2(x[0]), y[1].atan2(x[1])])
-    }
-
-    /// [`Profile::angles_of`] with the two angles' `atan2` by `atan2s` (`y`, `x` per angle).
-    fn angles_by(&self, local: [f64; 3], atan2s: impl Fn([f64; 2], [f64; 2]) -> [f64; 2]) -> (f64, f64) {
         let [x, y, z] = local;
-        let [h, v] = match self.system {
-            System::A => atan2s([x, y], [z, radial(x, z)]),
-            System::B => atan2s([x, y], [radial(y, z), z]),
-            System::C => atan2s([x, radial(x, y)], [y, z]),
+        let (h, v) = match self.system {
+            System::A => (x.atan2(z), y.atan2(radial(x, z))),
+            System::B => (x.atan2(radial(y, z)), y.atan2(z)),
+            System::C => (x.atan2(y), radial(x, y).atan2(z)),
         };
         (h.to_degrees(), v.to_degrees())
     }
@@ -439,14 +434,11 @@ impl Profile {
     /// kink (docs/method.md, "A type B floodlight"). Past a dark side nothing is carried: the
     /// light is 0 there (its edge line is), and the tables read through it uncut.
     pub fn extended_with_carry(&self, local: [f64; 3], fade_deg: f64, open: DarkSides, carry: f64) -> (f64, bool) {
-        let (h, v) = self.angles_of(local);
-        self.extended_and_within_angles(h, v, fade_deg, open, carry, &mut WebCursor::default())
+        self.extended_with_carry_near(local, fade_deg, open, carry, &mut WebCursor::default())
     }
 
     /// [`Profile::extended_with_carry`] for a walk along an arc: the web's cell is looked for
-    /// first where `cursor` (the walk's last) left it, and the two angles are taken by
-    /// [`crate::arctan::atan2_pair`] (within 2 ulp of the standard library's, a third of the
-    /// slice tables' build before). The same values but for the angles' last bits.
+    /// first where `cursor` (the walk's last) left it. The same values.
     pub fn extended_with_carry_near(
         &self,
         local: [f64; 3],
@@ -455,7 +447,7 @@ impl Profile {
         carry: f64,
         cursor: &mut WebCursor,
     ) -> (f64, bool) {
-        let (h, v) = self.angles_by(local, crate::arctan::atan2_pair);
+        let (h, v) = self.angles_of(local);
         self.extended_and_within_angles(h, v, fade_deg, open, carry, cursor)
     }
 
