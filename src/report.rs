@@ -1,5 +1,5 @@
 //! `brume report`: renders the committed report scenes (`assets/scenes/report/`) with every
-//! airlight method and variant, times the scatter pass with timestamp queries, measures the
+//! airlight method and variant (for profile lights, `table` read from pixel records too), times the scatter pass with timestamp queries, measures the
 //! error against the CPU integrator, and writes `docs/error-vs-runtime.md` and
 //! `docs/error-vs-runtime.svg`. Those files are only ever written by this command.
 
@@ -17,18 +17,41 @@ use std::path::Path;
 pub struct Group {
     /// File stem under the output folder.
     pub stem: &'static str,
-    pub methods: Vec<Method>,
+    pub methods: Vec<Variant>,
     /// The paper's polynomial sections (point lights only).
     pub paper_sections: bool,
 }
 
+/// A row of a report: a method, and for `table` on profile lights whether every lamp is read
+/// from pixel records (as lamps fixed to the camera are; `RendererOptions::pixel_records`).
+#[derive(Clone, Debug)]
+pub struct Variant {
+    pub method: Method,
+    pub pixel_records: bool,
+}
+
+impl std::fmt::Display for Variant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}{}", self.method, if self.pixel_records { " + records" } else { "" })
+    }
+}
+
 impl Group {
     pub fn points() -> Group {
-        Group { stem: "error-vs-runtime", methods: report_variants(false), paper_sections: true }
+        let methods = report_variants(false).into_iter().map(|method| Variant { method, pixel_records: false }).collect();
+        Group { stem: "error-vs-runtime", methods, paper_sections: true }
     }
 
+    /// The profile methods, and `table` read from pixel records after `table`.
     pub fn profiles() -> Group {
-        Group { stem: "error-vs-runtime-profiles", methods: report_variants(true), paper_sections: false }
+        let methods = report_variants(true)
+            .into_iter()
+            .flat_map(|method| {
+                let records = (method == Method::default()).then(|| Variant { method: method.clone(), pixel_records: true });
+                std::iter::once(Variant { method, pixel_records: false }).chain(records)
+            })
+            .collect();
+        Group { stem: "error-vs-runtime-profiles", methods, paper_sections: false }
     }
 }
 
@@ -37,13 +60,16 @@ struct Measure {
     max: f64,
     p99: f64,
     mean: f64,
+    /// For a variant read from pixel records: the lamps recorded, and the host's one build of
+    /// their records (seconds).
+    records: Option<(usize, f64)>,
 }
 
 /// The variant's median scatter time and error on one scene; `None` where the renderer could not
 /// finish every pixel (lavapipe's loop budget: `brume_render::Error::Unfinished`), which the
 /// report records rather than stopping.
-fn measure(scene: &Scene, reference: &brume_render::FrameImages, method: Method, frames: usize) -> Result<Option<Measure>> {
-    match measure_finished(scene, reference, method, frames) {
+fn measure(scene: &Scene, reference: &brume_render::FrameImages, variant: &Variant, frames: usize) -> Result<Option<Measure>> {
+    match measure_finished(scene, reference, variant, frames) {
         Err(e) if matches!(e.downcast_ref(), Some(brume_render::Error::Unfinished { .. } | brume_render::Error::WalkListFull { .. })) => {
             Ok(None)
         }
@@ -51,10 +77,27 @@ fn measure(scene: &Scene, reference: &brume_render::FrameImages, method: Method,
     }
 }
 
-fn measure_finished(scene: &Scene, reference: &brume_render::FrameImages, method: Method, frames: usize) -> Result<Measure> {
-    let mut renderer = Renderer::new(scene, &RendererOptions { method, ..Default::default() })?;
+fn measure_finished(scene: &Scene, reference: &brume_render::FrameImages, variant: &Variant, frames: usize) -> Result<Measure> {
+    let options = RendererOptions { method: variant.method.clone(), pixel_records: variant.pixel_records, ..Default::default() };
+    let mut renderer = Renderer::new(scene, &options)?;
     let state = FrameState::of_scene(scene);
     renderer.render(&state)?; // warm-up
+    let mut records = None;
+    if variant.pixel_records {
+        // The second frame finds every lamp at its pose of the frame before and starts its
+        // record; the timed frames read them.
+        renderer.render(&state)?;
+        renderer.wait_for_pixel_records();
+        renderer.render(&state)?;
+        let stats = renderer.frame_table_stats().unwrap_or_default();
+        let lamps = state.lights.iter().filter(|l| matches!(l.emitter, brume_render::scene::Emitter::Profile { .. })).count();
+        anyhow::ensure!(
+            renderer.keeps_pixel_records() && stats.recorded == lamps,
+            "{variant}: {} of the scene's {lamps} profile lamps were read from pixel records (grey media only)",
+            stats.recorded
+        );
+        records = Some((stats.recorded, stats.record_build_seconds));
+    }
     let mut times = Vec::new();
     let mut last = None;
     for _ in 0..frames {
@@ -65,7 +108,7 @@ fn measure_finished(scene: &Scene, reference: &brume_render::FrameImages, method
     times.sort_by(f64::total_cmp);
     let c = compare::compare(&last.expect("at least one frame"), reference)?;
     let rgb = c.layer("RGB").expect("radiance layer");
-    Ok(Measure { scatter_ms: times[times.len() / 2], max: rgb.max, p99: rgb.p99, mean: rgb.mean })
+    Ok(Measure { scatter_ms: times[times.len() / 2], max: rgb.max, p99: rgb.p99, mean: rgb.mean, records })
 }
 
 /// What the report says of a variant that could not finish a scene.
@@ -98,7 +141,7 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
         let reference = reference::render(&scene, &FrameState::of_scene(&scene), &|| bar.inc(1));
         bar.finish_and_clear();
         for (i, m) in methods.iter().enumerate() {
-            let r = measure(&scene, &reference, m.clone(), frames)?;
+            let r = measure(&scene, &reference, m, frames)?;
             match &r {
                 Some(r) => eprintln!("  {m:<16} scatter {:>9.2} ms  max {}  p99 {}", r.scatter_ms, fmt_e(r.max), fmt_e(r.p99)),
                 None => eprintln!("  {m:<16} {UNFINISHED}"),
@@ -113,7 +156,7 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
     }
     // Summary per variant: mean of the scenes' median times; worst max and p99; mean of means
     // (all NaN for a variant that did not finish every scene: it has no worst case).
-    let summary: Vec<(Method, f64, f64, f64, f64)> = methods
+    let summary: Vec<(Variant, f64, f64, f64, f64)> = methods
         .iter()
         .zip(&results)
         .map(|(m, r)| {
@@ -147,6 +190,9 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
         "Scenes: {}.\n",
         scenes.iter().map(|p| format!("`{}`", p.file_name().unwrap().to_string_lossy())).collect::<Vec<_>>().join(", ")
     )?;
+    if methods.iter().any(|v| v.pixel_records) {
+        writeln!(md, "`table + records` reads every lamp from pixel records, as brume reads lamps fixed to the camera (the ego car's headlamps; `--pixel-records`, docs/method.md, \"Pixel records for lamps fixed to the camera\"). In these still scenes every lamp keeps its pose against the camera. The records are built once per pose on the host, in the background, and that build is not in the scatter time: it is given under each scene's table.\n")?;
+    }
     writeln!(md, "## Summary over the scenes\n")?;
     writeln!(md, "| method | scatter pass, mean of medians (ms) | max rel. error (worst scene) | p99 (worst scene) | mean (over scenes) |\n|---|---|---|---|---|")?;
     for (m, t, max, p99, mean) in &summary {
@@ -157,14 +203,19 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
         }
     }
     writeln!(md, "\n## Conclusion (computed from the table above)\n")?;
+    // Pixel records serve only lamps fixed to the camera: the fastest of the rest is the answer
+    // for any lamp, the records' beside it.
     for target in [1e-2, 1e-3, 1e-4] {
-        let best = summary.iter().filter(|s| s.2 <= target).min_by(|a, b| a.1.total_cmp(&b.1));
-        match best {
-            Some((m, t, max, _, _)) => {
-                writeln!(md, "- max relative error ≤ {target:.0e}: fastest is `{m}`, {t:.2} ms (max {}).", fmt_e(*max))?
-            }
-            None => writeln!(md, "- max relative error ≤ {target:.0e}: no variant reaches it on every scene.")?,
+        let fastest =
+            |records: bool| summary.iter().filter(|s| s.0.pixel_records == records && s.2 <= target).min_by(|a, b| a.1.total_cmp(&b.1));
+        let mut line = match fastest(false) {
+            Some((m, t, max, _, _)) => format!("- max relative error ≤ {target:.0e}: fastest is `{m}`, {t:.2} ms (max {})", fmt_e(*max)),
+            None => format!("- max relative error ≤ {target:.0e}: no variant reaches it on every scene"),
+        };
+        if let Some((m, t, max, _, _)) = fastest(true) {
+            line += &format!("; for lamps fixed to the camera, `{m}`, {t:.2} ms (max {})", fmt_e(*max));
         }
+        writeln!(md, "{line}.")?;
     }
     for exp in ["paper-taylor", "paper-fit"].into_iter().filter(|_| group.paper_sections) {
         let row: Vec<String> = summary
@@ -188,6 +239,14 @@ pub fn run(group: &Group, scene_dir: &Path, out_dir: &Path, frames: usize, date:
             match &r[s] {
                 Some(x) => writeln!(md, "| `{m}` | {:.2} | {} | {} | {} |", x.scatter_ms, fmt_e(x.max), fmt_e(x.p99), fmt_e(x.mean))?,
                 None => writeln!(md, "| `{m}` | {UNFINISHED} | | | |")?,
+            }
+        }
+        for (m, r) in methods.iter().zip(&results) {
+            if let Some(Measure { records: Some((lamps, seconds)), .. }) = &r[s] {
+                writeln!(
+                    md,
+                    "\n`{m}`: {lamps} lamp(s) read from pixel records, built once on the host (f64, on every core) in {seconds:.1} s."
+                )?;
             }
         }
         writeln!(md)?;
@@ -217,7 +276,7 @@ fn paper_coefficients(md: &mut String) -> Result<()> {
 
 /// Max relative error against scatter time, log–log, one marker per variant, the Pareto front
 /// drawn. Written by hand: a few dozen SVG elements do not need a plotting crate.
-fn svg(summary: &[(Method, f64, f64, f64, f64)], device: &str) -> String {
+fn svg(summary: &[(Variant, f64, f64, f64, f64)], device: &str) -> String {
     let pts: Vec<(String, f64, f64)> =
         summary.iter().filter(|s| s.1 > 0.0 && s.2.is_finite() && s.2 > 0.0).map(|s| (s.0.to_string(), s.1, s.2)).collect();
     let (w, h, l, r, t, b) = (900.0, 600.0, 80.0, 180.0, 40.0, 60.0);
@@ -262,6 +321,7 @@ fn svg(summary: &[(Method, f64, f64, f64, f64)], device: &str) -> String {
     for p in &pts {
         let colour = match p.0.split(':').next().unwrap() {
             "table" => "#1b7",
+            "table + records" => "#0a5",
             "paper-taylor" => "#a5c",
             "paper-fit" => "#c80",
             "march" => "#37c",

@@ -536,3 +536,41 @@ fn rays_whose_rows_disagree_are_walked() {
     println!("demo: {walked} of {} lit pixels walked", demo.len());
     assert!(walked * 100 < demo.len(), "{walked} of {} pixels of the demo scene walked", demo.len());
 }
+
+/// `brume report`'s profile report has a row for `table` read from pixel records (the lamps
+/// fixed to the camera's path), measured like the others against the integrator: every lamp
+/// read from its record, within 1e-3, and the records' one build given.
+#[test]
+fn the_profile_report_has_a_pixel_records_row() {
+    let dir = temp_dir("report-records");
+    let scenes = dir.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let text = std::fs::read_to_string(root().join("tests/scenes/headlamps.toml")).unwrap();
+    let assets = root().join("assets");
+    let text =
+        text.replace("width = 160", "width = 48").replace("height = 90", "height = 27").replace("../../assets", assets.to_str().unwrap());
+    write(&scenes, "headlamps.toml", &text);
+    let out = dir.join("out");
+    let o = brume()
+        .args([
+            "report",
+            "--only",
+            "profiles",
+            "--frames",
+            "1",
+            "--profile-scenes",
+            scenes.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("error-vs-runtime-profiles.md")).unwrap();
+    let row = md.lines().find(|l| l.starts_with("| `table + records` |")).unwrap_or_else(|| panic!("no records row:\n{md}"));
+    // | variant | scatter | max | p99 | mean |
+    let max: f64 = row.split('|').nth(3).unwrap().trim().parse().unwrap_or_else(|e| panic!("{row}: {e}"));
+    assert!(max < 1e-3, "{row}");
+    assert!(md.contains("| `table` |"), "{md}");
+    assert!(md.contains("`table + records`: 2 lamp(s) read from pixel records, built once"), "{md}");
+}
