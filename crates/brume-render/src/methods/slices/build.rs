@@ -329,8 +329,8 @@ fn fine_node(layout: &SliceLayout, m: usize, i: usize) -> f64 {
 
 /// (sin ψ, cos ψ) from those of a `near` ψ0 ≤ ψ at most a fine cell (0.35°) before it, by the
 /// angle sum with the series of the small difference (to δ⁷ and δ⁸, whose next terms are below
-/// 1e-22 for δ < 0.01): within an ulp or two of `sin_cos`, at a fifth of its cost (`sin_cos`
-/// was a twentieth of the build; docs/method.md, "The build on the host").
+/// 1e-22 for δ < 0.01): within an ulp or two of `sin_cos`, whose calls for these points were
+/// 6 % of the build's instructions (docs/method.md, "The build on the host, again").
 fn sin_cos_near(psi: f64, near: (f64, (f64, f64))) -> (f64, f64) {
     let (psi0, (s0, c0)) = near;
     let d = psi - psi0;
@@ -614,7 +614,8 @@ impl IntensityTables {
 /// A point s of the end table (a Gauss point of the piece before a node, or the node), with
 /// what the kernel there needs that does not depend on γ: along the ray γ + ψ = π - s, so
 /// cos((γ + ψ)/2) = sin(s/2) and the phase function's angle is π - s. Made once per table, not
-/// once per row (the end table's 256 rows made three quarters of the kernel's trigonometry).
+/// once per row: the end table's 256 rows of 128 nodes, 17 points each, are nearly all of the
+/// kernel's evaluations (the panels' rows 32 × 64 × 16).
 struct EndPoint {
     s: f64,
     /// The Gauss weight times half the piece (0 at a node).
