@@ -1,7 +1,9 @@
-//! `brume report`: renders the committed report scenes (`assets/scenes/report/`) with every
-//! airlight method and variant (for profile lights, `table` read from pixel records too), times the scatter pass with timestamp queries, measures the
-//! error against the CPU integrator, and writes `docs/error-vs-runtime.md` and
-//! `docs/error-vs-runtime.svg`. Those files are only ever written by this command.
+//! `brume report`: renders the committed report scenes (`assets/scenes/report/`, and
+//! `assets/scenes/report-profiles/` for profile lights) with every airlight method and variant
+//! (for profile lights, `table` read from pixel records too), times the scatter pass with
+//! timestamp queries, measures the error against the CPU integrator, and writes
+//! `docs/error-vs-runtime.md` and `.svg` (and `-profiles.md` and `.svg`). Those files are only
+//! ever written by this command.
 
 use anyhow::{Context as _, Result};
 use brume_reference::{compare, reference};
