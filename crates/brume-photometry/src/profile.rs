@@ -257,6 +257,13 @@ impl Profile {
         self.at_angles(h, v)
     }
 
+    /// [`Profile::at_direction`] for a walk along a ray: the web's cell is looked for first
+    /// where `cursor` (the walk's last look-up) left it. The same values.
+    pub fn at_direction_near(&self, local: [f64; 3], cursor: &mut WebCursor) -> f64 {
+        let (h, v) = self.angles_of(local);
+        self.at_angles_near(h, v, cursor)
+    }
+
     /// Every θ in `(theta0, theta1)` where the arc `ω(θ) = sin θ v - cos θ ĥ` (`v`, `ĥ` unit and
     /// orthogonal, in the light's frame) crosses a line of the web: the planes through the web's
     /// axis (H for type A, V for B, C for C) and the cones about it (V, H, γ). Between two

@@ -257,6 +257,33 @@ fn extended_and_inside_agree_with_the_separate_look_ups() {
     }
 }
 
+/// A walk's look-ups from a carried cursor (`at_direction_near`, the pixel records' walk) give
+/// `at_direction`'s values bit for bit, along arcs walked forwards, backwards and by jumps, on
+/// webs of each system.
+#[test]
+fn look_ups_from_a_carried_cursor_are_the_plain_ones() {
+    let webs = [Profile::from_ies(&ies::parse(TYPE_A).unwrap()), Profile::from_ies(&ies::parse(TYPE_C_QUADRANT).unwrap())];
+    for p in &webs {
+        let mut cursor = brume_photometry::WebCursor::default();
+        let mut lit = 0;
+        for arc in 0..12 {
+            // Great circles through the aim's neighbourhood, tilted across it.
+            let tilt = arc as f64 * 0.1 - 0.6;
+            let (a, b) = ([tilt.sin(), 0.0, tilt.cos()], [0.0, 1.0, 0.0]);
+            // Forwards, backwards, and in strides that skip cells.
+            let order = (0..400).chain((0..400).rev()).chain((0..400).map(|k| (k * 37) % 400));
+            for k in order {
+                let t = -PI + 2.0 * PI * k as f64 / 400.0;
+                let d = [a[0] * t.cos() + b[0] * t.sin(), a[1] * t.cos() + b[1] * t.sin(), a[2] * t.cos() + b[2] * t.sin()];
+                let plain = p.at_direction(d);
+                assert_eq!(p.at_direction_near(d, &mut cursor).to_bits(), plain.to_bits(), "{d:?}");
+                lit += usize::from(plain > 0.0);
+            }
+        }
+        assert!(lit > 50, "the arcs cross the light: {lit} lit look-ups");
+    }
+}
+
 /// Runs of all-zero lines at the ends of a web are dropped, keeping the one zero line next to
 /// the light, so that the web's outer edge is where the light ends (a spot that is dark from
 /// 10.5° to 90°): the intensity is the file's everywhere, and a full turn of C is kept whole.

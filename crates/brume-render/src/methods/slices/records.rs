@@ -16,10 +16,11 @@ use crate::camera::CameraBasis;
 use crate::methods::slices::build::kernel;
 use crate::methods::slices::lookup::{WalkedRay, GL3_W, GL3_X};
 use crate::methods::slices::PoseKey;
-use brume_photometry::{LightFrame, Profile};
+use brume_photometry::{LightFrame, Profile, WebCursor};
 use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, sub, Vec3};
 use brume_tables::Phase;
 use rayon::prelude::*;
+use std::cell::Cell;
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -74,6 +75,9 @@ pub fn read(knots: &[Knot], psi: f64) -> f64 {
 pub struct RayFromLamp<'a> {
     pub walked: WalkedRay<'a>,
     pub phase: Phase,
+    /// Where the walk's last look-up of the web found its cell: the next one searches from
+    /// there (a fresh search was a sixth of the records' build).
+    cursor: Cell<WebCursor>,
 }
 
 impl<'a> RayFromLamp<'a> {
@@ -90,7 +94,7 @@ impl<'a> RayFromLamp<'a> {
         } else {
             normalize(cross(e, if e[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }))
         };
-        RayFromLamp { walked: WalkedRay { profile, light: frame, e, f, gamma, r0, sigma_t }, phase }
+        RayFromLamp { walked: WalkedRay { profile, light: frame, e, f, gamma, r0, sigma_t }, phase, cursor: Cell::default() }
     }
 
     /// ψ at distance `d` along the ray (infinity: π - γ).
@@ -105,7 +109,10 @@ impl<'a> RayFromLamp<'a> {
     /// dG/dψ: the kernel times I, times e^{-σt r0} / h.
     pub fn slope(&self, psi: f64) -> f64 {
         let c = self.walked.sigma_t * self.walked.r0;
-        self.scale() * kernel(&self.phase, c, self.walked.gamma, psi) * self.walked.profile.at_direction(self.walked.local_direction(psi))
+        let mut cursor = self.cursor.get();
+        let intensity = self.walked.profile.at_direction_near(self.walked.local_direction(psi), &mut cursor);
+        self.cursor.set(cursor);
+        self.scale() * kernel(&self.phase, c, self.walked.gamma, psi) * intensity
     }
 
     /// e^{-σt r0} / h, h the lamp's distance from the ray's line.
