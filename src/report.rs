@@ -92,7 +92,7 @@ fn measure_finished(scene: &Scene, reference: &brume_render::FrameImages, varian
         renderer.wait_for_pixel_records();
         renderer.render(&state)?;
         let stats = renderer.frame_table_stats().unwrap_or_default();
-        let lamps = state.lights.iter().filter(|l| matches!(l.emitter, brume_render::scene::Emitter::Profile { .. })).count();
+        let lamps = state.lights.iter().filter(|l| l.kind() == brume_render::scene::LightKind::Profile).count();
         anyhow::ensure!(
             renderer.keeps_pixel_records() && stats.recorded == lamps,
             "{variant}: {} of the scene's {lamps} profile lamps were read from pixel records (grey media only)",

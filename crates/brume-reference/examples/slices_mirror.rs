@@ -52,6 +52,7 @@ fn main() {
             eprintln!("lamp at {:?}: levels {:?}", light.position, hist);
             let fr = &tables.frame;
             let mut shown = 0;
+            let points = ArcPoints::new(&layout);
             for (c, &lv) in tables.cell_level.iter().enumerate() {
                 let lv = lv & CELL_LEVEL_BITS;
                 if lv < layout.max_level || shown >= 6 {
@@ -60,7 +61,6 @@ fn main() {
                 shown += 1;
                 let dphi = 2.0 * std::f64::consts::PI / layout.base_slices as f64 / (1u32 << lv) as f64;
                 let phi = 2.0 * std::f64::consts::PI * c as f64 / layout.base_slices as f64;
-                let points = ArcPoints::new(&layout);
                 let a = slice_intensity(prof, frame, fr, &layout, &points, phi);
                 let b = slice_intensity(prof, frame, fr, &layout, &points, phi + dphi);
                 let m = slice_intensity(prof, frame, fr, &layout, &points, phi + 0.5 * dphi);

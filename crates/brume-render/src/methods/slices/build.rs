@@ -634,7 +634,7 @@ impl EndPoints {
         let mut prev = 0.0;
         for i in 0..layout.end_nodes {
             let s = frame.end_s(layout, i);
-            points.extend(gx.iter().zip(gw).map(|(&x, &w)| point(0.5 * (prev + s) + 0.5 * (s - prev) * x, 0.5 * (s - prev) * w)));
+            points.extend(gx.iter().zip(gw).map(|(&x, &w)| point(gauss_point(prev, s, x), 0.5 * (s - prev) * w)));
             points.push(point(s, 0.0));
             prev = s;
         }
