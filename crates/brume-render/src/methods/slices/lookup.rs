@@ -124,7 +124,8 @@ pub struct WalkedRay<'a> {
 impl WalkedRay<'_> {
     /// The direction at ψ along the half circle, in the light's frame.
     pub fn local_direction(&self, psi: f64) -> Vec3 {
-        self.light.to_local(add(scale(self.e, psi.cos()), scale(self.f, psi.sin())))
+        let (sin, cos) = psi.sin_cos();
+        self.light.to_local(add(scale(self.e, cos), scale(self.f, sin)))
     }
 
     /// [a, b] cut where the shader's walk cuts it (`shaders/profile_cells.glsl`): at every line

@@ -13,7 +13,6 @@
 //! ends reads the running integral at every piece end and middle inside it to `TOLERANCE`.
 
 use crate::camera::CameraBasis;
-use crate::methods::slices::build::kernel;
 use crate::methods::slices::lookup::{WalkedRay, GL3_W, GL3_X};
 use crate::methods::slices::PoseKey;
 use brume_photometry::{LightFrame, Profile, WebCursor};
@@ -78,6 +77,55 @@ pub struct RayFromLamp<'a> {
     /// Where the walk's last look-up of the web found its cell: the next one searches from
     /// there (a fresh search was a sixth of the records' build).
     cursor: Cell<WebCursor>,
+    /// The ray's own constants of the kernel (`RayKernel`).
+    kernel: RayKernel,
+    /// e^{-σt r0} / h, h the lamp's distance from the ray's line.
+    scale: f64,
+}
+
+/// `kernel` along one ray (γ fixed), from one `sin_cos` of ψ/2 per point: the direction's
+/// sin ψ and cos ψ by the double angle, and α = γ + ψ's by the angle sum with γ's, made once.
+/// `kernel` takes five sines and cosines per point, a third of the records' build by `perf`;
+/// the values agree to rounding (a test below).
+#[derive(Clone, Copy, Debug)]
+struct RayKernel {
+    /// σt r0 sin γ: the exponent's rate.
+    rate: f64,
+    /// γ, and its half's and its own sin and cos.
+    angle: f64,
+    half_gamma: (f64, f64),
+    gamma: (f64, f64),
+}
+
+/// A point of a ray: sin ψ, cos ψ, and the kernel there (`RayKernel::at`).
+struct RayPoint {
+    sin: f64,
+    cos: f64,
+    kernel: f64,
+}
+
+impl RayKernel {
+    fn new(c: f64, gamma: f64) -> RayKernel {
+        RayKernel { rate: c * gamma.sin(), angle: gamma, half_gamma: (0.5 * gamma).sin_cos(), gamma: gamma.sin_cos() }
+    }
+
+    /// `kernel(phase, c, γ, ψ)` and ψ's sin and cos.
+    fn at(&self, phase: &Phase, psi: f64) -> RayPoint {
+        let (sh, ch) = (0.5 * psi).sin_cos();
+        let (sin, cos) = (2.0 * sh * ch, 1.0 - 2.0 * sh * sh);
+        let (sg2, cg2) = self.half_gamma;
+        // cos((γ + ψ)/2): 0 (or below, in rounding) at the ray's end, where the kernel is 0.
+        let half_alpha_cos = cg2 * ch - sg2 * sh;
+        let kernel = if self.angle + psi >= PI || !(half_alpha_cos > 0.0) {
+            0.0
+        } else {
+            let (sg, cg) = self.gamma;
+            // T(γ + ψ) - T(γ) without cancellation, as `kernel`.
+            let dt = sh / (half_alpha_cos * cg2);
+            (-self.rate * dt).exp() * phase.eval(cg * cos - sg * sin)
+        };
+        RayPoint { sin, cos, kernel }
+    }
 }
 
 impl<'a> RayFromLamp<'a> {
@@ -94,7 +142,10 @@ impl<'a> RayFromLamp<'a> {
         } else {
             normalize(cross(e, if e[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }))
         };
-        RayFromLamp { walked: WalkedRay { profile, light: frame, e, f, gamma, r0, sigma_t }, phase, cursor: Cell::default() }
+        let kernel = RayKernel::new(sigma_t * r0, gamma);
+        let h = (r0 * gamma.sin()).max(1e-12 * r0);
+        let scale = (-sigma_t * r0).exp() / h;
+        RayFromLamp { walked: WalkedRay { profile, light: frame, e, f, gamma, r0, sigma_t }, phase, cursor: Cell::default(), kernel, scale }
     }
 
     /// ψ at distance `d` along the ray (infinity: π - γ).
@@ -108,65 +159,106 @@ impl<'a> RayFromLamp<'a> {
 
     /// dG/dψ: the kernel times I, times e^{-σt r0} / h.
     pub fn slope(&self, psi: f64) -> f64 {
-        let c = self.walked.sigma_t * self.walked.r0;
+        let point = self.kernel.at(&self.phase, psi);
+        if point.kernel == 0.0 {
+            return 0.0;
+        }
+        self.scale * point.kernel * self.intensity(&point)
+    }
+
+    /// I at a point of the ray.
+    fn intensity(&self, point: &RayPoint) -> f64 {
+        let w = &self.walked;
+        let direction = w.light.to_local(add(scale(w.e, point.cos), scale(w.f, point.sin)));
         let mut cursor = self.cursor.get();
-        let intensity = self.walked.profile.at_direction_near(self.walked.local_direction(psi), &mut cursor);
+        let out = w.profile.at_direction_near(direction, &mut cursor);
         self.cursor.set(cursor);
-        self.scale() * kernel(&self.phase, c, self.walked.gamma, psi) * intensity
+        out
     }
 
-    /// e^{-σt r0} / h, h the lamp's distance from the ray's line.
-    fn scale(&self) -> f64 {
-        let h = (self.walked.r0 * self.walked.gamma.sin()).max(1e-12 * self.walked.r0);
-        (-self.walked.sigma_t * self.walked.r0).exp() / h
+    /// The ray's stretches between its crossings of the web's outer edges, each as its far end
+    /// and whether it lies inside the measured web (where I may be other than 0), ascending
+    /// to the ray's end. Between two crossings the arc is wholly inside or wholly outside
+    /// (`Profile::edge_crossings`), so one look-up tells for each stretch: where each of the
+    /// walk's pieces (a ray of a low beam has about 180, over half of them dark) was looked up
+    /// on its own.
+    fn inside_stretches(&self, end: f64) -> Vec<(f64, bool)> {
+        let w = &self.walked;
+        let local = |v: Vec3| w.light.to_local(scale(v, -1.0));
+        let mut cuts: Vec<f64> =
+            w.profile.edge_crossings(local(w.e), local(w.f), -0.5 * PI, end - 0.5 * PI).into_iter().map(|t| t + 0.5 * PI).collect();
+        cuts.retain(|&t| t > 0.0 && t < end);
+        cuts.sort_by(f64::total_cmp);
+        cuts.push(end);
+        let mut lo = 0.0;
+        cuts.into_iter()
+            .map(|hi| {
+                let inside = w.profile.is_inside(w.local_direction(0.5 * (lo + hi)));
+                lo = hi;
+                (hi, inside)
+            })
+            .collect()
     }
 
+    /// ∫ slope over [a, b] by 3-point Gauss–Legendre.
     fn gauss(&self, a: f64, b: f64) -> f64 {
         (0..3).map(|q| GL3_W[q] * self.slope(a + (b - a) * GL3_X[q])).sum::<f64>() * (b - a)
-    }
-
-    /// Whether ψ lies outside the web's measured angles, where I = 0. A piece lies wholly inside
-    /// one cell of the web or wholly outside it (the breaks hold every line of the web), so its
-    /// middle tells.
-    fn dark_at(&self, psi: f64) -> bool {
-        !self.walked.profile.is_inside(self.walked.local_direction(psi))
     }
 
     /// The walked running integral at every piece end (as knots, with the slopes on each side)
     /// and at every piece's middle.
     pub fn walk(&self) -> (Vec<Knot>, Vec<(f64, f64)>) {
-        let pieces = self.walked.pieces(0.0, PI - self.walked.gamma);
+        let end = PI - self.walked.gamma;
+        let pieces = self.walked.pieces(0.0, end);
+        let stretches = self.inside_stretches(end);
+        let mut stretch = 0;
         let mut ends = vec![Knot { psi: 0.0, g: 0.0, left: 0.0, right: 0.0 }];
         let mut middles = Vec::new();
         let mut total = 0.0;
-        let mut stack: Vec<(f64, f64, u32)> = pieces.iter().rev().map(|&(a, b)| (a, b, 0)).collect();
-        while let Some((a, b, depth)) = stack.pop() {
+        // (a, b, halvings, the slope just after a and just before b where already known).
+        let mut stack: Vec<(f64, f64, u32, Option<f64>, Option<f64>)> = pieces.iter().rev().map(|&(a, b)| (a, b, 0, None, None)).collect();
+        // The slope just before the last lit piece's end. Where the next piece begins there and
+        // is lit too, it is that piece's slope just after its start: both lie inside the
+        // measured web, where I is continuous (it steps only at the web's edge, past which a
+        // piece is dark), so the two differ by the kernel over 2e-10 of the pieces' lengths.
+        let mut last_left: Option<(f64, f64)> = None;
+        while let Some((a, b, depth, known_right, known_left)) = stack.pop() {
             if b <= a {
                 continue;
             }
             let m = 0.5 * (a + b);
-            if depth == 0 && self.dark_at(m) {
-                middles.push((m, total));
-                ends.push(Knot { psi: b, g: total, left: 0.0, right: 0.0 });
-                continue;
+            // A piece lies wholly inside one cell of the web or wholly outside it (the breaks
+            // hold every line of the web), so its middle's stretch tells whether it is dark.
+            if depth == 0 {
+                while stretch + 1 < stretches.len() && stretches[stretch].0 <= m {
+                    stretch += 1;
+                }
+                if !stretches[stretch].1 {
+                    middles.push((m, total));
+                    ends.push(Knot { psi: b, g: total, left: 0.0, right: 0.0 });
+                    last_left = None;
+                    continue;
+                }
             }
             // The slopes a hair inside the piece (I may step at its ends).
             let eps = 1e-10 * (b - a);
-            let (right, left) = (self.slope(a + eps), self.slope(b - eps));
+            let right = known_right.or(last_left.filter(|&(at, _)| at == a).map(|(_, s)| s)).unwrap_or_else(|| self.slope(a + eps));
+            let left = known_left.unwrap_or_else(|| self.slope(b - eps));
             let to_m = self.gauss(a, m);
             let whole = to_m + self.gauss(m, b);
             let ka = Knot { psi: a, g: total, left: 0.0, right };
             let kb = Knot { psi: b, g: total + whole, left, right: 0.0 };
             let miss = (hermite(&ka, &kb, m) - (total + to_m)).abs();
             if depth < MAX_HALVINGS && miss > 0.25 * TOLERANCE * (total + to_m).abs() {
-                stack.push((m, b, depth + 1));
-                stack.push((a, m, depth + 1));
+                stack.push((m, b, depth + 1, None, Some(left)));
+                stack.push((a, m, depth + 1, Some(right), None));
                 continue;
             }
             ends.last_mut().expect("the first knot is at 0").right = right;
             middles.push((m, total + to_m));
             total += whole;
             ends.push(Knot { psi: b, g: total, left, right: 0.0 });
+            last_left = Some((b, left));
         }
         (ends, middles)
     }
@@ -524,6 +616,87 @@ mod tests {
             }
             assert!(worst < 2.0 * TOLERANCE, "{v:?}: the knots read {worst:.2e} off the quadrature");
         }
+    }
+
+    /// The ray's kernel from one sin_cos per point is `kernel` to rounding, for three phase
+    /// functions, three extinctions and rays from through the lamp to past it, up to a hair
+    /// from the ray's end (where both forms lose cos((γ + ψ)/2)'s digits alike: about 1e-16 / s
+    /// relative in the exponent, s = π - γ - ψ); and its sin ψ and cos ψ are sin_cos's.
+    #[test]
+    fn the_rays_kernel_is_kernel() {
+        use crate::methods::slices::build::kernel;
+        let mut worst = 0.0f64;
+        for phase in [Phase::Isotropic, Phase::HenyeyGreenstein { g: 0.8 }, Phase::Rayleigh] {
+            for c in [0.0, 0.05, 3.0] {
+                for gamma in [1e-6, 0.01, 0.4, 1.5, 2.5, 3.1] {
+                    let ray = RayKernel::new(c, gamma);
+                    let end = PI - gamma;
+                    for q in 0..=2000 {
+                        // Graded towards the end: s from `end` down to 1e-9 of it.
+                        let s = end * (1e-9f64).powf(q as f64 / 2000.0);
+                        let psi = end - s;
+                        let (want, got) = (kernel(&phase, c, gamma, psi), ray.at(&phase, psi));
+                        let (sin, cos) = psi.sin_cos();
+                        assert!((got.sin - sin).abs() <= 4e-16 && (got.cos - cos).abs() <= 4e-16, "ψ {psi}: sin, cos");
+                        if want < 1e-280 {
+                            // Underflowed (or nearly): the kernel has died out.
+                            assert!(got.kernel < 1e-270, "c {c}, γ {gamma}, ψ {psi}: {} against {want}", got.kernel);
+                            continue;
+                        }
+                        let bound = (1e-13 + 2e-15 * (1.0 + want.ln().abs()) / s) * want;
+                        let off = (got.kernel - want).abs();
+                        assert!(off <= bound, "c {c}, γ {gamma}, ψ {psi}: {} against {want}", got.kernel);
+                        if want > 0.0 {
+                            worst = worst.max(off / want);
+                        }
+                    }
+                    assert_eq!(ray.at(&phase, end).kernel, 0.0, "the ray's end");
+                }
+            }
+        }
+        assert!(worst > 0.0, "the two forms were compared");
+    }
+
+    /// The stretches between a ray's crossings of the web's outer edges say of every piece of
+    /// the walk what the look-up at its middle says: whether it lies in the measured web. Every
+    /// profile in assets/ and tests/scenes/found/ (types A, B, C, trimmed and full webs), from
+    /// two lamps (beside the eye and far behind it) along rays fanned over the view.
+    #[test]
+    fn a_rays_stretches_tell_which_pieces_are_dark() {
+        let dirs = ["../../assets/profiles", "../../tests/scenes/found"];
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut files: Vec<std::path::PathBuf> = dirs
+            .iter()
+            .flat_map(|d| std::fs::read_dir(root.join(d)).expect("profiles").map(|e| e.expect("entry").path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "ies" || x == "ldt"))
+            .collect();
+        files.sort();
+        assert!(files.len() >= 10, "{} profiles", files.len());
+        let frame = LightFrame::new([0.0, -0.3, -1.0], [0.0, 1.0, 0.0]).expect("frame");
+        let (mut dark, mut lit) = (0, 0);
+        for path in &files {
+            let profile = Profile::load(path).expect("profile");
+            for lamp in [[1.05, 0.65, -1.8], [0.0, 3.0, 40.0]] {
+                for k in 0..40 {
+                    let (x, y) = (-0.6 + 1.2 * (k % 8) as f64 / 7.0, -0.4 + 0.8 * (k / 8) as f64 / 4.0);
+                    let ray = RayFromLamp::new(&profile, &frame, Phase::Isotropic, 0.03, [1.4, 1.2, 0.0], lamp, normalize([x, y, -1.0]));
+                    let end = PI - ray.walked.gamma;
+                    let stretches = ray.inside_stretches(end);
+                    assert_eq!(stretches.last().map(|s| s.0), Some(end), "{path:?}: the last stretch ends at the ray's end");
+                    for (a, b) in ray.walked.pieces(0.0, end) {
+                        let m = 0.5 * (a + b);
+                        let inside = stretches[stretches.partition_point(|s| s.0 <= m).min(stretches.len() - 1)].1;
+                        assert_eq!(inside, profile.is_inside(ray.walked.local_direction(m)), "{path:?}, lamp {lamp:?}, ray {k}, ψ {m}");
+                        if inside {
+                            lit += 1;
+                        } else {
+                            dark += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(dark > 1000 && lit > 1000, "{dark} dark and {lit} lit pieces");
     }
 
     /// A ray that sees no light has no knot; thinning keeps the first and last ends.
