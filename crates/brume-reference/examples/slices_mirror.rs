@@ -3,7 +3,7 @@
 //! measures the method's own error, apart from the GPU's f32.
 //!
 //! cargo run --release -p brume-reference --example slices_mirror -- SCENE [BASE LEVEL TOL K M F]
-//! (LLT=x sets the layout's last_level_tolerance)
+//! (LLT=x sets the layout's last_level_tolerance; HASH=1 prints a hash of each lamp's tables, and only that)
 use brume_reference::reference;
 use brume_render::camera::CameraBasis;
 use brume_render::methods::slices::{self, build::SliceLayout};
@@ -29,6 +29,12 @@ fn main() {
     };
     let state = FrameState::of_scene(&scene);
     let camera = CameraBasis::new(&state.camera, scene.width, scene.height);
+    if std::env::var("HASH").is_ok() {
+        for light in &state.lights {
+            println!("lamp at {:?}: tables {:016x}", light.position, tables_hash(&build(&scene, &camera, light, &layout_of)));
+        }
+        return;
+    }
     if let Some(n) = std::env::var("BUILD_ONLY").ok().and_then(|s| s.parse::<usize>().ok()) {
         return build_only(&scene, &state, &camera, &layout_of, n);
     }
@@ -198,4 +204,22 @@ fn build_only(scene: &Scene, state: &FrameState, camera: &CameraBasis, layout_of
         }
     }
     println!("{} lamps: {:.3} s per build of all lamps ({n} builds)", state.lights.len(), t.elapsed().as_secs_f64() / n as f64);
+}
+
+/// A hash of every value of a lamp's tables (HASH=1), for a change meant to leave them the same
+/// bit for bit.
+fn tables_hash(t: &slices::LampTables) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    let floats = |h: &mut std::collections::hash_map::DefaultHasher, v: &[f32]| v.iter().for_each(|x| x.to_bits().hash(h));
+    floats(&mut h, &t.fine);
+    for k in &t.kernels {
+        floats(&mut h, &k.n);
+        floats(&mut h, &k.w_hat);
+        floats(&mut h, &k.coef);
+        floats(&mut h, &k.end);
+    }
+    t.cell_offset.hash(&mut h);
+    t.cell_level.hash(&mut h);
+    h.finish()
 }

@@ -415,10 +415,15 @@ pub fn slice_intensity(
             edges.push(hi);
             let (start_at, end_at) = (at_lo, at(points.node(m, i + 1)));
             at_lo = end_at;
-            if start_at.0 == 0.0 && end_at.0 == 0.0 && edges.len() == 2 {
-                // Beyond the continued web at both ends, and no web line between: nothing to
-                // integrate. (What the tables hold outside the measured web cancels from every
-                // difference a ray takes, since rays are cut at the web's edges.)
+            // Beyond the continued web at both ends, and no web line between (or only lines
+            // outside the measured web: both ends outside it and no edge where the light may
+            // step between, so that the cell lies wholly outside): nothing to integrate. The
+            // second kind was a quarter of the headlamp pair's look-ups, all of them 0 (counted;
+            // past the fade the continued web is 0 whatever lines cross it). (What the tables
+            // hold outside the measured web cancels from every difference a ray takes, since
+            // rays are cut at the web's edges.)
+            let outside = || !start_at.1 && !end_at.1 && !stepping.iter().any(|&c| c > lo && c < hi);
+            if start_at.0 == 0.0 && end_at.0 == 0.0 && (edges.len() == 2 || outside()) {
                 store(&mut fine_values, i + 1, &running, 0.0);
                 continue;
             }
