@@ -407,6 +407,47 @@ impl Profile {
         out
     }
 
+    /// Every θ in `(theta0, theta1)` where the arc may pass into or out of the directions where
+    /// [`Profile::is_beyond_fade`] holds: the web's outer lines, those `fade_deg` beyond them,
+    /// and the plane at 0 (the seam of the angles at 0 or 360 and ±180). Between two of them
+    /// it holds everywhere or nowhere (a line more than needed only cuts an arc further).
+    pub fn fade_crossings(&self, v: [f64; 3], h_hat: [f64; 3], theta0: f64, theta1: f64, fade_deg: f64) -> Vec<f64> {
+        let ends = |g: &[f64]| (g[0], *g.last().expect("a web has angles"));
+        let ((p0, p1), (c0, c1)) = match self.system {
+            System::A | System::C => (ends(&self.h), ends(&self.v)),
+            System::B => (ends(&self.v), ends(&self.h)),
+        };
+        let planes = [0.0, p0, p1, p0 - fade_deg, p1 + fade_deg];
+        let cones = [c0, c1, c0 - fade_deg, c1 + fade_deg];
+        self.crossings_of(&planes, &cones, v, h_hat, theta0, theta1)
+    }
+
+    /// Whether the web continued past its edges ([`Profile::extended_with_carry`]) is 0 at a
+    /// direction, `fade_deg` or more beyond the measured angles in one of them, and the direction
+    /// lies outside the edges that `open` does not leave open: where a look-up gives `(0,
+    /// false)` whatever it carries.
+    pub fn is_beyond_fade(&self, local: [f64; 3], fade_deg: f64, open: DarkSides) -> bool {
+        let (h, v) = self.angles_of(local);
+        let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
+        let (out_h, out_v) = self.beyond_edges(h, v);
+        (out_h > 0.0 || out_v > 0.0) && fade(out_h, out_v, fade_deg) == 0.0 && !self.within(h, v, open)
+    }
+
+    /// How far angles (h already reduced for type C) lie beyond the measured ones, in degrees of
+    /// each (0 within).
+    fn beyond_edges(&self, h: f64, v: f64) -> (f64, f64) {
+        let outside = |x: f64, lo: f64, hi: f64| {
+            if x < lo {
+                lo - x
+            } else if x > hi {
+                x - hi
+            } else {
+                0.0
+            }
+        };
+        (outside(h, self.h[0], *self.h.last().unwrap()), outside(v, self.v[0], *self.v.last().unwrap()))
+    }
+
     /// Whether a direction of the light's frame lies within the measured angles.
     pub fn is_inside(&self, local: [f64; 3]) -> bool {
         self.is_within_stepping_edges(local, DarkSides::default())
@@ -470,22 +511,13 @@ impl Profile {
         let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
         let (h0, h1) = (self.h[0], *self.h.last().unwrap());
         let (v0, v1) = (self.v[0], *self.v.last().unwrap());
-        let outside = |x: f64, lo: f64, hi: f64| {
-            if x < lo {
-                lo - x
-            } else if x > hi {
-                x - hi
-            } else {
-                0.0
-            }
-        };
-        let (out_h, out_v) = (outside(h, h0, h1), outside(v, v0, v1));
+        let (out_h, out_v) = self.beyond_edges(h, v);
         let inside = self.within(h, v, open);
         if out_h == 0.0 && out_v == 0.0 {
             // Within the web (where the fade below is 1): most of a walk's look-ups.
             return (self.at_angles_near(h, v, cursor), inside);
         }
-        let f = (1.0 - out_h / fade_deg).max(0.0) * (1.0 - out_v / fade_deg).max(0.0);
+        let f = fade(out_h, out_v, fade_deg);
         if f == 0.0 {
             return (0.0, inside);
         }
@@ -519,6 +551,12 @@ impl Profile {
         }
         sum * std::f64::consts::PI / n_theta as f64 * std::f64::consts::TAU / n_phi as f64
     }
+}
+
+/// The continued web's fade at `out_h` and `out_v` degrees beyond the measured angles: 1 at
+/// the edge, linearly to 0 at `fade_deg` in either.
+fn fade(out_h: f64, out_v: f64, fade_deg: f64) -> f64 {
+    (1.0 - out_h / fade_deg).max(0.0) * (1.0 - out_v / fade_deg).max(0.0)
 }
 
 /// √(a² + b²): by the square root where the sum of squares can neither overflow nor lose its

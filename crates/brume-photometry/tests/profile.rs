@@ -379,3 +379,62 @@ fn the_carried_continuation_has_no_kink_at_a_stepping_edge() {
     // Inside the web the weight changes nothing.
     assert_eq!(at(35.0, 1.0), p.at_direction(towards(35.0)));
 }
+
+/// Between two of an arc's `fade_crossings`, `is_beyond_fade` holds at every point or at none,
+/// and where it holds the continued web is 0 and outside whatever it carries: the slice tables
+/// skip those look-ups. Every profile of assets/ and tests/scenes/found/ (types A, B and C,
+/// full and partial turns, trimmed webs with dark sides), along great circles in all directions.
+#[test]
+fn the_fade_crossings_bound_where_the_continued_web_is_zero() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut files: Vec<std::path::PathBuf> = ["assets/profiles", "tests/scenes/found"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(root.join(d)).expect("profiles").map(|e| e.expect("entry").path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ies" || x == "ldt"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10, "{} profiles", files.len());
+    let unit = |a: [f64; 3]| {
+        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        a.map(|c| c / n)
+    };
+    let fade = 10.0;
+    let (mut beyond, mut not) = (0, 0);
+    for path in &files {
+        let p = Profile::load(path).expect("profile");
+        let dark = p.dark_sides();
+        for j in 0..24 {
+            let f = j as f64;
+            let v = unit([(f * 0.7).sin(), (f * 1.3).cos(), (f * 0.9).sin() + 0.2]);
+            let other = unit([(f * 2.1).cos(), 1.0 - 0.1 * f, (f * 0.4).sin()]);
+            let d = v[0] * other[0] + v[1] * other[1] + v[2] * other[2];
+            let h_hat = unit([0, 1, 2].map(|m| other[m] - d * v[m]));
+            let at = |t: f64| [0, 1, 2].map(|m| t.sin() * v[m] - t.cos() * h_hat[m]);
+            let (t0, t1) = (-PI, PI);
+            let mut cuts = vec![t0];
+            cuts.extend(p.fade_crossings(v, h_hat, t0, t1, fade));
+            cuts.push(t1);
+            for w in cuts.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                if b - a < 1e-9 {
+                    continue;
+                }
+                let middle = p.is_beyond_fade(at(0.5 * (a + b)), fade, dark);
+                for s in 1..40 {
+                    let t = a + (b - a) * s as f64 / 40.0;
+                    let here = p.is_beyond_fade(at(t), fade, dark);
+                    assert_eq!(here, middle, "{path:?}, arc {j}: is_beyond_fade changes inside [{a}, {b}] at {t}");
+                    if here {
+                        beyond += 1;
+                        for carry in [0.0, 0.5, 1.0] {
+                            assert_eq!(p.extended_with_carry(at(t), fade, dark, carry), (0.0, false), "{path:?}, arc {j}, t {t}");
+                        }
+                    } else {
+                        not += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(beyond > 1000 && not > 1000, "{beyond} points beyond the fade, {not} not");
+}

@@ -376,7 +376,32 @@ pub fn slice_intensity(
     // Along the slice the web's cell changes only at a crossing: each look-up starts from the
     // last one's cell.
     let mut cursor = WebCursor::default();
+    // The arc's stretches between its crossings of the lines where the continued web may start
+    // or stop being 0 and outside (`Profile::fade_crossings`), each as its far end and whether
+    // it is so throughout (`Profile::is_beyond_fade` at its middle). There a look-up is
+    // (0, outside) and is not made: on the headlamp pair, three fifths of the fine nodes.
+    let beyond: Vec<(f64, bool)> = {
+        let mut cuts: Vec<f64> =
+            profile.fade_crossings(arc_v, arc_h, -0.5 * PI, 0.5 * PI, FADE_DEG).into_iter().map(|t| t + 0.5 * PI).collect();
+        cuts.push(PI);
+        let mut lo = 0.0;
+        cuts.into_iter()
+            .map(|hi| {
+                let mid = 0.5 * (lo + hi);
+                lo = hi;
+                (hi, profile.is_beyond_fade(local(mid.sin_cos()), FADE_DEG, dark))
+            })
+            .collect()
+    };
+    // (A point on a crossing itself is looked up.)
+    let is_beyond = |psi: f64| {
+        let k = beyond.partition_point(|s| s.0 < psi).min(beyond.len() - 1);
+        beyond[k].1 && beyond[k].0 != psi
+    };
     let mut at = |(psi, sin_cos): (f64, (f64, f64))| {
+        if is_beyond(psi) {
+            return (0.0, false);
+        }
         let t = (stepping.iter().map(|&c| (psi - c).abs()).fold(f64::INFINITY, f64::min) / CARRY_DEG.to_radians()).min(1.0);
         // A smoothstep: 1 with zero slope at the crossing, 0 from CARRY_DEG on.
         profile.extended_with_carry_near(local(sin_cos), FADE_DEG, dark, (1.0 - t) * (1.0 - t) * (1.0 + 2.0 * t), &mut cursor)
