@@ -18,6 +18,21 @@ pub use ies::{IesFile, PhotometricType};
 pub use ldt::LdtFile;
 pub use profile::{DarkSides, LightFrame, Profile, ProfileError, System, WebCursor};
 
+/// The files in `folders` that [`Profile::load`] reads by their name (`.ies`, `.ldt`), sorted.
+pub fn profile_files(folders: &[std::path::PathBuf]) -> std::io::Result<Vec<std::path::PathBuf>> {
+    let mut files = Vec::new();
+    for folder in folders {
+        for entry in std::fs::read_dir(folder)? {
+            let path = entry?.path();
+            if path.extension().is_some_and(|x| x == "ies" || x == "ldt") {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
 /// Index of the grid cell holding `x` and the fraction across it (clamped to the grid).
 pub(crate) fn locate(grid: &[f64], x: f64) -> (usize, f64) {
     locate_near(grid, x, &mut 0)

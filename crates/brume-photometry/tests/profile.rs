@@ -387,12 +387,7 @@ fn the_carried_continuation_has_no_kink_at_a_stepping_edge() {
 #[test]
 fn the_fade_crossings_bound_where_the_continued_web_is_zero() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let mut files: Vec<std::path::PathBuf> = ["assets/profiles", "tests/scenes/found"]
-        .iter()
-        .flat_map(|d| std::fs::read_dir(root.join(d)).expect("profiles").map(|e| e.expect("entry").path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "ies" || x == "ldt"))
-        .collect();
-    files.sort();
+    let files = brume_photometry::profile_files(&[root.join("assets/profiles"), root.join("tests/scenes/found")]).expect("profiles");
     assert!(files.len() >= 10, "{} profiles", files.len());
     let unit = |a: [f64; 3]| {
         let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();

@@ -663,14 +663,8 @@ mod tests {
     /// two lamps (beside the eye and far behind it) along rays fanned over the view.
     #[test]
     fn a_rays_stretches_tell_which_pieces_are_dark() {
-        let dirs = ["../../assets/profiles", "../../tests/scenes/found"];
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let mut files: Vec<std::path::PathBuf> = dirs
-            .iter()
-            .flat_map(|d| std::fs::read_dir(root.join(d)).expect("profiles").map(|e| e.expect("entry").path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "ies" || x == "ldt"))
-            .collect();
-        files.sort();
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let files = brume_photometry::profile_files(&[root.join("assets/profiles"), root.join("tests/scenes/found")]).expect("profiles");
         assert!(files.len() >= 10, "{} profiles", files.len());
         let frame = LightFrame::new([0.0, -0.3, -1.0], [0.0, 1.0, 0.0]).expect("frame");
         let (mut dark, mut lit) = (0, 0);
