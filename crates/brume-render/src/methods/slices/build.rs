@@ -603,8 +603,9 @@ pub fn intensity_tables(
                 level += 1;
             }
             // Interior slices only: the ends are the base slices.
-            let inner: Vec<(f64, SliceData)> = current.into_iter().skip(1).collect::<Vec<_>>();
-            let inner = inner[..inner.len() - 1].to_vec();
+            // (Moved, not copied: a deep cell's slices are megabytes.)
+            current.pop();
+            let inner: Vec<(f64, SliceData)> = current.into_iter().skip(1).collect();
             (if unconverged { level | UNCONVERGED_CELL } else { level }, inner)
         })
         .collect();
