@@ -9,8 +9,10 @@
 //! the slice tables serve the lamp until it is done). The ray is walked through the web as the
 //! integrator and the shader's cell walk cut it (the web's lines, the medium's scales, at most
 //! 0.1 rad), each piece by 3-point Gauss–Legendre, halved while the cubic across it misreads
-//! its middle; then knots are kept greedily, a stretch growing while the cubic through its two
-//! ends reads the running integral at every piece end and middle inside it to `TOLERANCE`.
+//! its middle, the pieces outside the measured web skipped; then knots are kept greedily, a
+//! stretch growing while the cubic through its two ends reads the running integral at every
+//! piece end and middle inside it to `TOLERANCE` (docs/method.md, "The builds on the host, a
+//! third time").
 
 use crate::camera::CameraBasis;
 use crate::methods::slices::lookup::{WalkedRay, GL3_W, GL3_X};
