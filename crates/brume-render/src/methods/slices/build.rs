@@ -393,10 +393,17 @@ pub fn slice_intensity(
             })
             .collect()
     };
-    // (A point on a crossing itself is looked up.)
-    let is_beyond = |psi: f64| {
-        let k = beyond.partition_point(|s| s.0 < psi).min(beyond.len() - 1);
-        beyond[k].1 && beyond[k].0 != psi
+    // The stretch that holds ψ (the first whose far end is at or past it), tried first at the
+    // last one found: the points come in nearly ascending order, and a search for each was a
+    // third of this function's own time. (A point on a crossing itself is looked up.)
+    let mut stretch = 0;
+    let mut is_beyond = |psi: f64| {
+        let last = beyond.len() - 1;
+        let holds = |k: usize| beyond[k].0 >= psi && (k == 0 || beyond[k - 1].0 < psi);
+        if !holds(stretch) {
+            stretch = beyond.partition_point(|s| s.0 < psi).min(last);
+        }
+        beyond[stretch].1 && beyond[stretch].0 != psi
     };
     let mut at = |(psi, sin_cos): (f64, (f64, f64))| {
         if is_beyond(psi) {
