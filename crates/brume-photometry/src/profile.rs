@@ -220,7 +220,7 @@ impl Profile {
 
     /// [`Profile::at_angles`], starting the search of the web's lines from `cursor`'s cell.
     fn at_angles_near(&self, h: f64, v: f64, cursor: &mut WebCursor) -> f64 {
-        let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
+        let h = if self.system == System::C { wrap_360(h) } else { h };
         let (h0, h1, v0, v1) = (self.h[0], *self.h.last().unwrap(), self.v[0], *self.v.last().unwrap());
         if !(h >= h0 && h <= h1 && v >= v0 && v <= v1) {
             return 0.0;
@@ -356,7 +356,7 @@ impl Profile {
     /// need no cut there.
     pub fn is_within_stepping_edges(&self, local: [f64; 3], dark: DarkSides) -> bool {
         let (h, v) = self.angles_of(local);
-        let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
+        let h = if self.system == System::C { wrap_360(h) } else { h };
         self.within(h, v, dark)
     }
 
@@ -428,7 +428,7 @@ impl Profile {
     /// false)` whatever it carries.
     pub fn is_beyond_fade(&self, local: [f64; 3], fade_deg: f64, open: DarkSides) -> bool {
         let (h, v) = self.angles_of(local);
-        let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
+        let h = if self.system == System::C { wrap_360(h) } else { h };
         let (out_h, out_v) = self.beyond_edges(h, v);
         (out_h > 0.0 || out_v > 0.0) && fade(out_h, out_v, fade_deg) == 0.0 && !self.within(h, v, open)
     }
@@ -508,7 +508,7 @@ impl Profile {
         carry: f64,
         cursor: &mut WebCursor,
     ) -> (f64, bool) {
-        let h = if self.system == System::C { h.rem_euclid(360.0) } else { h };
+        let h = if self.system == System::C { wrap_360(h) } else { h };
         let (h0, h1) = (self.h[0], *self.h.last().unwrap());
         let (v0, v1) = (self.v[0], *self.v.last().unwrap());
         let (out_h, out_v) = self.beyond_edges(h, v);
@@ -550,6 +550,18 @@ impl Profile {
             }
         }
         sum * std::f64::consts::PI / n_theta as f64 * std::f64::consts::TAU / n_phi as f64
+    }
+}
+
+/// `h.rem_euclid(360.0)`, bit for bit, without its `fmod` where h lies within a turn either
+/// side of 0 (the angles of a direction do): `fmod` was 4 % of the demo's slice tables' build.
+fn wrap_360(h: f64) -> f64 {
+    if (0.0..360.0).contains(&h) {
+        h
+    } else if h < 0.0 && h > -360.0 {
+        h + 360.0
+    } else {
+        h.rem_euclid(360.0)
     }
 }
 
@@ -646,5 +658,46 @@ impl LightFrame {
     /// A world direction in the light's frame (x right, y up, z aim).
     pub fn to_local(&self, w: [f64; 3]) -> [f64; 3] {
         [dot(w, self.right), dot(w, self.up), dot(w, self.aim)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap_360;
+
+    /// The same bits as `rem_euclid(360.0)` everywhere: signed zeros, a hair either side of a
+    /// turn, tiny negatives (which round to 360), whole turns, far values, infinities and NaN.
+    #[test]
+    fn wrap_360_is_rem_euclid() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            360.0,
+            -360.0,
+            720.0,
+            -1e-300,
+            -1e-20,
+            -2.8e-14,
+            -5.7e-14,
+            359.99999999999994,
+            -359.99999999999994,
+            360.00000000000006,
+            -360.00000000000006,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        for _ in 0..100_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            values.push(((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1500.0);
+        }
+        for h in values {
+            assert_eq!(wrap_360(h).to_bits(), h.rem_euclid(360.0).to_bits(), "h = {h:e}");
+        }
     }
 }
