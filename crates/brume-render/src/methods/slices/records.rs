@@ -99,6 +99,16 @@ struct RayKernel {
     gamma: (f64, f64),
 }
 
+/// A piece [a, b] of a ray waiting to be walked: how often it was halved, and its slopes just
+/// after a and just before b where they are already known.
+struct PieceToWalk {
+    a: f64,
+    b: f64,
+    depth: u32,
+    known_right: Option<f64>,
+    known_left: Option<f64>,
+}
+
 /// A point of a ray: sin ψ, cos ψ, and the kernel there (`RayKernel::at`).
 struct RayPoint {
     sin: f64,
@@ -217,14 +227,14 @@ impl<'a> RayFromLamp<'a> {
         let mut ends = vec![Knot { psi: 0.0, g: 0.0, left: 0.0, right: 0.0 }];
         let mut middles = Vec::new();
         let mut total = 0.0;
-        // (a, b, halvings, the slope just after a and just before b where already known).
-        let mut stack: Vec<(f64, f64, u32, Option<f64>, Option<f64>)> = pieces.iter().rev().map(|&(a, b)| (a, b, 0, None, None)).collect();
+        let mut stack: Vec<PieceToWalk> =
+            pieces.iter().rev().map(|&(a, b)| PieceToWalk { a, b, depth: 0, known_right: None, known_left: None }).collect();
         // The slope just before the last lit piece's end. Where the next piece begins there and
         // is lit too, it is that piece's slope just after its start: both lie inside the
         // measured web, where I is continuous (it steps only at the web's edge, past which a
         // piece is dark), so the two differ by the kernel over 2e-10 of the pieces' lengths.
         let mut last_left: Option<(f64, f64)> = None;
-        while let Some((a, b, depth, known_right, known_left)) = stack.pop() {
+        while let Some(PieceToWalk { a, b, depth, known_right, known_left }) = stack.pop() {
             if b <= a {
                 continue;
             }
@@ -252,8 +262,8 @@ impl<'a> RayFromLamp<'a> {
             let kb = Knot { psi: b, g: total + whole, left, right: 0.0 };
             let miss = (hermite(&ka, &kb, m) - (total + to_m)).abs();
             if depth < MAX_HALVINGS && miss > 0.25 * TOLERANCE * (total + to_m).abs() {
-                stack.push((m, b, depth + 1, None, Some(left)));
-                stack.push((a, m, depth + 1, Some(right), None));
+                stack.push(PieceToWalk { a: m, b, depth: depth + 1, known_right: None, known_left: Some(left) });
+                stack.push(PieceToWalk { a, b: m, depth: depth + 1, known_right: Some(right), known_left: None });
                 continue;
             }
             ends.last_mut().expect("the first knot is at 0").right = right;
