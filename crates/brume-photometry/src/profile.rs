@@ -129,6 +129,24 @@ impl Profile {
         None
     }
 
+    /// Whether I is continuous inside the measured web along every arc. A web whose planes (H
+    /// for type A, V for B, C for C) span a full turn has its first and last plane on one
+    /// half-plane, the seam of its angles, and I steps there unless the two hold the same
+    /// values (a type C file's 360° line is read as its 0° line; types A and B read ±180° apart).
+    /// Elsewhere inside the web I is bilinear between lines, so continuous.
+    pub fn is_seamless(&self) -> bool {
+        let nv = self.v.len();
+        let full_turn = |g: &[f64]| g.last().expect("a web has angles") - g[0] >= 360.0;
+        match self.system {
+            System::A | System::C if full_turn(&self.h) => {
+                let last = (self.h.len() - 1) * nv;
+                (0..nv).all(|j| self.cd[j] == self.cd[last + j])
+            }
+            System::B if full_turn(&self.v) => (0..self.h.len()).all(|i| self.cd[i * nv] == self.cd[i * nv + nv - 1]),
+            _ => true,
+        }
+    }
+
     /// The same intensity `cd` in every direction (type C, one plane).
     pub fn constant(cd: f64) -> Profile {
         Profile { system: System::C, h: vec![0.0, 360.0], v: vec![0.0, 180.0], cd: vec![cd; 4], dark: DarkSides::default() }

@@ -433,3 +433,28 @@ fn the_fade_crossings_bound_where_the_continued_web_is_zero() {
     }
     assert!(beyond > 1000 && not > 1000, "{beyond} points beyond the fade, {not} not");
 }
+
+/// Every committed profile is continuous across its seam (the pixel records' walk reuses a
+/// slope across piece ends only then), and a web of a full turn whose two ends differ is not.
+#[test]
+fn a_web_whose_full_turn_ends_differ_has_a_seam() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for path in brume_photometry::profile_files(&[root.join("assets/profiles"), root.join("tests/scenes/found")]).expect("profiles") {
+        assert!(Profile::load(&path).expect("profile").is_seamless(), "{path:?}");
+    }
+    let dark = DarkSides::default();
+    // Type A over H from -180° to 180°, V -10° to 10°: the ±180° lines equal, then not.
+    let mut a =
+        Profile { system: System::A, h: vec![-180.0, 0.0, 180.0], v: vec![-10.0, 10.0], cd: vec![5.0, 5.0, 9.0, 9.0, 5.0, 5.0], dark };
+    assert!(a.is_seamless());
+    a.cd[4] = 6.0;
+    assert!(!a.is_seamless(), "H = 180° differs from H = -180°");
+    // Type B over V from -180° to 180°: its planes are V.
+    let b = Profile { system: System::B, h: vec![-10.0, 10.0], v: vec![-180.0, 0.0, 180.0], cd: vec![5.0, 9.0, 4.0, 5.0, 9.0, 5.0], dark };
+    assert!(!b.is_seamless(), "V = 180° differs from V = -180° on the first H line");
+    // Type C: the 360° line differs from the 0° line; and a half turn has no seam.
+    let c = Profile { system: System::C, h: vec![0.0, 360.0], v: vec![0.0, 90.0], cd: vec![1.0, 2.0, 1.0, 3.0], dark };
+    assert!(!c.is_seamless());
+    let half = Profile { system: System::C, h: vec![0.0, 180.0], v: vec![0.0, 90.0], cd: vec![1.0, 2.0, 1.0, 3.0], dark };
+    assert!(half.is_seamless());
+}

@@ -232,7 +232,9 @@ impl<'a> RayFromLamp<'a> {
         // The slope just before the last lit piece's end. Where the next piece begins there and
         // is lit too, it is that piece's slope just after its start: both lie inside the
         // measured web, where I is continuous (it steps only at the web's edge, past which a
-        // piece is dark), so the two differ by the kernel over 2e-10 of the pieces' lengths.
+        // piece is dark, or at the seam of a web of a full turn whose two ends differ: then
+        // this is not used), so the two differ by the kernel over 2e-10 of the pieces' lengths.
+        let seamless = self.walked.profile.is_seamless();
         let mut last_left: Option<(f64, f64)> = None;
         while let Some(PieceToWalk { a, b, depth, known_right, known_left }) = stack.pop() {
             if b <= a {
@@ -270,7 +272,7 @@ impl<'a> RayFromLamp<'a> {
             middles.push((m, total + to_m));
             total += whole;
             ends.push(Knot { psi: b, g: total, left, right: 0.0 });
-            last_left = Some((b, left));
+            last_left = seamless.then_some((b, left));
         }
         (ends, middles)
     }
