@@ -26,6 +26,7 @@
 //! tables hold the web continued without a step (`Profile::extended_at_direction`) and the
 //! shader cuts each ray at its own edge crossings.
 
+use crate::methods::slices::lookup::Stretches;
 use brume_photometry::{LightFrame, Profile, WebCursor};
 use brume_tables::paper::gauss_legendre;
 use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, Vec3};
@@ -377,36 +378,14 @@ pub fn slice_intensity(
     // last one's cell.
     let mut cursor = WebCursor::default();
     // The arc's stretches between its crossings of the lines where the continued web may start
-    // or stop being 0 and outside (`Profile::fade_crossings`), each as its far end and whether
-    // it is so throughout (`Profile::is_beyond_fade` at its middle). There a look-up is
-    // (0, outside) and is not made: on the headlamp pair, three fifths of the fine nodes.
-    let beyond: Vec<(f64, bool)> = {
-        let mut cuts: Vec<f64> =
-            profile.fade_crossings(arc_v, arc_h, -0.5 * PI, 0.5 * PI, FADE_DEG).into_iter().map(|t| t + 0.5 * PI).collect();
-        cuts.push(PI);
-        let mut lo = 0.0;
-        cuts.into_iter()
-            .map(|hi| {
-                let mid = 0.5 * (lo + hi);
-                lo = hi;
-                (hi, profile.is_beyond_fade(local(mid.sin_cos()), FADE_DEG, dark))
-            })
-            .collect()
-    };
-    // The stretch that holds ψ (the first whose far end is at or past it), tried first at the
-    // last one found: the points come in nearly ascending order, and a search for each was a
-    // third of this function's own time. (A point on a crossing itself is looked up.)
-    let mut stretch = 0;
-    let mut is_beyond = |psi: f64| {
-        let last = beyond.len() - 1;
-        let holds = |k: usize| beyond[k].0 >= psi && (k == 0 || beyond[k - 1].0 < psi);
-        if !holds(stretch) {
-            stretch = beyond.partition_point(|s| s.0 < psi).min(last);
-        }
-        beyond[stretch].1 && beyond[stretch].0 != psi
-    };
+    // or stop being 0 and outside (`Profile::fade_crossings`), and whether it is so throughout
+    // each (`Profile::is_beyond_fade` at its middle). There a look-up is (0, outside) and is
+    // not made: on the headlamp pair, three fifths of the fine nodes. (Its stretch was searched
+    // for each point at first, a third of this function's own time.)
+    let cuts = profile.fade_crossings(arc_v, arc_h, -0.5 * PI, 0.5 * PI, FADE_DEG).into_iter().map(|t| t + 0.5 * PI).collect();
+    let mut beyond = Stretches::new(cuts, PI, |mid| profile.is_beyond_fade(local(mid.sin_cos()), FADE_DEG, dark));
     let mut at = |(psi, sin_cos): (f64, (f64, f64))| {
-        if is_beyond(psi) {
+        if beyond.hold_at(psi) {
             return (0.0, false);
         }
         let t = (stepping.iter().map(|&c| (psi - c).abs()).fold(f64::INFINITY, f64::min) / CARRY_DEG.to_radians()).min(1.0);

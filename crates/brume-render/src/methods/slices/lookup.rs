@@ -108,6 +108,52 @@ pub fn kernel_end(gamma: f64, c: f64) -> f64 {
 pub const GL3_X: [f64; 3] = [0.112701665379258, 0.5, 0.887298334620742];
 pub const GL3_W: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
 
+/// An arc [0, end] of ψ cut at `cuts` into stretches, each marked by whether a test holds at
+/// its middle: where the cuts are all the places the test may change (the arc's crossings of
+/// the web's outer edges for `Profile::is_inside`, of `Profile::fade_crossings` for
+/// `Profile::is_beyond_fade`), it holds throughout the stretch, and one test serves all the
+/// look-ups there. Asked in nearly ascending order of ψ, it tries the last stretch first.
+pub struct Stretches {
+    /// Each stretch's far end, ascending to `end`, and whether the test holds in it.
+    ends: Vec<(f64, bool)>,
+    /// The stretch last found.
+    at: usize,
+}
+
+impl Stretches {
+    /// `cuts` within (0, end), in any order.
+    pub fn new(mut cuts: Vec<f64>, end: f64, mut test: impl FnMut(f64) -> bool) -> Stretches {
+        cuts.sort_by(f64::total_cmp);
+        cuts.push(end);
+        let mut lo = 0.0;
+        let ends = cuts
+            .into_iter()
+            .map(|hi| {
+                let holds = test(0.5 * (lo + hi));
+                lo = hi;
+                (hi, holds)
+            })
+            .collect();
+        Stretches { ends, at: 0 }
+    }
+
+    /// Whether the test holds at ψ, by its stretch (the first whose far end is at or past ψ):
+    /// false on a cut itself, where the caller looks for itself.
+    pub fn hold_at(&mut self, psi: f64) -> bool {
+        let ends = &self.ends;
+        let contains = |k: usize| ends[k].0 >= psi && (k == 0 || ends[k - 1].0 < psi);
+        if !contains(self.at) {
+            self.at = ends.partition_point(|s| s.0 < psi).min(ends.len() - 1);
+        }
+        self.ends[self.at].1 && self.ends[self.at].0 != psi
+    }
+
+    /// The far end of the last stretch.
+    pub fn end(&self) -> f64 {
+        self.ends.last().expect("at least one stretch").0
+    }
+}
+
 /// A view ray seen from a lamp, as the walks through the web cut it: ψ from the eye along the
 /// half circle cos ψ e + sin ψ f (e: lamp to eye, unit; f: the ray's direction in its slice).
 pub struct WalkedRay<'a> {

@@ -15,7 +15,7 @@
 //! third time").
 
 use crate::camera::CameraBasis;
-use crate::methods::slices::lookup::{WalkedRay, GL3_W, GL3_X};
+use crate::methods::slices::lookup::{Stretches, WalkedRay, GL3_W, GL3_X};
 use crate::methods::slices::PoseKey;
 use brume_photometry::{LightFrame, Profile, WebCursor};
 use brume_tables::vec3::{add, cross, dot, norm, normalize, scale, sub, Vec3};
@@ -188,28 +188,18 @@ impl<'a> RayFromLamp<'a> {
         out
     }
 
-    /// The ray's stretches between its crossings of the web's outer edges, each as its far end
-    /// and whether it lies inside the measured web (where I may be other than 0), ascending
-    /// to the ray's end. Between two crossings the arc is wholly inside or wholly outside
-    /// (`Profile::edge_crossings`), so one look-up tells for each stretch: where each of the
-    /// walk's pieces (a ray of a low beam has about 180, over half of them dark) was looked up
-    /// on its own.
-    fn inside_stretches(&self, end: f64) -> Vec<(f64, bool)> {
+    /// The ray's stretches between its crossings of the web's outer edges, and which of them are
+    /// dark (outside the measured web, where I = 0). Between two crossings the arc is wholly
+    /// inside or wholly outside (`Profile::edge_crossings`), so one look-up tells for each
+    /// stretch: where each of the walk's pieces (a ray of a low beam has about 180, over half
+    /// of them dark) was looked up on its own.
+    fn dark_stretches(&self, end: f64) -> Stretches {
         let w = &self.walked;
         let local = |v: Vec3| w.light.to_local(scale(v, -1.0));
         let mut cuts: Vec<f64> =
             w.profile.edge_crossings(local(w.e), local(w.f), -0.5 * PI, end - 0.5 * PI).into_iter().map(|t| t + 0.5 * PI).collect();
         cuts.retain(|&t| t > 0.0 && t < end);
-        cuts.sort_by(f64::total_cmp);
-        cuts.push(end);
-        let mut lo = 0.0;
-        cuts.into_iter()
-            .map(|hi| {
-                let inside = w.profile.is_inside(w.local_direction(0.5 * (lo + hi)));
-                lo = hi;
-                (hi, inside)
-            })
-            .collect()
+        Stretches::new(cuts, end, |mid| !w.profile.is_inside(w.local_direction(mid)))
     }
 
     /// ∫ slope over [a, b] by 3-point Gauss–Legendre.
@@ -222,8 +212,7 @@ impl<'a> RayFromLamp<'a> {
     pub fn walk(&self) -> (Vec<Knot>, Vec<(f64, f64)>) {
         let end = PI - self.walked.gamma;
         let pieces = self.walked.pieces(0.0, end);
-        let stretches = self.inside_stretches(end);
-        let mut stretch = 0;
+        let mut dark = self.dark_stretches(end);
         let mut ends = vec![Knot { psi: 0.0, g: 0.0, left: 0.0, right: 0.0 }];
         let mut middles = Vec::new();
         let mut total = 0.0;
@@ -243,16 +232,11 @@ impl<'a> RayFromLamp<'a> {
             let m = 0.5 * (a + b);
             // A piece lies wholly inside one cell of the web or wholly outside it (the breaks
             // hold every line of the web), so its middle's stretch tells whether it is dark.
-            if depth == 0 {
-                while stretch + 1 < stretches.len() && stretches[stretch].0 <= m {
-                    stretch += 1;
-                }
-                if !stretches[stretch].1 {
-                    middles.push((m, total));
-                    ends.push(Knot { psi: b, g: total, left: 0.0, right: 0.0 });
-                    last_left = None;
-                    continue;
-                }
+            if depth == 0 && dark.hold_at(m) {
+                middles.push((m, total));
+                ends.push(Knot { psi: b, g: total, left: 0.0, right: 0.0 });
+                last_left = None;
+                continue;
             }
             // The slopes a hair inside the piece (I may step at its ends).
             let eps = 1e-10 * (b - a);
@@ -689,11 +673,11 @@ mod tests {
                     let (x, y) = (-0.6 + 1.2 * (k % 8) as f64 / 7.0, -0.4 + 0.8 * (k / 8) as f64 / 4.0);
                     let ray = RayFromLamp::new(&profile, &frame, Phase::Isotropic, 0.03, [1.4, 1.2, 0.0], lamp, normalize([x, y, -1.0]));
                     let end = PI - ray.walked.gamma;
-                    let stretches = ray.inside_stretches(end);
-                    assert_eq!(stretches.last().map(|s| s.0), Some(end), "{path:?}: the last stretch ends at the ray's end");
+                    let mut stretches = ray.dark_stretches(end);
+                    assert_eq!(stretches.end(), end, "{path:?}: the last stretch ends at the ray's end");
                     for (a, b) in ray.walked.pieces(0.0, end) {
                         let m = 0.5 * (a + b);
-                        let inside = stretches[stretches.partition_point(|s| s.0 <= m).min(stretches.len() - 1)].1;
+                        let inside = !stretches.hold_at(m);
                         assert_eq!(inside, profile.is_inside(ray.walked.local_direction(m)), "{path:?}, lamp {lamp:?}, ray {k}, ψ {m}");
                         if inside {
                             lit += 1;
