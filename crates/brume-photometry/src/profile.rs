@@ -238,7 +238,7 @@ impl Profile {
 
     /// [`Profile::at_angles`], starting the search of the web's lines from `cursor`'s cell.
     fn at_angles_near(&self, h: f64, v: f64, cursor: &mut WebCursor) -> f64 {
-        let h = if self.system == System::C { wrap_360(h) } else { h };
+        let h = self.reduced(h);
         let (h0, h1, v0, v1) = (self.h[0], *self.h.last().unwrap(), self.v[0], *self.v.last().unwrap());
         if !(h >= h0 && h <= h1 && v >= v0 && v <= v1) {
             return 0.0;
@@ -282,16 +282,22 @@ impl Profile {
         self.at_angles_near(h, v, cursor)
     }
 
+    /// The web's angle lists as lines: the planes through its axis (H for type A, V for B, C for
+    /// C) and the cones about it (V, H, γ).
+    fn planes_and_cones(&self) -> (&[f64], &[f64]) {
+        match self.system {
+            System::A | System::C => (&self.h, &self.v),
+            System::B => (&self.v, &self.h),
+        }
+    }
+
     /// Every θ in `(theta0, theta1)` where the arc `ω(θ) = sin θ v - cos θ ĥ` (`v`, `ĥ` unit and
     /// orthogonal, in the light's frame) crosses a line of the web: the planes through the web's
     /// axis (H for type A, V for B, C for C) and the cones about it (V, H, γ). Between two
     /// crossings `I` is smooth; at them it has kinks (steep ones at a cut-off) and, at the web's
     /// edge, steps. Sorted ascending.
     pub fn arc_crossings(&self, v: [f64; 3], h_hat: [f64; 3], theta0: f64, theta1: f64) -> Vec<f64> {
-        let (planes, cones) = match self.system {
-            System::A | System::C => (&self.h, &self.v),
-            System::B => (&self.v, &self.h),
-        };
+        let (planes, cones) = self.planes_and_cones();
         self.crossings_of(planes, cones, v, h_hat, theta0, theta1)
     }
 
@@ -300,16 +306,10 @@ impl Profile {
     /// or C (type C) has no plane edge, and a pole (V = ±90°, γ = 0° or 180°) is no edge.
     pub fn edge_lines(&self) -> (Vec<f64>, Vec<f64>) {
         let ends = |g: &[f64]| (g[0], *g.last().expect("a web has angles"));
-        let (h0, h1) = ends(&self.h);
-        let (v0, v1) = ends(&self.v);
-        let (planes, cones): ((f64, f64), (f64, f64)) = match self.system {
-            System::A | System::C => ((h0, h1), (v0, v1)),
-            System::B => ((v0, v1), (h0, h1)),
-        };
-        let full_turn = match self.system {
-            System::C => h1 - h0 >= 360.0,
-            _ => planes.1 - planes.0 >= 360.0,
-        };
+        let (plane_list, cone_list) = self.planes_and_cones();
+        let (planes, cones) = (ends(plane_list), ends(cone_list));
+        // (Type C's planes are its C angles.)
+        let full_turn = planes.1 - planes.0 >= 360.0;
         let plane_edges = if full_turn { Vec::new() } else { vec![planes.0, planes.1] };
         let pole = |x: f64| match self.system {
             System::C => x <= 0.0 || x >= 180.0,
@@ -343,10 +343,11 @@ impl Profile {
     /// edges of a web that ends in the dark are dark.
     pub fn edge_lines_by_kind(&self) -> ((Vec<f64>, Vec<f64>), (Vec<f64>, Vec<f64>)) {
         let dark = self.dark_sides();
-        let (plane_dark, cone_dark, plane_list, cone_list) = match self.system {
-            System::A | System::C => (dark.h, dark.v, &self.h, &self.v),
-            System::B => (dark.v, dark.h, &self.v, &self.h),
+        let (plane_dark, cone_dark) = match self.system {
+            System::A | System::C => (dark.h, dark.v),
+            System::B => (dark.v, dark.h),
         };
+        let (plane_list, cone_list) = self.planes_and_cones();
         let is_dark = |x: f64, flags: [bool; 2], list: &[f64]| if x == list[0] { flags[0] } else { flags[1] };
         let (planes, cones) = self.edge_lines();
         let (dark_p, step_p): (Vec<f64>, Vec<f64>) = planes.into_iter().partition(|&x| is_dark(x, plane_dark, plane_list));
@@ -358,6 +359,15 @@ impl Profile {
     pub fn edge_crossings_by_kind(&self, v: [f64; 3], h_hat: [f64; 3], theta0: f64, theta1: f64) -> (Vec<f64>, Vec<f64>) {
         let ((sp, sc), (dp, dc)) = self.edge_lines_by_kind();
         (self.crossings_of(&sp, &sc, v, h_hat, theta0, theta1), self.crossings_of(&dp, &dc, v, h_hat, theta0, theta1))
+    }
+
+    /// A direction's H (or C) angle as the web's lists hold it: a type C angle in [0°, 360°).
+    fn reduced(&self, h: f64) -> f64 {
+        if self.system == System::C {
+            wrap_360(h)
+        } else {
+            h
+        }
     }
 
     /// Whether angles (h already reduced for type C) lie within the web, a side in `open` not
@@ -374,7 +384,7 @@ impl Profile {
     /// need no cut there.
     pub fn is_within_stepping_edges(&self, local: [f64; 3], dark: DarkSides) -> bool {
         let (h, v) = self.angles_of(local);
-        let h = if self.system == System::C { wrap_360(h) } else { h };
+        let h = self.reduced(h);
         self.within(h, v, dark)
     }
 
@@ -431,10 +441,8 @@ impl Profile {
     /// it holds everywhere or nowhere (a line more than needed only cuts an arc further).
     pub fn fade_crossings(&self, v: [f64; 3], h_hat: [f64; 3], theta0: f64, theta1: f64, fade_deg: f64) -> Vec<f64> {
         let ends = |g: &[f64]| (g[0], *g.last().expect("a web has angles"));
-        let ((p0, p1), (c0, c1)) = match self.system {
-            System::A | System::C => (ends(&self.h), ends(&self.v)),
-            System::B => (ends(&self.v), ends(&self.h)),
-        };
+        let (plane_list, cone_list) = self.planes_and_cones();
+        let ((p0, p1), (c0, c1)) = (ends(plane_list), ends(cone_list));
         let planes = [0.0, p0, p1, p0 - fade_deg, p1 + fade_deg];
         let cones = [c0, c1, c0 - fade_deg, c1 + fade_deg];
         self.crossings_of(&planes, &cones, v, h_hat, theta0, theta1)
@@ -446,7 +454,7 @@ impl Profile {
     /// false)` whatever it carries.
     pub fn is_beyond_fade(&self, local: [f64; 3], fade_deg: f64, open: DarkSides) -> bool {
         let (h, v) = self.angles_of(local);
-        let h = if self.system == System::C { wrap_360(h) } else { h };
+        let h = self.reduced(h);
         let (out_h, out_v) = self.beyond_edges(h, v);
         (out_h > 0.0 || out_v > 0.0) && fade(out_h, out_v, fade_deg) == 0.0 && !self.within(h, v, open)
     }
@@ -526,7 +534,7 @@ impl Profile {
         carry: f64,
         cursor: &mut WebCursor,
     ) -> (f64, bool) {
-        let h = if self.system == System::C { wrap_360(h) } else { h };
+        let h = self.reduced(h);
         let (h0, h1) = (self.h[0], *self.h.last().unwrap());
         let (v0, v1) = (self.v[0], *self.v.last().unwrap());
         let (out_h, out_v) = self.beyond_edges(h, v);
