@@ -171,6 +171,11 @@ impl WalkedRay<'_> {
     /// The direction at ψ along the half circle, in the light's frame.
     pub fn local_direction(&self, psi: f64) -> Vec3 {
         let (sin, cos) = psi.sin_cos();
+        self.direction_from(sin, cos)
+    }
+
+    /// The same from ψ's sine and cosine.
+    pub fn direction_from(&self, sin: f64, cos: f64) -> Vec3 {
         self.light.to_local(add(scale(self.e, cos), scale(self.f, sin)))
     }
 

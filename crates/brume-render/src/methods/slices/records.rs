@@ -180,10 +180,9 @@ impl<'a> RayFromLamp<'a> {
 
     /// I at a point of the ray.
     fn intensity(&self, point: &RayPoint) -> f64 {
-        let w = &self.walked;
-        let direction = w.light.to_local(add(scale(w.e, point.cos), scale(w.f, point.sin)));
+        let direction = self.walked.direction_from(point.sin, point.cos);
         let mut cursor = self.cursor.get();
-        let out = w.profile.at_direction_near(direction, &mut cursor);
+        let out = self.walked.profile.at_direction_near(direction, &mut cursor);
         self.cursor.set(cursor);
         out
     }
